@@ -1,0 +1,99 @@
+//! The file's schema as serde reads it, before validation. Every table denies unknown
+//! keys; optional keys get their defaults in `validate`.
+
+use crate::Coupling;
+use serde::Deserialize;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    pub dt: f64,
+    pub duration: f64,
+    pub gravity: Option<Vec<f64>>,
+    #[serde(default)]
+    pub coupling: Coupling,
+    pub arms: Vec<Arm>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Arm {
+    pub name: String,
+    pub base: Option<Vec<f64>>,
+    pub q0: Vec<f64>,
+    pub links: Vec<Link>,
+    pub controller: Controller,
+    pub subtask: Option<Subtask>,
+    #[serde(default)]
+    pub tasks: Vec<Task>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Link {
+    pub length: f64,
+    pub mass: f64,
+    pub com: f64,
+    pub inertia: f64,
+    pub radius: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    Tbg,
+    Apf,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Controller {
+    pub kind: ControllerKind,
+    pub p: Option<f64>,
+    pub beta: Option<f64>,
+    pub alpha: Option<f64>,
+    pub k1: Vec<f64>,
+    pub k2: Vec<f64>,
+    pub k3: Vec<f64>,
+    pub zeta_rate: Option<f64>,
+    pub a_max: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SubtaskKind {
+    None,
+    Manipulability,
+    JointLimits,
+    JointTarget,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Subtask {
+    pub kind: SubtaskKind,
+    /// `joint_target`: one joint (from 1) …
+    pub joint: Option<usize>,
+    /// … and its target [rad].
+    pub target: Option<f64>,
+    /// `joint_target`: several joints (from 1) …
+    pub joints: Option<Vec<usize>>,
+    /// … their targets [rad] …
+    pub targets: Option<Vec<f64>>,
+    /// … and weights (default 1).
+    pub weights: Option<Vec<f64>>,
+    /// `joint_limits`: lower limits per joint [rad].
+    pub lower: Option<Vec<f64>>,
+    /// `joint_limits`: upper limits per joint [rad].
+    pub upper: Option<Vec<f64>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Task {
+    pub goal: Vec<f64>,
+    pub t_f: Option<f64>,
+    pub start: Option<f64>,
+    pub hold: Option<f64>,
+}

@@ -1,0 +1,449 @@
+//! Checks every value of a deserialised scenario and resolves defaults.
+
+use crate::raw::{self, ControllerKind, SubtaskKind};
+use crate::{ArmSpec, Scenario, ScenarioError, Source, TaskSpec};
+use kairos_control::{
+    ApfController, Controller, DEFAULT_A_MAX, Gains, JointLimits, Subtask, TbgController,
+    check_convergence,
+};
+use kairos_model::{Arm, JVec, Link, MAX_JOINTS, MIN_JOINTS, Vec2, jvec};
+
+/// Default capsule radius of a link [m].
+pub const DEFAULT_RADIUS: f64 = 0.05;
+/// Largest `a_max · dt · max(k3, 1/k2)` accepted: keeps the sampled (zero-order-hold)
+/// hold loop well inside its stability region (≈ 2 for joint damping alone, ≈ 1 for the
+/// task-space PD).
+pub const MAX_SAMPLED_RATE: f64 = 0.5;
+
+type Result<T> = std::result::Result<T, ScenarioError>;
+
+struct Check<'a> {
+    src: &'a Source,
+}
+
+impl Check<'_> {
+    fn err(&self, field: &str, reason: impl Into<String>) -> ScenarioError {
+        self.src.error(field, reason)
+    }
+
+    fn finite(&self, field: &str, v: f64) -> Result<f64> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("must be a finite number, got {v}")))
+        }
+    }
+
+    fn positive(&self, field: &str, v: f64) -> Result<f64> {
+        if self.finite(field, v)? > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("must be positive, got {v}")))
+        }
+    }
+
+    fn non_negative(&self, field: &str, v: f64) -> Result<f64> {
+        if self.finite(field, v)? >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(field, format!("must not be negative, got {v}")))
+        }
+    }
+
+    fn vec2(&self, field: &str, v: &[f64]) -> Result<Vec2> {
+        if v.len() != 2 {
+            return Err(self.err(field, format!("needs 2 values (x, y), got {}", v.len())));
+        }
+        for (i, x) in v.iter().enumerate() {
+            self.finite(&format!("{field}[{i}]"), *x)?;
+        }
+        Ok(Vec2::new(v[0], v[1]))
+    }
+
+    fn joints(&self, field: &str, v: &[f64], n: usize) -> Result<JVec> {
+        if v.len() != n {
+            return Err(self.err(
+                field,
+                format!("needs one value per joint: {n} values, got {}", v.len()),
+            ));
+        }
+        for (i, x) in v.iter().enumerate() {
+            self.finite(&format!("{field}[{i}]"), *x)?;
+        }
+        Ok(jvec(v))
+    }
+
+    fn unused(&self, field: &str, present: bool, why: &str) -> Result<()> {
+        if present {
+            Err(self.err(field, format!("not used {why}")))
+        } else {
+            Ok(())
+        }
+    }
+}
+
+pub fn scenario(src: &Source, raw: raw::Scenario) -> Result<Scenario> {
+    let c = Check { src };
+    if raw.name.trim().is_empty() {
+        return Err(c.err("name", "must not be empty"));
+    }
+    let dt = c.positive("dt", raw.dt)?;
+    let duration = c.positive("duration", raw.duration)?;
+    if dt > duration {
+        return Err(c.err(
+            "dt",
+            format!("must not exceed duration = {duration} s, got {dt}"),
+        ));
+    }
+    let gravity = c.vec2("gravity", raw.gravity.as_deref().unwrap_or(&[0.0, -9.81]))?;
+    if raw.arms.is_empty() {
+        return Err(c.err("arms", "a scenario needs at least one arm"));
+    }
+    let mut arms = Vec::with_capacity(raw.arms.len());
+    for (i, a) in raw.arms.into_iter().enumerate() {
+        let p = format!("arms[{i}]");
+        if arms.iter().any(|x: &ArmSpec| x.name == a.name) {
+            return Err(c.err(
+                &format!("{p}.name"),
+                format!("arm name {:?} is used twice", a.name),
+            ));
+        }
+        arms.push(arm(&c, &p, a, gravity, dt, duration)?);
+    }
+    Ok(Scenario {
+        name: raw.name,
+        dt,
+        duration,
+        gravity,
+        coupling: raw.coupling,
+        arms,
+    })
+}
+
+fn arm(
+    c: &Check<'_>,
+    p: &str,
+    a: raw::Arm,
+    gravity: Vec2,
+    dt: f64,
+    duration: f64,
+) -> Result<ArmSpec> {
+    if a.name.trim().is_empty() || a.name.contains(['/', '\\']) {
+        return Err(c.err(
+            &format!("{p}.name"),
+            "must be a non-empty name without slashes (it names files and channels)",
+        ));
+    }
+    let n = a.links.len();
+    if !(MIN_JOINTS..=MAX_JOINTS).contains(&n) {
+        return Err(c.err(
+            &format!("{p}.links"),
+            format!("an arm needs {MIN_JOINTS} to {MAX_JOINTS} links, got {n}"),
+        ));
+    }
+    let mut links = Vec::with_capacity(n);
+    for (k, l) in a.links.iter().enumerate() {
+        let lp = format!("{p}.links[{k}]");
+        let length = c.positive(&format!("{lp}.length"), l.length)?;
+        let mass = c.positive(&format!("{lp}.mass"), l.mass)?;
+        let inertia = c.positive(&format!("{lp}.inertia"), l.inertia)?;
+        let com = c.non_negative(&format!("{lp}.com"), l.com)?;
+        if com > length {
+            return Err(c.err(
+                &format!("{lp}.com"),
+                format!(
+                    "the centre of mass must lie on the link, in [0, length = {length}], got {com}"
+                ),
+            ));
+        }
+        let radius = c.non_negative(&format!("{lp}.radius"), l.radius.unwrap_or(DEFAULT_RADIUS))?;
+        links.push(Link {
+            length,
+            mass,
+            com,
+            inertia,
+            radius,
+        });
+    }
+    let base = c.vec2(
+        &format!("{p}.base"),
+        a.base.as_deref().unwrap_or(&[0.0, 0.0]),
+    )?;
+    let model = Arm::new(base, &links, gravity).map_err(|e| c.err(p, e.to_string()))?;
+    let q0 = c.joints(&format!("{p}.q0"), &a.q0, n)?;
+    let controller = controller(c, &format!("{p}.controller"), &a.controller, n, dt)?;
+    let subtask = match &a.subtask {
+        Some(s) => subtask(c, &format!("{p}.subtask"), s, n)?,
+        None => Subtask::None,
+    };
+    if let Controller::Tbg(t) = &controller {
+        let k3: Vec<f64> = t.gains.k3.iter().take(n).copied().collect();
+        let zeta = (subtask != Subtask::None).then_some(t.gains.zeta_rate);
+        let k1 = [t.gains.k1.x, t.gains.k1.y];
+        let k2 = [t.gains.k2.x, t.gains.k2.y];
+        check_convergence(t.p, t.beta, k1, k2, &k3, zeta)
+            .map_err(|e| c.err(&format!("{p}.controller.{}", e.parameter), e.message))?;
+    }
+    let mut tasks = Vec::with_capacity(a.tasks.len());
+    for (k, t) in a.tasks.iter().enumerate() {
+        tasks.push(task(c, &format!("{p}.tasks[{k}]"), t, &model, dt)?);
+    }
+    let spec = ArmSpec {
+        name: a.name,
+        arm: model,
+        q0,
+        controller,
+        subtask,
+        tasks,
+    };
+    for (k, t) in spec.timed_tasks().iter().enumerate() {
+        if t.arrival() > duration + 0.5 * dt {
+            return Err(c.err(
+                &format!("{p}.tasks[{k}].t_f"),
+                format!(
+                    "the task arrives at {} s, after the run ends (duration = {duration} s)",
+                    t.arrival()
+                ),
+            ));
+        }
+    }
+    Ok(spec)
+}
+
+fn controller(
+    c: &Check<'_>,
+    p: &str,
+    r: &raw::Controller,
+    n: usize,
+    dt: f64,
+) -> Result<Controller> {
+    let k1 = c.vec2(&format!("{p}.k1"), &r.k1)?;
+    let k2 = c.vec2(&format!("{p}.k2"), &r.k2)?;
+    for i in 0..2 {
+        c.positive(&format!("{p}.k1[{i}]"), k1[i])?;
+        c.positive(&format!("{p}.k2[{i}]"), k2[i])?;
+    }
+    let k3 = c.joints(&format!("{p}.k3"), &r.k3, n)?;
+    for i in 0..n {
+        c.positive(&format!("{p}.k3[{i}]"), k3[i])?;
+    }
+    let alpha = c.non_negative(&format!("{p}.alpha"), r.alpha.unwrap_or(1.0))?;
+    let zeta_rate = c.positive(&format!("{p}.zeta_rate"), r.zeta_rate.unwrap_or(1.0))?;
+    let gains = Gains {
+        k1,
+        k2,
+        k3,
+        alpha,
+        zeta_rate,
+    };
+    match r.kind {
+        ControllerKind::Apf => {
+            let why = "by the apf controller (it has no time scaling)";
+            c.unused(&format!("{p}.p"), r.p.is_some(), why)?;
+            c.unused(&format!("{p}.beta"), r.beta.is_some(), why)?;
+            c.unused(&format!("{p}.a_max"), r.a_max.is_some(), why)?;
+            Ok(Controller::Apf(ApfController { gains }))
+        }
+        ControllerKind::Tbg => {
+            let pf = format!("{p}.p");
+            let gain = match r.p {
+                Some(v) => c.positive(&pf, v)?,
+                None => return Err(c.err(&pf, "the tbg controller needs p (e.g. p = 8.0)")),
+            };
+            let bf = format!("{p}.beta");
+            let beta = c.finite(&bf, r.beta.unwrap_or(0.5))?;
+            if !(beta > 0.0 && beta < 1.0) {
+                return Err(c.err(&bf, format!("must lie in (0, 1), got {beta}")));
+            }
+            let af = format!("{p}.a_max");
+            let a_max = c.positive(&af, r.a_max.unwrap_or(DEFAULT_A_MAX))?;
+            let k3max = (0..n).fold(0.0_f64, |m, i| m.max(k3[i]));
+            let rate = a_max * dt * k3max.max(1.0 / k2[0]).max(1.0 / k2[1]);
+            if rate > MAX_SAMPLED_RATE {
+                return Err(c.err(
+                    &af,
+                    format!(
+                        "a_max * dt * max(k3, 1/k2) = {rate} exceeds {MAX_SAMPLED_RATE}: the hold loop would be unstable or ring at this dt; lower a_max or dt"
+                    ),
+                ));
+            }
+            Ok(Controller::Tbg(TbgController {
+                gains,
+                p: gain,
+                beta,
+                a_max,
+            }))
+        }
+    }
+}
+
+fn subtask(c: &Check<'_>, p: &str, s: &raw::Subtask, n: usize) -> Result<Subtask> {
+    let why = |kind: &str| format!("by subtask kind {kind}");
+    let only_limits = |kind: &str| -> Result<()> {
+        c.unused(&format!("{p}.lower"), s.lower.is_some(), &why(kind))?;
+        c.unused(&format!("{p}.upper"), s.upper.is_some(), &why(kind))
+    };
+    let only_target = |kind: &str| -> Result<()> {
+        c.unused(&format!("{p}.joint"), s.joint.is_some(), &why(kind))?;
+        c.unused(&format!("{p}.target"), s.target.is_some(), &why(kind))?;
+        c.unused(&format!("{p}.joints"), s.joints.is_some(), &why(kind))?;
+        c.unused(&format!("{p}.targets"), s.targets.is_some(), &why(kind))?;
+        c.unused(&format!("{p}.weights"), s.weights.is_some(), &why(kind))
+    };
+    match s.kind {
+        SubtaskKind::None | SubtaskKind::Manipulability => {
+            let kind = if s.kind == SubtaskKind::None {
+                "none"
+            } else {
+                "manipulability"
+            };
+            only_limits(kind)?;
+            only_target(kind)?;
+            Ok(if s.kind == SubtaskKind::None {
+                Subtask::None
+            } else {
+                Subtask::Manipulability
+            })
+        }
+        SubtaskKind::JointLimits => {
+            only_target("joint_limits")?;
+            let need = |f: &str, v: &Option<Vec<f64>>| -> Result<JVec> {
+                let field = format!("{p}.{f}");
+                match v {
+                    Some(v) => c.joints(&field, v, n),
+                    None => Err(c.err(&field, "joint_limits needs lower and upper, one per joint")),
+                }
+            };
+            let lower = need("lower", &s.lower)?;
+            let upper = need("upper", &s.upper)?;
+            for i in 0..n {
+                if lower[i] >= upper[i] {
+                    return Err(c.err(
+                        &format!("{p}.upper[{i}]"),
+                        format!("must exceed lower[{i}] = {}, got {}", lower[i], upper[i]),
+                    ));
+                }
+            }
+            let limits = JointLimits::new(&lower.as_slice()[..n], &upper.as_slice()[..n])
+                .map_err(|e| c.err(p, e.to_string()))?;
+            Ok(Subtask::JointLimits(limits))
+        }
+        SubtaskKind::JointTarget => {
+            only_limits("joint_target")?;
+            let (joints, targets, jf, tf) = match (&s.joint, &s.target, &s.joints, &s.targets) {
+                (Some(j), Some(t), None, None) => (
+                    vec![*j],
+                    vec![*t],
+                    format!("{p}.joint"),
+                    format!("{p}.target"),
+                ),
+                (None, None, Some(j), Some(t)) => (
+                    j.clone(),
+                    t.clone(),
+                    format!("{p}.joints"),
+                    format!("{p}.targets"),
+                ),
+                _ => {
+                    return Err(c.err(
+                        p,
+                        "joint_target needs either joint and target, or joints and targets",
+                    ));
+                }
+            };
+            if joints.len() != targets.len() || joints.is_empty() {
+                return Err(c.err(
+                    &tf,
+                    format!(
+                        "needs one target per joint listed: {} joints, {} targets",
+                        joints.len(),
+                        targets.len()
+                    ),
+                ));
+            }
+            let weights = match &s.weights {
+                Some(w) if w.len() != joints.len() => {
+                    return Err(c.err(
+                        &format!("{p}.weights"),
+                        format!(
+                            "needs one weight per joint listed: {} joints, {} weights",
+                            joints.len(),
+                            w.len()
+                        ),
+                    ));
+                }
+                Some(w) => w.clone(),
+                None => vec![1.0; joints.len()],
+            };
+            let mut target = JVec::zeros();
+            let mut weight = JVec::zeros();
+            for (k, ((&j, &t), &w)) in joints.iter().zip(&targets).zip(&weights).enumerate() {
+                let field = if s.joints.is_some() {
+                    format!("{jf}[{k}]")
+                } else {
+                    jf.clone()
+                };
+                if j < 1 || j > n {
+                    return Err(c.err(
+                        &field,
+                        format!("joint {j} does not exist: joints count from 1 to {n}"),
+                    ));
+                }
+                if weight[j - 1] != 0.0 {
+                    return Err(c.err(&field, format!("joint {j} is listed twice")));
+                }
+                let tfield = if s.targets.is_some() {
+                    format!("{tf}[{k}]")
+                } else {
+                    tf.clone()
+                };
+                target[j - 1] = c.finite(&tfield, t)?;
+                weight[j - 1] = c.positive(&format!("{p}.weights[{k}]"), w)?;
+            }
+            Ok(Subtask::JointTarget { target, weight })
+        }
+    }
+}
+
+fn task(c: &Check<'_>, p: &str, t: &raw::Task, arm: &Arm, dt: f64) -> Result<TaskSpec> {
+    let gf = format!("{p}.goal");
+    let goal = c.vec2(&gf, &t.goal)?;
+    let d = (goal - arm.base()).norm();
+    let reach = arm.reach();
+    if d >= reach {
+        return Err(c.err(
+            &gf,
+            format!(
+                "out of reach: the goal is {d:.6} m from the base, the arm reaches at most {reach:.6} m"
+            ),
+        ));
+    }
+    let inner = arm.inner_reach();
+    if d <= inner {
+        return Err(c.err(
+            &gf,
+            format!("out of reach: the goal is {d:.6} m from the base, the arm cannot come closer than {inner:.6} m"),
+        ));
+    }
+    let tf_field = format!("{p}.t_f");
+    let t_f = match t.t_f {
+        Some(v) => c.positive(&tf_field, v)?,
+        None => return Err(c.err(&tf_field, "every task needs its motion duration t_f [s]")),
+    };
+    if dt > t_f {
+        return Err(c.err(
+            &tf_field,
+            format!("must be at least one control period dt = {dt} s, got {t_f}"),
+        ));
+    }
+    let start = match t.start {
+        Some(v) => Some(c.non_negative(&format!("{p}.start"), v)?),
+        None => None,
+    };
+    let hold = c.non_negative(&format!("{p}.hold"), t.hold.unwrap_or(0.0))?;
+    Ok(TaskSpec {
+        goal,
+        t_f,
+        start,
+        hold,
+    })
+}

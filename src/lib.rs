@@ -1,0 +1,17 @@
+//! kairos: schedule and synchronise redundant robot arms that share a workspace.
+//!
+//! The library behind the `kairos` command: the in-process simulation loop, run
+//! summaries, CSV traces and figures. The physics and control live in the workspace
+//! crates (`kairos-model`, `kairos-control`, `kairos-plant`, `kairos-scenario`).
+#![warn(missing_docs)]
+
+pub mod csv;
+pub mod metrics;
+pub mod plot;
+pub mod sim;
+pub mod trace;
+
+pub use kairos_control as control;
+pub use kairos_model as model;
+pub use kairos_plant as plant;
+pub use kairos_scenario as scenario;

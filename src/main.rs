@@ -1,0 +1,210 @@
+//! The `kairos` command.
+
+use clap::{Parser, Subcommand};
+use kairos::csv::CsvWriter;
+use kairos::metrics::Summary;
+use kairos::sim::{self, Observer, Recorder};
+use kairos::trace::Sample;
+use kairos_scenario::{Coupling, Scenario};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "kairos",
+    version,
+    about = "Schedule and synchronise redundant robot arms that share a workspace"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run every arm of a scenario (in-process, exact plant) and print a summary.
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Write the summary as JSON.
+        #[arg(long, value_name = "PATH")]
+        summary: Option<PathBuf>,
+        /// Write one CSV per arm into this directory.
+        #[arg(long, value_name = "DIR")]
+        csv: Option<PathBuf>,
+        /// Write the paper's figures into this directory.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
+        /// Override the scenario's controller–plant coupling.
+        #[arg(long, value_parser = ["sampled", "continuous"])]
+        coupling: Option<String>,
+    },
+    /// Run a scenario and write the paper's figures (PNG).
+    Plot {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+}
+
+/// A failure and the exit code it maps to: 2 for bad input, 1 for a failed run or output.
+struct Failure {
+    code: u8,
+    message: String,
+}
+
+impl Failure {
+    fn input(message: impl ToString) -> Self {
+        Self {
+            code: 2,
+            message: message.to_string(),
+        }
+    }
+    fn run(message: impl ToString) -> Self {
+        Self {
+            code: 1,
+            message: message.to_string(),
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run {
+            scenario,
+            summary,
+            csv,
+            plot,
+            coupling,
+        } => run(
+            &scenario,
+            summary.as_deref(),
+            csv.as_deref(),
+            plot.as_deref(),
+            coupling.as_deref(),
+        ),
+        Command::Plot { scenario, out } => run(&scenario, None, None, Some(&out), None),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("kairos: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+struct Both<'a>(Option<&'a mut CsvWriter>, Option<&'a mut Recorder>);
+
+impl Observer for Both<'_> {
+    fn observe(&mut self, arm: usize, sample: &Sample) {
+        if let Some(c) = self.0.as_deref_mut() {
+            c.observe(arm, sample);
+        }
+        if let Some(r) = self.1.as_deref_mut() {
+            r.observe(arm, sample);
+        }
+    }
+}
+
+fn run(
+    path: &Path,
+    summary_path: Option<&Path>,
+    csv_dir: Option<&Path>,
+    plot_dir: Option<&Path>,
+    coupling: Option<&str>,
+) -> Result<(), Failure> {
+    let mut scenario = Scenario::load(path).map_err(Failure::input)?;
+    match coupling {
+        Some("continuous") => scenario.coupling = Coupling::Continuous,
+        Some(_) => scenario.coupling = Coupling::Sampled,
+        None => {}
+    }
+    let mut csv = match csv_dir {
+        Some(dir) => {
+            let arms: Vec<_> = scenario
+                .arms
+                .iter()
+                .map(|a| (a.name.clone(), a.arm.dof()))
+                .collect();
+            Some(CsvWriter::create(dir, &arms).map_err(|e| {
+                Failure::run(format!("{}: cannot write CSV files: {e}", dir.display()))
+            })?)
+        }
+        None => None,
+    };
+    let mut recorder = plot_dir.map(|_| Recorder::new(&scenario));
+    let summary = sim::run(&scenario, &mut Both(csv.as_mut(), recorder.as_mut()))
+        .map_err(|e| Failure::run(format!("{}: run failed: {e}", path.display())))?;
+    print_summary(&summary);
+    if let Some(p) = summary_path {
+        let json = serde_json::to_string_pretty(&summary)
+            .map_err(|e| Failure::run(format!("summary: {e}")))?;
+        std::fs::write(p, json + "\n")
+            .map_err(|e| Failure::run(format!("{}: cannot write summary: {e}", p.display())))?;
+        println!("summary: {}", p.display());
+    }
+    if let (Some(c), Some(dir)) = (csv, csv_dir) {
+        let files = c
+            .finish()
+            .map_err(|e| Failure::run(format!("{}: cannot write CSV files: {e}", dir.display())))?;
+        println!("csv: {} file(s) in {}", files.len(), dir.display());
+    }
+    if let (Some(rec), Some(dir)) = (recorder, plot_dir) {
+        let files = kairos::plot::figures(&scenario, &rec.0, dir)
+            .map_err(|e| Failure::run(format!("{}: cannot write figures: {e}", dir.display())))?;
+        for f in files {
+            println!("figure: {}", f.display());
+        }
+    }
+    Ok(())
+}
+
+fn print_summary(s: &Summary) {
+    println!(
+        "{}: {} ticks of {} s ({} coupling)",
+        s.scenario, s.ticks, s.dt, s.coupling
+    );
+    for arm in &s.arms {
+        println!("arm {}", arm.name);
+        println!(
+            "  {:>4} {:>16} {:>8} {:>8} {:>8} {:>12} {:>10} {:>11} {:>12} {:>10} {:>10}",
+            "task",
+            "goal [m]",
+            "start",
+            "t_f",
+            "arrival",
+            "error [m]",
+            "<1mm at",
+            "peak [m/s]",
+            "|qd| after",
+            "Q start",
+            "Q end"
+        );
+        for (k, t) in arm.tasks.iter().enumerate() {
+            let within = t
+                .time_within_1mm
+                .map_or_else(|| "never".to_owned(), |v| format!("{v:.3}"));
+            println!(
+                "  {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>12.3e} {:>10} {:>5.3}@{:<5.3} {:>12.3e} {:>10.4} {:>10.4}",
+                k + 1,
+                format!("({:.3}, {:.3})", t.goal[0], t.goal[1]),
+                t.start,
+                t.t_f,
+                t.arrival,
+                t.arrival_error,
+                within,
+                t.peak_speed,
+                t.peak_speed_time,
+                t.max_joint_speed_after,
+                t.subtask_start,
+                t.subtask_end
+            );
+        }
+        let q: Vec<String> = arm.final_q.iter().map(|v| format!("{v:.6}")).collect();
+        println!("  final q = [{}] rad", q.join(", "));
+    }
+}

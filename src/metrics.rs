@@ -1,0 +1,210 @@
+//! The run summary, computed online tick by tick (no trace needed).
+
+use crate::trace::Sample;
+use kairos_control::TimedTask;
+use serde::Serialize;
+
+/// The end-effector error below which an arm counts as arrived for `time_within_1mm` [m].
+pub const WITHIN: f64 = 1e-3;
+
+/// Summary of a whole run (`kairos run --summary`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Scenario name.
+    pub scenario: String,
+    /// Control period [s].
+    pub dt: f64,
+    /// Plant steps taken.
+    pub ticks: u64,
+    /// Controller–plant coupling.
+    pub coupling: String,
+    /// Per arm, in scenario order.
+    pub arms: Vec<ArmSummary>,
+}
+
+/// Summary of one arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ArmSummary {
+    /// Arm name.
+    pub name: String,
+    /// Joint angles at the end of the run [rad].
+    pub final_q: Vec<f64>,
+    /// End-effector position at the end of the run [m].
+    pub final_x: [f64; 2],
+    /// Largest |τ_i| over the run, per joint [N·m].
+    pub max_torque: Vec<f64>,
+    /// Per task, in order.
+    pub tasks: Vec<TaskSummary>,
+}
+
+/// Summary of one task.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TaskSummary {
+    /// End-effector goal [m].
+    pub goal: [f64; 2],
+    /// Start [s], absolute.
+    pub start: f64,
+    /// Motion duration [s].
+    pub t_f: f64,
+    /// Arrival time `start + t_f` [s], absolute.
+    pub arrival: f64,
+    /// `|x(start + t_f) − goal|` [m] (at the first tick at or after the arrival).
+    pub arrival_error: f64,
+    /// First time after which `|x − goal|` stays below 1 mm until the task's hold ends [s];
+    /// `null` if it never does.
+    pub time_within_1mm: Option<f64>,
+    /// Largest end-effector speed during the motion [m/s].
+    pub peak_speed: f64,
+    /// When it occurred [s].
+    pub peak_speed_time: f64,
+    /// Largest `|q̇_i|` from the arrival to the end of the task's hold [rad/s].
+    pub max_joint_speed_after: f64,
+    /// Subtask objective `Q` at the task's start.
+    pub subtask_start: f64,
+    /// Subtask objective `Q` at the arrival.
+    pub subtask_end: f64,
+}
+
+#[derive(Debug, Clone)]
+struct TaskAcc {
+    task: TimedTask,
+    /// The task's window ends here (the next task's start; infinity for the last).
+    until: f64,
+    arrival_error: Option<f64>,
+    last_outside: Option<f64>,
+    first_seen: Option<f64>,
+    last_seen: Option<f64>,
+    peak_speed: f64,
+    peak_speed_time: f64,
+    max_joint_speed_after: f64,
+    subtask_start: Option<f64>,
+    subtask_end: Option<f64>,
+}
+
+/// Accumulates one arm's summary.
+#[derive(Debug, Clone)]
+pub struct ArmMonitor {
+    name: String,
+    dof: usize,
+    dt: f64,
+    tasks: Vec<TaskAcc>,
+    max_torque: Vec<f64>,
+    last: Option<Sample>,
+}
+
+impl ArmMonitor {
+    /// A monitor for an arm with `dof` joints and the given timed tasks, sampled every `dt`.
+    pub fn new(name: &str, dof: usize, dt: f64, tasks: &[TimedTask]) -> Self {
+        let accs = tasks
+            .iter()
+            .enumerate()
+            .map(|(k, t)| TaskAcc {
+                task: *t,
+                until: tasks.get(k + 1).map_or(f64::INFINITY, |n| n.start),
+                arrival_error: None,
+                last_outside: None,
+                first_seen: None,
+                last_seen: None,
+                peak_speed: 0.0,
+                peak_speed_time: t.start,
+                max_joint_speed_after: 0.0,
+                subtask_start: None,
+                subtask_end: None,
+            })
+            .collect();
+        Self {
+            name: name.to_owned(),
+            dof,
+            dt,
+            tasks: accs,
+            max_torque: vec![0.0; dof],
+            last: None,
+        }
+    }
+
+    /// Takes one tick's sample.
+    pub fn observe(&mut self, s: &Sample) {
+        // Tolerance for comparing tick times with task boundaries.
+        let eps = 1e-9 * self.dt;
+        for (m, tau) in self.max_torque.iter_mut().zip(s.command.tau.iter()) {
+            *m = m.max(tau.abs());
+        }
+        let speed = s.v.norm();
+        let joint_speed = s
+            .state
+            .qd
+            .iter()
+            .take(self.dof)
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        for acc in &mut self.tasks {
+            let t0 = acc.task.start;
+            let arrival = acc.task.arrival();
+            if s.t < t0 - eps || s.t >= acc.until - eps {
+                continue;
+            }
+            let err = (s.x - acc.task.goal).norm();
+            acc.first_seen.get_or_insert(s.t);
+            acc.last_seen = Some(s.t);
+            if acc.subtask_start.is_none() {
+                acc.subtask_start = Some(s.command.subtask);
+            }
+            if err >= WITHIN {
+                acc.last_outside = Some(s.t);
+            }
+            if s.t <= arrival + eps && speed > acc.peak_speed {
+                acc.peak_speed = speed;
+                acc.peak_speed_time = s.t;
+            }
+            if s.t >= arrival - eps {
+                if acc.arrival_error.is_none() {
+                    acc.arrival_error = Some(err);
+                    acc.subtask_end = Some(s.command.subtask);
+                }
+                acc.max_joint_speed_after = acc.max_joint_speed_after.max(joint_speed);
+            }
+        }
+        self.last = Some(*s);
+    }
+
+    /// The arm's summary; tasks whose arrival was never sampled report `NaN` errors.
+    pub fn finish(&self) -> ArmSummary {
+        let (final_q, final_x) = match &self.last {
+            Some(s) => (
+                s.state.q.iter().take(self.dof).copied().collect(),
+                [s.x.x, s.x.y],
+            ),
+            None => (vec![], [f64::NAN, f64::NAN]),
+        };
+        let tasks = self
+            .tasks
+            .iter()
+            .map(|a| {
+                let within = match (a.last_outside, a.first_seen, a.last_seen) {
+                    (None, first, _) => first,
+                    (Some(out), _, Some(seen)) if out < seen => Some(out + self.dt),
+                    _ => None,
+                };
+                TaskSummary {
+                    goal: [a.task.goal.x, a.task.goal.y],
+                    start: a.task.start,
+                    t_f: a.task.t_f,
+                    arrival: a.task.arrival(),
+                    arrival_error: a.arrival_error.unwrap_or(f64::NAN),
+                    time_within_1mm: within,
+                    peak_speed: a.peak_speed,
+                    peak_speed_time: a.peak_speed_time,
+                    max_joint_speed_after: a.max_joint_speed_after,
+                    subtask_start: a.subtask_start.unwrap_or(f64::NAN),
+                    subtask_end: a.subtask_end.unwrap_or(f64::NAN),
+                }
+            })
+            .collect();
+        ArmSummary {
+            name: self.name.clone(),
+            final_q,
+            final_x,
+            max_torque: self.max_torque.clone(),
+            tasks,
+        }
+    }
+}

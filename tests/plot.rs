@@ -1,0 +1,310 @@
+//! Figures: every file is a PNG of the intended size, and odd traces never panic.
+
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+use kairos::control::{Command, Phase};
+use kairos::model::{JVec, JointState, Vec2, jvec};
+use kairos::plot::{FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE, figures};
+use kairos::scenario::Scenario;
+use kairos::trace::{ArmTrace, Sample, Trace};
+use std::path::{Path, PathBuf};
+
+const TEXT: &str = r#"
+name = "plot-test"
+dt = 0.001
+duration = 2.0
+[[arms]]
+name = "arm"
+q0 = [3.141592653589793, -2.9670597283903604, -1.0471975511965976]
+links = [
+  { length = 1.0, mass = 0.8, com = 0.4,  inertia = 0.06666 },
+  { length = 1.5, mass = 1.2, com = 0.6,  inertia = 0.225 },
+  { length = 0.5, mass = 0.4, com = 0.25, inertia = 0.00833 },
+]
+controller = { kind = "tbg", p = 8.0, beta = 0.5, alpha = 1.0, k1 = [0.25, 0.25], k2 = [1.0, 1.0], k3 = [1.0, 1.0, 1.0] }
+subtask = { kind = "manipulability" }
+[[arms.tasks]]
+goal = [0.0, 1.5]
+t_f = 1.5
+"#;
+
+const PNG_SIGNATURE: [u8; 8] = [137, 80, 78, 71, 13, 10, 26, 10];
+
+fn scenario() -> Scenario {
+    match Scenario::parse(Path::new("test.toml"), TEXT.to_string()) {
+        Ok(s) => s,
+        Err(e) => panic!("scenario: {e}"),
+    }
+}
+
+/// A fresh directory under the system temp dir.
+fn temp_dir(tag: &str) -> PathBuf {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    static COUNTER: AtomicUsize = AtomicUsize::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    std::env::temp_dir().join(format!(
+        "kairos-plot-{tag}-{}-{nanos}-{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    ))
+}
+
+fn command(xi: f64, subtask: f64) -> Command {
+    Command {
+        tau: JVec::zeros(),
+        task: Some(0),
+        phase: if xi > 0.0 {
+            Phase::Moving
+        } else {
+            Phase::Holding
+        },
+        xi,
+        s: -8.0 * xi.ln(),
+        a: 1.0,
+        zeta: -xi,
+        subtask,
+    }
+}
+
+/// A smooth synthetic motion from `q0` to a posture near the goal, sampled every `dt`.
+fn synthetic_trace(scenario: &Scenario) -> Trace {
+    let spec = &scenario.arms[0];
+    let q0 = spec.q0;
+    let q1 = jvec(&[1.2, 1.4, -0.9]);
+    let n = scenario.ticks() as usize;
+    let t_f = 1.5;
+    let samples = (0..=n)
+        .map(|i| {
+            let t = i as f64 * scenario.dt;
+            let u = (t / t_f).min(1.0);
+            // Smooth step with zero end velocities.
+            let s = u * u * (3.0 - 2.0 * u);
+            let sd = if t < t_f {
+                6.0 * u * (1.0 - u) / t_f
+            } else {
+                0.0
+            };
+            let q = q0 + (q1 - q0) * s;
+            let qd = (q1 - q0) * sd;
+            let kin = spec.arm.kinematics(&q);
+            let x = kin.end_effector();
+            let v = kin.jacobian() * qd;
+            let xi = 1.0 - s;
+            Sample {
+                t,
+                state: JointState { q, qd },
+                x,
+                v,
+                command: command(xi, 0.5 + 0.3 * s),
+            }
+        })
+        .collect();
+    Trace {
+        scenario: scenario.name.clone(),
+        dt: scenario.dt,
+        arms: vec![ArmTrace {
+            name: spec.name.clone(),
+            dof: spec.arm.dof(),
+            base: spec.arm.base(),
+            goals: spec.tasks.iter().map(|t| t.goal).collect(),
+            samples,
+        }],
+    }
+}
+
+/// Width and height from a PNG's IHDR chunk.
+fn png_size(bytes: &[u8]) -> (u32, u32) {
+    assert!(
+        bytes.len() > 24,
+        "too short for a PNG: {} bytes",
+        bytes.len()
+    );
+    assert_eq!(bytes[..8], PNG_SIGNATURE, "not a PNG");
+    assert_eq!(&bytes[12..16], b"IHDR", "first chunk is not IHDR");
+    let be = |b: &[u8]| u32::from_be_bytes([b[0], b[1], b[2], b[3]]);
+    (be(&bytes[16..20]), be(&bytes[20..24]))
+}
+
+/// Checks the five files of a one-arm run named `arm`.
+fn check_files(dir: &Path, written: &[PathBuf]) {
+    let expected = [
+        ("fig2_tbg.png", FIG2_SIZE),
+        ("fig3_arm.png", FIG3_SIZE),
+        ("fig4_arm.png", FIG4_SIZE),
+        ("fig5_arm.png", FIG5_SIZE),
+    ];
+    assert_eq!(written.len(), expected.len(), "{written:?}");
+    for ((name, size), path) in expected.iter().zip(written) {
+        assert_eq!(path, &dir.join(name));
+        let bytes = match std::fs::read(path) {
+            Ok(b) => b,
+            Err(e) => panic!("{}: {e}", path.display()),
+        };
+        assert!(!bytes.is_empty(), "{name} is empty");
+        assert_eq!(png_size(&bytes), *size, "{name}");
+    }
+}
+
+#[test]
+fn intended_sizes() {
+    assert_eq!(FIG2_SIZE, (1200, 800));
+    assert_eq!(FIG3_SIZE, (1000, 800));
+    assert_eq!(FIG4_SIZE, (900, 600));
+    assert_eq!(FIG5_SIZE, (1200, 900));
+}
+
+#[test]
+fn synthetic_run_gives_all_figures() {
+    let scenario = scenario();
+    let trace = synthetic_trace(&scenario);
+    // A directory that does not exist yet, two levels deep.
+    let dir = temp_dir("synthetic").join("figures");
+    let written = match figures(&scenario, &trace, &dir) {
+        Ok(w) => w,
+        Err(e) => panic!("figures: {e}"),
+    };
+    check_files(&dir, &written);
+    keep_or_remove(dir.parent().unwrap_or(&dir));
+}
+
+#[test]
+fn recorded_run_gives_all_figures() {
+    let scenario = scenario();
+    let (_, trace) = match kairos::sim::run_recorded(&scenario) {
+        Ok(r) => r,
+        Err(e) => panic!("run: {e}"),
+    };
+    let dir = temp_dir("recorded");
+    let written = match figures(&scenario, &trace, &dir) {
+        Ok(w) => w,
+        Err(e) => panic!("figures: {e}"),
+    };
+    check_files(&dir, &written);
+    keep_or_remove(&dir);
+}
+
+/// Runs `figures` on a modified trace: it must not panic, and when it succeeds every
+/// file it names must be a PNG.
+fn survives(tag: &str, edit: impl FnOnce(&mut Trace)) {
+    let scenario = scenario();
+    let mut trace = synthetic_trace(&scenario);
+    edit(&mut trace);
+    let dir = temp_dir(tag);
+    match figures(&scenario, &trace, &dir) {
+        Ok(written) => check_files(&dir, &written),
+        Err(e) => assert!(!e.to_string().is_empty()),
+    }
+    keep_or_remove(&dir);
+}
+
+/// Removes a test's output unless `KAIROS_KEEP_FIGURES` is set (to look at the figures).
+fn keep_or_remove(dir: &Path) {
+    if std::env::var_os("KAIROS_KEEP_FIGURES").is_some() {
+        eprintln!("figures kept in {}", dir.display());
+    } else {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}
+
+#[test]
+fn empty_trace_does_not_panic() {
+    survives("empty", |t| t.arms[0].samples.clear());
+}
+
+#[test]
+fn single_sample_does_not_panic() {
+    survives("single", |t| t.arms[0].samples.truncate(1));
+}
+
+#[test]
+fn constant_series_do_not_panic() {
+    survives("constant", |t| {
+        let first = t.arms[0].samples[0];
+        for s in &mut t.arms[0].samples {
+            let time = s.t;
+            *s = first;
+            s.t = time;
+        }
+    });
+}
+
+#[test]
+fn non_finite_values_are_skipped() {
+    survives("nonfinite", |t| {
+        for (i, s) in t.arms[0].samples.iter_mut().enumerate() {
+            match i % 7 {
+                0 => s.x.x = f64::NAN,
+                1 => s.v = Vec2::new(f64::INFINITY, f64::NEG_INFINITY),
+                2 => s.state.qd[0] = f64::NAN,
+                3 => s.command.subtask = f64::NAN,
+                4 => s.state.q[1] = f64::INFINITY,
+                5 => s.t = f64::NAN,
+                _ => {}
+            }
+        }
+        t.dt = f64::NAN;
+        t.arms[0].goals.push(Vec2::new(f64::NAN, 1.0));
+    });
+}
+
+#[test]
+fn all_non_finite_does_not_panic() {
+    survives("allnan", |t| {
+        for s in &mut t.arms[0].samples {
+            s.t = f64::NAN;
+            s.x = Vec2::new(f64::NAN, f64::NAN);
+            s.v = Vec2::new(f64::NAN, f64::NAN);
+            s.state.q = JVec::from_element(f64::NAN);
+            s.state.qd = JVec::from_element(f64::NAN);
+            s.command.subtask = f64::NAN;
+        }
+    });
+}
+
+#[test]
+fn no_arms_gives_only_fig2() {
+    let scenario = scenario();
+    let mut trace = synthetic_trace(&scenario);
+    trace.arms.clear();
+    let dir = temp_dir("noarms");
+    let written = match figures(&scenario, &trace, &dir) {
+        Ok(w) => w,
+        Err(e) => panic!("figures: {e}"),
+    };
+    assert_eq!(written, vec![dir.join("fig2_tbg.png")]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn unknown_arm_is_an_error() {
+    let scenario = scenario();
+    let mut trace = synthetic_trace(&scenario);
+    let extra = trace.arms[0].clone();
+    trace.arms.push(ArmTrace {
+        name: "ghost".to_string(),
+        ..extra
+    });
+    let dir = temp_dir("ghost");
+    let result = figures(&scenario, &trace, &dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    match result {
+        Err(e) => assert!(e.to_string().contains("ghost"), "{e}"),
+        Ok(w) => panic!("expected an error, wrote {w:?}"),
+    }
+}
+
+#[test]
+fn unwritable_output_is_an_error() {
+    let scenario = scenario();
+    let trace = synthetic_trace(&scenario);
+    let dir = temp_dir("blocked");
+    // A file where the directory should be.
+    if let Err(e) = std::fs::write(&dir, b"not a directory") {
+        panic!("{}: {e}", dir.display());
+    }
+    let result = figures(&scenario, &trace, &dir);
+    let _ = std::fs::remove_file(&dir);
+    assert!(result.is_err(), "{result:?}");
+}
