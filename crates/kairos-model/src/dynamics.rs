@@ -52,19 +52,88 @@ fn congruence(a: &mut JMat, n: usize) {
     }
 }
 
-/// [`congruence`] on a plain array (lower triangle and diagonal suffice for Cholesky, but
-/// the full matrix costs only `n²` adds).
-fn congruence_rows(a: &mut [[f64; MAX_JOINTS]; MAX_JOINTS], n: usize) {
-    for row in a.iter_mut().take(n) {
-        for c in (0..n.saturating_sub(1)).rev() {
+/// `q̈ = M⁻¹ (τ − h − g)` for an arm of exactly `N` joints: `M` by suffix sums of the
+/// absolute-angle form (lower triangle only), then Cholesky in place.
+#[inline]
+fn forward<const N: usize>(arm: &Arm, q: &JVec, qd: &JVec, tau: &JVec) -> Option<JVec> {
+    let mut cos = [0.0; N];
+    let mut sin = [0.0; N];
+    let mut thd = [0.0; N];
+    let (mut theta, mut rate) = (0.0, 0.0);
+    for a in 0..N {
+        theta += q[a];
+        rate += qd[a];
+        let (s, c) = theta.sin_cos();
+        cos[a] = c;
+        sin[a] = s;
+        thd[a] = rate;
+    }
+    let g = arm.gravity;
+    let mut m = [[0.0; N]; N];
+    let mut rhs = [0.0; N];
+    for a in 0..N {
+        let mut ha = 0.0;
+        for b in 0..N {
+            let hab = arm.h[a][b];
+            m[a][b] = hab * (cos[a] * cos[b] + sin[a] * sin[b]);
+            ha += hab * (sin[a] * cos[b] - cos[a] * sin[b]) * thd[b] * thd[b];
+        }
+        rhs[a] = -(ha + arm.mu[a] * (g.x * sin[a] - g.y * cos[a]));
+    }
+    for a in (0..N - 1).rev() {
+        rhs[a] += rhs[a + 1];
+    }
+    for a in 0..N {
+        rhs[a] += tau[a];
+    }
+    for row in m.iter_mut() {
+        for c in (0..N - 1).rev() {
             row[c] += row[c + 1];
         }
     }
-    for r in (0..n.saturating_sub(1)).rev() {
-        for c in 0..n {
-            a[r][c] += a[r + 1][c];
+    for r in (0..N - 1).rev() {
+        for c in 0..N {
+            m[r][c] += m[r + 1][c];
         }
     }
+    // Cholesky M = L Lᵀ in the lower triangle.
+    for j in 0..N {
+        let mut d = m[j][j];
+        for k in 0..j {
+            d -= m[j][k] * m[j][k];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        let d = d.sqrt();
+        m[j][j] = d;
+        for i in j + 1..N {
+            let mut s = m[i][j];
+            for k in 0..j {
+                s -= m[i][k] * m[j][k];
+            }
+            m[i][j] = s / d;
+        }
+    }
+    for i in 0..N {
+        let mut s = rhs[i];
+        for k in 0..i {
+            s -= m[i][k] * rhs[k];
+        }
+        rhs[i] = s / m[i][i];
+    }
+    for i in (0..N).rev() {
+        let mut s = rhs[i];
+        for k in i + 1..N {
+            s -= m[k][i] * rhs[k];
+        }
+        rhs[i] = s / m[i][i];
+    }
+    let mut out = JVec::zeros();
+    for a in 0..N {
+        out[a] = rhs[a];
+    }
+    out.iter().all(|v| v.is_finite()).then_some(out)
 }
 
 impl Arm {
@@ -140,48 +209,20 @@ impl Arm {
     }
 
     /// Joint acceleration `q̈ = M⁻¹ (τ − h − g)` under torque `τ`; `None` for non-finite
-    /// state. The plant's hot path: it builds only `M`, `h` and `g`, on the stack, and
-    /// factorises `M` in place.
+    /// state. The plant's hot path: it builds only `M`, `h` and `g`, in arrays sized for
+    /// this arm's joint count (one monomorphised kernel per `n`), and factorises `M` in place.
     #[inline]
     pub fn forward_dynamics(&self, q: &JVec, qd: &JVec, tau: &JVec) -> Option<JVec> {
-        let n = self.n;
-        let mut cos = [0.0; MAX_JOINTS];
-        let mut sin = [0.0; MAX_JOINTS];
-        let mut thd = [0.0; MAX_JOINTS];
-        let (mut theta, mut rate) = (0.0, 0.0);
-        for a in 0..n {
-            theta += q[a];
-            rate += qd[a];
-            let (s, c) = theta.sin_cos();
-            cos[a] = c;
-            sin[a] = s;
-            thd[a] = rate;
+        match self.n {
+            2 => forward::<2>(self, q, qd, tau),
+            3 => forward::<3>(self, q, qd, tau),
+            4 => forward::<4>(self, q, qd, tau),
+            5 => forward::<5>(self, q, qd, tau),
+            6 => forward::<6>(self, q, qd, tau),
+            7 => forward::<7>(self, q, qd, tau),
+            8 => forward::<8>(self, q, qd, tau),
+            _ => None,
         }
-        let mut m = [[0.0; MAX_JOINTS]; MAX_JOINTS];
-        let mut rhs = [0.0; MAX_JOINTS];
-        let g = self.gravity;
-        for a in 0..n {
-            let mut ha = 0.0;
-            for b in 0..n {
-                let hab = self.h[a][b];
-                m[a][b] = hab * (cos[a] * cos[b] + sin[a] * sin[b]);
-                ha += hab * (sin[a] * cos[b] - cos[a] * sin[b]) * thd[b] * thd[b];
-            }
-            rhs[a] = -(ha + self.mu[a] * (g.x * sin[a] - g.y * cos[a]));
-        }
-        for a in (0..n.saturating_sub(1)).rev() {
-            rhs[a] += rhs[a + 1];
-        }
-        for (r, t) in rhs.iter_mut().zip(tau.iter()).take(n) {
-            *r += t;
-        }
-        congruence_rows(&mut m, n);
-        if !crate::cholesky::factor_in_place(&mut m, n) {
-            return None;
-        }
-        crate::cholesky::solve_in_place(&m, n, &mut rhs);
-        let out = JVec::from_column_slice(&rhs);
-        out.iter().all(|v| v.is_finite()).then_some(out)
     }
 
     /// Total mechanical energy `½ q̇ᵀ M q̇ + V(q)` [J], with `V = −Σ m_i (g · r_ci)`.

@@ -18,6 +18,7 @@ mod dynamics;
 mod kinematics;
 mod manipulability;
 mod opspace;
+mod torque;
 
 pub use arm::{Arm, Link, ModelError};
 pub use cholesky::MassFactor;
@@ -25,6 +26,7 @@ pub use dynamics::Dynamics;
 pub use kinematics::Kinematics;
 pub use manipulability::Manipulability;
 pub use opspace::OpSpace;
+pub use torque::TorqueError;
 
 use nalgebra::{SMatrix, SVector, Vector2};
 

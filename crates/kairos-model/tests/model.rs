@@ -472,3 +472,40 @@ fn lean_forward_dynamics_matches_the_full_terms() {
         }
     }
 }
+
+#[test]
+fn task_space_torque_realises_the_commanded_accelerations() {
+    // τ = Jᵀ M_x (ẍ_c − J̇q̇ − J q̈_c) + M q̈_c + h + g must give J q̈ + J̇ q̇ = ẍ_c, and equal the
+    // same formula assembled from the general terms (Dynamics, OpSpace).
+    let mut rng = Rng(13);
+    for arm in arms() {
+        let n = arm.dof();
+        for _ in 0..50 {
+            let q = rng.joints(n, 3.0);
+            let qd = rng.joints(n, 2.0);
+            let xdd = Vec2::new(rng.range(-3.0, 3.0), rng.range(-3.0, 3.0));
+            let qdd_c = rng.joints(n, 2.0);
+            let d = arm.dynamics(&q, &qd);
+            let f = d.factor().expect("SPD");
+            let Some(op) = OpSpace::new(&d, &f) else {
+                continue;
+            };
+            let kin = arm.kinematics(&q);
+            let tau = arm
+                .task_space_torque(&kin, &qd, xdd, &qdd_c)
+                .expect("regular");
+            let reference = d.jacobian.transpose()
+                * (op.mx * (xdd - d.jdot_qdot - d.jacobian * qdd_c))
+                + d.mass * qdd_c
+                + d.bias
+                + d.gravity;
+            assert!((tau - reference).amax() < 1e-9 * (1.0 + reference.amax()));
+            let qdd = arm.forward_dynamics(&q, &qd, &tau).expect("finite");
+            let x_acc = d.jacobian * qdd + d.jdot_qdot;
+            assert!(
+                (x_acc - xdd).norm() < 1e-8 * (1.0 + xdd.norm()),
+                "ẍ = {x_acc}, wanted {xdd}"
+            );
+        }
+    }
+}

@@ -8,7 +8,7 @@
 //! - Eq. 38: `τ_t = −a K3 q̇ − a² ζ ∇Q + (ȧ/a) q̇`
 //! - Eq. 6 with `F* = M_x F_t + h_x + g_x`, `τ* = M τ_t + h + g`, `τ = Jᵀ F* + G τ*`, which
 //!   simplifies to `τ = Jᵀ M_x (F_t − J̇ q̇ − J τ_t) + M τ_t + h + g` and gives the closed
-//!   loop `q̈ = J̄ (F_t − J̇ q̇) + (I − J̄ J) τ_t`.
+//!   loop `q̈ = J̄ (F_t − J̇ q̇) + (I − J̄ J) τ_t` ([`Arm::task_space_torque`]).
 //!
 //! **After `t_f`** (and while waiting for a first task) the same law runs with `a = a_max`,
 //! `ȧ/a = 0` and `ζ = 0`: an operational-space PD at the goal with natural rate
@@ -17,9 +17,9 @@
 //! already ran in its last instants (`a` reaches the cap at `t_f − ≈ 2p/a_max` for
 //! `β = ½`), so the switch is continuous.
 
-use super::{Command, Gains, Motion, Phase, Terms, finite};
+use super::{Command, Gains, Motion, Phase};
 use crate::{ControlError, Warp};
-use kairos_model::{Arm, JVec, JointState, Vec2};
+use kairos_model::{Arm, JVec, JointState, TorqueError, Vec2};
 
 /// Parameters of the TBG controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,17 +58,20 @@ impl TbgController {
         t: f64,
         state: &JointState,
     ) -> Result<Command, ControlError> {
-        let Terms { d, op } = Terms::new(arm, t, state)?;
+        if !state.q.iter().chain(state.qd.iter()).all(|v| v.is_finite()) {
+            return Err(ControlError::NonFinite { what: "state", t });
+        }
+        let kin = arm.kinematics(&state.q);
         let g = &self.gains;
-        let sv = motion.subtask.eval(&state.q, &d.kin);
+        let sv = motion.subtask.eval(&state.q, &kin);
         let zeta = if warp.s.is_finite() {
             motion.subtask.direction().sign() * g.alpha * (-g.zeta_rate * warp.s).exp()
         } else {
             0.0
         };
         let (a, r) = (warp.a, warp.adot_over_a);
-        let e = d.kin.end_effector() - motion.goal;
-        let v = d.velocity;
+        let e = kin.end_effector() - motion.goal;
+        let v = kin.jacobian() * state.qd;
         let f_t = Vec2::new(
             -a * a * g.k1.x / g.k2.x * e.x - (a / g.k2.x - r) * v.x,
             -a * a * g.k1.y / g.k2.y * e.y - (a / g.k2.y - r) * v.y,
@@ -77,10 +80,14 @@ impl TbgController {
         if zeta != 0.0 {
             tau_t -= (a * a * zeta) * sv.gradient;
         }
-        let inner = f_t - d.jdot_qdot - d.jacobian * tau_t;
-        let tau = d.jacobian.transpose() * (op.mx * inner) + d.mass * tau_t + d.bias + d.gravity;
+        let tau = arm
+            .task_space_torque(&kin, &state.qd, f_t, &tau_t)
+            .map_err(|err| match err {
+                TorqueError::Singular => ControlError::Singular { t },
+                TorqueError::NonFinite => ControlError::NonFinite { what: "torque", t },
+            })?;
         Ok(Command {
-            tau: finite(tau, t)?,
+            tau,
             task: None,
             phase: Phase::Moving,
             xi: warp.tbg.xi,
