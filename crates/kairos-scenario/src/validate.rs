@@ -171,6 +171,16 @@ fn arm(
     )?;
     let model = Arm::new(base, &links, gravity).map_err(|e| c.err(p, e.to_string()))?;
     let q0 = c.joints(&format!("{p}.q0"), &a.q0, n)?;
+    let w0 = model.kinematics(&q0).manipulability().value;
+    let reach = model.reach();
+    if w0 < 1e-6 * reach * reach {
+        return Err(c.err(
+            &format!("{p}.q0"),
+            format!(
+                "the initial posture is at a kinematic singularity (manipulability {w0:.3e} m^2): the end effector cannot move in every direction there; bend a joint"
+            ),
+        ));
+    }
     let controller = controller(c, &format!("{p}.controller"), &a.controller, n, dt)?;
     let subtask = match &a.subtask {
         Some(s) => subtask(c, &format!("{p}.subtask"), s, n)?,
