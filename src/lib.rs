@@ -7,7 +7,10 @@
 
 pub mod csv;
 pub mod metrics;
+pub mod monitor;
+pub mod plan;
 pub mod plot;
+pub mod report;
 pub mod sim;
 pub mod trace;
 

@@ -22,10 +22,11 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Run every arm of a scenario (in-process, exact plant) and print a summary.
+    /// Schedule a scenario, run every arm (in-process, exact plant) and print a summary.
+    /// Without a file, runs the built-in default cell (scenarios/cell/handover.toml).
     Run {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
+        /// Scenario file (TOML); the built-in default cell if omitted.
+        scenario: Option<PathBuf>,
         /// Write the summary as JSON.
         #[arg(long, value_name = "PATH")]
         summary: Option<PathBuf>,
@@ -38,6 +39,14 @@ enum Command {
         /// Override the scenario's controller–plant coupling.
         #[arg(long, value_parser = ["sampled", "continuous"])]
         coupling: Option<String>,
+    },
+    /// Schedule a scenario and print the schedule.
+    Schedule {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Write the schedule as JSON.
+        #[arg(long, value_name = "PATH")]
+        json: Option<PathBuf>,
     },
     /// Run a scenario and write the paper's figures (PNG).
     Plot {
@@ -80,13 +89,14 @@ fn main() -> ExitCode {
             plot,
             coupling,
         } => run(
-            &scenario,
+            scenario.as_deref(),
             summary.as_deref(),
             csv.as_deref(),
             plot.as_deref(),
             coupling.as_deref(),
         ),
-        Command::Plot { scenario, out } => run(&scenario, None, None, Some(&out), None),
+        Command::Schedule { scenario, json } => schedule_only(&scenario, json.as_deref()),
+        Command::Plot { scenario, out } => run(Some(&scenario), None, None, Some(&out), None),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -110,14 +120,86 @@ impl Observer for Both<'_> {
     }
 }
 
+/// The built-in default cell: a synchronised handover between two arms.
+const DEFAULT_CELL: &str = include_str!("../scenarios/cell/handover.toml");
+const DEFAULT_LABEL: &str = "<built-in default cell: scenarios/cell/handover.toml>";
+
+fn load(path: Option<&Path>) -> Result<(Scenario, PathBuf), Failure> {
+    match path {
+        Some(p) => Ok((Scenario::load(p).map_err(Failure::input)?, p.to_owned())),
+        None => {
+            let label = PathBuf::from(DEFAULT_LABEL);
+            let s = Scenario::parse(&label, DEFAULT_CELL.to_owned()).map_err(Failure::input)?;
+            Ok((s, label))
+        }
+    }
+}
+
+fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
+    let (mut scenario, _) = load(Some(path))?;
+    let Some(schedule) = kairos::plan::schedule(&mut scenario).map_err(Failure::input)? else {
+        return Err(Failure::input(format!(
+            "{}: an arm uses the apf controller, which cannot be retimed: nothing to schedule",
+            path.display()
+        )));
+    };
+    print_schedule(&scenario, &schedule);
+    if let Some(p) = json {
+        let report = kairos::report::ScheduleReport::new(&scenario, &schedule);
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| Failure::run(format!("schedule: {e}")))?;
+        std::fs::write(p, text + "\n")
+            .map_err(|e| Failure::run(format!("{}: cannot write schedule: {e}", p.display())))?;
+        println!("schedule: {}", p.display());
+    }
+    Ok(())
+}
+
+fn print_schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
+    println!("schedule of {}: margin {} m", s.name, s.margin);
+    println!(
+        "  {:<12} {:>4} {:>16} {:>8} {:>8} {:>8} {:>10} {:>12}",
+        "arm", "task", "goal [m]", "start", "t_f", "arrival", "min t_f", "clearance"
+    );
+    for (arm, times) in s.arms.iter().zip(&sch.tasks) {
+        for (k, (t, spec)) in times.iter().zip(&arm.tasks).enumerate() {
+            println!(
+                "  {:<12} {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>10.3} {:>12.4}",
+                arm.name,
+                k + 1,
+                format!("({:.3}, {:.3})", spec.goal.x, spec.goal.y),
+                t.start,
+                t.t_f,
+                t.arrival,
+                t.min_t_f,
+                t.predicted_clearance
+            );
+        }
+    }
+    println!(
+        "  makespan {:.3} s; lower bound (no collisions) {:.3} s ({:.2}x); sequential {:.3} s ({:.2}x); predicted min clearance {:.4} m",
+        sch.makespan,
+        sch.lower_bound,
+        sch.makespan / sch.lower_bound.max(f64::MIN_POSITIVE),
+        sch.sequential_makespan,
+        sch.makespan / sch.sequential_makespan.max(f64::MIN_POSITIVE),
+        sch.predicted_min_clearance
+    );
+}
+
 fn run(
-    path: &Path,
+    path: Option<&Path>,
     summary_path: Option<&Path>,
     csv_dir: Option<&Path>,
     plot_dir: Option<&Path>,
     coupling: Option<&str>,
 ) -> Result<(), Failure> {
-    let mut scenario = Scenario::load(path).map_err(Failure::input)?;
+    let (mut scenario, path) = load(path)?;
+    let path = path.as_path();
+    let schedule = kairos::plan::schedule(&mut scenario).map_err(Failure::input)?;
+    if let Some(sch) = &schedule {
+        print_schedule(&scenario, sch);
+    }
     match coupling {
         Some("continuous") => scenario.coupling = Coupling::Continuous,
         Some(_) => scenario.coupling = Coupling::Sampled,
@@ -137,8 +219,9 @@ fn run(
         None => None,
     };
     let mut recorder = plot_dir.map(|_| Recorder::new(&scenario));
-    let summary = sim::run(&scenario, &mut Both(csv.as_mut(), recorder.as_mut()))
+    let mut summary = sim::run(&scenario, &mut Both(csv.as_mut(), recorder.as_mut()))
         .map_err(|e| Failure::run(format!("{}: run failed: {e}", path.display())))?;
+    summary.schedule = schedule.as_ref().map(Into::into);
     print_summary(&summary);
     if let Some(p) = summary_path {
         let json = serde_json::to_string_pretty(&summary)
@@ -206,5 +289,14 @@ fn print_summary(s: &Summary) {
         }
         let q: Vec<String> = arm.final_q.iter().map(|v| format!("{v:.6}")).collect();
         println!("  final q = [{}] rad", q.join(", "));
+    }
+    if !s.clearance.is_empty() {
+        println!("clearance (measured every tick)");
+        for c in &s.clearance {
+            println!(
+                "  {:<28} min {:>9.4} m at {:>7.3} s, {} tick(s) in contact",
+                c.pair, c.min, c.time, c.contacts
+            );
+        }
     }
 }

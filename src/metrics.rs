@@ -18,8 +18,37 @@ pub struct Summary {
     pub ticks: u64,
     /// Controller–plant coupling.
     pub coupling: String,
+    /// The schedule the run executed and its references (absent for APF cells, which run
+    /// with the file's timing).
+    pub schedule: Option<ScheduleSummary>,
+    /// Per pair of bodies: the measured minimum clearance, when, and ticks in contact.
+    pub clearance: Vec<crate::monitor::PairClearance>,
     /// Per arm, in scenario order.
     pub arms: Vec<ArmSummary>,
+}
+
+/// The schedule's figures in a run summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ScheduleSummary {
+    /// Last arrival [s].
+    pub makespan: f64,
+    /// Makespan ignoring collisions [s].
+    pub lower_bound: f64,
+    /// Makespan with one arm moving at a time [s].
+    pub sequential_makespan: f64,
+    /// Smallest clearance the schedule predicts [m].
+    pub predicted_min_clearance: f64,
+}
+
+impl From<&kairos_schedule::Schedule> for ScheduleSummary {
+    fn from(s: &kairos_schedule::Schedule) -> Self {
+        Self {
+            makespan: s.makespan,
+            lower_bound: s.lower_bound,
+            sequential_makespan: s.sequential_makespan,
+            predicted_min_clearance: s.predicted_min_clearance,
+        }
+    }
 }
 
 /// Summary of one arm.

@@ -378,6 +378,7 @@ impl<'a> ArmView<'a> {
     fn new(spec: &'a ArmSpec, trace: &'a ArmTrace, dt: f64) -> Self {
         let arrivals = spec
             .timed_tasks()
+            .unwrap_or_default()
             .iter()
             .map(|t| t.arrival())
             .filter(|t| t.is_finite())
@@ -466,6 +467,7 @@ impl<'a> ArmView<'a> {
             Subtask::JointTarget { .. } => "Q = ½ Σ wᵢ (qᵢ* − qᵢ)²  [rad²]",
             Subtask::Manipulability => "Q = √det(J J^T)  [m²]",
             Subtask::JointLimits(_) => "Q (joint-limit objective)",
+            Subtask::Clearance(_) => "Q (obstacle potential)",
         }
     }
 
@@ -475,6 +477,7 @@ impl<'a> ArmView<'a> {
             Subtask::JointTarget { .. } => "joint target, minimised",
             Subtask::Manipulability => "manipulability, maximised",
             Subtask::JointLimits(_) => "joint limits, minimised",
+            Subtask::Clearance(_) => "obstacle clearance, minimised",
         }
     }
 }

@@ -7,8 +7,10 @@
 //! state is observed too, so a run of `N` ticks yields `N + 1` samples per arm.
 
 use crate::metrics::{ArmMonitor, Summary};
+use crate::monitor::ClearanceMonitor;
 use crate::trace::{ArmTrace, Sample, Trace};
 use kairos_control::{ArmController, ControlError};
+use kairos_geometry::ArmShape;
 use kairos_model::{JVec, JointState};
 use kairos_plant::{ExactPlant, Held, Plant, PlantError, TorqueLaw};
 use kairos_scenario::{Coupling, Scenario};
@@ -154,8 +156,11 @@ pub fn run_with(
         .collect();
     let ticks = scenario.ticks();
     let mut taus = vec![JVec::zeros(); ctrls.len()];
+    let mut monitor = ClearanceMonitor::new(scenario);
+    let mut shapes = Vec::with_capacity(ctrls.len());
     for tick in 0..=ticks {
         let t = tick as f64 * dt;
+        shapes.clear();
         for (i, ctrl) in ctrls.iter().enumerate() {
             let state = *plant.state(i);
             let command = ctrl.command(t, &state).map_err(|error| RunError::Control {
@@ -174,7 +179,9 @@ pub fn run_with(
             monitors[i].observe(&sample);
             observer.observe(i, &sample);
             taus[i] = command.tau;
+            shapes.push(ArmShape::new(ctrl.arm(), &state.q));
         }
+        monitor.observe(t, &shapes);
         if tick == ticks {
             break;
         }
@@ -189,6 +196,8 @@ pub fn run_with(
         dt,
         ticks,
         coupling: coupling.name().to_owned(),
+        schedule: None,
+        clearance: monitor.finish(),
         arms: monitors.iter().map(ArmMonitor::finish).collect(),
     })
 }

@@ -264,8 +264,8 @@ fn bad_input_is_refused_with_file_line_column_field_and_reason() {
         ),
         (
             "missing_key",
-            sub("duration = 1.0\n", ""),
-            "duration",
+            sub("dt = 0.002\n", ""),
+            "dt",
             "missing",
         ),
         (
@@ -294,7 +294,7 @@ fn bad_input_is_refused_with_file_line_column_field_and_reason() {
         (
             "arrives_after_end",
             sub("duration = 1.0", "duration = 0.5"),
-            "arms[0].tasks[0].t_f",
+            "duration",
             "after the run ends",
         ),
     ];
@@ -334,7 +334,7 @@ fn unreadable_files_are_refused_with_exit_2() {
         assert!(stderr.contains(&target.display().to_string()), "{stderr}");
         assert_eq!(stderr.trim_end().lines().count(), 1);
     }
-    let out = kairos(&["run"]);
+    let out = kairos(&["run", "--no-such-flag"]);
     assert_eq!(out.status.code(), Some(2));
 }
 

@@ -221,7 +221,7 @@ fn a_new_t_f_retimes_the_same_path() {
     // q(t) = Q(t/t_f): the 5 s run at t equals the 2.5 s run at t/2.
     let mut slow = scenario("paper/case3.toml");
     let mut fast = slow.clone();
-    fast.arms[0].tasks[0].t_f = 2.5;
+    fast.arms[0].tasks[0].t_f = Some(2.5);
     fast.duration = 3.0;
     slow.duration = 5.0;
     let (_, slow) = run(slow, Coupling::Continuous);

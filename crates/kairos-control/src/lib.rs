@@ -18,5 +18,5 @@ pub use controller::{Command, Controller, Gains, Phase, apf::ApfController, tbg:
 pub use convergence::{ConvergenceError, check_convergence};
 pub use error::ControlError;
 pub use sequencer::{ArmController, TimedTask};
-pub use subtask::{Direction, JointLimits, Subtask, SubtaskValue};
+pub use subtask::{Clearance, Direction, JointLimits, Subtask, SubtaskValue};
 pub use tbg::{DEFAULT_A_MAX, Tbg, TbgPoint, TimeScale, Warp};

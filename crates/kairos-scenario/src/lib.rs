@@ -15,8 +15,13 @@ pub use error::ScenarioError;
 pub use source::Source;
 
 use kairos_control::{ArmController, ControlError, Controller, Subtask, TimedTask};
+pub use kairos_geometry::Obstacle;
 use kairos_model::{Arm, JVec, Vec2};
 use std::path::Path;
+use std::sync::Arc;
+
+/// Default minimum clearance between two bodies [m].
+pub const DEFAULT_MARGIN: f64 = 0.05;
 
 /// How the controller is coupled to the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
@@ -46,14 +51,49 @@ pub struct Scenario {
     pub name: String,
     /// Control period and plant step [s].
     pub dt: f64,
-    /// Simulated time [s].
+    /// Simulated time [s]. When the file omits it, the sum of the fixed task durations and
+    /// holds, and after scheduling the makespan plus [`SETTLE_TIME`].
     pub duration: f64,
+    /// Whether the file gives `duration`.
+    pub duration_given: bool,
+    /// Minimum clearance between any two bodies [m].
+    pub margin: f64,
+    /// Static obstacles.
+    pub obstacles: Vec<Obstacle>,
     /// Gravity acceleration [m/s²].
     pub gravity: Vec2,
     /// Controller–plant coupling.
     pub coupling: Coupling,
     /// The arms.
     pub arms: Vec<ArmSpec>,
+    /// The file it came from, for locating later errors (scheduling) in it.
+    pub origin: Origin,
+}
+
+/// Simulated time after the last arrival when the file gives no `duration` [s].
+pub const SETTLE_TIME: f64 = 1.0;
+
+/// The parsed source of a scenario, kept to locate errors found after loading.
+#[derive(Clone)]
+pub struct Origin(pub Arc<Source>);
+
+impl std::fmt::Debug for Origin {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Origin({})", self.0.path())
+    }
+}
+
+impl PartialEq for Origin {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.path() == other.0.path()
+    }
+}
+
+impl Origin {
+    /// A [`ScenarioError`] located at `field` of the file.
+    pub fn error(&self, field: &str, reason: impl Into<String>) -> ScenarioError {
+        self.0.error(field, reason)
+    }
 }
 
 /// One arm of a scenario.
@@ -69,17 +109,25 @@ pub struct ArmSpec {
     pub controller: Controller,
     /// The null-space subtask.
     pub subtask: Subtask,
+    /// Per-joint torque limits [N·m].
+    pub tau_max: Option<JVec>,
     /// The tasks, in order.
     pub tasks: Vec<TaskSpec>,
 }
 
 /// One task of an arm as written in the file.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct TaskSpec {
     /// End-effector goal, world frame [m].
     pub goal: Vec2,
-    /// Motion duration from the task's start [s].
-    pub t_f: f64,
+    /// Motion duration from the task's start [s]; `None` for the scheduler to choose.
+    pub t_f: Option<f64>,
+    /// Tasks with one label arrive at the same time.
+    pub sync: Option<String>,
+    /// `(arm, task)` (both from 0) that must have arrived before this task starts.
+    pub after: Option<(usize, usize)>,
+    /// Latest absolute arrival [s].
+    pub deadline: Option<f64>,
     /// Earliest absolute start [s] (default: as soon as the previous task's hold ends, or 0).
     pub start: Option<f64>,
     /// Time the arm holds the goal after arrival before its next task may start [s].
@@ -88,31 +136,38 @@ pub struct TaskSpec {
 
 impl ArmSpec {
     /// The tasks with their absolute timing: each starts at the later of its `start` and
-    /// the previous arrival plus that task's `hold`.
-    pub fn timed_tasks(&self) -> Vec<TimedTask> {
+    /// the previous arrival plus that task's `hold`. `None` while a `t_f` is unknown (the
+    /// scheduler fills them in).
+    pub fn timed_tasks(&self) -> Option<Vec<TimedTask>> {
         let mut free_at = 0.0_f64;
         self.tasks
             .iter()
             .map(|t| {
+                let t_f = t.t_f?;
                 let start = t.start.map_or(free_at, |s| s.max(free_at));
-                free_at = start + t.t_f + t.hold;
-                TimedTask {
+                free_at = start + t_f + t.hold;
+                Some(TimedTask {
                     goal: t.goal,
                     start,
-                    t_f: t.t_f,
-                }
+                    t_f,
+                })
             })
             .collect()
     }
 
-    /// The arm's controller over the whole run.
+    /// The arm's controller over the whole run; every task needs its `t_f`.
     pub fn arm_controller(&self) -> Result<ArmController, ControlError> {
+        let tasks = self.timed_tasks().ok_or(ControlError::Parameter {
+            field: "t_f",
+            value: f64::NAN,
+            reason: "a task has no duration yet: schedule the scenario first",
+        })?;
         ArmController::new(
             self.arm.clone(),
             self.controller,
             self.subtask.clone(),
             &self.q0,
-            &self.timed_tasks(),
+            &tasks,
         )
     }
 }
@@ -122,14 +177,14 @@ impl Scenario {
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let source = Source::read(path)?;
         let raw: raw::Scenario = source.deserialize()?;
-        validate::scenario(&source, raw)
+        validate::scenario(Arc::new(source), raw)
     }
 
     /// Validates scenario text; `path` only labels errors.
     pub fn parse(path: &Path, text: String) -> Result<Self, ScenarioError> {
         let source = Source::new(path, text)?;
         let raw: raw::Scenario = source.deserialize()?;
-        validate::scenario(&source, raw)
+        validate::scenario(Arc::new(source), raw)
     }
 
     /// Number of ticks the run takes: `round(duration / dt)`.

@@ -9,11 +9,31 @@ use serde::Deserialize;
 pub struct Scenario {
     pub name: String,
     pub dt: f64,
-    pub duration: f64,
+    pub duration: Option<f64>,
     pub gravity: Option<Vec<f64>>,
     #[serde(default)]
     pub coupling: Coupling,
+    pub margin: Option<f64>,
+    #[serde(default)]
+    pub obstacles: Vec<Obstacle>,
     pub arms: Vec<Arm>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    Circle,
+    Box,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    pub shape: Shape,
+    pub center: Vec<f64>,
+    pub radius: Option<f64>,
+    pub half_extents: Option<Vec<f64>>,
+    pub angle: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -25,6 +45,7 @@ pub struct Arm {
     pub links: Vec<Link>,
     pub controller: Controller,
     pub subtask: Option<Subtask>,
+    pub tau_max: Option<Vec<f64>>,
     #[serde(default)]
     pub tasks: Vec<Task>,
 }
@@ -67,6 +88,7 @@ pub enum SubtaskKind {
     Manipulability,
     JointLimits,
     JointTarget,
+    Clearance,
 }
 
 #[derive(Debug, Deserialize)]
@@ -87,6 +109,10 @@ pub struct Subtask {
     pub lower: Option<Vec<f64>>,
     /// `joint_limits`: upper limits per joint [rad].
     pub upper: Option<Vec<f64>>,
+    /// `clearance`: weight of the obstacle potential.
+    pub gain: Option<f64>,
+    /// `clearance`: distance beyond which an obstacle has no effect [m].
+    pub influence: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -96,4 +122,7 @@ pub struct Task {
     pub t_f: Option<f64>,
     pub start: Option<f64>,
     pub hold: Option<f64>,
+    pub sync: Option<String>,
+    pub after: Option<String>,
+    pub deadline: Option<f64>,
 }

@@ -1,15 +1,20 @@
 //! Checks every value of a deserialised scenario and resolves defaults.
 
 use crate::raw::{self, ControllerKind, SubtaskKind};
-use crate::{ArmSpec, Scenario, ScenarioError, Source, TaskSpec};
+use crate::{ArmSpec, DEFAULT_MARGIN, Obstacle, Origin, Scenario, ScenarioError, Source, TaskSpec};
 use kairos_control::{
-    ApfController, Controller, DEFAULT_A_MAX, Gains, JointLimits, Subtask, TbgController,
-    check_convergence,
+    ApfController, Clearance, Controller, DEFAULT_A_MAX, Gains, JointLimits, Subtask,
+    TbgController, check_convergence,
 };
 use kairos_model::{Arm, JVec, Link, MAX_JOINTS, MIN_JOINTS, Vec2, jvec};
+use std::sync::Arc;
 
 /// Default capsule radius of a link [m].
 pub const DEFAULT_RADIUS: f64 = 0.05;
+/// Default weight of the clearance potential.
+pub const DEFAULT_CLEARANCE_GAIN: f64 = 0.01;
+/// Default influence distance of the clearance potential [m].
+pub const DEFAULT_INFLUENCE: f64 = 0.3;
 /// Largest `a_max · dt · max(k3, 1/k2)` accepted: keeps the sampled (zero-order-hold)
 /// hold loop well inside its stability region (≈ 2 for joint damping alone, ≈ 1 for the
 /// task-space PD).
@@ -82,51 +87,134 @@ impl Check<'_> {
     }
 }
 
-pub fn scenario(src: &Source, raw: raw::Scenario) -> Result<Scenario> {
+pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
+    let src = &*source;
     let c = Check { src };
     if raw.name.trim().is_empty() {
         return Err(c.err("name", "must not be empty"));
     }
     let dt = c.positive("dt", raw.dt)?;
-    let duration = c.positive("duration", raw.duration)?;
-    if dt > duration {
+    let duration = match raw.duration {
+        Some(d) => Some(c.positive("duration", d)?),
+        None => None,
+    };
+    if let Some(duration) = duration
+        && dt > duration
+    {
         return Err(c.err(
             "dt",
             format!("must not exceed duration = {duration} s, got {dt}"),
         ));
     }
     let gravity = c.vec2("gravity", raw.gravity.as_deref().unwrap_or(&[0.0, -9.81]))?;
+    let margin = c.positive("margin", raw.margin.unwrap_or(DEFAULT_MARGIN))?;
+    let obstacles = raw
+        .obstacles
+        .iter()
+        .enumerate()
+        .map(|(i, o)| obstacle(&c, &format!("obstacles[{i}]"), o))
+        .collect::<Result<Vec<_>>>()?;
     if raw.arms.is_empty() {
         return Err(c.err("arms", "a scenario needs at least one arm"));
     }
-    let mut arms = Vec::with_capacity(raw.arms.len());
-    for (i, a) in raw.arms.into_iter().enumerate() {
-        let p = format!("arms[{i}]");
-        if arms.iter().any(|x: &ArmSpec| x.name == a.name) {
+    for (i, a) in raw.arms.iter().enumerate() {
+        if raw.arms[..i].iter().any(|x| x.name == a.name) {
             return Err(c.err(
-                &format!("{p}.name"),
+                &format!("arms[{i}].name"),
                 format!("arm name {:?} is used twice", a.name),
             ));
         }
-        arms.push(arm(&c, &p, a, gravity, dt, duration)?);
+    }
+    let names: Vec<(String, usize)> = raw
+        .arms
+        .iter()
+        .map(|a| (a.name.clone(), a.tasks.len()))
+        .collect();
+    let mut arms = Vec::with_capacity(raw.arms.len());
+    for (i, a) in raw.arms.into_iter().enumerate() {
+        let p = format!("arms[{i}]");
+        arms.push(arm(&c, &p, i, a, gravity, dt, &obstacles, &names)?);
+    }
+    let fixed_end = arms
+        .iter()
+        .map(|a| {
+            a.timed_tasks()
+                .and_then(|t| t.last().map(|l| l.arrival()))
+                .unwrap_or(0.0)
+        })
+        .fold(0.0_f64, f64::max);
+    let all_fixed = arms.iter().all(|a| a.timed_tasks().is_some());
+    if let Some(d) = duration
+        && all_fixed
+        && fixed_end > d + 0.5 * dt
+    {
+        return Err(c.err(
+            "duration",
+            format!("the tasks arrive until {fixed_end} s, after the run ends (duration = {d} s)"),
+        ));
     }
     Ok(Scenario {
         name: raw.name,
         dt,
-        duration,
+        duration: duration.unwrap_or(fixed_end + crate::SETTLE_TIME),
+        duration_given: duration.is_some(),
+        margin,
+        obstacles,
         gravity,
         coupling: raw.coupling,
         arms,
+        origin: Origin(source.clone()),
     })
 }
 
+fn obstacle(c: &Check<'_>, p: &str, o: &raw::Obstacle) -> Result<Obstacle> {
+    let center = c.vec2(&format!("{p}.center"), &o.center)?;
+    match o.shape {
+        raw::Shape::Circle => {
+            let why = "by a circle (it has radius only)";
+            c.unused(&format!("{p}.half_extents"), o.half_extents.is_some(), why)?;
+            c.unused(&format!("{p}.angle"), o.angle.is_some(), why)?;
+            let rf = format!("{p}.radius");
+            let radius = match o.radius {
+                Some(r) => c.positive(&rf, r)?,
+                None => return Err(c.err(&rf, "a circle needs its radius [m]")),
+            };
+            Ok(Obstacle::Circle { center, radius })
+        }
+        raw::Shape::Box => {
+            c.unused(
+                &format!("{p}.radius"),
+                o.radius.is_some(),
+                "by a box (it has half_extents)",
+            )?;
+            let hf = format!("{p}.half_extents");
+            let half = match &o.half_extents {
+                Some(h) => c.vec2(&hf, h)?,
+                None => return Err(c.err(&hf, "a box needs half_extents = [hx, hy] [m]")),
+            };
+            for i in 0..2 {
+                c.positive(&format!("{hf}[{i}]"), half[i])?;
+            }
+            let angle = c.finite(&format!("{p}.angle"), o.angle.unwrap_or(0.0))?;
+            Ok(Obstacle::Box {
+                center,
+                half_extents: half,
+                angle,
+            })
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
 fn arm(
     c: &Check<'_>,
     p: &str,
+    index: usize,
     a: raw::Arm,
     gravity: Vec2,
     dt: f64,
-    duration: f64,
+    obstacles: &[Obstacle],
+    names: &[(String, usize)],
 ) -> Result<ArmSpec> {
     if a.name.trim().is_empty() || a.name.contains(['/', '\\']) {
         return Err(c.err(
@@ -183,8 +271,19 @@ fn arm(
     }
     let controller = controller(c, &format!("{p}.controller"), &a.controller, n, dt)?;
     let subtask = match &a.subtask {
-        Some(s) => subtask(c, &format!("{p}.subtask"), s, n)?,
+        Some(s) => subtask(c, &format!("{p}.subtask"), s, &model, obstacles)?,
         None => Subtask::None,
+    };
+    let tau_max = match &a.tau_max {
+        Some(v) => {
+            let f = format!("{p}.tau_max");
+            let t = c.joints(&f, v, n)?;
+            for i in 0..n {
+                c.positive(&format!("{f}[{i}]"), t[i])?;
+            }
+            Some(t)
+        }
+        None => None,
     };
     if let Controller::Tbg(t) = &controller {
         let k3: Vec<f64> = t.gains.k3.iter().take(n).copied().collect();
@@ -196,28 +295,33 @@ fn arm(
     }
     let mut tasks = Vec::with_capacity(a.tasks.len());
     for (k, t) in a.tasks.iter().enumerate() {
-        tasks.push(task(c, &format!("{p}.tasks[{k}]"), t, &model, dt)?);
+        let tp = format!("{p}.tasks[{k}]");
+        let spec = task(c, &tp, t, &model, dt, index, names)?;
+        if spec.t_f.is_none() {
+            if tau_max.is_none() {
+                return Err(c.err(
+                    &format!("{tp}.goal"),
+                    "t_f is omitted, so the scheduler chooses it from the torque limits, but the arm has no tau_max: give t_f or tau_max",
+                ));
+            }
+            if matches!(controller, Controller::Apf(_)) {
+                return Err(c.err(
+                    &format!("{tp}.goal"),
+                    "t_f is omitted but the apf controller cannot arrive at a chosen time: give t_f or use kind = \"tbg\"",
+                ));
+            }
+        }
+        tasks.push(spec);
     }
-    let spec = ArmSpec {
+    Ok(ArmSpec {
         name: a.name,
         arm: model,
         q0,
         controller,
         subtask,
+        tau_max,
         tasks,
-    };
-    for (k, t) in spec.timed_tasks().iter().enumerate() {
-        if t.arrival() > duration + 0.5 * dt {
-            return Err(c.err(
-                &format!("{p}.tasks[{k}].t_f"),
-                format!(
-                    "the task arrives at {} s, after the run ends (duration = {duration} s)",
-                    t.arrival()
-                ),
-            ));
-        }
-    }
-    Ok(spec)
+    })
 }
 
 fn controller(
@@ -287,11 +391,22 @@ fn controller(
     }
 }
 
-fn subtask(c: &Check<'_>, p: &str, s: &raw::Subtask, n: usize) -> Result<Subtask> {
+fn subtask(
+    c: &Check<'_>,
+    p: &str,
+    s: &raw::Subtask,
+    model: &Arm,
+    obstacles: &[Obstacle],
+) -> Result<Subtask> {
+    let n = model.dof();
     let why = |kind: &str| format!("by subtask kind {kind}");
     let only_limits = |kind: &str| -> Result<()> {
         c.unused(&format!("{p}.lower"), s.lower.is_some(), &why(kind))?;
         c.unused(&format!("{p}.upper"), s.upper.is_some(), &why(kind))
+    };
+    let only_clearance = |kind: &str| -> Result<()> {
+        c.unused(&format!("{p}.gain"), s.gain.is_some(), &why(kind))?;
+        c.unused(&format!("{p}.influence"), s.influence.is_some(), &why(kind))
     };
     let only_target = |kind: &str| -> Result<()> {
         c.unused(&format!("{p}.joint"), s.joint.is_some(), &why(kind))?;
@@ -309,6 +424,7 @@ fn subtask(c: &Check<'_>, p: &str, s: &raw::Subtask, n: usize) -> Result<Subtask
             };
             only_limits(kind)?;
             only_target(kind)?;
+            only_clearance(kind)?;
             Ok(if s.kind == SubtaskKind::None {
                 Subtask::None
             } else {
@@ -317,6 +433,7 @@ fn subtask(c: &Check<'_>, p: &str, s: &raw::Subtask, n: usize) -> Result<Subtask
         }
         SubtaskKind::JointLimits => {
             only_target("joint_limits")?;
+            only_clearance("joint_limits")?;
             let need = |f: &str, v: &Option<Vec<f64>>| -> Result<JVec> {
                 let field = format!("{p}.{f}");
                 match v {
@@ -338,8 +455,34 @@ fn subtask(c: &Check<'_>, p: &str, s: &raw::Subtask, n: usize) -> Result<Subtask
                 .map_err(|e| c.err(p, e.to_string()))?;
             Ok(Subtask::JointLimits(limits))
         }
+        SubtaskKind::Clearance => {
+            only_limits("clearance")?;
+            only_target("clearance")?;
+            if obstacles.is_empty() {
+                return Err(c.err(
+                    &format!("{p}.kind"),
+                    "the clearance subtask needs [[obstacles]] in the scenario",
+                ));
+            }
+            let gain = c.positive(
+                &format!("{p}.gain"),
+                s.gain.unwrap_or(DEFAULT_CLEARANCE_GAIN),
+            )?;
+            let influence = c.positive(
+                &format!("{p}.influence"),
+                s.influence.unwrap_or(DEFAULT_INFLUENCE),
+            )?;
+            let radii = jvec(&model.links().iter().map(|l| l.radius).collect::<Vec<_>>());
+            Ok(Subtask::Clearance(Clearance {
+                obstacles: obstacles.to_vec(),
+                gain,
+                influence,
+                radii,
+            }))
+        }
         SubtaskKind::JointTarget => {
             only_limits("joint_target")?;
+            only_clearance("joint_target")?;
             let (joints, targets, jf, tf) = match (&s.joint, &s.target, &s.joints, &s.targets) {
                 (Some(j), Some(t), None, None) => (
                     vec![*j],
@@ -414,7 +557,15 @@ fn subtask(c: &Check<'_>, p: &str, s: &raw::Subtask, n: usize) -> Result<Subtask
     }
 }
 
-fn task(c: &Check<'_>, p: &str, t: &raw::Task, arm: &Arm, dt: f64) -> Result<TaskSpec> {
+fn task(
+    c: &Check<'_>,
+    p: &str,
+    t: &raw::Task,
+    arm: &Arm,
+    dt: f64,
+    own: usize,
+    names: &[(String, usize)],
+) -> Result<TaskSpec> {
     let gf = format!("{p}.goal");
     let goal = c.vec2(&gf, &t.goal)?;
     let d = (goal - arm.base()).norm();
@@ -436,24 +587,84 @@ fn task(c: &Check<'_>, p: &str, t: &raw::Task, arm: &Arm, dt: f64) -> Result<Tas
     }
     let tf_field = format!("{p}.t_f");
     let t_f = match t.t_f {
-        Some(v) => c.positive(&tf_field, v)?,
-        None => return Err(c.err(&tf_field, "every task needs its motion duration t_f [s]")),
+        Some(v) => {
+            let v = c.positive(&tf_field, v)?;
+            if dt > v {
+                return Err(c.err(
+                    &tf_field,
+                    format!("must be at least one control period dt = {dt} s, got {v}"),
+                ));
+            }
+            Some(v)
+        }
+        None => None,
     };
-    if dt > t_f {
-        return Err(c.err(
-            &tf_field,
-            format!("must be at least one control period dt = {dt} s, got {t_f}"),
-        ));
-    }
     let start = match t.start {
         Some(v) => Some(c.non_negative(&format!("{p}.start"), v)?),
         None => None,
     };
     let hold = c.non_negative(&format!("{p}.hold"), t.hold.unwrap_or(0.0))?;
+    let deadline = match t.deadline {
+        Some(v) => Some(c.positive(&format!("{p}.deadline"), v)?),
+        None => None,
+    };
+    let sync = match &t.sync {
+        Some(s) if s.trim().is_empty() => {
+            return Err(c.err(&format!("{p}.sync"), "a sync label must not be empty"));
+        }
+        Some(s) => Some(s.clone()),
+        None => None,
+    };
+    let after = match &t.after {
+        Some(text) => Some(after(c, &format!("{p}.after"), text, own, names)?),
+        None => None,
+    };
     Ok(TaskSpec {
         goal,
         t_f,
+        sync,
+        after,
+        deadline,
         start,
         hold,
     })
+}
+
+fn after(
+    c: &Check<'_>,
+    field: &str,
+    text: &str,
+    own: usize,
+    names: &[(String, usize)],
+) -> Result<(usize, usize)> {
+    let Some((name, k)) = text.rsplit_once('/') else {
+        return Err(c.err(
+            field,
+            format!("{text:?}: write \"arm/k\", task k (from 1) of arm \"arm\""),
+        ));
+    };
+    let Some(arm) = names.iter().position(|(n, _)| n == name) else {
+        let known: Vec<&str> = names.iter().map(|(n, _)| n.as_str()).collect();
+        return Err(c.err(
+            field,
+            format!("unknown arm {name:?}; the arms are: {}", known.join(", ")),
+        ));
+    };
+    let count = names[arm].1;
+    let task = match k.parse::<usize>() {
+        Ok(k) if (1..=count).contains(&k) => k - 1,
+        _ => {
+            return Err(c.err(
+                field,
+                format!("arm {name:?} has tasks 1 to {count}, got {k:?}"),
+            ));
+        }
+    };
+    if arm == own {
+        return Err(c.err(
+            field,
+            "refers to its own arm: an arm's tasks already run in order",
+        ));
+    }
+    Ok((arm, task))
 }

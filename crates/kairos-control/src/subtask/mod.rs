@@ -1,10 +1,12 @@
 //! Null-space subtasks: an objective `Q(q)` that the arm's redundancy optimises without
 //! disturbing the end effector (Eq. 32–37, 45).
 
+mod clearance;
 mod joint_limits;
 mod joint_target;
 mod manipulability;
 
+pub use clearance::Clearance;
 pub use joint_limits::JointLimits;
 
 use kairos_model::{JVec, Kinematics};
@@ -54,6 +56,8 @@ pub enum Subtask {
     Manipulability,
     /// Joint-limit avoidance, minimised.
     JointLimits(JointLimits),
+    /// Clearance from static obstacles, minimised.
+    Clearance(Clearance),
 }
 
 impl Subtask {
@@ -76,6 +80,7 @@ impl Subtask {
             Subtask::JointTarget { target, weight } => joint_target::eval(q, target, weight),
             Subtask::Manipulability => manipulability::eval(kin),
             Subtask::JointLimits(limits) => limits.eval(q, kin.dof()),
+            Subtask::Clearance(c) => c.eval(kin),
         }
     }
 }

@@ -1,0 +1,52 @@
+//! Clearance from static obstacles (null-space, minimised): a FIRAS-style potential
+//! `Q = gain Σ_links Σ_obstacles ½ (1/d − 1/d0)²` for clearances `0 < d < d0`, zero beyond
+//! the influence distance `d0`. It depends on `q` only, so the retiming property of the
+//! TBG controller is intact; it moves the links, never the end-effector path.
+
+use super::SubtaskValue;
+use kairos_geometry::Obstacle;
+use kairos_model::{JVec, Kinematics, Vec2};
+
+/// Smallest clearance the potential is evaluated at [m] (keeps it finite on contact).
+const FLOOR: f64 = 1e-3;
+
+/// The clearance subtask's parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clearance {
+    /// The obstacles the links keep away from.
+    pub obstacles: Vec<Obstacle>,
+    /// Weight of the potential.
+    pub gain: f64,
+    /// Influence distance `d0` [m].
+    pub influence: f64,
+    /// Capsule radius per link [m].
+    pub radii: JVec,
+}
+
+impl Clearance {
+    pub(super) fn eval(&self, kin: &Kinematics) -> SubtaskValue {
+        let n = kin.dof();
+        let pts = kin.points();
+        let mut value = 0.0;
+        let mut gradient = JVec::zeros();
+        let d0 = self.influence;
+        for i in 0..n {
+            for obs in &self.obstacles {
+                let (d, p, normal) = obs.capsule(pts[i], pts[i + 1], self.radii[i]);
+                if d >= d0 {
+                    continue;
+                }
+                let d = d.max(FLOOR);
+                let x = 1.0 / d - 1.0 / d0;
+                value += 0.5 * self.gain * x * x;
+                let dphi = -self.gain * x / (d * d);
+                // ∂d/∂q_j = n · (e_z × (p − p_j)) for the joints j ≤ i that move link i.
+                for (j, pj) in pts.iter().enumerate().take(i + 1) {
+                    let r: Vec2 = p - pj;
+                    gradient[j] += dphi * normal.dot(&Vec2::new(-r.y, r.x));
+                }
+            }
+        }
+        SubtaskValue { value, gradient }
+    }
+}

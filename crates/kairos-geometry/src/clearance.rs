@@ -1,0 +1,80 @@
+//! Signed clearances between arms and between an arm and an obstacle.
+
+use crate::border::{from_parry, to_parry};
+use crate::{ArmShape, Obstacle};
+use kairos_model::Vec2;
+use parry2d_f64::math::Pose;
+use parry2d_f64::query::details::closest_points_segment_segment_with_locations;
+use parry2d_f64::shape::Segment;
+
+/// The smallest clearance between two bodies and where it is.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// Signed clearance [m]: negative when overlapping.
+    pub distance: f64,
+    /// Link of the first body (from 0).
+    pub link: usize,
+    /// Link of the second arm, or the obstacle's index is the caller's.
+    pub other: usize,
+}
+
+/// Closest points of segments `a0 a1` and `b0 b1` (parry's closed form).
+#[inline]
+pub fn segment_segment_closest(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> (Vec2, Vec2) {
+    let s1 = Segment::new(to_parry(a0), to_parry(a1));
+    let s2 = Segment::new(to_parry(b0), to_parry(b1));
+    let (l1, l2) = closest_points_segment_segment_with_locations(&Pose::IDENTITY, &s1, &s2);
+    (from_parry(s1.point_at(&l1)), from_parry(s2.point_at(&l2)))
+}
+
+/// Signed clearance of two capsules: segment–segment distance minus both radii.
+#[inline]
+pub fn capsule_capsule(a0: Vec2, a1: Vec2, ra: f64, b0: Vec2, b1: Vec2, rb: f64) -> f64 {
+    let (p, q) = segment_segment_closest(a0, a1, b0, b1);
+    (p - q).norm() - ra - rb
+}
+
+/// Smallest clearance between any link of `a` and any link of `b`.
+pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Clearance {
+    let mut best = Clearance {
+        distance: f64::INFINITY,
+        link: 0,
+        other: 0,
+    };
+    for i in 0..a.links() {
+        let (a0, a1, ra) = a.link(i);
+        for j in 0..b.links() {
+            let (b0, b1, rb) = b.link(j);
+            let d = capsule_capsule(a0, a1, ra, b0, b1, rb);
+            if d < best.distance {
+                best = Clearance {
+                    distance: d,
+                    link: i,
+                    other: j,
+                };
+            }
+        }
+    }
+    best
+}
+
+/// Smallest clearance between any link of `a` and the obstacle.
+pub fn arm_obstacle(a: &ArmShape, obstacle: &Obstacle) -> Clearance {
+    let mut best = Clearance {
+        distance: f64::INFINITY,
+        link: 0,
+        other: 0,
+    };
+    for i in 0..a.links() {
+        let (a0, a1, r) = a.link(i);
+        let (d, _, _) = obstacle.capsule(a0, a1, r);
+        if d < best.distance {
+            best = Clearance {
+                distance: d,
+                link: i,
+                other: 0,
+            };
+        }
+    }
+    best
+}

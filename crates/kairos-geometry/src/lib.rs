@@ -1,0 +1,66 @@
+//! Collision geometry of a cell, on parry2d: every link is a capsule around the segment
+//! between its joints (the model's `radius`), obstacles are circles and boxes.
+//!
+//! Clearances are **signed**: the distance between the surfaces, negative when two bodies
+//! overlap. Capsule–capsule uses parry's closed-form segment–segment closest points minus
+//! the radii (exact; ~10× cheaper than capsule GJK, see `benches/`), capsule–circle the
+//! point–segment projection, capsule–box parry's distance (or, when touching, its contact
+//! depth).
+#![warn(missing_docs)]
+
+mod border;
+mod clearance;
+mod obstacle;
+
+pub use clearance::{Clearance, arm_arm, arm_obstacle, capsule_capsule, segment_segment_closest};
+pub use obstacle::Obstacle;
+
+use kairos_model::{Arm, JVec, Vec2};
+
+/// The capsules of one arm in one posture.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmShape {
+    n: usize,
+    points: [Vec2; kairos_model::MAX_JOINTS + 1],
+    radii: [f64; kairos_model::MAX_JOINTS],
+}
+
+impl ArmShape {
+    /// The capsules of `arm` at posture `q`.
+    pub fn new(arm: &Arm, q: &JVec) -> Self {
+        let kin = arm.kinematics(q);
+        let mut points = [Vec2::zeros(); kairos_model::MAX_JOINTS + 1];
+        points[..=arm.dof()].copy_from_slice(kin.points());
+        let mut radii = [0.0; kairos_model::MAX_JOINTS];
+        for (r, l) in radii.iter_mut().zip(arm.links()) {
+            *r = l.radius;
+        }
+        Self {
+            n: arm.dof(),
+            points,
+            radii,
+        }
+    }
+
+    /// Number of links.
+    pub fn links(&self) -> usize {
+        self.n
+    }
+
+    /// Link `i` (from 0): its segment end points and radius.
+    pub fn link(&self, i: usize) -> (Vec2, Vec2, f64) {
+        (self.points[i], self.points[i + 1], self.radii[i])
+    }
+
+    /// The axis-aligned box around every capsule: `(min, max)`.
+    pub fn aabb(&self) -> (Vec2, Vec2) {
+        let mut lo = Vec2::repeat(f64::INFINITY);
+        let mut hi = Vec2::repeat(f64::NEG_INFINITY);
+        for i in 0..self.n {
+            let (a, b, r) = self.link(i);
+            lo = lo.inf(&(a.inf(&b) - Vec2::repeat(r)));
+            hi = hi.sup(&(a.sup(&b) + Vec2::repeat(r)));
+        }
+        (lo, hi)
+    }
+}

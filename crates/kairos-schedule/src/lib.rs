@@ -1,0 +1,26 @@
+//! The scheduler of kairos: gives every task of every arm its start and arrival time so
+//! that synchronised tasks arrive together, no joint torque exceeds its limit and no two
+//! bodies come closer than a margin.
+//!
+//! It rests on the retiming property of the TBG controller, `q(t) = Q(t / t_f)`: each
+//! task's path is computed once ([`Path`], step 1), torque limits give its minimal
+//! duration in closed form ([`min_duration`], step 2), and any candidate `(start, t_f)` is a
+//! rescaling whose clearance against the other arms is certified by conservative
+//! advancement ([`check::pair`], step 3). [`schedule`] (step 4) assigns the times by
+//! prioritised list scheduling.
+#![warn(missing_docs)]
+
+mod assign;
+pub mod check;
+mod path;
+mod problem;
+mod retime;
+mod timeline;
+
+pub use assign::schedule;
+pub use path::{PATH_SAMPLES, Path, SPEED_SAFETY, lever_arms};
+pub use problem::{
+    ArmProblem, Problem, Schedule, ScheduleError, ScheduledTask, TaskProblem, TaskRef,
+};
+pub use retime::{TorqueInfeasible, min_duration, torque_ratio};
+pub use timeline::{Motion, Timeline};

@@ -1,0 +1,179 @@
+//! Step 1 — the normalised path of one task: `q(t) = Q(t / t_f)` (EQUATIONS.md §5).
+//!
+//! With the TBG controller the joint path depends on `u = t/t_f` only, so one fine,
+//! continuous-coupling simulation with a reference duration gives `Q(u)`, `Q'(u)` and the
+//! torque split `τ(u; t_f) = A(u) / t_f² + g(Q(u))`, where `A = M Q'' + h(Q, Q')` is the
+//! inertial part (velocities scale as `1/t_f`, inertial torques as `1/t_f²`, gravity not).
+
+use kairos_control::{ArmController, Controller, Subtask, TbgController, TimedTask};
+use kairos_model::{Arm, JVec, JointState, MAX_JOINTS, Vec2};
+use kairos_plant::{ExactPlant, Plant, PlantError, TorqueLaw};
+
+/// Samples of the normalised path over `u ∈ [0, 1]`.
+pub const PATH_SAMPLES: usize = 2000;
+
+/// A task's path in normalised time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path {
+    n: usize,
+    /// `Q(u_k)`, `u_k = k / PATH_SAMPLES`.
+    q: Vec<JVec>,
+    /// `Q'(u_k) = dQ/du`.
+    dq: Vec<JVec>,
+    /// Inertial torque at unit duration `A(u_k)` [N·m·s²].
+    inertial: Vec<JVec>,
+    /// Gravity torque `g(Q(u_k))` [N·m].
+    gravity: Vec<JVec>,
+    /// Largest speed of any link point per unit `u`: `max_k Σ_j |Q'_j| R_j` [m].
+    point_speed: f64,
+}
+
+struct Law<'a>(&'a ArmController);
+
+impl TorqueLaw for Law<'_> {
+    fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
+        self.0
+            .command(t, state)
+            .map(|c| c.tau)
+            .map_err(|e| PlantError::Law {
+                arm,
+                message: e.to_string(),
+            })
+    }
+}
+
+/// `R_j`: the largest distance from joint `j` to any point of the links it moves.
+pub fn lever_arms(arm: &Arm) -> [f64; MAX_JOINTS] {
+    let mut r = [0.0; MAX_JOINTS];
+    let mut acc = 0.0;
+    for (j, l) in arm.links().iter().enumerate().rev() {
+        acc += l.length;
+        r[j] = acc;
+    }
+    r
+}
+
+impl Path {
+    /// Simulates the task from `q_start` at rest to `goal` with the arm's TBG controller and
+    /// subtask, in continuous coupling at `du = 1/PATH_SAMPLES` (unit duration; the rate cap
+    /// is raised to the stability limit of that step so the path is not cut short).
+    pub fn compute(
+        arm: &Arm,
+        controller: &TbgController,
+        subtask: &Subtask,
+        q_start: &JVec,
+        goal: Vec2,
+    ) -> Result<Self, String> {
+        let du = 1.0 / PATH_SAMPLES as f64;
+        let g = &controller.gains;
+        let k3 = g.k3.iter().take(arm.dof()).fold(0.0_f64, |m, v| m.max(*v));
+        let rate = k3.max(1.0 / g.k2.x).max(1.0 / g.k2.y);
+        let reference = TbgController {
+            a_max: 0.5 / (du * rate),
+            ..*controller
+        };
+        let task = TimedTask {
+            goal,
+            start: 0.0,
+            t_f: 1.0,
+        };
+        let ctrl = ArmController::new(
+            arm.clone(),
+            Controller::Tbg(reference),
+            subtask.clone(),
+            q_start,
+            &[task],
+        )
+        .map_err(|e| e.to_string())?;
+        let mut plant = ExactPlant::new(vec![arm.clone()], vec![JointState::at_rest(*q_start)], du);
+        let levers = lever_arms(arm);
+        let n = arm.dof();
+        let mut path = Path {
+            n,
+            q: Vec::with_capacity(PATH_SAMPLES + 1),
+            dq: Vec::with_capacity(PATH_SAMPLES + 1),
+            inertial: Vec::with_capacity(PATH_SAMPLES + 1),
+            gravity: Vec::with_capacity(PATH_SAMPLES + 1),
+            point_speed: 0.0,
+        };
+        for k in 0..=PATH_SAMPLES {
+            let t = k as f64 * du;
+            let s = *plant.state(0);
+            let cmd = ctrl.command(t, &s).map_err(|e| e.to_string())?;
+            let gravity = arm.dynamics(&s.q, &JVec::zeros()).gravity;
+            path.q.push(s.q);
+            path.dq.push(s.qd);
+            path.inertial.push(cmd.tau - gravity);
+            path.gravity.push(gravity);
+            let speed: f64 = (0..n).map(|j| s.qd[j].abs() * levers[j]).sum();
+            path.point_speed = path.point_speed.max(speed);
+            if k < PATH_SAMPLES {
+                plant.step(&mut Law(&ctrl)).map_err(|e| e.to_string())?;
+            }
+        }
+        Ok(path)
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+
+    /// Posture at the start.
+    pub fn start(&self) -> JVec {
+        self.q[0]
+    }
+
+    /// Posture at the arrival, held afterwards.
+    pub fn end(&self) -> JVec {
+        self.q[PATH_SAMPLES]
+    }
+
+    /// Samples `(u, Q, Q', A, g)`.
+    pub fn samples(&self) -> impl Iterator<Item = (f64, &JVec, &JVec, &JVec, &JVec)> {
+        (0..=PATH_SAMPLES).map(move |k| {
+            (
+                k as f64 / PATH_SAMPLES as f64,
+                &self.q[k],
+                &self.dq[k],
+                &self.inertial[k],
+                &self.gravity[k],
+            )
+        })
+    }
+
+    /// Largest link-point speed per unit `u` [m]; at duration `t_f` the speed bound is this
+    /// divided by `t_f` [m/s]. The cubic interpolant's speed between samples exceeds the
+    /// sampled maximum by `O(du²)`; callers inflate it by [`SPEED_SAFETY`].
+    pub fn point_speed(&self) -> f64 {
+        self.point_speed * SPEED_SAFETY
+    }
+
+    /// `Q(u)` by cubic Hermite interpolation of the samples (`u` clamped to `[0, 1]`).
+    pub fn posture(&self, u: f64) -> JVec {
+        if !(u > 0.0) {
+            return self.q[0];
+        }
+        if u >= 1.0 {
+            return self.q[PATH_SAMPLES];
+        }
+        let x = u * PATH_SAMPLES as f64;
+        let k = (x.floor() as usize).min(PATH_SAMPLES - 1);
+        let s = x - k as f64;
+        let h = 1.0 / PATH_SAMPLES as f64;
+        let (s2, s3) = (s * s, s * s * s);
+        let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
+        let h10 = s3 - 2.0 * s2 + s;
+        let h01 = -2.0 * s3 + 3.0 * s2;
+        let h11 = s3 - s2;
+        self.q[k] * h00 + self.dq[k] * (h10 * h) + self.q[k + 1] * h01 + self.dq[k + 1] * (h11 * h)
+    }
+
+    /// Joint torque at sample `k` for duration `t_f`: `A / t_f² + g`.
+    pub fn torque(&self, k: usize, t_f: f64) -> JVec {
+        self.inertial[k] / (t_f * t_f) + self.gravity[k]
+    }
+}
+
+/// Factor on the sampled link-point speed bound (see [`Path::point_speed`]).
+pub const SPEED_SAFETY: f64 = 1.05;

@@ -1,0 +1,121 @@
+//! What the scheduler is given and what it returns.
+
+use kairos_control::{Subtask, TbgController};
+use kairos_geometry::Obstacle;
+use kairos_model::{Arm, JVec, Vec2};
+
+/// Task `task` (from 0) of arm `arm` (from 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct TaskRef {
+    /// Arm index.
+    pub arm: usize,
+    /// Task index within the arm.
+    pub task: usize,
+}
+
+/// A cell to schedule.
+#[derive(Debug, Clone)]
+pub struct Problem {
+    /// Control period [s]: every start and duration is a whole number of ticks.
+    pub dt: f64,
+    /// Minimum clearance between any two bodies [m] (> 0).
+    pub margin: f64,
+    /// Static obstacles.
+    pub obstacles: Vec<Obstacle>,
+    /// The arms.
+    pub arms: Vec<ArmProblem>,
+}
+
+/// One arm.
+#[derive(Debug, Clone)]
+pub struct ArmProblem {
+    /// Name (for messages).
+    pub name: String,
+    /// Model.
+    pub arm: Arm,
+    /// Its TBG controller (the retiming property needs it).
+    pub controller: TbgController,
+    /// Its null-space subtask.
+    pub subtask: Subtask,
+    /// Initial posture (at rest).
+    pub q0: JVec,
+    /// Per-joint torque limits [N·m]; `None`: unlimited.
+    pub tau_max: Option<JVec>,
+    /// Tasks in order.
+    pub tasks: Vec<TaskProblem>,
+}
+
+/// One task.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TaskProblem {
+    /// End-effector goal [m].
+    pub goal: Vec2,
+    /// Fixed duration [s], or `None` for the scheduler to choose.
+    pub t_f: Option<f64>,
+    /// Earliest absolute start [s].
+    pub start: Option<f64>,
+    /// Dwell at the goal before the arm's next task [s].
+    pub hold: f64,
+    /// Tasks with one label arrive at the same time.
+    pub sync: Option<String>,
+    /// Tasks that must have arrived before this one starts.
+    pub after: Vec<TaskRef>,
+    /// Latest absolute arrival [s].
+    pub deadline: Option<f64>,
+}
+
+/// The timing of one task.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScheduledTask {
+    /// Start [s].
+    pub start: f64,
+    /// Duration [s].
+    pub t_f: f64,
+    /// Arrival [s].
+    pub arrival: f64,
+    /// Torque-limited minimal duration [s] (0 without limits).
+    pub min_t_f: f64,
+    /// Smallest predicted clearance to any other body from the task's start to the next
+    /// task's start [m].
+    pub predicted_clearance: f64,
+}
+
+/// A schedule and its references.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schedule {
+    /// Per arm, per task.
+    pub tasks: Vec<Vec<ScheduledTask>>,
+    /// The last arrival [s].
+    pub makespan: f64,
+    /// Makespan ignoring collisions (minimal durations, holds, sync, after) [s].
+    pub lower_bound: f64,
+    /// Makespan when one arm moves at a time (every task at its minimal duration, in file
+    /// order, with its hold) [s].
+    pub sequential_makespan: f64,
+    /// Smallest predicted clearance between any two bodies over the whole schedule [m].
+    pub predicted_min_clearance: f64,
+}
+
+/// Why no schedule exists, located at a scenario field (`arms[0].tasks[1].goal`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {reason}")]
+pub struct ScheduleError {
+    /// Field path of the cause.
+    pub field: String,
+    /// What is wrong.
+    pub reason: String,
+}
+
+impl ScheduleError {
+    pub(crate) fn at(r: TaskRef, key: &str, reason: impl Into<String>) -> Self {
+        Self {
+            field: format!(
+                "arms[{}].tasks[{}]{}{key}",
+                r.arm,
+                r.task,
+                if key.is_empty() { "" } else { "." }
+            ),
+            reason: reason.into(),
+        }
+    }
+}
