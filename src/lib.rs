@@ -5,6 +5,7 @@
 //! crates (`kairos-model`, `kairos-control`, `kairos-plant`, `kairos-scenario`).
 #![warn(missing_docs)]
 
+pub mod cells;
 pub mod csv;
 pub mod metrics;
 pub mod monitor;

@@ -168,7 +168,7 @@ impl ArmMonitor {
         for acc in &mut self.tasks {
             let t0 = acc.task.start;
             let arrival = acc.task.arrival();
-            if s.t < t0 - eps || s.t >= acc.until - eps {
+            if s.t < t0 - eps || s.t > acc.until + eps {
                 continue;
             }
             let err = (s.x - acc.task.goal).norm();

@@ -262,12 +262,7 @@ fn bad_input_is_refused_with_file_line_column_field_and_reason() {
             "(syntax)",
             "syntax",
         ),
-        (
-            "missing_key",
-            sub("dt = 0.002\n", ""),
-            "dt",
-            "missing",
-        ),
+        ("missing_key", sub("dt = 0.002\n", ""), "dt", "missing"),
         (
             "a_max_unstable",
             sub(

@@ -17,7 +17,7 @@ mod problem;
 mod retime;
 mod timeline;
 
-pub use assign::schedule;
+pub use assign::{CAP_FROM, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule};
 pub use path::{PATH_SAMPLES, Path, SPEED_SAFETY, lever_arms};
 pub use problem::{
     ArmProblem, Problem, Schedule, ScheduleError, ScheduledTask, TaskProblem, TaskRef,

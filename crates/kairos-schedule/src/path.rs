@@ -16,6 +16,8 @@ pub const PATH_SAMPLES: usize = 2000;
 #[derive(Debug, Clone, PartialEq)]
 pub struct Path {
     n: usize,
+    /// Number of intervals: samples are at `u_k = k / intervals`.
+    intervals: usize,
     /// `Q(u_k)`, `u_k = k / PATH_SAMPLES`.
     q: Vec<JVec>,
     /// `Q'(u_k) = dQ/du`.
@@ -26,6 +28,8 @@ pub struct Path {
     gravity: Vec<JVec>,
     /// Largest speed of any link point per unit `u`: `max_k Σ_j |Q'_j| R_j` [m].
     point_speed: f64,
+    /// Smallest manipulability `√det(J Jᵀ)` along the path [m²].
+    min_manipulability: f64,
 }
 
 struct Law<'a>(&'a ArmController);
@@ -90,11 +94,13 @@ impl Path {
         let n = arm.dof();
         let mut path = Path {
             n,
+            intervals: PATH_SAMPLES,
             q: Vec::with_capacity(PATH_SAMPLES + 1),
             dq: Vec::with_capacity(PATH_SAMPLES + 1),
             inertial: Vec::with_capacity(PATH_SAMPLES + 1),
             gravity: Vec::with_capacity(PATH_SAMPLES + 1),
             point_speed: 0.0,
+            min_manipulability: f64::INFINITY,
         };
         for k in 0..=PATH_SAMPLES {
             let t = k as f64 * du;
@@ -107,11 +113,51 @@ impl Path {
             path.gravity.push(gravity);
             let speed: f64 = (0..n).map(|j| s.qd[j].abs() * levers[j]).sum();
             path.point_speed = path.point_speed.max(speed);
+            let w = arm.kinematics(&s.q).manipulability().value;
+            path.min_manipulability = path.min_manipulability.min(w);
             if k < PATH_SAMPLES {
                 plant.step(&mut Law(&ctrl)).map_err(|e| e.to_string())?;
             }
         }
         Ok(path)
+    }
+
+    /// The path a task actually took in a sampled execution: `states[k]` and `torques[k]`
+    /// at ticks `k = 0 … K` of a motion of duration `t_f` (`K ≥ 1`).
+    pub fn from_execution(arm: &Arm, states: &[JointState], torques: &[JVec], t_f: f64) -> Self {
+        let n = arm.dof();
+        let levers = lever_arms(arm);
+        let intervals = states.len().saturating_sub(1).max(1);
+        let mut path = Path {
+            n,
+            intervals,
+            q: Vec::with_capacity(intervals + 1),
+            dq: Vec::with_capacity(intervals + 1),
+            inertial: Vec::with_capacity(intervals + 1),
+            gravity: Vec::with_capacity(intervals + 1),
+            point_speed: 0.0,
+            min_manipulability: f64::INFINITY,
+        };
+        for k in 0..=intervals {
+            let s = states[k.min(states.len() - 1)];
+            let tau = torques[k.min(torques.len() - 1)];
+            let gravity = arm.dynamics(&s.q, &JVec::zeros()).gravity;
+            let dq = s.qd * t_f;
+            path.q.push(s.q);
+            path.dq.push(dq);
+            path.inertial.push((tau - gravity) * (t_f * t_f));
+            path.gravity.push(gravity);
+            let speed: f64 = (0..n).map(|j| dq[j].abs() * levers[j]).sum();
+            path.point_speed = path.point_speed.max(speed);
+            let w = arm.kinematics(&s.q).manipulability().value;
+            path.min_manipulability = path.min_manipulability.min(w);
+        }
+        path
+    }
+
+    /// Number of sample intervals over `u ∈ [0, 1]`.
+    pub fn intervals(&self) -> usize {
+        self.intervals
     }
 
     /// Number of joints.
@@ -126,14 +172,14 @@ impl Path {
 
     /// Posture at the arrival, held afterwards.
     pub fn end(&self) -> JVec {
-        self.q[PATH_SAMPLES]
+        self.q[self.intervals]
     }
 
     /// Samples `(u, Q, Q', A, g)`.
     pub fn samples(&self) -> impl Iterator<Item = (f64, &JVec, &JVec, &JVec, &JVec)> {
-        (0..=PATH_SAMPLES).map(move |k| {
+        (0..=self.intervals).map(move |k| {
             (
-                k as f64 / PATH_SAMPLES as f64,
+                k as f64 / self.intervals as f64,
                 &self.q[k],
                 &self.dq[k],
                 &self.inertial[k],
@@ -149,18 +195,25 @@ impl Path {
         self.point_speed * SPEED_SAFETY
     }
 
+    /// Smallest manipulability `√det(J Jᵀ)` along the path [m²]: how close the motion comes
+    /// to a kinematic singularity, where the operational-space inertia blows up and small
+    /// posture errors change the null-space motion a lot.
+    pub fn min_manipulability(&self) -> f64 {
+        self.min_manipulability
+    }
+
     /// `Q(u)` by cubic Hermite interpolation of the samples (`u` clamped to `[0, 1]`).
     pub fn posture(&self, u: f64) -> JVec {
         if !(u > 0.0) {
             return self.q[0];
         }
         if u >= 1.0 {
-            return self.q[PATH_SAMPLES];
+            return self.q[self.intervals];
         }
-        let x = u * PATH_SAMPLES as f64;
-        let k = (x.floor() as usize).min(PATH_SAMPLES - 1);
+        let x = u * self.intervals as f64;
+        let k = (x.floor() as usize).min(self.intervals - 1);
         let s = x - k as f64;
-        let h = 1.0 / PATH_SAMPLES as f64;
+        let h = 1.0 / self.intervals as f64;
         let (s2, s3) = (s * s, s * s * s);
         let h00 = 2.0 * s3 - 3.0 * s2 + 1.0;
         let h10 = s3 - 2.0 * s2 + s;

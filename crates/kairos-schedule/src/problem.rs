@@ -81,8 +81,10 @@ pub struct ScheduledTask {
 }
 
 /// A schedule and its references.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct Schedule {
+    /// Every arm's planned posture over time (the timed normalised paths).
+    pub timelines: Vec<crate::Timeline>,
     /// Per arm, per task.
     pub tasks: Vec<Vec<ScheduledTask>>,
     /// The last arrival [s].

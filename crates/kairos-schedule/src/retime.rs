@@ -53,7 +53,7 @@ pub fn min_duration(path: &Path, tau_max: &JVec) -> Result<f64, TorqueInfeasible
 pub fn torque_ratio(path: &Path, tau_max: &JVec, t_f: f64) -> f64 {
     let n = path.dof();
     let mut worst = 0.0_f64;
-    for k in 0..=crate::path::PATH_SAMPLES {
+    for k in 0..=path.intervals() {
         let tau = path.torque(k, t_f);
         for i in 0..n {
             worst = worst.max(tau[i].abs() / tau_max[i]);
