@@ -1,0 +1,277 @@
+//! The `scenarios/cell/` files and the scheduler's refusals of bad input.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+mod common;
+
+use common::{root, scenario, scratch};
+use kairos_scenario::Scenario;
+use std::process::Command;
+
+fn run(s: &Scenario) -> kairos::metrics::Summary {
+    kairos::sim::run(s, &mut ()).expect("run")
+}
+
+fn min_clearance(summary: &kairos::metrics::Summary) -> f64 {
+    summary
+        .clearance
+        .iter()
+        .map(|c| c.min)
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn crossing_all_at_once_collides_but_the_schedule_does_not() {
+    let mut s = scenario("cell/crossing.toml");
+    let schedule = kairos::plan::schedule(&mut s)
+        .expect("feasible")
+        .expect("tbg");
+    // Everyone at once, each as fast as its torque limits allow.
+    let mut at_once = s.clone();
+    for (arm, times) in at_once.arms.iter_mut().zip(&schedule.tasks) {
+        for (task, t) in arm.tasks.iter_mut().zip(times) {
+            task.start = Some(0.0);
+            task.t_f = Some((t.min_t_f / s.dt).ceil() * s.dt);
+        }
+    }
+    let naive = run(&at_once);
+    assert!(
+        min_clearance(&naive) < 0.5 * s.margin,
+        "all at once keeps {} m",
+        min_clearance(&naive)
+    );
+    let planned = run(&s);
+    assert!(
+        min_clearance(&planned) >= s.margin,
+        "scheduled run: {} m",
+        min_clearance(&planned)
+    );
+    assert!(planned.clearance.iter().all(|c| c.contacts == 0));
+    // The schedule delays the left arm instead of slowing everything.
+    assert!(schedule.tasks[0][0].start > 0.0);
+    assert!(schedule.makespan >= schedule.lower_bound);
+    assert!((schedule.predicted_min_clearance - min_clearance(&planned)).abs() < 1e-3);
+}
+
+#[test]
+fn handover_arrives_together_then_retreats() {
+    let mut s = scenario("cell/handover.toml");
+    let schedule = kairos::plan::schedule(&mut s)
+        .expect("feasible")
+        .expect("tbg");
+    let (summary, trace) = {
+        let mut rec = kairos::sim::Recorder::new(&s);
+        let summary = kairos::sim::run(&s, &mut rec).expect("run");
+        (summary, rec.0)
+    };
+    let (l, r) = (&summary.arms[0].tasks[0], &summary.arms[1].tasks[0]);
+    assert_eq!(l.arrival, r.arrival, "sync arrivals differ");
+    assert!(l.arrival_error < 1e-6 && r.arrival_error < 1e-6);
+    // At the handover the grippers are 24 cm apart; both hold for 0.5 s, then retreat.
+    let k = (l.arrival / s.dt).round() as usize;
+    let gap = (trace.arms[0].samples[k].x - trace.arms[1].samples[k].x).norm();
+    assert!((gap - 0.24).abs() < 1e-5, "gap {gap}");
+    let retreat = &summary.arms[0].tasks[1];
+    assert!(retreat.start >= l.arrival + 0.5 - 1e-9);
+    assert!(retreat.arrival_error < 1e-6);
+    assert!(min_clearance(&summary) >= s.margin);
+    assert!(schedule.sequential_makespan > schedule.makespan);
+}
+
+#[test]
+fn four_arm_cell_meets_every_constraint() {
+    let mut s = scenario("cell/four-arms.toml");
+    let schedule = kairos::plan::schedule(&mut s)
+        .expect("feasible")
+        .expect("tbg");
+    let summary = run(&s);
+    assert!(summary.clearance.iter().all(|c| c.contacts == 0));
+    assert!(min_clearance(&summary) >= s.margin);
+    let t = |a: usize, k: usize| schedule.tasks[a][k];
+    // sync "pass": a1/2 and a2/2
+    assert_eq!(t(0, 1).arrival, t(1, 1).arrival);
+    // a2/3 after a3/1, a4/2 after a3/2
+    assert!(t(1, 2).start >= t(2, 0).arrival);
+    assert!(t(3, 1).start >= t(2, 1).arrival);
+    // a3/3 deadline 12 s, holds
+    assert!(t(2, 2).arrival <= 12.0);
+    assert!(t(0, 2).start >= t(0, 1).arrival + 0.3 - 1e-9);
+    for arm in &summary.arms {
+        for task in &arm.tasks {
+            assert!(
+                task.arrival_error < 1e-6,
+                "{}: {}",
+                arm.name,
+                task.arrival_error
+            );
+        }
+    }
+    for (spec, arm) in s.arms.iter().zip(&summary.arms) {
+        let lim = spec.tau_max.expect("limits");
+        for (i, m) in arm.max_torque.iter().enumerate() {
+            assert!(
+                *m <= lim[i],
+                "{} joint {}: {m} > {}",
+                arm.name,
+                i + 1,
+                lim[i]
+            );
+        }
+    }
+}
+
+fn kairos(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_kairos"))
+        .args(args)
+        .output()
+        .expect("kairos runs")
+}
+
+#[test]
+fn infeasible_cell_fails_with_its_reason() {
+    let path = root().join("scenarios/cell/infeasible.toml");
+    let out = kairos(&["schedule", &path.display().to_string()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("infeasible") && err.contains("left") && err.contains("right"),
+        "{err}"
+    );
+    assert!(err.contains("arms[1].tasks[0].goal"), "{err}");
+}
+
+#[test]
+fn run_without_a_file_runs_the_default_cell() {
+    let dir = scratch("default-cell");
+    let summary = dir.join("s.json");
+    let out = kairos(&["run", "--summary", &summary.display().to_string()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("schedule of handover"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+    for key in [
+        "makespan",
+        "lower_bound",
+        "sequential_makespan",
+        "predicted_min_clearance",
+    ] {
+        assert!(json["schedule"][key].is_number(), "schedule.{key}");
+    }
+    let pair = &json["clearance"][0];
+    assert_eq!(pair["pair"], "left-right");
+    assert!(pair["min"].as_f64().unwrap() >= 0.05 && pair["contacts"] == 0);
+    let task = &json["arms"][0]["tasks"][0];
+    for key in ["start", "t_f", "arrival"] {
+        assert!(task[key].is_number(), "{key}");
+    }
+}
+
+#[test]
+fn scheduling_bad_input_exits_2_naming_the_field() {
+    let dir = scratch("schedule-bad");
+    let base = std::fs::read_to_string(root().join("scenarios/cell/handover.toml")).unwrap();
+    let sub = |from: &str, to: &str| {
+        assert!(base.contains(from), "{from}");
+        base.replacen(from, to, 1)
+    };
+    let obstacle =
+        "margin = 0.05\n\n[[obstacles]]\nshape = \"circle\"\ncenter = [-0.12, 1.1]\nradius = 0.1\n";
+    let cases = [
+        (
+            "unknown_after",
+            sub(
+                "sync = \"handover\"\nhold = 0.5",
+                "after = \"middle/1\"\nhold = 0.5",
+            ),
+            "arms[0].tasks[0].after",
+            "unknown arm",
+        ),
+        (
+            "after_task_range",
+            sub(
+                "sync = \"handover\"\nhold = 0.5",
+                "after = \"right/3\"\nhold = 0.5",
+            ),
+            "arms[0].tasks[0].after",
+            "tasks 1 to 2",
+        ),
+        (
+            "after_cycle",
+            sub(
+                "goal = [-1.3, 0.8]         # retreat",
+                "goal = [-1.3, 0.8]\nafter = \"right/2\"",
+            )
+            .replacen(
+                "goal = [1.3, 0.8]",
+                "goal = [1.3, 0.8]\nafter = \"left/2\"",
+                1,
+            ),
+            "",
+            "cycle",
+        ),
+        (
+            "sync_same_arm",
+            sub(
+                "goal = [-1.3, 0.8]         # retreat",
+                "goal = [-1.3, 0.8]\nsync = \"handover\"",
+            ),
+            "arms[0].tasks[1].sync",
+            "two tasks of one arm",
+        ),
+        (
+            "goal_in_obstacle",
+            sub("margin = 0.05\n", obstacle),
+            "arms[0].tasks[0].goal",
+            "inside obstacle",
+        ),
+        (
+            "start_overlap",
+            sub("base = [-1.0, 0.0]", "base = [-0.2, 0.0]").replacen(
+                "base = [1.0, 0.0]",
+                "base = [0.2, 0.0]",
+                1,
+            ),
+            "arms[1].q0",
+            "overlap",
+        ),
+        (
+            "deadline_too_early",
+            sub(
+                "sync = \"handover\"\nhold = 0.5",
+                "sync = \"handover\"\nhold = 0.5\ndeadline = 0.3",
+            ),
+            "arms[0].tasks[0].deadline",
+            "torque-limited",
+        ),
+        (
+            "gravity_exceeds_limit",
+            sub("tau_max = [25.0, 8.0, 1.5]", "tau_max = [4.0, 8.0, 1.5]"),
+            "arms[0].tasks[0].goal",
+            "gravity alone",
+        ),
+        (
+            "no_tau_max_no_t_f",
+            sub("tau_max = [25.0, 8.0, 1.5]\n", ""),
+            "arms[0].tasks[0].goal",
+            "tau_max",
+        ),
+    ];
+    for (name, text, field, reason) in cases {
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, &text).unwrap();
+        let out = kairos(&["schedule", &path.display().to_string()]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{name}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{name}: {err}");
+        assert!(
+            err.contains(&format!("{}:", path.display())),
+            "{name}: {err}"
+        );
+        assert!(err.contains(field), "{name}: no field {field} in {err}");
+        assert!(err.contains(reason), "{name}: no {reason:?} in {err}");
+    }
+}
