@@ -7,7 +7,8 @@ use super::SubtaskValue;
 use kairos_geometry::Obstacle;
 use kairos_model::{JVec, Kinematics, Vec2};
 
-/// Smallest clearance the potential is evaluated at [m] (keeps it finite on contact).
+/// Below this clearance [m] the potential continues linearly (finite on contact, still
+/// pushing outwards).
 const FLOOR: f64 = 1e-3;
 
 /// The clearance subtask's parameters.
@@ -36,10 +37,10 @@ impl Clearance {
                 if d >= d0 {
                     continue;
                 }
-                let d = d.max(FLOOR);
-                let x = 1.0 / d - 1.0 / d0;
-                value += 0.5 * self.gain * x * x;
-                let dphi = -self.gain * x / (d * d);
+                let at = d.max(FLOOR);
+                let x = 1.0 / at - 1.0 / d0;
+                let dphi = -self.gain * x / (at * at);
+                value += 0.5 * self.gain * x * x + dphi * (d - at);
                 // ∂d/∂q_j = n · (e_z × (p − p_j)) for the joints j ≤ i that move link i.
                 for (j, pj) in pts.iter().enumerate().take(i + 1) {
                     let r: Vec2 = p - pj;

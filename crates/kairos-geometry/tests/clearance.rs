@@ -1,0 +1,122 @@
+//! Signed clearances against brute-force sampling of the surfaces.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+use kairos_geometry::{Obstacle, capsule_capsule};
+use kairos_model::Vec2;
+
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn point(&mut self) -> Vec2 {
+        Vec2::new(4.0 * self.uniform() - 2.0, 4.0 * self.uniform() - 2.0)
+    }
+}
+
+/// Distance between segments by dense sampling of both (upper bound on the true one,
+/// within `len / n` of it).
+fn sampled_segments(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2, n: usize) -> f64 {
+    let mut best = f64::INFINITY;
+    for i in 0..=n {
+        let p = a0 + (a1 - a0) * (i as f64 / n as f64);
+        // exact point–segment distance for the other one
+        let d = b1 - b0;
+        let t = ((p - b0).dot(&d) / d.norm_squared()).clamp(0.0, 1.0);
+        best = best.min((p - (b0 + d * t)).norm());
+    }
+    best
+}
+
+#[test]
+fn capsule_capsule_matches_sampling() {
+    let mut rng = Rng(1);
+    for _ in 0..500 {
+        let (a0, a1, b0, b1) = (rng.point(), rng.point(), rng.point(), rng.point());
+        let (ra, rb) = (0.05, 0.08);
+        let d = capsule_capsule(a0, a1, ra, b0, b1, rb);
+        let sampled = sampled_segments(a0, a1, b0, b1, 4000)
+            .min(sampled_segments(b0, b1, a0, a1, 4000))
+            - ra
+            - rb;
+        // sampling overestimates by at most the sample spacing (≤ 5.7 m / 4000)
+        assert!(
+            d <= sampled + 1e-12 && d >= sampled - 2e-3,
+            "{d} vs {sampled}"
+        );
+    }
+}
+
+#[test]
+fn circle_and_box_clearances_match_sampling() {
+    let mut rng = Rng(2);
+    for _ in 0..300 {
+        let (a, b) = (rng.point(), rng.point());
+        let r = 0.05;
+        let center = rng.point();
+        let circle = Obstacle::Circle {
+            center,
+            radius: 0.3,
+        };
+        let (d, p, n) = circle.capsule(a, b, r);
+        let seg = sampled_segments(a, b, center, center + Vec2::new(1e-12, 0.0), 20000);
+        assert!(
+            (d - (seg - 0.3 - r)).abs() < 1e-3,
+            "circle: {d} vs {}",
+            seg - 0.3 - r
+        );
+        if d > 0.0 {
+            // the reported point is on the segment and the normal points away from the obstacle
+            assert!((circle.point_distance(p) - (d + r)).abs() < 1e-9);
+            assert!((n.norm() - 1.0).abs() < 1e-12);
+        }
+        let bx = Obstacle::Box {
+            center,
+            half_extents: Vec2::new(0.4, 0.2),
+            angle: 0.7,
+        };
+        let (d, _, _) = bx.capsule(a, b, r);
+        let mut sampled = f64::INFINITY;
+        for i in 0..=4000 {
+            let q = a + (b - a) * (i as f64 / 4000.0);
+            sampled = sampled.min(bx.point_distance(q));
+        }
+        if sampled > 0.0 {
+            assert!(
+                d <= sampled - r + 1e-9 && d >= sampled - r - 2e-3,
+                "box: {d} vs {}",
+                sampled - r
+            );
+        } else {
+            assert!(d < 0.0, "overlapping box reported {d}");
+        }
+    }
+}
+
+#[test]
+fn overlapping_bodies_have_negative_clearance() {
+    let d = capsule_capsule(
+        Vec2::new(0.0, 0.0),
+        Vec2::new(1.0, 0.0),
+        0.05,
+        Vec2::new(0.5, 0.06),
+        Vec2::new(0.5, 1.0),
+        0.05,
+    );
+    assert!((d - (0.06 - 0.1)).abs() < 1e-12);
+    let circle = Obstacle::Circle {
+        center: Vec2::new(0.5, 0.0),
+        radius: 0.2,
+    };
+    assert!(
+        circle
+            .capsule(Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), 0.05)
+            .0
+            < 0.0
+    );
+    assert!(circle.point_distance(Vec2::new(0.5, 0.1)) < 0.0);
+}
