@@ -59,6 +59,11 @@ impl ClearanceMonitor {
         }
     }
 
+    /// Whether there is any pair to watch (a lone arm without obstacles has none).
+    pub fn is_empty(&self) -> bool {
+        self.pairs.is_empty()
+    }
+
     /// Takes one tick: the arms' shapes in scenario order.
     pub fn observe(&mut self, t: f64, shapes: &[ArmShape]) {
         for (a, other, rec) in &mut self.pairs {

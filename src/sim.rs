@@ -179,9 +179,13 @@ pub fn run_with(
             monitors[i].observe(&sample);
             observer.observe(i, &sample);
             taus[i] = command.tau;
-            shapes.push(ArmShape::new(ctrl.arm(), &state.q));
+            if !monitor.is_empty() {
+                shapes.push(ArmShape::new(ctrl.arm(), &state.q));
+            }
         }
-        monitor.observe(t, &shapes);
+        if !monitor.is_empty() {
+            monitor.observe(t, &shapes);
+        }
         if tick == ticks {
             break;
         }
