@@ -193,6 +193,9 @@ fn sampled_deviation_from_continuous_is_first_order_in_dt() {
         dev.push(max_q_deviation(&sampled, continuous));
         ee.push(max_x_deviation(&sampled, &sampled1));
     }
+    eprintln!(
+        "sampled vs continuous, dt = 1 ms / 0.5 ms: q {dev:?} rad, case 2 vs case 1 end effector {ee:?} m"
+    );
     // Independent reference at dt = 1 ms: ≈ 2.6e-3 rad in q, ≈ 1 mm between the paths.
     assert!(
         dev[0] > 1e-3 && dev[0] < 5e-3,

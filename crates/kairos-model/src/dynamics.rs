@@ -2,7 +2,7 @@
 //! link angles and mapped to relative joints by suffix sums (`θ = S q`, `S` lower
 //! triangular of ones: `M_q = Sᵀ M_θ S`, `h_q = Sᵀ h_θ`, `g_q = Sᵀ g_θ`).
 
-use crate::{Arm, JMat, JVec, Jacobian, Kinematics, MAX_JOINTS, MassFactor, Vec2};
+use crate::{Arm, JMat, JVec, Jacobian, Kinematics, MAX_JOINTS, MassFactor, Vec2, kernel};
 
 /// Every dynamic term of one state `(q, q̇)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,83 +52,28 @@ fn congruence(a: &mut JMat, n: usize) {
     }
 }
 
-/// `q̈ = M⁻¹ (τ − h − g)` for an arm of exactly `N` joints: `M` by suffix sums of the
-/// absolute-angle form (lower triangle only), then Cholesky in place.
+/// `q̈ = M⁻¹ (τ − h − g)` for an arm of exactly `N` joints.
 #[inline]
 fn forward<const N: usize>(arm: &Arm, q: &JVec, qd: &JVec, tau: &JVec) -> Option<JVec> {
     let mut cos = [0.0; N];
     let mut sin = [0.0; N];
-    let mut thd = [0.0; N];
-    let (mut theta, mut rate) = (0.0, 0.0);
+    let mut theta = 0.0;
     for a in 0..N {
         theta += q[a];
-        rate += qd[a];
         let (s, c) = theta.sin_cos();
         cos[a] = c;
         sin[a] = s;
-        thd[a] = rate;
     }
-    let g = arm.gravity;
-    let mut m = [[0.0; N]; N];
+    let thd = kernel::absolute_rates::<N>(qd);
+    let (mut m, hg) = kernel::mass_and_bias::<N>(arm, &cos, &sin, &thd);
     let mut rhs = [0.0; N];
     for a in 0..N {
-        let mut ha = 0.0;
-        for b in 0..N {
-            let hab = arm.h[a][b];
-            m[a][b] = hab * (cos[a] * cos[b] + sin[a] * sin[b]);
-            ha += hab * (sin[a] * cos[b] - cos[a] * sin[b]) * thd[b] * thd[b];
-        }
-        rhs[a] = -(ha + arm.mu[a] * (g.x * sin[a] - g.y * cos[a]));
+        rhs[a] = tau[a] - hg[a];
     }
-    for a in (0..N - 1).rev() {
-        rhs[a] += rhs[a + 1];
+    if !kernel::cholesky(&mut m) {
+        return None;
     }
-    for a in 0..N {
-        rhs[a] += tau[a];
-    }
-    for row in m.iter_mut() {
-        for c in (0..N - 1).rev() {
-            row[c] += row[c + 1];
-        }
-    }
-    for r in (0..N - 1).rev() {
-        for c in 0..N {
-            m[r][c] += m[r + 1][c];
-        }
-    }
-    // Cholesky M = L Lᵀ in the lower triangle.
-    for j in 0..N {
-        let mut d = m[j][j];
-        for k in 0..j {
-            d -= m[j][k] * m[j][k];
-        }
-        if !(d > 0.0 && d.is_finite()) {
-            return None;
-        }
-        let d = d.sqrt();
-        m[j][j] = d;
-        for i in j + 1..N {
-            let mut s = m[i][j];
-            for k in 0..j {
-                s -= m[i][k] * m[j][k];
-            }
-            m[i][j] = s / d;
-        }
-    }
-    for i in 0..N {
-        let mut s = rhs[i];
-        for k in 0..i {
-            s -= m[i][k] * rhs[k];
-        }
-        rhs[i] = s / m[i][i];
-    }
-    for i in (0..N).rev() {
-        let mut s = rhs[i];
-        for k in i + 1..N {
-            s -= m[k][i] * rhs[k];
-        }
-        rhs[i] = s / m[i][i];
-    }
+    kernel::solve(&m, &mut rhs);
     let mut out = JVec::zeros();
     for a in 0..N {
         out[a] = rhs[a];

@@ -15,6 +15,7 @@
 mod arm;
 mod cholesky;
 mod dynamics;
+mod kernel;
 mod kinematics;
 mod manipulability;
 mod opspace;

@@ -53,12 +53,7 @@ fn kernel<const N: usize>(
     debug_assert!(N <= MAX_JOINTS && kin.n == N);
     let (cos, sin) = (&kin.cos, &kin.sin);
     let x = kin.points[N];
-    let mut thd = [0.0; N];
-    let mut rate = 0.0;
-    for a in 0..N {
-        rate += qd[a];
-        thd[a] = rate;
-    }
+    let thd = crate::kernel::absolute_rates::<N>(qd);
     // J columns e_z × (x − p_j), bias J̇q̇.
     let mut jx = [0.0; N];
     let mut jy = [0.0; N];
@@ -69,32 +64,7 @@ fn kernel<const N: usize>(
         jy[a] = r.x;
         jdq -= arm.length[a] * thd[a] * thd[a] * Vec2::new(cos[a], sin[a]);
     }
-    // M (by suffix sums of the absolute-angle form), h + g.
-    let g = arm.gravity;
-    let mut m = [[0.0; N]; N];
-    let mut hg = [0.0; N];
-    for a in 0..N {
-        let mut ha = 0.0;
-        for b in 0..N {
-            let hab = arm.h[a][b];
-            m[a][b] = hab * (cos[a] * cos[b] + sin[a] * sin[b]);
-            ha += hab * (sin[a] * cos[b] - cos[a] * sin[b]) * thd[b] * thd[b];
-        }
-        hg[a] = ha + arm.mu[a] * (g.x * sin[a] - g.y * cos[a]);
-    }
-    for a in (0..N - 1).rev() {
-        hg[a] += hg[a + 1];
-    }
-    for row in m.iter_mut() {
-        for c in (0..N - 1).rev() {
-            row[c] += row[c + 1];
-        }
-    }
-    for r in (0..N - 1).rev() {
-        for c in 0..N {
-            m[r][c] += m[r + 1][c];
-        }
-    }
+    let (mut m, hg) = crate::kernel::mass_and_bias::<N>(arm, cos, sin, &thd);
     // τ starts as M q̈_c + h + g, while M is still whole.
     let mut tau = JVec::zeros();
     for i in 0..N {
@@ -104,41 +74,10 @@ fn kernel<const N: usize>(
         }
         tau[i] = s;
     }
-    // Cholesky M = L Lᵀ in place (lower triangle).
-    for j in 0..N {
-        let mut d = m[j][j];
-        for k in 0..j {
-            d -= m[j][k] * m[j][k];
-        }
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(TorqueError::NonFinite);
-        }
-        let d = d.sqrt();
-        m[j][j] = d;
-        for i in j + 1..N {
-            let mut s = m[i][j];
-            for k in 0..j {
-                s -= m[i][k] * m[j][k];
-            }
-            m[i][j] = s / d;
-        }
+    if !crate::kernel::cholesky(&mut m) {
+        return Err(TorqueError::NonFinite);
     }
-    let solve = |b: &mut [f64; N]| {
-        for i in 0..N {
-            let mut s = b[i];
-            for k in 0..i {
-                s -= m[i][k] * b[k];
-            }
-            b[i] = s / m[i][i];
-        }
-        for i in (0..N).rev() {
-            let mut s = b[i];
-            for k in i + 1..N {
-                s -= m[k][i] * b[k];
-            }
-            b[i] = s / m[i][i];
-        }
-    };
+    let solve = |b: &mut [f64; N]| crate::kernel::solve(&m, b);
     // Λ⁻¹ = J M⁻¹ Jᵀ (2 × 2).
     let mut yx = jx;
     let mut yy = jy;

@@ -140,7 +140,7 @@ pub fn schedule(problem: &Problem) -> Result<Schedule, ScheduleError> {
             }
         }
     }
-    let timelines = timelines(problem, &prepared, &placed);
+    let timelines = timelines(problem, &placed, |a, k| prepared[a][k].path.clone());
     let mut tasks: Vec<Vec<ScheduledTask>> = problem
         .arms
         .iter()
@@ -300,23 +300,7 @@ fn verify(
             }
         }
     }
-    let lines: Vec<Timeline> = p
-        .arms
-        .iter()
-        .enumerate()
-        .map(|(a, arm)| {
-            let mut tl = Timeline::new(arm.q0);
-            for (k, path) in executed[a].iter().enumerate() {
-                let (s, e) = placed[&TaskRef { arm: a, task: k }];
-                tl.push(Motion {
-                    start: s as f64 * dt,
-                    t_f: (e - s) as f64 * dt,
-                    path: Arc::new(path.clone()),
-                });
-            }
-            tl
-        })
-        .collect();
+    let lines = timelines(p, placed, |a, k| Arc::new(executed[a][k].clone()));
     for a in 0..lines.len() {
         if let Err((b, t)) = clear(p, a, &lines[a], &lines, 0.0) {
             return Err(format!(
@@ -646,10 +630,11 @@ fn path_obstacles(p: &Problem, a: usize, path: &Path) -> Result<f64, (usize, f64
     Ok(best)
 }
 
+/// Every arm's timeline for the placed tasks, with `path(arm, task)` as their paths.
 fn timelines(
     p: &Problem,
-    prepared: &[Vec<Prepared>],
-    placed: &BTreeMap<TaskRef, (i64, i64)>,
+    placed: &BTreeMap<TaskRef, Choice>,
+    path: impl Fn(usize, usize) -> Arc<Path>,
 ) -> Vec<Timeline> {
     p.arms
         .iter()
@@ -661,7 +646,7 @@ fn timelines(
                     tl.push(Motion {
                         start: s as f64 * p.dt,
                         t_f: (e - s) as f64 * p.dt,
-                        path: prepared[a][k].path.clone(),
+                        path: path(a, k),
                     });
                 }
             }
