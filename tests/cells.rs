@@ -275,3 +275,43 @@ fn scheduling_bad_input_exits_2_naming_the_field() {
         assert!(err.contains(reason), "{name}: no {reason:?} in {err}");
     }
 }
+
+#[test]
+fn schedule_json_lists_every_task_with_its_timing() {
+    let dir = scratch("schedule-json");
+    let json = dir.join("schedule.json");
+    let path = root().join("scenarios/cell/four-arms.toml");
+    let out = kairos(&[
+        "schedule",
+        &path.display().to_string(),
+        "--json",
+        &json.display().to_string(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("lower bound") && stdout.contains("sequential"),
+        "{stdout}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(json).unwrap()).unwrap();
+    let tasks = v["tasks"].as_array().expect("tasks");
+    assert_eq!(tasks.len(), 12);
+    for t in tasks {
+        let (s, tf, a) = (
+            t["start"].as_f64().unwrap(),
+            t["t_f"].as_f64().unwrap(),
+            t["arrival"].as_f64().unwrap(),
+        );
+        assert!((s + tf - a).abs() < 1e-9);
+        assert!(tf >= t["min_t_f"].as_f64().unwrap() - 1e-9);
+        assert!(t["predicted_clearance"].as_f64().unwrap() >= v["margin"].as_f64().unwrap());
+    }
+    let makespan = v["makespan"].as_f64().unwrap();
+    assert!(makespan >= v["lower_bound"].as_f64().unwrap() - 1e-9);
+    assert!(makespan <= v["sequential_makespan"].as_f64().unwrap());
+}
