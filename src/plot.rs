@@ -2,6 +2,9 @@
 //!
 //! [`figures`] writes
 //!
+//! - `fig_cell.png`, when the scenario has more than one arm or any obstacle: the whole
+//!   cell at equal scale, with the obstacles, every arm at [`CELL_SNAPSHOTS`] instants
+//!   spread over the run, the end-effector paths and the goals;
 //! - `fig2_tbg.png`: the time-base generator `ξ(t)` and `ξ̇(t)` for `t_f = 1, 3, 5 s`;
 //! - per arm, `fig3_<arm>.png`: the arm drawn every 0.5 s of simulated time, its
 //!   end-effector path and goals, at equal scale on both axes;
@@ -15,12 +18,14 @@
 
 use crate::trace::{ArmTrace, Sample, Trace};
 use kairos_control::{Controller, Subtask, Tbg};
-use kairos_scenario::{ArmSpec, Scenario};
+use kairos_scenario::{ArmSpec, Obstacle, Scenario};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
+/// Pixel size of `fig_cell.png`.
+pub const FIG_CELL_SIZE: (u32, u32) = (1200, 700);
 /// Pixel size of `fig2_tbg.png`.
 pub const FIG2_SIZE: (u32, u32) = (1200, 800);
 /// Pixel size of `fig3_<arm>.png`.
@@ -32,6 +37,11 @@ pub const FIG5_SIZE: (u32, u32) = (1200, 900);
 
 /// Interval between the postures drawn in `fig3_<arm>.png` [s].
 pub const POSTURE_INTERVAL: f64 = 0.5;
+/// Number of instants, evenly spaced from the first to the last sample, at which
+/// `fig_cell.png` draws every arm.
+pub const CELL_SNAPSHOTS: usize = 5;
+/// Points of the polygon that draws a circular obstacle.
+const CIRCLE_POINTS: usize = 64;
 
 /// β of the generator in `fig2_tbg.png` when no arm uses the TBG controller.
 const DEFAULT_BETA: f64 = 0.5;
@@ -58,6 +68,8 @@ const GRID_LIGHT: RGBColor = RGBColor(238, 238, 238);
 const GRID_BOLD: RGBColor = RGBColor(205, 205, 205);
 const MARK: RGBColor = RGBColor(120, 120, 120);
 const GOAL: RGBColor = RGBColor(214, 39, 40);
+const OBSTACLE_FILL: RGBColor = RGBColor(208, 208, 208);
+const OBSTACLE_EDGE: RGBColor = RGBColor(140, 140, 140);
 const PATH: RGBColor = RGBColor(255, 127, 14);
 /// Posture colour at the start and at the end of the run.
 const EARLY: (f64, f64, f64) = (175.0, 198.0, 232.0);
@@ -97,8 +109,9 @@ pub enum PlotError {
 }
 
 /// Writes the paper's figures for one run into `out` (created if missing); returns the
-/// files written: `fig2_tbg.png`, then `fig3_`, `fig4_` and `fig5_<arm>.png` for each arm
-/// of the trace in order.
+/// files written: `fig_cell.png` (only for a scenario with more than one arm or with
+/// obstacles), `fig2_tbg.png`, then `fig3_`, `fig4_` and `fig5_<arm>.png` for each arm of
+/// the trace in order.
 ///
 /// Arms of the trace are matched to the scenario's by name, or by position when no name
 /// matches. Characters of an arm name other than ASCII letters, digits, `-` and `_` are
@@ -120,21 +133,36 @@ pub fn figures(scenario: &Scenario, trace: &Trace, out: &Path) -> Result<Vec<Pat
         .filter(|b| *b > 0.0 && *b < 1.0)
         .unwrap_or(DEFAULT_BETA);
 
+    let specs = trace
+        .arms
+        .iter()
+        .enumerate()
+        .map(|(i, arm)| {
+            scenario
+                .arms
+                .iter()
+                .find(|s| s.name == arm.name)
+                .or_else(|| scenario.arms.get(i))
+                .ok_or_else(|| PlotError::UnknownArm {
+                    name: arm.name.clone(),
+                    scenario: scenario.name.clone(),
+                })
+        })
+        .collect::<Result<Vec<&ArmSpec>, PlotError>>()?;
+
     let mut written = Vec::new();
+    if scenario.arms.len() > 1 || !scenario.obstacles.is_empty() {
+        let cell = CellView::new(scenario, trace, &specs);
+        let path = out.join("fig_cell.png");
+        render(&path, FIG_CELL_SIZE, |root| fig_cell(root, &cell))?;
+        written.push(path);
+    }
+
     let path = out.join("fig2_tbg.png");
     render(&path, FIG2_SIZE, |root| fig2(root, beta))?;
     written.push(path);
 
-    for (i, arm) in trace.arms.iter().enumerate() {
-        let spec = scenario
-            .arms
-            .iter()
-            .find(|s| s.name == arm.name)
-            .or_else(|| scenario.arms.get(i))
-            .ok_or_else(|| PlotError::UnknownArm {
-                name: arm.name.clone(),
-                scenario: scenario.name.clone(),
-            })?;
+    for (arm, spec) in trace.arms.iter().zip(specs) {
         let view = ArmView::new(spec, arm, trace.dt);
         let stem = file_stem(&arm.name);
 
@@ -277,9 +305,36 @@ fn time_colour(f: f64) -> RGBColor {
 
 /// Formats a time for labels: `1.5 s`, `2 s`.
 fn seconds(t: f64) -> String {
-    let s = format!("{t:.2}");
+    format!("{} s", number(t))
+}
+
+/// A value with at most two decimals and no trailing zeros: `1.5`, `2`, never `-0`.
+fn number(v: f64) -> String {
+    let s = format!("{v:.2}");
     let s = s.trim_end_matches('0').trim_end_matches('.');
-    format!("{s} s")
+    if s == "-0" {
+        "0".to_string()
+    } else {
+        s.to_string()
+    }
+}
+
+/// Widens the narrower axis of `ranges` (`x0, x1, y0, y1`) about its centre so that a
+/// metre spans as many pixels on both axes of a plotting area of `size` pixels.
+fn equal_scale(ranges: (f64, f64, f64, f64), size: (u32, u32)) -> (f64, f64, f64, f64) {
+    let (x0, x1, y0, y1) = ranges;
+    let (w, h) = size;
+    if w == 0 || h == 0 {
+        return ranges;
+    }
+    let per_px = ((x1 - x0) / f64::from(w)).max((y1 - y0) / f64::from(h));
+    let (cx, cy) = (0.5 * x0 + 0.5 * x1, 0.5 * y0 + 0.5 * y1);
+    let (hw, hh) = (0.5 * per_px * f64::from(w), 0.5 * per_px * f64::from(h));
+    if hw.is_finite() && hh.is_finite() && hw > 0.0 && hh > 0.0 {
+        (cx - hw, cx + hw, cy - hh, cy + hh)
+    } else {
+        ranges
+    }
 }
 
 /// A tick label with as many decimals as ticks `span / 10` apart need, never `-0`.
@@ -654,6 +709,496 @@ fn no_samples(view: &ArmView<'_>) -> Option<&'static str> {
 // The figures
 // ---------------------------------------------------------------------------------------
 
+/// One arm of `fig_cell.png`.
+struct CellArm<'a> {
+    spec: &'a ArmSpec,
+    /// The arm's recording; `None` for an arm of the scenario missing from the trace.
+    trace: Option<&'a ArmTrace>,
+    colour: RGBColor,
+}
+
+impl CellArm<'_> {
+    fn samples(&self) -> &[Sample] {
+        self.trace.map_or(&[], |t| t.samples.as_slice())
+    }
+
+    /// Joint positions `p_0 … p_n` at posture `q`, or `None` if any is non-finite.
+    fn points(&self, q: &kairos_model::JVec) -> Option<Vec<(f64, f64)>> {
+        let kin = self.spec.arm.kinematics(q);
+        let pts: Vec<(f64, f64)> = kin.points().iter().map(|p| (p.x, p.y)).collect();
+        pts.iter().all(|p| finite_point(*p)).then_some(pts)
+    }
+
+    /// The joint positions at the sample nearest to `t` with a finite time and posture, if
+    /// it lies within `tolerance` of `t`.
+    fn snapshot(&self, t: f64, tolerance: f64) -> Option<Vec<(f64, f64)>> {
+        let dof = self.spec.arm.dof();
+        let mut best: Option<(f64, &Sample)> = None;
+        for s in self.samples() {
+            let d = (s.t - t).abs();
+            let usable = d <= tolerance && s.state.q.iter().take(dof).all(|v| v.is_finite());
+            if usable && best.is_none_or(|(bd, _)| d < bd) {
+                best = Some((d, s));
+            }
+        }
+        best.and_then(|(_, s)| self.points(&s.state.q))
+    }
+
+    /// The end-effector path.
+    fn path(&self) -> Vec<(f64, f64)> {
+        self.samples().iter().map(|s| (s.x.x, s.x.y)).collect()
+    }
+
+    /// Goals to mark: the trace's, else the scenario's.
+    fn goals(&self) -> Vec<(f64, f64)> {
+        let goals: Vec<(f64, f64)> = match self.trace {
+            Some(t) if !t.goals.is_empty() => t.goals.iter().map(|g| (g.x, g.y)).collect(),
+            _ => self
+                .spec
+                .tasks
+                .iter()
+                .map(|t| (t.goal.x, t.goal.y))
+                .collect(),
+        };
+        goals.into_iter().filter(|g| finite_point(*g)).collect()
+    }
+
+    fn base(&self) -> (f64, f64) {
+        let b = self.spec.arm.base();
+        (b.x, b.y)
+    }
+}
+
+/// The data of `fig_cell.png`.
+struct CellView<'a> {
+    name: &'a str,
+    obstacles: &'a [Obstacle],
+    arms: Vec<CellArm<'a>>,
+    /// Snapshot instants [s]: [`CELL_SNAPSHOTS`] from the first to the last finite sample
+    /// time of any arm, one if they coincide, none without samples.
+    times: Vec<f64>,
+    /// How far from a snapshot instant a sample may lie to be drawn there [s]: half the
+    /// spacing of the instants, so that an arm whose recording stops early is not drawn at
+    /// later instants.
+    tolerance: f64,
+}
+
+impl<'a> CellView<'a> {
+    /// The trace's arms with their specs (`specs[i]` for `trace.arms[i]`), then the
+    /// scenario's arms the trace does not have.
+    fn new(scenario: &'a Scenario, trace: &'a Trace, specs: &[&'a ArmSpec]) -> Self {
+        let mut arms: Vec<CellArm<'a>> = trace
+            .arms
+            .iter()
+            .zip(specs)
+            .map(|(t, spec)| CellArm {
+                spec,
+                trace: Some(t),
+                colour: BLACK,
+            })
+            .collect();
+        for spec in &scenario.arms {
+            if !arms.iter().any(|a| std::ptr::eq(a.spec, spec)) {
+                arms.push(CellArm {
+                    spec,
+                    trace: None,
+                    colour: BLACK,
+                });
+            }
+        }
+        for (k, arm) in arms.iter_mut().enumerate() {
+            arm.colour = PALETTE[k % PALETTE.len()];
+        }
+
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for s in arms.iter().flat_map(|a| a.samples()) {
+            if s.t.is_finite() {
+                lo = lo.min(s.t);
+                hi = hi.max(s.t);
+            }
+        }
+        let times = if lo > hi {
+            Vec::new()
+        } else if hi - lo <= 1e-9 * hi.abs().max(1.0) || CELL_SNAPSHOTS < 2 {
+            vec![hi]
+        } else {
+            let last = (CELL_SNAPSHOTS - 1) as f64;
+            (0..CELL_SNAPSHOTS)
+                .map(|k| lo + (hi - lo) * (k as f64 / last))
+                .collect()
+        };
+        let tolerance = if times.len() > 1 {
+            let half = 0.5 * (hi - lo) / (times.len() - 1) as f64;
+            // Up to one control period more, for rounding of sample times.
+            let dt = if trace.dt.is_finite() && trace.dt > 0.0 {
+                trace.dt
+            } else {
+                0.0
+            };
+            half + dt
+        } else {
+            f64::MAX
+        };
+        Self {
+            name: &scenario.name,
+            obstacles: &scenario.obstacles,
+            arms,
+            times,
+            tolerance,
+        }
+    }
+}
+
+/// The outline of an obstacle as a polygon; `None` if a value is non-finite.
+fn obstacle_outline(obstacle: &Obstacle) -> Option<Vec<(f64, f64)>> {
+    let points: Vec<(f64, f64)> = match obstacle {
+        Obstacle::Circle { center, radius } => (0..CIRCLE_POINTS)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / CIRCLE_POINTS as f64;
+                (center.x + radius * a.cos(), center.y + radius * a.sin())
+            })
+            .collect(),
+        Obstacle::Box {
+            center,
+            half_extents,
+            angle,
+        } => {
+            let (sin, cos) = angle.sin_cos();
+            [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+                .iter()
+                .map(|(sx, sy)| {
+                    let (u, v) = (sx * half_extents.x, sy * half_extents.y);
+                    (center.x + cos * u - sin * v, center.y + sin * u + cos * v)
+                })
+                .collect()
+        }
+    };
+    points.iter().all(|p| finite_point(*p)).then_some(points)
+}
+
+/// An arm's colour at fraction `f ∈ [0, 1]` of the run: pale at the start, full at the end
+/// (opaque, so later postures cover earlier ones cleanly).
+fn shade(colour: RGBColor, f: f64) -> RGBColor {
+    let f = if f.is_finite() {
+        f.clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    let amount = 0.22 + 0.78 * f;
+    let mix = |c: u8| {
+        (255.0 + (f64::from(c) - 255.0) * amount)
+            .round()
+            .clamp(0.0, 255.0) as u8
+    };
+    RGBColor(mix(colour.0), mix(colour.1), mix(colour.2))
+}
+
+type Point = (f64, f64);
+/// One drawn posture: fraction of the run (for its shade) and joint points.
+type Snapshot = (f64, Vec<Point>);
+
+/// The cell: obstacles, every arm at the snapshot instants, end-effector paths, goals and
+/// bases, at equal scale.
+fn fig_cell(root: &Area<'_>, cell: &CellView<'_>) -> Drawn {
+    let title = if cell.times.is_empty() {
+        format!("Cell “{}”: initial postures (no samples)", cell.name)
+    } else {
+        let list: Vec<String> = cell.times.iter().map(|t| number(*t)).collect();
+        format!("Cell “{}”: arms at t = {} s", cell.name, list.join(", "))
+    };
+    let root = root.titled(&title, (FAMILY, 24)).map_err(msg)?;
+
+    // Postures per arm: (fraction of the run, joint points). An arm without a usable
+    // sample is drawn at its initial posture.
+    let last = cell.times.len().saturating_sub(1).max(1) as f64;
+    let postures: Vec<Vec<Snapshot>> = cell
+        .arms
+        .iter()
+        .map(|arm| {
+            let shots: Vec<Snapshot> = cell
+                .times
+                .iter()
+                .enumerate()
+                .filter_map(|(k, t)| {
+                    let f = if cell.times.len() > 1 {
+                        k as f64 / last
+                    } else {
+                        1.0
+                    };
+                    arm.snapshot(*t, cell.tolerance).map(|p| (f, p))
+                })
+                .collect();
+            if shots.is_empty() {
+                arm.points(&arm.spec.q0)
+                    .map(|p| vec![(1.0, p)])
+                    .unwrap_or_default()
+            } else {
+                shots
+            }
+        })
+        .collect();
+    let paths: Vec<Vec<(f64, f64)>> = cell.arms.iter().map(CellArm::path).collect();
+    let goals: Vec<Vec<(f64, f64)>> = cell.arms.iter().map(CellArm::goals).collect();
+    let outlines: Vec<Vec<(f64, f64)>> =
+        cell.obstacles.iter().filter_map(obstacle_outline).collect();
+    let max_radius = cell
+        .arms
+        .iter()
+        .flat_map(|a| a.spec.arm.links().iter().map(|l| l.radius))
+        .filter(|r| r.is_finite() && *r > 0.0)
+        .fold(0.0, f64::max);
+
+    let all: Vec<(f64, f64)> = postures
+        .iter()
+        .flatten()
+        .flat_map(|(_, p)| p.iter().copied())
+        .chain(paths.iter().flatten().copied())
+        .chain(goals.iter().flatten().copied())
+        .chain(outlines.iter().flatten().copied())
+        .chain(cell.arms.iter().map(CellArm::base))
+        .filter(|p| finite_point(*p))
+        .collect();
+    let (mut x0, mut x1) = axis_range(all.iter().map(|p| p.0), 0.04);
+    let (mut y0, mut y1) = axis_range(all.iter().map(|p| p.1), 0.06);
+    let pad = max_radius.min(0.1 * (x1 - x0).max(y1 - y0));
+    (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
+
+    let build = |xr: (f64, f64), yr: (f64, f64)| {
+        ChartBuilder::on(&root)
+            .margin(15)
+            .margin_right(25)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+    };
+    let size = build((x0, x1), (y0, y1))
+        .map_err(msg)?
+        .plotting_area()
+        .dim_in_pixel();
+    (x0, x1, y0, y1) = equal_scale((x0, x1, y0, y1), size);
+    let mut chart = build((x0, x1), (y0, y1)).map_err(msg)?;
+    chart
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .x_label_formatter(&|v| tick_label(*v, x1 - x0))
+        .y_label_formatter(&|v| tick_label(*v, y1 - y0))
+        .max_light_lines(4)
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .light_line_style(GRID_LIGHT)
+        .bold_line_style(GRID_BOLD)
+        .draw()
+        .map_err(msg)?;
+
+    // Pixels per metre, for the links' capsule diameters.
+    let (w_px, _) = chart.plotting_area().dim_in_pixel();
+    let px_per_m = f64::from(w_px) / (x1 - x0);
+    let width = |radius: f64| {
+        let w = 2.0 * radius * px_per_m;
+        if w.is_finite() && w > 0.0 {
+            w.round().clamp(2.0, 60.0) as u32
+        } else {
+            3
+        }
+    };
+
+    // Obstacles.
+    let edge = ShapeStyle::from(&OBSTACLE_EDGE).stroke_width(2);
+    chart
+        .draw_series(
+            outlines
+                .iter()
+                .map(|p| Polygon::new(p.clone(), OBSTACLE_FILL.filled())),
+        )
+        .map_err(msg)?;
+    chart
+        .draw_series(outlines.iter().map(|p| {
+            let mut closed = p.clone();
+            closed.extend(p.first().copied());
+            PathElement::new(closed, edge)
+        }))
+        .map_err(msg)?;
+
+    // End-effector paths, thin, under the postures.
+    for (arm, path) in cell.arms.iter().zip(&paths) {
+        let style = ShapeStyle::from(&arm.colour.mix(0.8)).stroke_width(1);
+        chart
+            .draw_series(
+                segments(path)
+                    .into_iter()
+                    .filter(|p| p.len() > 1)
+                    .map(|p| PathElement::new(p, style)),
+            )
+            .map_err(msg)?;
+    }
+
+    // Postures: snapshot by snapshot, so later ones lie on top of every arm's earlier ones.
+    // Each link is a capsule: a segment as wide as the link's diameter, rounded at both
+    // ends; small white dots mark the joints.
+    let widths: Vec<Vec<u32>> = cell
+        .arms
+        .iter()
+        .map(|a| a.spec.arm.links().iter().map(|l| width(l.radius)).collect())
+        .collect();
+    let shots = postures.iter().map(Vec::len).max().unwrap_or(0);
+    for k in 0..shots {
+        for ((arm, shots), widths) in cell.arms.iter().zip(&postures).zip(&widths) {
+            let Some((f, points)) = shots.get(k) else {
+                continue;
+            };
+            let colour = shade(arm.colour, *f);
+            let fill = ShapeStyle::from(&colour).filled();
+            let links: Vec<(Point, Point, u32)> = points
+                .windows(2)
+                .zip(widths)
+                .map(|(pair, w)| (pair[0], pair[1], *w))
+                .collect();
+            chart
+                .draw_series(links.iter().map(|(a, b, w)| {
+                    PathElement::new(vec![*a, *b], ShapeStyle::from(&colour).stroke_width(*w))
+                }))
+                .map_err(msg)?;
+            chart
+                .draw_series(links.iter().flat_map(|(a, b, w)| {
+                    let r = (w / 2).max(1);
+                    [Circle::new(*a, r, fill), Circle::new(*b, r, fill)]
+                }))
+                .map_err(msg)?;
+            let dot = widths.iter().copied().min().unwrap_or(3).div_ceil(5).max(1);
+            chart
+                .draw_series(
+                    points
+                        .iter()
+                        .skip(1)
+                        .map(|p| Circle::new(*p, dot, WHITE.filled())),
+                )
+                .map_err(msg)?;
+        }
+    }
+
+    // Goals, numbered per arm when it has several.
+    for (arm, goals) in cell.arms.iter().zip(&goals) {
+        let style = ShapeStyle::from(&arm.colour).stroke_width(3);
+        let font = (FAMILY, 14).into_font().color(&arm.colour);
+        let several = goals.len() > 1;
+        chart
+            .draw_series(goals.iter().enumerate().map(|(k, g)| {
+                let text = if several {
+                    format!("{}", k + 1)
+                } else {
+                    String::new()
+                };
+                EmptyElement::at(*g)
+                    + Cross::new((0, 0), 8, style)
+                    + Text::new(text, (8, -20), font.clone())
+            }))
+            .map_err(msg)?;
+    }
+
+    // Bases on top.
+    chart
+        .draw_series(cell.arms.iter().map(|a| {
+            EmptyElement::at(a.base())
+                + Rectangle::new([(-7, -7), (7, 7)], ShapeStyle::from(&BLACK).filled())
+        }))
+        .map_err(msg)?;
+
+    // Legend: one entry per arm, then the markers.
+    let mut labels: Vec<String> = Vec::new();
+    for (arm, shots) in cell.arms.iter().zip(&postures) {
+        let label = if arm.samples().is_empty() || cell.times.is_empty() {
+            format!("{} (initial posture)", arm.spec.name)
+        } else if shots.is_empty() {
+            format!("{} (no finite posture)", arm.spec.name)
+        } else {
+            arm.spec.name.clone()
+        };
+        let line = ShapeStyle::from(&arm.colour).stroke_width(6);
+        chart
+            .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+            .map_err(msg)?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], line));
+        labels.push(label);
+    }
+    if let (Some(first), Some(last), true) =
+        (cell.times.first(), cell.times.last(), cell.times.len() > 1)
+    {
+        let label = format!("pale → full: t = {} → {}", number(*first), seconds(*last));
+        chart
+            .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+            .map_err(msg)?
+            .label(label.as_str())
+            .legend(|(x, y)| {
+                let step = |k: i32| {
+                    let c = shade(RGBColor(70, 70, 70), f64::from(k) / 3.0);
+                    Rectangle::new([(6 * k, -5), (6 * k + 5, 5)], c.filled())
+                };
+                EmptyElement::at((x, y)) + step(0) + step(1) + step(2) + step(3)
+            });
+        labels.push(label);
+    }
+    let thin = ShapeStyle::from(&MARK).stroke_width(1);
+    chart
+        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+        .map_err(msg)?
+        .label("end-effector path")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], thin));
+    let cross = ShapeStyle::from(&MARK).stroke_width(3);
+    let goal_label = if goals.iter().any(|g| g.len() > 1) {
+        "goal (task number)"
+    } else {
+        "goal"
+    };
+    chart
+        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+        .map_err(msg)?
+        .label(goal_label)
+        .legend(move |(x, y)| Cross::new((x + 11, y), 7, cross));
+    chart
+        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+        .map_err(msg)?
+        .label("base")
+        .legend(|(x, y)| Rectangle::new([(x + 5, y - 6), (x + 17, y + 6)], BLACK.filled()));
+    labels.extend(["end-effector path", goal_label, "base"].map(String::from));
+    if !outlines.is_empty() {
+        chart
+            .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+            .map_err(msg)?
+            .label("obstacle")
+            .legend(|(x, y)| {
+                Rectangle::new([(x + 2, y - 6), (x + 20, y + 6)], OBSTACLE_FILL.filled())
+            });
+        labels.push("obstacle".to_string());
+    }
+
+    let occupied = postures
+        .iter()
+        .flatten()
+        .flat_map(|(_, p)| densify(p, 12))
+        .chain(paths.iter().flatten().copied())
+        .chain(goals.iter().flatten().copied())
+        .chain(outlines.iter().flat_map(|p| densify(p, 2)))
+        .chain(cell.arms.iter().map(CellArm::base));
+    let label_refs: Vec<&str> = labels.iter().map(String::as_str).collect();
+    let position = legend_position(
+        occupied,
+        (x0, x1, y0, y1),
+        chart.plotting_area().dim_in_pixel(),
+        &label_refs,
+    );
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(GRID_BOLD)
+        .label_font((FAMILY, 15))
+        .draw()
+        .map_err(msg)?;
+    Ok(())
+}
+
 /// Fig. 2: the time-base generator for three durations.
 fn fig2(root: &Area<'_>, beta: f64) -> Drawn {
     let root = root
@@ -762,18 +1307,11 @@ fn fig3(root: &Area<'_>, view: &ArmView<'_>) -> Drawn {
             .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
     };
     // Equal scale: measure the plotting area, then widen the narrower axis.
-    let (w, h) = build((x0, x1), (y0, y1))
+    let size = build((x0, x1), (y0, y1))
         .map_err(msg)?
         .plotting_area()
         .dim_in_pixel();
-    if w > 0 && h > 0 {
-        let per_px = ((x1 - x0) / f64::from(w)).max((y1 - y0) / f64::from(h));
-        let (cx, cy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
-        let (hw, hh) = (0.5 * per_px * f64::from(w), 0.5 * per_px * f64::from(h));
-        if hw.is_finite() && hh.is_finite() && hw > 0.0 && hh > 0.0 {
-            (x0, x1, y0, y1) = (cx - hw, cx + hw, cy - hh, cy + hh);
-        }
-    }
+    (x0, x1, y0, y1) = equal_scale((x0, x1, y0, y1), size);
     let mut chart = build((x0, x1), (y0, y1)).map_err(msg)?;
     chart
         .configure_mesh()

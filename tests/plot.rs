@@ -4,7 +4,7 @@
 
 use kairos::control::{Command, Phase};
 use kairos::model::{JVec, JointState, Vec2, jvec};
-use kairos::plot::{FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE, figures};
+use kairos::plot::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE, figures};
 use kairos::scenario::Scenario;
 use kairos::trace::{ArmTrace, Sample, Trace};
 use std::path::{Path, PathBuf};
@@ -28,12 +28,70 @@ goal = [0.0, 1.5]
 t_f = 1.5
 "#;
 
+/// Two arms (the handover cell's, with fixed durations) and two obstacles out of reach.
+const CELL_TEXT: &str = r#"
+name = "plot-cell"
+dt = 0.001
+duration = 1.5
+margin = 0.05
+
+[[obstacles]]
+shape = "circle"
+center = [0.0, 2.6]
+radius = 0.15
+
+[[obstacles]]
+shape = "box"
+center = [2.5, 2.0]
+half_extents = [0.2, 0.1]
+angle = 0.4
+
+[[arms]]
+name = "left"
+base = [-1.0, 0.0]
+q0 = [2.0, -0.8, -0.6]
+links = [
+  { length = 0.8, mass = 1.0, com = 0.4, inertia = 0.0533, radius = 0.04 },
+  { length = 0.6, mass = 0.7, com = 0.3, inertia = 0.0210, radius = 0.04 },
+  { length = 0.4, mass = 0.4, com = 0.2, inertia = 0.0053, radius = 0.04 },
+]
+controller = { kind = "tbg", p = 8.0, beta = 0.5, alpha = 1.0, k1 = [0.25, 0.25], k2 = [1.0, 1.0], k3 = [1.0, 1.0, 1.0] }
+subtask = { kind = "manipulability" }
+
+[[arms.tasks]]
+goal = [-0.4, 1.1]
+t_f = 1.0
+
+[[arms]]
+name = "right"
+base = [1.0, 0.0]
+q0 = [1.1415926535897931, 0.8, 0.6]
+links = [
+  { length = 0.8, mass = 1.0, com = 0.4, inertia = 0.0533, radius = 0.04 },
+  { length = 0.6, mass = 0.7, com = 0.3, inertia = 0.0210, radius = 0.04 },
+  { length = 0.4, mass = 0.4, com = 0.2, inertia = 0.0053, radius = 0.04 },
+]
+controller = { kind = "tbg", p = 8.0, beta = 0.5, alpha = 1.0, k1 = [0.25, 0.25], k2 = [1.0, 1.0], k3 = [1.0, 1.0, 1.0] }
+subtask = { kind = "manipulability" }
+
+[[arms.tasks]]
+goal = [0.4, 1.1]
+t_f = 1.0
+"#;
+
 const PNG_SIGNATURE: [u8; 8] = [137, 80, 78, 71, 13, 10, 26, 10];
 
 fn scenario() -> Scenario {
     match Scenario::parse(Path::new("test.toml"), TEXT.to_string()) {
         Ok(s) => s,
         Err(e) => panic!("scenario: {e}"),
+    }
+}
+
+fn cell_scenario() -> Scenario {
+    match Scenario::parse(Path::new("cell.toml"), CELL_TEXT.to_string()) {
+        Ok(s) => s,
+        Err(e) => panic!("cell scenario: {e}"),
     }
 }
 
@@ -153,6 +211,7 @@ fn intended_sizes() {
     assert_eq!(FIG3_SIZE, (1000, 800));
     assert_eq!(FIG4_SIZE, (900, 600));
     assert_eq!(FIG5_SIZE, (1200, 900));
+    assert_eq!(FIG_CELL_SIZE, (1200, 700));
 }
 
 #[test]
@@ -307,4 +366,123 @@ fn unwritable_output_is_an_error() {
     let result = figures(&scenario, &trace, &dir);
     let _ = std::fs::remove_file(&dir);
     assert!(result.is_err(), "{result:?}");
+}
+
+/// Reads a figure and checks it is a PNG of `size`.
+fn check_png(path: &Path, size: (u32, u32)) {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) => panic!("{}: {e}", path.display()),
+    };
+    assert_eq!(png_size(&bytes), size, "{}", path.display());
+}
+
+/// Checks the files of a run of [`CELL_TEXT`]: `fig_cell.png` first, then the rest.
+fn check_cell_files(dir: &Path, written: &[PathBuf]) {
+    let mut expected = vec![
+        ("fig_cell.png".to_string(), FIG_CELL_SIZE),
+        ("fig2_tbg.png".to_string(), FIG2_SIZE),
+    ];
+    for arm in ["left", "right"] {
+        expected.push((format!("fig3_{arm}.png"), FIG3_SIZE));
+        expected.push((format!("fig4_{arm}.png"), FIG4_SIZE));
+        expected.push((format!("fig5_{arm}.png"), FIG5_SIZE));
+    }
+    assert_eq!(written.len(), expected.len(), "{written:?}");
+    for ((name, size), path) in expected.iter().zip(written) {
+        assert_eq!(path, &dir.join(name));
+        check_png(path, *size);
+    }
+}
+
+#[test]
+fn cell_with_obstacles_gives_the_cell_figure_first() {
+    let scenario = cell_scenario();
+    assert_eq!(scenario.arms.len(), 2);
+    assert_eq!(scenario.obstacles.len(), 2);
+    let (_, trace) = match kairos::sim::run_recorded(&scenario) {
+        Ok(r) => r,
+        Err(e) => panic!("run: {e}"),
+    };
+    let dir = temp_dir("cell");
+    let written = match figures(&scenario, &trace, &dir) {
+        Ok(w) => w,
+        Err(e) => panic!("figures: {e}"),
+    };
+    assert_eq!(written.first(), Some(&dir.join("fig_cell.png")));
+    check_cell_files(&dir, &written);
+    keep_or_remove(&dir);
+}
+
+#[test]
+fn one_arm_without_obstacles_gives_no_cell_figure() {
+    let scenario = scenario();
+    assert_eq!(scenario.arms.len(), 1);
+    assert!(scenario.obstacles.is_empty());
+    let (_, trace) = match kairos::sim::run_recorded(&scenario) {
+        Ok(r) => r,
+        Err(e) => panic!("run: {e}"),
+    };
+    let dir = temp_dir("nocell");
+    let written = match figures(&scenario, &trace, &dir) {
+        Ok(w) => w,
+        Err(e) => panic!("figures: {e}"),
+    };
+    assert!(!dir.join("fig_cell.png").exists());
+    assert!(
+        written.iter().all(|p| !p.ends_with("fig_cell.png")),
+        "{written:?}"
+    );
+    check_files(&dir, &written);
+    keep_or_remove(&dir);
+}
+
+/// A recorded cell run, edited: `figures` must not panic and must still draw the cell.
+fn cell_survives(tag: &str, edit: impl FnOnce(&mut Trace)) {
+    let scenario = cell_scenario();
+    let (_, mut trace) = match kairos::sim::run_recorded(&scenario) {
+        Ok(r) => r,
+        Err(e) => panic!("run: {e}"),
+    };
+    edit(&mut trace);
+    let dir = temp_dir(tag);
+    let written = match figures(&scenario, &trace, &dir) {
+        Ok(w) => w,
+        Err(e) => panic!("figures: {e}"),
+    };
+    assert_eq!(written.first(), Some(&dir.join("fig_cell.png")));
+    for path in &written {
+        let bytes = std::fs::read(path).unwrap();
+        assert_eq!(bytes[..8], PNG_SIGNATURE, "{}", path.display());
+    }
+    check_png(&dir.join("fig_cell.png"), FIG_CELL_SIZE);
+    keep_or_remove(&dir);
+}
+
+#[test]
+fn cell_without_samples_does_not_panic() {
+    cell_survives("cell-empty", |t| {
+        for arm in &mut t.arms {
+            arm.samples.clear();
+        }
+    });
+}
+
+#[test]
+fn cell_with_one_sample_and_gaps_does_not_panic() {
+    cell_survives("cell-odd", |t| {
+        t.arms[0].samples.truncate(1);
+        for (i, s) in t.arms[1].samples.iter_mut().enumerate() {
+            match i % 3 {
+                0 => s.t = f64::NAN,
+                1 => s.state.q[0] = f64::NAN,
+                _ => s.x.y = f64::INFINITY,
+            }
+        }
+    });
+}
+
+#[test]
+fn cell_without_traced_arms_draws_the_scenario() {
+    cell_survives("cell-noarms", |t| t.arms.clear());
 }
