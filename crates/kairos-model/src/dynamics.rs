@@ -70,10 +70,10 @@ fn forward<const N: usize>(arm: &Arm, q: &JVec, qd: &JVec, tau: &JVec) -> Option
     for a in 0..N {
         rhs[a] = tau[a] - hg[a];
     }
-    if !kernel::cholesky(&mut m) {
+    if !kernel::cholesky::<N, N>(&mut m) {
         return None;
     }
-    kernel::solve(&m, &mut rhs);
+    kernel::solve::<N, N>(&m, &mut rhs);
     let mut out = JVec::zeros();
     for a in 0..N {
         out[a] = rhs[a];

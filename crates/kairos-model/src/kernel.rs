@@ -52,9 +52,10 @@ pub(crate) fn mass_and_bias<const N: usize>(
     (m, hg)
 }
 
-/// Cholesky `M = L Lᵀ` in place (lower triangle); `false` if not positive definite.
+/// Cholesky `M = L Lᵀ` in place on the top-left `N × N` block of an `S × S` array (lower
+/// triangle); `false` if not positive definite.
 #[inline]
-pub(crate) fn cholesky<const N: usize>(m: &mut [[f64; N]; N]) -> bool {
+pub(crate) fn cholesky<const N: usize, const S: usize>(m: &mut [[f64; S]; S]) -> bool {
     for j in 0..N {
         let mut d = m[j][j];
         for k in 0..j {
@@ -76,9 +77,9 @@ pub(crate) fn cholesky<const N: usize>(m: &mut [[f64; N]; N]) -> bool {
     true
 }
 
-/// Solves `L Lᵀ x = b` in place.
+/// Solves `L Lᵀ x = b` in place for the top-left `N × N` block.
 #[inline]
-pub(crate) fn solve<const N: usize>(l: &[[f64; N]; N], b: &mut [f64; N]) {
+pub(crate) fn solve<const N: usize, const S: usize>(l: &[[f64; S]; S], b: &mut [f64; S]) {
     for i in 0..N {
         let mut s = b[i];
         for k in 0..i {

@@ -74,10 +74,10 @@ fn kernel<const N: usize>(
         }
         tau[i] = s;
     }
-    if !crate::kernel::cholesky(&mut m) {
+    if !crate::kernel::cholesky::<N, N>(&mut m) {
         return Err(TorqueError::NonFinite);
     }
-    let solve = |b: &mut [f64; N]| crate::kernel::solve(&m, b);
+    let solve = |b: &mut [f64; N]| crate::kernel::solve::<N, N>(&m, b);
     // Λ⁻¹ = J M⁻¹ Jᵀ (2 × 2).
     let mut yx = jx;
     let mut yy = jy;
