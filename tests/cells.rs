@@ -34,6 +34,7 @@ fn crossing_all_at_once_collides_but_the_schedule_does_not() {
         }
     }
     let naive = run(&at_once);
+    eprintln!("crossing: all at once keeps {:.4} m", min_clearance(&naive));
     assert!(
         min_clearance(&naive) < 0.5 * s.margin,
         "all at once keeps {} m",
