@@ -196,14 +196,15 @@ fn run(
 ) -> Result<(), Failure> {
     let (mut scenario, path) = load(path)?;
     let path = path.as_path();
-    let schedule = kairos::plan::schedule(&mut scenario).map_err(Failure::input)?;
-    if let Some(sch) = &schedule {
-        print_schedule(&scenario, sch);
-    }
     match coupling {
         Some("continuous") => scenario.coupling = Coupling::Continuous,
         Some(_) => scenario.coupling = Coupling::Sampled,
         None => {}
+    }
+    // Scheduled for the coupling it will run with: the scheduler certifies that execution.
+    let schedule = kairos::plan::schedule(&mut scenario).map_err(Failure::input)?;
+    if let Some(sch) = &schedule {
+        print_schedule(&scenario, sch);
     }
     let mut csv = match csv_dir {
         Some(dir) => {

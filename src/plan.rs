@@ -42,6 +42,7 @@ pub fn problem(s: &Scenario) -> Option<Problem> {
         })
         .collect::<Option<Vec<_>>>()?;
     Some(Problem {
+        continuous: s.coupling == kairos_scenario::Coupling::Continuous,
         dt: s.dt,
         margin: s.margin,
         obstacles: s.obstacles.clone(),

@@ -128,6 +128,30 @@ fn kairos(args: &[&str]) -> std::process::Output {
 }
 
 #[test]
+fn continuous_coupling_is_scheduled_for_its_own_execution() {
+    let mut s = scenario("cell/handover.toml");
+    s.coupling = kairos_scenario::Coupling::Continuous;
+    kairos::plan::schedule(&mut s)
+        .expect("feasible")
+        .expect("tbg");
+    let summary = run(&s);
+    assert_eq!(summary.coupling, "continuous");
+    assert!(min_clearance(&summary) >= s.margin);
+    for (spec, arm) in s.arms.iter().zip(&summary.arms) {
+        let lim = spec.tau_max.expect("limits");
+        for (i, m) in arm.max_torque.iter().enumerate() {
+            assert!(
+                *m <= lim[i],
+                "{} joint {}: {m} > {}",
+                arm.name,
+                i + 1,
+                lim[i]
+            );
+        }
+    }
+}
+
+#[test]
 fn infeasible_cell_fails_with_its_reason() {
     let path = root().join("scenarios/cell/infeasible.toml");
     let out = kairos(&["schedule", &path.display().to_string()]);

@@ -11,6 +11,8 @@ use std::sync::Arc;
 
 /// Default capsule radius of a link [m].
 pub const DEFAULT_RADIUS: f64 = 0.05;
+/// Smallest accepted clearance margin [m].
+pub const MIN_MARGIN: f64 = 1e-4;
 /// Default weight of the clearance potential.
 pub const DEFAULT_CLEARANCE_GAIN: f64 = 0.01;
 /// Default influence distance of the clearance potential [m].
@@ -108,6 +110,12 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
     }
     let gravity = c.vec2("gravity", raw.gravity.as_deref().unwrap_or(&[0.0, -9.81]))?;
     let margin = c.positive("margin", raw.margin.unwrap_or(DEFAULT_MARGIN))?;
+    if margin < MIN_MARGIN {
+        return Err(c.err(
+            "margin",
+            format!("must be at least {MIN_MARGIN} m (the clearance certificate steps by a tenth of it), got {margin}"),
+        ));
+    }
     let obstacles = raw
         .obstacles
         .iter()
@@ -134,6 +142,36 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
     for (i, a) in raw.arms.into_iter().enumerate() {
         let p = format!("arms[{i}]");
         arms.push(arm(&c, &p, i, a, gravity, dt, &obstacles, &names)?);
+    }
+    // The classic APF controller cannot be retimed, so a cell with an apf arm is not
+    // scheduled: every task needs its t_f, and scheduling constraints would be ignored.
+    if let Some(apf) = arms
+        .iter()
+        .position(|a| matches!(a.controller, Controller::Apf(_)))
+    {
+        for (i, arm) in arms.iter().enumerate() {
+            for (k, t) in arm.tasks.iter().enumerate() {
+                let tp = format!("arms[{i}].tasks[{k}]");
+                let why = format!(
+                    "arm {:?} uses the apf controller, which cannot be retimed, so this cell is not scheduled",
+                    arms[apf].name
+                );
+                if t.t_f.is_none() {
+                    return Err(c.err(&format!("{tp}.goal"), format!("t_f is required: {why}")));
+                }
+                for (key, present) in [
+                    ("sync", t.sync.is_some()),
+                    ("after", t.after.is_some()),
+                    ("deadline", t.deadline.is_some()),
+                ] {
+                    if present {
+                        return Err(
+                            c.err(&format!("{tp}.{key}"), format!("cannot be honoured: {why}"))
+                        );
+                    }
+                }
+            }
+        }
     }
     let fixed_end = arms
         .iter()

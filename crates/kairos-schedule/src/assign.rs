@@ -22,8 +22,8 @@ use crate::retime::min_duration;
 use crate::timeline::{Motion, Timeline};
 use kairos_control::{ArmController, Controller, TimedTask};
 use kairos_geometry::{ArmShape, arm_arm, arm_obstacle};
-use kairos_model::JointState;
-use kairos_plant::{ExactPlant, Held, Plant};
+use kairos_model::{JVec, JointState};
+use kairos_plant::{ExactPlant, Held, Plant, PlantError, TorqueLaw};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -123,7 +123,19 @@ pub fn schedule(problem: &Problem) -> Result<Schedule, ScheduleError> {
                 if let Some(lim) = &problem.arms[a].tau_max
                     && let Ok(t) = min_duration(&path, &(lim * (1.0 - TORQUE_RESERVE)))
                 {
-                    pr.min_ticks = pr.min_ticks.max(ticks(t, dt));
+                    let need = ticks(t, dt);
+                    if pr.fixed && need > pr.min_ticks {
+                        return Err(ScheduleError::at(
+                            TaskRef { arm: a, task: k },
+                            "t_f",
+                            format!(
+                                "t_f = {:.4} s is below the torque-limited minimum {:.4} s of the executed motion",
+                                pr.min_ticks as f64 * dt,
+                                need as f64 * dt
+                            ),
+                        ));
+                    }
+                    pr.min_ticks = pr.min_ticks.max(need);
                 }
                 pr.path = Arc::new(path);
             }
@@ -200,24 +212,45 @@ pub fn schedule(problem: &Problem) -> Result<Schedule, ScheduleError> {
     })
 }
 
+/// Continuous coupling: the controller at every RK4 stage.
+struct Stages<'a>(&'a ArmController);
+
+impl TorqueLaw for Stages<'_> {
+    fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
+        self.0
+            .command(t, state)
+            .map(|c| c.tau)
+            .map_err(|e| PlantError::Law {
+                arm,
+                message: e.to_string(),
+            })
+    }
+}
+
 /// Re-planning rounds on executed paths before giving up.
 const MAX_ATTEMPTS: usize = 4;
 
-/// Simulates every arm's whole timed task list in sampled coupling on the exact model, as
-/// `kairos run` executes it, and cuts the result into one executed path per task.
+/// Simulates every arm's whole timed task list on the exact model in the run's coupling,
+/// as `kairos run` executes it, and cuts the result into one executed path per task.
 fn execute(p: &Problem, placed: &BTreeMap<TaskRef, Choice>) -> Vec<Result<Vec<Path>, String>> {
     p.arms
         .par_iter()
         .enumerate()
         .map(|(a, arm)| {
+            // The same timing `kairos run` derives from the schedule: each start no earlier
+            // than the previous arrival (one rounding step can separate `s·dt + (e−s)·dt`
+            // from `e·dt`).
+            let mut free_at = 0.0_f64;
             let timed: Vec<TimedTask> = (0..arm.tasks.len())
                 .map(|k| {
                     let (s, e) = placed[&TaskRef { arm: a, task: k }];
-                    TimedTask {
+                    let t = TimedTask {
                         goal: arm.tasks[k].goal,
-                        start: s as f64 * p.dt,
+                        start: (s as f64 * p.dt).max(free_at),
                         t_f: (e - s) as f64 * p.dt,
-                    }
+                    };
+                    free_at = t.arrival();
+                    t
                 })
                 .collect();
             let Ok(ctrl) = ArmController::new(
@@ -243,13 +276,16 @@ fn execute(p: &Problem, placed: &BTreeMap<TaskRef, Choice>) -> Vec<Result<Vec<Pa
                 let s = *plant.state(0);
                 let tau = ctrl
                     .command(tick as f64 * p.dt, &s)
-                    .map_err(|e| format!("arm {}: the sampled execution fails: {e}", arm.name))?
+                    .map_err(|e| format!("arm {}: the execution fails: {e}", arm.name))?
                     .tau;
                 states.push(s);
                 torques.push(tau);
-                plant
-                    .step(&mut Held(&[tau]))
-                    .map_err(|e| format!("arm {}: the sampled execution fails: {e}", arm.name))?;
+                let stepped = if p.continuous {
+                    plant.step(&mut Stages(&ctrl))
+                } else {
+                    plant.step(&mut Held(&[tau]))
+                };
+                stepped.map_err(|e| format!("arm {}: the execution fails: {e}", arm.name))?;
             }
             Ok((0..arm.tasks.len())
                 .map(|k| {
@@ -562,11 +598,17 @@ fn prepare(p: &Problem) -> Result<Vec<Vec<Prepared>>, ScheduleError> {
                 if let Some(t_f) = task.t_f {
                     let fixed_ticks = (t_f / p.dt).round() as i64;
                     if fixed_ticks < min_ticks {
+                        let why = if torque_min >= cap_limited(&arm.controller) {
+                            "the torque-limited minimum"
+                        } else {
+                            "the shortest motion the rate cap a_max allows (it must not engage before 90 % of the motion)"
+                        };
                         return Err(ScheduleError::at(
                             r,
                             "t_f",
                             format!(
-                                "t_f = {t_f} s is below the torque-limited minimum {torque_min:.4} s"
+                                "t_f = {t_f} s is below {why}, {:.4} s",
+                                min_ticks as f64 * p.dt
                             ),
                         ));
                     }

@@ -18,6 +18,10 @@ pub struct TaskRef {
 pub struct Problem {
     /// Control period [s]: every start and duration is a whole number of ticks.
     pub dt: f64,
+    /// Whether the run re-evaluates the controller at every integrator stage (continuous
+    /// coupling) instead of holding it over the tick (sampled): the execution the
+    /// scheduler simulates and certifies.
+    pub continuous: bool,
     /// Minimum clearance between any two bodies [m] (> 0).
     pub margin: f64,
     /// Static obstacles.
