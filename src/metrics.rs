@@ -86,7 +86,8 @@ pub struct TaskSummary {
     pub peak_speed: f64,
     /// When it occurred [s].
     pub peak_speed_time: f64,
-    /// Largest `|q̇_i|` from the arrival to the end of the task's hold [rad/s].
+    /// Largest `|q̇_i|` from the arrival until the arm starts its next task (or the run ends): the
+    /// whole time it holds this goal [rad/s].
     pub max_joint_speed_after: f64,
     /// Subtask objective `Q` at the task's start.
     pub subtask_start: f64,
