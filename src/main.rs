@@ -148,11 +148,19 @@ fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
         let report = kairos::report::ScheduleReport::new(&scenario, &schedule);
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Failure::run(format!("schedule: {e}")))?;
-        std::fs::write(p, text + "\n")
+        write_file(p, &(text + "\n"))
             .map_err(|e| Failure::run(format!("{}: cannot write schedule: {e}", p.display())))?;
         println!("schedule: {}", p.display());
     }
     Ok(())
+}
+
+/// Writes an output file, creating its directory if needed.
+fn write_file(path: &Path, text: &str) -> std::io::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)?;
+    }
+    std::fs::write(path, text)
 }
 
 fn print_schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
@@ -227,7 +235,7 @@ fn run(
     if let Some(p) = summary_path {
         let json = serde_json::to_string_pretty(&summary)
             .map_err(|e| Failure::run(format!("summary: {e}")))?;
-        std::fs::write(p, json + "\n")
+        write_file(p, &(json + "\n"))
             .map_err(|e| Failure::run(format!("{}: cannot write summary: {e}", p.display())))?;
         println!("summary: {}", p.display());
     }

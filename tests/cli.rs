@@ -337,7 +337,7 @@ fn unreadable_files_are_refused_with_exit_2() {
 fn run_writes_summary_and_csv() {
     let dir = scratch("outputs");
     let path = write(&dir, "ok.toml", BASE);
-    let summary = dir.join("summary.json");
+    let summary = dir.join("new-dir").join("summary.json");
     let csv = dir.join("csv");
     let out = kairos(&[
         "run",
