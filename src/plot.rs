@@ -321,6 +321,50 @@ fn number(v: f64) -> String {
 
 /// Widens the narrower axis of `ranges` (`x0, x1, y0, y1`) about its centre so that a
 /// metre spans as many pixels on both axes of a plotting area of `size` pixels.
+/// Axis ranges `(x0, x1, y0, y1)` [m].
+type Ranges = (f64, f64, f64, f64);
+
+/// A chart of the world plane in metres.
+type WorldChart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A chart in world metres at equal scale on both axes (the narrower range widened to the
+/// plotting area's aspect), with its mesh drawn; returns the chart and its final ranges.
+fn world_chart<'a, 'b>(
+    root: &'a Area<'b>,
+    ranges: (f64, f64, f64, f64),
+) -> Result<(WorldChart<'a, 'b>, Ranges), String> {
+    let build = |(x0, x1, y0, y1): (f64, f64, f64, f64)| {
+        ChartBuilder::on(root)
+            .margin(15)
+            .margin_right(25)
+            .x_label_area_size(50)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+    };
+    let size = build(ranges).map_err(msg)?.plotting_area().dim_in_pixel();
+    let r = equal_scale(ranges, size);
+    let (x0, x1, y0, y1) = r;
+    let mut chart = build(r).map_err(msg)?;
+    chart
+        .configure_mesh()
+        .x_desc("x [m]")
+        .y_desc("y [m]")
+        .x_label_formatter(&|v| tick_label(*v, x1 - x0))
+        .y_label_formatter(&|v| tick_label(*v, y1 - y0))
+        .max_light_lines(4)
+        .label_style((FAMILY, 15))
+        .axis_desc_style((FAMILY, 17))
+        .light_line_style(GRID_LIGHT)
+        .bold_line_style(GRID_BOLD)
+        .draw()
+        .map_err(msg)?;
+    Ok((chart, r))
+}
+
 fn equal_scale(ranges: (f64, f64, f64, f64), size: (u32, u32)) -> (f64, f64, f64, f64) {
     let (x0, x1, y0, y1) = ranges;
     let (w, h) = size;
@@ -963,33 +1007,7 @@ fn fig_cell(root: &Area<'_>, cell: &CellView<'_>) -> Drawn {
     let pad = max_radius.min(0.1 * (x1 - x0).max(y1 - y0));
     (x0, x1, y0, y1) = (x0 - pad, x1 + pad, y0 - pad, y1 + pad);
 
-    let build = |xr: (f64, f64), yr: (f64, f64)| {
-        ChartBuilder::on(&root)
-            .margin(15)
-            .margin_right(25)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-    };
-    let size = build((x0, x1), (y0, y1))
-        .map_err(msg)?
-        .plotting_area()
-        .dim_in_pixel();
-    (x0, x1, y0, y1) = equal_scale((x0, x1, y0, y1), size);
-    let mut chart = build((x0, x1), (y0, y1)).map_err(msg)?;
-    chart
-        .configure_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .x_label_formatter(&|v| tick_label(*v, x1 - x0))
-        .y_label_formatter(&|v| tick_label(*v, y1 - y0))
-        .max_light_lines(4)
-        .label_style((FAMILY, 15))
-        .axis_desc_style((FAMILY, 17))
-        .light_line_style(GRID_LIGHT)
-        .bold_line_style(GRID_BOLD)
-        .draw()
-        .map_err(msg)?;
+    let (mut chart, (x0, x1, y0, y1)) = world_chart(&root, (x0, x1, y0, y1))?;
 
     // Pixels per metre, for the links' capsule diameters.
     let (w_px, _) = chart.plotting_area().dim_in_pixel();
@@ -1295,37 +1313,10 @@ fn fig3(root: &Area<'_>, view: &ArmView<'_>) -> Drawn {
         .chain(std::iter::once(base))
         .filter(|p| finite_point(*p))
         .collect();
-    let (mut x0, mut x1) = axis_range(all.iter().map(|p| p.0), 0.08);
-    let (mut y0, mut y1) = axis_range(all.iter().map(|p| p.1), 0.08);
+    let (x0, x1) = axis_range(all.iter().map(|p| p.0), 0.08);
+    let (y0, y1) = axis_range(all.iter().map(|p| p.1), 0.08);
 
-    let build = |xr: (f64, f64), yr: (f64, f64)| {
-        ChartBuilder::on(&root)
-            .margin(15)
-            .margin_right(25)
-            .x_label_area_size(50)
-            .y_label_area_size(70)
-            .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-    };
-    // Equal scale: measure the plotting area, then widen the narrower axis.
-    let size = build((x0, x1), (y0, y1))
-        .map_err(msg)?
-        .plotting_area()
-        .dim_in_pixel();
-    (x0, x1, y0, y1) = equal_scale((x0, x1, y0, y1), size);
-    let mut chart = build((x0, x1), (y0, y1)).map_err(msg)?;
-    chart
-        .configure_mesh()
-        .x_desc("x [m]")
-        .y_desc("y [m]")
-        .x_label_formatter(&|v| tick_label(*v, x1 - x0))
-        .y_label_formatter(&|v| tick_label(*v, y1 - y0))
-        .max_light_lines(4)
-        .label_style((FAMILY, 15))
-        .axis_desc_style((FAMILY, 17))
-        .light_line_style(GRID_LIGHT)
-        .bold_line_style(GRID_BOLD)
-        .draw()
-        .map_err(msg)?;
+    let (mut chart, (x0, x1, y0, y1)) = world_chart(&root, (x0, x1, y0, y1))?;
 
     // Postures, oldest (light) first so later ones are drawn on top.
     let (t_first, t_last) = match (postures.first(), postures.last()) {

@@ -12,7 +12,7 @@ use crate::trace::{ArmTrace, Sample, Trace};
 use kairos_control::{ArmController, ControlError};
 use kairos_geometry::ArmShape;
 use kairos_model::{JVec, JointState};
-use kairos_plant::{ExactPlant, Held, Plant, PlantError, TorqueLaw};
+use kairos_plant::{ExactPlant, Held, Plant, PlantError};
 use kairos_scenario::{Coupling, Scenario};
 
 /// Why a run stopped.
@@ -87,20 +87,6 @@ impl Observer for Recorder {
         if let Some(a) = self.0.arms.get_mut(arm) {
             a.samples.push(*sample);
         }
-    }
-}
-
-struct Continuous<'a>(&'a [ArmController]);
-
-impl TorqueLaw for Continuous<'_> {
-    fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
-        self.0[arm]
-            .command(t, state)
-            .map(|c| c.tau)
-            .map_err(|e| PlantError::Law {
-                arm,
-                message: e.to_string(),
-            })
     }
 }
 
@@ -191,7 +177,7 @@ pub fn run_with(
         }
         let stepped = match coupling {
             Coupling::Sampled => plant.step(&mut Held(&taus)),
-            Coupling::Continuous => plant.step(&mut Continuous(&ctrls)),
+            Coupling::Continuous => plant.step(&mut kairos_schedule::Continuous(&ctrls)),
         };
         stepped.map_err(|error| RunError::Plant { tick, error })?;
     }

@@ -22,8 +22,8 @@ use crate::retime::min_duration;
 use crate::timeline::{Motion, Timeline};
 use kairos_control::{ArmController, Controller, TimedTask};
 use kairos_geometry::{ArmShape, arm_arm, arm_obstacle};
-use kairos_model::{JVec, JointState};
-use kairos_plant::{ExactPlant, Held, Plant, PlantError, TorqueLaw};
+use kairos_model::JointState;
+use kairos_plant::{ExactPlant, Held, Plant};
 use rayon::prelude::*;
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -212,21 +212,6 @@ pub fn schedule(problem: &Problem) -> Result<Schedule, ScheduleError> {
     })
 }
 
-/// Continuous coupling: the controller at every RK4 stage.
-struct Stages<'a>(&'a ArmController);
-
-impl TorqueLaw for Stages<'_> {
-    fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
-        self.0
-            .command(t, state)
-            .map(|c| c.tau)
-            .map_err(|e| PlantError::Law {
-                arm,
-                message: e.to_string(),
-            })
-    }
-}
-
 /// Re-planning rounds on executed paths before giving up.
 const MAX_ATTEMPTS: usize = 4;
 
@@ -281,7 +266,7 @@ fn execute(p: &Problem, placed: &BTreeMap<TaskRef, Choice>) -> Vec<Result<Vec<Pa
                 states.push(s);
                 torques.push(tau);
                 let stepped = if p.continuous {
-                    plant.step(&mut Stages(&ctrl))
+                    plant.step(&mut crate::Continuous(std::slice::from_ref(&ctrl)))
                 } else {
                     plant.step(&mut Held(&[tau]))
                 };

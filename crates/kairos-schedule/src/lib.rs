@@ -12,12 +12,14 @@
 
 mod assign;
 pub mod check;
+mod law;
 mod path;
 mod problem;
 mod retime;
 mod timeline;
 
 pub use assign::{CAP_FROM, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule};
+pub use law::Continuous;
 pub use path::{PATH_SAMPLES, Path, SPEED_SAFETY, lever_arms};
 pub use problem::{
     ArmProblem, Problem, Schedule, ScheduleError, ScheduledTask, TaskProblem, TaskRef,

@@ -7,7 +7,7 @@
 
 use kairos_control::{ArmController, Controller, Subtask, TbgController, TimedTask};
 use kairos_model::{Arm, JVec, JointState, MAX_JOINTS, Vec2};
-use kairos_plant::{ExactPlant, Plant, PlantError, TorqueLaw};
+use kairos_plant::{ExactPlant, Plant};
 
 /// Samples of the normalised path over `u ∈ [0, 1]`.
 pub const PATH_SAMPLES: usize = 2000;
@@ -30,20 +30,6 @@ pub struct Path {
     point_speed: f64,
     /// Smallest manipulability `√det(J Jᵀ)` along the path [m²].
     min_manipulability: f64,
-}
-
-struct Law<'a>(&'a ArmController);
-
-impl TorqueLaw for Law<'_> {
-    fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
-        self.0
-            .command(t, state)
-            .map(|c| c.tau)
-            .map_err(|e| PlantError::Law {
-                arm,
-                message: e.to_string(),
-            })
-    }
 }
 
 /// `R_j`: the largest distance from joint `j` to any point of the links it moves.
@@ -116,7 +102,9 @@ impl Path {
             let w = arm.kinematics(&s.q).manipulability().value;
             path.min_manipulability = path.min_manipulability.min(w);
             if k < PATH_SAMPLES {
-                plant.step(&mut Law(&ctrl)).map_err(|e| e.to_string())?;
+                plant
+                    .step(&mut crate::Continuous(std::slice::from_ref(&ctrl)))
+                    .map_err(|e| e.to_string())?;
             }
         }
         Ok(path)
