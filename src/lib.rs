@@ -9,6 +9,7 @@ pub mod cells;
 pub mod csv;
 pub mod metrics;
 pub mod monitor;
+pub mod multi;
 pub mod plan;
 pub mod plot;
 pub mod report;

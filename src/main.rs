@@ -3,11 +3,18 @@
 use clap::{Parser, Subcommand};
 use kairos::csv::CsvWriter;
 use kairos::metrics::Summary;
-use kairos::sim::{self, Observer, Recorder};
+use kairos::multi::MultiOptions;
+use kairos::sim::{self, Local, Observer, Recorder, RunError, Stop};
 use kairos::trace::Sample;
+use kairos_runtime::arm::Injected;
+use kairos_runtime::{Mode, OnFault, WaitStrategy, WorldOptions};
 use kairos_scenario::{Coupling, Scenario};
+use signal_hook::consts::{SIGINT, SIGTERM};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(
@@ -22,23 +29,22 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Schedule a scenario, run every arm (in-process, exact plant) and print a summary.
-    /// Without a file, runs the built-in default cell (scenarios/cell/handover.toml).
-    Run {
-        /// Scenario file (TOML); the built-in default cell if omitted.
-        scenario: Option<PathBuf>,
-        /// Write the summary as JSON.
-        #[arg(long, value_name = "PATH")]
-        summary: Option<PathBuf>,
-        /// Write one CSV per arm into this directory.
-        #[arg(long, value_name = "DIR")]
-        csv: Option<PathBuf>,
-        /// Write the paper's figures into this directory.
-        #[arg(long, value_name = "DIR")]
-        plot: Option<PathBuf>,
-        /// Override the scenario's controller–plant coupling.
-        #[arg(long, value_parser = ["sampled", "continuous"])]
-        coupling: Option<String>,
+    /// Schedule a scenario, run it — the world in this process, one `kairos arm` process
+    /// per arm over iceoryx2 shared memory — and print a summary. Without a file, runs the
+    /// built-in default cell (scenarios/cell/handover.toml).
+    Run(RunArgs),
+    /// One arm's controller process (started by `kairos run`; reads its setup on stdin).
+    #[command(hide = true)]
+    Arm {
+        /// The arm's name (for `ps`; the setup says which arm it is).
+        #[arg(long)]
+        name: Option<String>,
+    },
+    /// Remove the iceoryx2 leftovers of killed kairos runs (runs still alive are kept).
+    Clean {
+        /// Also remove runs whose files changed in the last 10 s (none may be starting).
+        #[arg(long)]
+        now: bool,
     },
     /// Schedule a scenario and print the schedule.
     Schedule {
@@ -56,6 +62,51 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scenario file (TOML); the built-in default cell if omitted.
+    scenario: Option<PathBuf>,
+    /// Write the summary as JSON.
+    #[arg(long, value_name = "PATH")]
+    summary: Option<PathBuf>,
+    /// Write one CSV per arm into this directory.
+    #[arg(long, value_name = "DIR")]
+    csv: Option<PathBuf>,
+    /// Write the paper's figures into this directory.
+    #[arg(long, value_name = "DIR")]
+    plot: Option<PathBuf>,
+    /// Override the scenario's controller–plant coupling.
+    #[arg(long, value_parser = ["sampled", "continuous"])]
+    coupling: Option<String>,
+    /// Run every controller in this process, without IPC (the reference: lock-step
+    /// multi-process runs give bit-identical results).
+    #[arg(long)]
+    in_process: bool,
+    /// How processes wait for each other's samples.
+    #[arg(long, default_value = "hybrid", value_parser = ["poll", "yield", "block", "hybrid"])]
+    wait: String,
+    /// Pace the run by the wall clock at HZ ticks per second (default 1/dt); commands that
+    /// miss their tick are counted and replaced (last command, then the hold law).
+    #[arg(long, value_name = "HZ", num_args = 0..=1)]
+    realtime: Option<Option<f64>>,
+    /// Lock-step: an arm that does not answer one request within this many ms is hung.
+    #[arg(long, value_name = "MS", default_value_t = 1000)]
+    timeout_ms: u64,
+    /// Real time: an arm silent this many ms is hung.
+    #[arg(long, value_name = "MS", default_value_t = 100)]
+    hang_timeout_ms: u64,
+    /// Real time: misses in a row during which the arm's last command is still applied
+    /// (then the hold law).
+    #[arg(long, value_name = "TICKS", default_value_t = 3)]
+    hold_last: u32,
+    /// What an arm fault does: stop the run, or hold that arm and go on.
+    #[arg(long, default_value = "stop", value_parser = ["stop", "hold"])]
+    on_fault: String,
+    /// Tests: make arm NAME stop answering at tick TICK (NAME@TICK).
+    #[arg(long, hide = true, value_name = "NAME@TICK")]
+    inject_hang: Vec<String>,
 }
 
 /// A failure and the exit code it maps to: 2 for bad input, 1 for a failed run or output.
@@ -82,21 +133,16 @@ impl Failure {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Run {
-            scenario,
-            summary,
-            csv,
-            plot,
-            coupling,
-        } => run(
-            scenario.as_deref(),
-            summary.as_deref(),
-            csv.as_deref(),
-            plot.as_deref(),
-            coupling.as_deref(),
-        ),
+        Command::Run(args) => run(&args),
+        Command::Arm { .. } => arm(),
+        Command::Clean { now } => clean(now),
         Command::Schedule { scenario, json } => schedule_only(&scenario, json.as_deref()),
-        Command::Plot { scenario, out } => run(Some(&scenario), None, None, Some(&out), None),
+        Command::Plot { scenario, out } => run(&RunArgs {
+            scenario: Some(scenario),
+            plot: Some(out),
+            in_process: true,
+            ..RunArgs::default()
+        }),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -195,26 +241,129 @@ fn print_schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
     );
 }
 
-fn run(
-    path: Option<&Path>,
-    summary_path: Option<&Path>,
-    csv_dir: Option<&Path>,
-    plot_dir: Option<&Path>,
-    coupling: Option<&str>,
-) -> Result<(), Failure> {
-    let (mut scenario, path) = load(path)?;
+impl Default for RunArgs {
+    fn default() -> Self {
+        Self {
+            scenario: None,
+            summary: None,
+            csv: None,
+            plot: None,
+            coupling: None,
+            in_process: false,
+            wait: "hybrid".into(),
+            realtime: None,
+            timeout_ms: 1000,
+            hang_timeout_ms: 100,
+            hold_last: 3,
+            on_fault: "stop".into(),
+            inject_hang: Vec::new(),
+        }
+    }
+}
+
+/// The multi-process options of `kairos run`, checked.
+fn multi_options(args: &RunArgs, scenario: &Scenario) -> Result<MultiOptions, Failure> {
+    let wait = WaitStrategy::parse(&args.wait)
+        .ok_or_else(|| Failure::input(format!("--wait {}: unknown strategy", args.wait)))?;
+    if args.timeout_ms == 0 || args.hang_timeout_ms == 0 {
+        return Err(Failure::input(
+            "--timeout-ms and --hang-timeout-ms must be positive",
+        ));
+    }
+    let mode = match args.realtime {
+        None => Mode::LockStep {
+            timeout: Duration::from_millis(args.timeout_ms),
+        },
+        Some(rate) => {
+            let rate_hz = rate.unwrap_or(1.0 / scenario.dt);
+            if !(rate_hz > 0.0 && rate_hz.is_finite() && rate_hz <= 100_000.0) {
+                return Err(Failure::input(format!(
+                    "--realtime {rate_hz}: the rate must be a positive number of ticks per second, at most 100000"
+                )));
+            }
+            if scenario.coupling == Coupling::Continuous {
+                return Err(Failure::input(
+                    "--realtime: continuous coupling asks the arms four times per tick, which a paced run cannot; use --coupling sampled",
+                ));
+            }
+            Mode::RealTime {
+                rate_hz,
+                hold_last: args.hold_last,
+                hang_timeout: Duration::from_millis(args.hang_timeout_ms),
+            }
+        }
+    };
+    let on_fault = match args.on_fault.as_str() {
+        "hold" => OnFault::Hold,
+        _ => OnFault::Stop,
+    };
+    let mut inject = Vec::new();
+    for spec in &args.inject_hang {
+        let (name, tick) = spec
+            .split_once('@')
+            .ok_or_else(|| Failure::input(format!("--inject-hang {spec}: expected NAME@TICK")))?;
+        let i = scenario
+            .arms
+            .iter()
+            .position(|a| a.name == name)
+            .ok_or_else(|| Failure::input(format!("--inject-hang {spec}: no arm {name}")))?;
+        let tick = tick
+            .parse()
+            .map_err(|_| Failure::input(format!("--inject-hang {spec}: bad tick")))?;
+        inject.push((i, Injected::HangAt(tick)));
+    }
+    let exe = std::env::current_exe().map_err(|e| {
+        Failure::run(format!(
+            "cannot find the kairos executable to spawn arms: {e}"
+        ))
+    })?;
+    Ok(MultiOptions {
+        world: WorldOptions {
+            wait,
+            mode,
+            on_fault,
+            startup_timeout: Duration::from_secs(30),
+            dt: scenario.dt,
+        },
+        exe,
+        inject,
+    })
+}
+
+/// SIGINT and SIGTERM set this to their number: the run stops cleanly at the next tick.
+fn stop_flag() -> Result<Arc<AtomicUsize>, Failure> {
+    let flag = Arc::new(AtomicUsize::new(0));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_usize(sig, Arc::clone(&flag), sig as usize)
+            .map_err(|e| Failure::run(format!("cannot install the signal handler: {e}")))?;
+    }
+    Ok(flag)
+}
+
+fn run(args: &RunArgs) -> Result<(), Failure> {
+    let (mut scenario, path) = load(args.scenario.as_deref())?;
     let path = path.as_path();
-    match coupling {
+    match args.coupling.as_deref() {
         Some("continuous") => scenario.coupling = Coupling::Continuous,
         Some(_) => scenario.coupling = Coupling::Sampled,
         None => {}
     }
+    if args.in_process && (args.realtime.is_some() || !args.inject_hang.is_empty()) {
+        return Err(Failure::input(
+            "--realtime and fault injection need the multi-process runtime (drop --in-process)",
+        ));
+    }
+    let multi = if args.in_process {
+        None
+    } else {
+        Some(multi_options(args, &scenario)?)
+    };
     // Scheduled for the coupling it will run with: the scheduler certifies that execution.
     let schedule = kairos::plan::schedule(&mut scenario).map_err(Failure::input)?;
     if let Some(sch) = &schedule {
         print_schedule(&scenario, sch);
     }
-    let mut csv = match csv_dir {
+    let mut csv = match args.csv.as_deref() {
         Some(dir) => {
             let arms: Vec<_> = scenario
                 .arms
@@ -227,32 +376,125 @@ fn run(
         }
         None => None,
     };
-    let mut recorder = plot_dir.map(|_| Recorder::new(&scenario));
-    let mut summary = sim::run(&scenario, &mut Both(csv.as_mut(), recorder.as_mut()))
-        .map_err(|e| Failure::run(format!("{}: run failed: {e}", path.display())))?;
+    let mut recorder = args.plot.as_deref().map(|_| Recorder::new(&scenario));
+    let flag = stop_flag()?;
+    let mut observer = Both(csv.as_mut(), recorder.as_mut());
+    let coupling = scenario.coupling;
+    let ended = match &multi {
+        None => {
+            let mut local = Local(sim::controllers(&scenario).map_err(|e| run_failure(path, e))?);
+            sim::run_source(&scenario, coupling, &mut local, &mut observer, Some(&flag))
+        }
+        Some(opts) => {
+            let mut announce = |pids: &[(String, u32)]| {
+                let list: Vec<String> = pids.iter().map(|(n, p)| format!("{n} pid {p}")).collect();
+                eprintln!(
+                    "kairos: world pid {}, {} arm process(es): {}",
+                    std::process::id(),
+                    pids.len(),
+                    list.join(", ")
+                );
+            };
+            kairos::multi::run(
+                &scenario,
+                coupling,
+                opts,
+                &mut observer,
+                Some(&flag),
+                &mut announce,
+            )
+        }
+    }
+    .map_err(|e| run_failure(path, e))?;
+    let mut summary = ended.summary;
     summary.schedule = schedule.as_ref().map(Into::into);
     print_summary(&summary);
-    if let Some(p) = summary_path {
+    if let Some(p) = args.summary.as_deref() {
         let json = serde_json::to_string_pretty(&summary)
             .map_err(|e| Failure::run(format!("summary: {e}")))?;
         write_file(p, &(json + "\n"))
             .map_err(|e| Failure::run(format!("{}: cannot write summary: {e}", p.display())))?;
         println!("summary: {}", p.display());
     }
-    if let (Some(c), Some(dir)) = (csv, csv_dir) {
+    if let (Some(c), Some(dir)) = (csv, args.csv.as_deref()) {
         let files = c
             .finish()
             .map_err(|e| Failure::run(format!("{}: cannot write CSV files: {e}", dir.display())))?;
         println!("csv: {} file(s) in {}", files.len(), dir.display());
     }
-    if let (Some(rec), Some(dir)) = (recorder, plot_dir) {
+    if let (Some(rec), Some(dir)) = (recorder, args.plot.as_deref()) {
         let files = kairos::plot::figures(&scenario, &rec.0, dir)
             .map_err(|e| Failure::run(format!("{}: cannot write figures: {e}", dir.display())))?;
         for f in files {
             println!("figure: {}", f.display());
         }
     }
-    Ok(())
+    match ended.stopped {
+        None if summary.faults.is_empty() => Ok(()),
+        None => Err(Failure {
+            code: 3,
+            message: format!(
+                "{}: {} arm fault(s), held to the end: {}",
+                path.display(),
+                summary.faults.len(),
+                summary
+                    .faults
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        }),
+        Some(Stop::Fault(f)) => Err(Failure {
+            code: 3,
+            message: format!("{}: run stopped: {f}", path.display()),
+        }),
+        Some(Stop::Signal(sig)) => Err(Failure {
+            code: (128 + sig).clamp(1, 255) as u8,
+            message: format!(
+                "{}: interrupted by signal {sig} at tick {}; summary and outputs written",
+                path.display(),
+                summary.ticks
+            ),
+        }),
+    }
+}
+
+fn run_failure(path: &Path, e: RunError) -> Failure {
+    Failure::run(format!("{}: run failed: {e}", path.display()))
+}
+
+/// `kairos arm`: serve one arm for the world that started this process.
+fn arm() -> Result<(), Failure> {
+    // Ctrl-C reaches the whole process group; the world stops the arms itself.
+    let ignored = Arc::new(AtomicBool::new(false));
+    signal_hook::flag::register(SIGINT, ignored)
+        .map_err(|e| Failure::run(format!("arm: cannot install the signal handler: {e}")))?;
+    kairos::multi::serve_arm(std::io::stdin().lock()).map_err(|e| Failure::run(format!("arm: {e}")))
+}
+
+fn clean(now: bool) -> Result<(), Failure> {
+    let min_age = if now {
+        Duration::ZERO
+    } else {
+        Duration::from_secs(10)
+    };
+    let r = kairos_runtime::clean::clean(min_age);
+    println!(
+        "removed {} file(s) of {} dead run(s); {} run(s) alive, {} too recent to judge",
+        r.removed_files,
+        r.removed_runs.len(),
+        r.live_runs.len(),
+        r.young_runs.len()
+    );
+    if r.errors.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::run(format!(
+            "could not remove: {}",
+            r.errors.join("; ")
+        )))
+    }
 }
 
 fn print_summary(s: &Summary) {

@@ -25,6 +25,13 @@ pub struct Summary {
     pub clearance: Vec<crate::monitor::PairClearance>,
     /// Per arm, in scenario order.
     pub arms: Vec<ArmSummary>,
+    /// Multi-process runtime figures (latencies, misses): the only part of a summary that
+    /// is not deterministic; absent for in-process runs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub runtime: Option<kairos_runtime::RuntimeStats>,
+    /// Arm processes that faulted.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub faults: Vec<kairos_runtime::Fault>,
 }
 
 /// The schedule's figures in a run summary.

@@ -1,0 +1,1 @@
+//! Run logs as MCAP (in progress).

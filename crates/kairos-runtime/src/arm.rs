@@ -1,0 +1,200 @@
+//! The arm side: one process per arm (`kairos arm`, spawned by the world). It knows its
+//! controller only; it answers every state it receives with the command for it, until the
+//! world says stop — or until the world is gone, which it notices within
+//! [`PARENT_CHECK`] (its parent process changes when the world dies, even by SIGKILL).
+
+use crate::RuntimeError;
+use crate::ipc::{self, COMMAND_EVENT, Ipc, RunId};
+use crate::msg::{CommandMsg, Header, Kind, StateMsg};
+use crate::wait::{Pacer, Step, WaitStrategy};
+use kairos_control::ArmController;
+use serde::{Deserialize, Serialize};
+use std::time::{Duration, Instant};
+
+/// How often a waiting arm checks that the world is still its parent.
+pub const PARENT_CHECK: Duration = Duration::from_millis(100);
+
+/// How long an arm retries opening the world's services.
+const OPEN_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// A fault an arm can be told to simulate (tests of the world's fault handling).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Injected {
+    /// From this tick on, stop answering without exiting (sleep, still alive).
+    HangAt(u64),
+}
+
+/// An arm process's link to its run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Link {
+    /// The run's token (and so its iceoryx2 prefix).
+    pub token: u64,
+    /// This arm's index in the scenario.
+    pub arm: usize,
+    /// How to wait for states.
+    pub wait: WaitStrategy,
+    /// The world's process id: the arm exits when its parent is no longer the world.
+    pub world_pid: u32,
+    /// A simulated fault.
+    pub inject: Option<Injected>,
+}
+
+/// How an arm process ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    /// The world said stop.
+    Stopped,
+}
+
+fn open_retry<T, E: std::fmt::Debug>(
+    what: &str,
+    mut f: impl FnMut() -> Result<T, E>,
+) -> Result<T, RuntimeError> {
+    let deadline = Instant::now() + OPEN_TIMEOUT;
+    loop {
+        match f() {
+            Ok(v) => return Ok(v),
+            Err(e) if Instant::now() >= deadline => {
+                return Err(RuntimeError::ipc(what, format!("{e:?}")));
+            }
+            Err(_) => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+}
+
+fn world_alive(link: &Link) -> Result<(), RuntimeError> {
+    let parent = std::os::unix::process::parent_id();
+    if parent == link.world_pid {
+        Ok(())
+    } else {
+        Err(RuntimeError::WorldGone {
+            reason: format!(
+                "parent process is {parent}, not the world {}",
+                link.world_pid
+            ),
+        })
+    }
+}
+
+/// Serves the world until it says stop. `ctrl` is this arm's controller, built from the
+/// same scenario and schedule as the world's, so its commands are the in-process ones.
+pub fn serve(link: &Link, ctrl: &ArmController) -> Result<Exit, RuntimeError> {
+    world_alive(link)?;
+    let cfg = RunId { token: link.token }.config()?;
+    let node = ipc::node(&cfg, &format!("kairos-arm-{}", link.arm))?;
+    let sname = ipc::state_service(link.arm);
+    let cname = ipc::command_service(link.arm);
+    let state_name = ipc::service_name(&sname)?;
+    let command_name = ipc::service_name(&cname)?;
+    let event_name = ipc::service_name(COMMAND_EVENT)?;
+    let states = open_retry(&sname, || {
+        node.service_builder(&state_name)
+            .publish_subscribe::<StateMsg>()
+            .open()
+    })?;
+    let subscriber = states
+        .subscriber_builder()
+        .buffer_size(1)
+        .create()
+        .map_err(|e| RuntimeError::ipc(&sname, format!("{e:?}")))?;
+    let wake = open_retry(&sname, || node.service_builder(&state_name).event().open())?;
+    let listener = wake
+        .listener_builder()
+        .create()
+        .map_err(|e| RuntimeError::ipc(&sname, format!("{e:?}")))?;
+    let commands = open_retry(&cname, || {
+        node.service_builder(&command_name)
+            .publish_subscribe::<CommandMsg>()
+            .open()
+    })?;
+    let publisher = commands
+        .publisher_builder()
+        .max_loaned_samples(1)
+        .create()
+        .map_err(|e| RuntimeError::ipc(&cname, format!("{e:?}")))?;
+    let event = open_retry(COMMAND_EVENT, || {
+        node.service_builder(&event_name).event().open()
+    })?;
+    let notifier = event
+        .notifier_builder()
+        .create()
+        .map_err(|e| RuntimeError::ipc(COMMAND_EVENT, format!("{e:?}")))?;
+    let arm = link.arm as u32;
+    let send = |m: CommandMsg| -> Result<(), RuntimeError> {
+        publisher
+            .send_copy(m)
+            .map_err(|e| RuntimeError::ipc(&cname, format!("{e:?}")))?;
+        if link.wait.notifies() {
+            let _ = notifier.notify();
+        }
+        Ok(())
+    };
+    send(CommandMsg::with_message(
+        Header::new(link.token, Kind::Hello, arm, 0, 0, 0.0),
+        "hello",
+    ))?;
+    let mut last_seq = 0;
+    loop {
+        let m = next_state(link, &subscriber, &listener, &sname)?;
+        match m.header.check(link.token) {
+            Some(Kind::Stop) => return Ok(Exit::Stopped),
+            Some(Kind::Tick) if m.header.arm == arm && m.header.seq > last_seq => {}
+            _ => continue,
+        }
+        last_seq = m.header.seq;
+        if let Some(Injected::HangAt(tick)) = link.inject
+            && m.header.tick >= tick
+        {
+            // Hung: alive, silent. Still leave with the world, so nothing outlives a run.
+            loop {
+                std::thread::sleep(PARENT_CHECK);
+                world_alive(link)?;
+            }
+        }
+        let h = m.header;
+        let reply = match ctrl.command(h.t, &m.state()) {
+            Ok(c) => CommandMsg::new(
+                Header::new(link.token, Kind::Tick, arm, h.tick, h.seq, h.t),
+                &c,
+            ),
+            Err(e) => CommandMsg::with_message(
+                Header::new(link.token, Kind::Error, arm, h.tick, h.seq, h.t),
+                &e.to_string(),
+            ),
+        };
+        send(reply)?;
+    }
+}
+
+/// Waits for the next state sample, checking the world's liveness every [`PARENT_CHECK`].
+fn next_state(
+    link: &Link,
+    subscriber: &iceoryx2::port::subscriber::Subscriber<Ipc, StateMsg, ()>,
+    listener: &iceoryx2::port::listener::Listener<Ipc>,
+    what: &str,
+) -> Result<StateMsg, RuntimeError> {
+    let pacer = Pacer::new(link.wait, PARENT_CHECK);
+    let mut next_check = Instant::now() + PARENT_CHECK;
+    loop {
+        if let Some(s) = subscriber
+            .receive()
+            .map_err(|e| RuntimeError::ipc(what, format!("{e:?}")))?
+        {
+            return Ok(*s);
+        }
+        let now = Instant::now();
+        if now >= next_check {
+            world_alive(link)?;
+            next_check = now + PARENT_CHECK;
+        }
+        match pacer.step(now, next_check) {
+            Step::Spin => {}
+            Step::Block(d) => {
+                listener
+                    .timed_wait(|_| {}, d)
+                    .map_err(|e| RuntimeError::ipc(what, format!("{e:?}")))?;
+            }
+        }
+    }
+}

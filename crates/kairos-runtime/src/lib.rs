@@ -1,0 +1,117 @@
+//! The multi-process runtime: a **world** process owns the plant and asks one **arm**
+//! process per arm for its torque command every tick, over iceoryx2 shared memory.
+//!
+//! - [`msg`]: the payloads and their header (run token, tick, time, schema version).
+//! - [`ipc`]: the run's private iceoryx2 domain (prefix) and service names.
+//! - [`world`]: the world side, [`Remote`], a [`CommandSource`] that spawns, drives and
+//!   watches the arm processes (lock-step or real time, deadlines, faults, hold).
+//! - [`arm`]: the arm side, [`arm::serve`]: answer states with commands until told to stop.
+//! - [`clean`]: leftovers of killed runs.
+//! - [`hold`]: the hold behaviour of an arm without a live controller.
+//!
+//! The world and the in-process loop drive a [`CommandSource`]; the in-process source calls
+//! the controllers directly, so both runs execute the same arithmetic on the same inputs and
+//! lock-step results are bit-identical.
+#![warn(missing_docs)]
+
+pub mod arm;
+pub mod clean;
+pub mod hold;
+pub mod ipc;
+pub mod msg;
+mod wait;
+pub mod world;
+
+pub use wait::{SPIN_BUDGET, WaitStrategy};
+pub use world::{
+    ArmStats, Fault, FaultKind, Latency, Mode, OnFault, Remote, RuntimeStats, WorldOptions,
+};
+
+use kairos_control::Command;
+use kairos_model::JointState;
+use kairos_plant::TorqueLaw;
+
+/// A failure of the runtime itself (not of a controller or an arm).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RuntimeError {
+    /// iceoryx2 refused an operation.
+    #[error("iceoryx2 ({what}): {reason}")]
+    Ipc {
+        /// The resource.
+        what: String,
+        /// iceoryx2's reason.
+        reason: String,
+    },
+    /// An arm process could not be started or did not connect.
+    #[error("arm {arm}: {reason}")]
+    Spawn {
+        /// Arm name.
+        arm: String,
+        /// Why.
+        reason: String,
+    },
+    /// The world process went away (seen from an arm).
+    #[error("the world process is gone ({reason})")]
+    WorldGone {
+        /// How it was noticed.
+        reason: String,
+    },
+}
+
+impl RuntimeError {
+    pub(crate) fn ipc(what: impl ToString, reason: impl ToString) -> Self {
+        Self::Ipc {
+            what: what.to_string(),
+            reason: reason.to_string(),
+        }
+    }
+}
+
+/// Why a source could not give the commands of a tick.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SourceError {
+    /// An arm's controller refused the state (its own error text).
+    #[error("arm {arm}, tick {tick}: {message}")]
+    Control {
+        /// Arm name.
+        arm: String,
+        /// Tick.
+        tick: u64,
+        /// The controller's reason.
+        message: String,
+    },
+    /// An arm process faulted and the run stops (`--on-fault stop`).
+    #[error("{0}")]
+    Fault(Fault),
+    /// The runtime failed.
+    #[error("{0}")]
+    Runtime(#[from] RuntimeError),
+}
+
+/// Gives every arm's command, tick by tick: the in-process controllers or the arm processes.
+pub trait CommandSource: TorqueLaw {
+    /// The commands for `tick` at time `t` (sampled coupling: one request per tick).
+    fn commands(
+        &mut self,
+        tick: u64,
+        t: f64,
+        states: &[JointState],
+        out: &mut [Command],
+    ) -> Result<(), SourceError>;
+
+    /// Arms that faulted and are held (`--on-fault hold`), in the order they faulted.
+    fn faults(&self) -> &[Fault] {
+        &[]
+    }
+
+    /// The error of a continuous-coupling request that failed inside the plant's step
+    /// (the plant only sees a message); `None` when the failure was the controller's.
+    fn take_error(&mut self) -> Option<SourceError> {
+        None
+    }
+
+    /// Ends the run: stop and reap every process. Idempotent.
+    fn finish(&mut self) -> Option<RuntimeStats> {
+        None
+    }
+}

@@ -1,0 +1,280 @@
+//! The messages between the world and the arms: fixed-size `#[repr(C)]` payloads in shared
+//! memory, each with a [`Header`]. The type names carry the schema version, so a binary of
+//! another version cannot even open the services; the header repeats it, with the run token,
+//! so a stale or foreign sample is rejected, never applied.
+
+use iceoryx2::prelude::ZeroCopySend;
+use kairos_control::{Command, Phase};
+use kairos_model::{JVec, JointState, MAX_JOINTS};
+
+/// Version of every payload layout; bump it with any change to this file.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// What a sample is.
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Arm → world: the arm's node and ports are up (handshake).
+    Hello = 1,
+    /// World → arm: the state to answer; arm → world: the command for it.
+    Tick = 2,
+    /// World → arm: the run is over, exit.
+    Stop = 3,
+    /// Arm → world: the controller failed on this state (the reason in `message`).
+    Error = 4,
+}
+
+impl Kind {
+    fn from_u32(v: u32) -> Option<Self> {
+        match v {
+            1 => Some(Self::Hello),
+            2 => Some(Self::Tick),
+            3 => Some(Self::Stop),
+            4 => Some(Self::Error),
+            _ => None,
+        }
+    }
+}
+
+/// Leads every sample.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("kairos::Header.v1")]
+pub struct Header {
+    /// Random per run: a sample of another run (a stale process, a foreign prefix) differs.
+    pub token: u64,
+    /// Tick the sample belongs to.
+    pub tick: u64,
+    /// Simulated time the state was sampled at (the RK4 stage time in continuous coupling) [s].
+    pub t: f64,
+    /// Request number within the run: the world answers only the request it is waiting for.
+    pub seq: u64,
+    /// [`SCHEMA_VERSION`].
+    pub version: u32,
+    /// [`Kind`] as a number.
+    pub kind: u32,
+    /// Arm index (scenario order).
+    pub arm: u32,
+    /// Padding, zero.
+    pub reserved: u32,
+}
+
+impl Header {
+    /// A header of this schema version.
+    pub fn new(token: u64, kind: Kind, arm: u32, tick: u64, seq: u64, t: f64) -> Self {
+        Self {
+            token,
+            tick,
+            t,
+            seq,
+            version: SCHEMA_VERSION,
+            kind: kind as u32,
+            arm,
+            reserved: 0,
+        }
+    }
+
+    /// The kind, if the sample belongs to this run (`token`) and this schema version.
+    pub fn check(&self, token: u64) -> Option<Kind> {
+        if self.token != token || self.version != SCHEMA_VERSION {
+            return None;
+        }
+        Kind::from_u32(self.kind)
+    }
+}
+
+/// World → arm: the sampled joint state.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("kairos::ArmState.v1")]
+pub struct StateMsg {
+    /// Header.
+    pub header: Header,
+    /// Joint angles (relative) [rad]; unused joints 0.
+    pub q: [f64; MAX_JOINTS],
+    /// Joint rates [rad/s].
+    pub qd: [f64; MAX_JOINTS],
+}
+
+impl StateMsg {
+    /// A state sample.
+    pub fn new(header: Header, state: &JointState) -> Self {
+        Self {
+            header,
+            q: state.q.into(),
+            qd: state.qd.into(),
+        }
+    }
+
+    /// The joint state it carries.
+    pub fn state(&self) -> JointState {
+        JointState {
+            q: JVec::from(self.q),
+            qd: JVec::from(self.qd),
+        }
+    }
+}
+
+impl Default for StateMsg {
+    fn default() -> Self {
+        Self::new(
+            Header::new(0, Kind::Tick, 0, 0, 0, 0.0),
+            &JointState::at_rest(JVec::zeros()),
+        )
+    }
+}
+
+/// Length of [`CommandMsg::message`].
+pub const MESSAGE_LEN: usize = 192;
+
+/// Arm → world: the command for one state, with the controller's internals.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("kairos::ArmCommand.v1")]
+pub struct CommandMsg {
+    /// Header (the state's tick, seq and time).
+    pub header: Header,
+    /// Joint torques [N·m].
+    pub tau: [f64; MAX_JOINTS],
+    /// `ξ`.
+    pub xi: f64,
+    /// Virtual time `s`.
+    pub s: f64,
+    /// Time-scale rate `a` [1/s].
+    pub a: f64,
+    /// Subtask weight `ζ`.
+    pub zeta: f64,
+    /// Subtask objective `Q`.
+    pub subtask: f64,
+    /// Active task + 1 (0: none).
+    pub task: u32,
+    /// Phase: 0 waiting, 1 moving, 2 holding.
+    pub phase: u32,
+    /// Bytes used in `message`.
+    pub message_len: u32,
+    /// Padding, zero.
+    pub reserved: u32,
+    /// UTF-8 reason of a [`Kind::Error`] sample.
+    pub message: [u8; MESSAGE_LEN],
+}
+
+impl CommandMsg {
+    /// A command sample.
+    pub fn new(header: Header, c: &Command) -> Self {
+        Self {
+            header,
+            tau: c.tau.into(),
+            xi: c.xi,
+            s: c.s,
+            a: c.a,
+            zeta: c.zeta,
+            subtask: c.subtask,
+            task: c.task.map_or(0, |k| k as u32 + 1),
+            phase: match c.phase {
+                Phase::Waiting => 0,
+                Phase::Moving => 1,
+                Phase::Holding => 2,
+            },
+            message_len: 0,
+            reserved: 0,
+            message: [0; MESSAGE_LEN],
+        }
+    }
+
+    /// A sample without a command (hello, error), with a text cut to [`MESSAGE_LEN`] bytes.
+    pub fn with_message(header: Header, text: &str) -> Self {
+        let mut m = Self::new(header, &idle_command());
+        let mut n = text.len().min(MESSAGE_LEN);
+        while !text.is_char_boundary(n) {
+            n -= 1;
+        }
+        m.message[..n].copy_from_slice(&text.as_bytes()[..n]);
+        m.message_len = n as u32;
+        m
+    }
+
+    /// The command it carries.
+    pub fn command(&self) -> Command {
+        Command {
+            tau: JVec::from(self.tau),
+            task: self.task.checked_sub(1).map(|k| k as usize),
+            phase: match self.phase {
+                0 => Phase::Waiting,
+                1 => Phase::Moving,
+                _ => Phase::Holding,
+            },
+            xi: self.xi,
+            s: self.s,
+            a: self.a,
+            zeta: self.zeta,
+            subtask: self.subtask,
+        }
+    }
+
+    /// The text of an error sample.
+    pub fn text(&self) -> String {
+        let n = (self.message_len as usize).min(MESSAGE_LEN);
+        String::from_utf8_lossy(&self.message[..n]).into_owned()
+    }
+}
+
+impl Default for CommandMsg {
+    fn default() -> Self {
+        Self::new(Header::new(0, Kind::Tick, 0, 0, 0, 0.0), &idle_command())
+    }
+}
+
+/// A zero command (no task, waiting).
+pub fn idle_command() -> Command {
+    Command {
+        tau: JVec::zeros(),
+        task: None,
+        phase: Phase::Waiting,
+        xi: 1.0,
+        s: 0.0,
+        a: 0.0,
+        zeta: 0.0,
+        subtask: 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn command_round_trips_bit_exactly() {
+        let c = Command {
+            tau: JVec::from_fn(|i, _| (i as f64 + 0.1).sin()),
+            task: Some(2),
+            phase: Phase::Moving,
+            xi: 0.123456789,
+            s: 1.0 / 3.0,
+            a: 7.0,
+            zeta: -0.5,
+            subtask: 1e-300,
+        };
+        let m = CommandMsg::new(Header::new(9, Kind::Tick, 1, 5, 6, 0.005), &c);
+        assert_eq!(m.command(), c);
+        assert_eq!(m.header.check(9), Some(Kind::Tick));
+        assert_eq!(m.header.check(8), None, "foreign token rejected");
+    }
+
+    #[test]
+    fn header_of_another_version_is_rejected() {
+        let mut h = Header::new(1, Kind::Tick, 0, 0, 0, 0.0);
+        h.version += 1;
+        assert_eq!(h.check(1), None);
+        h.version = SCHEMA_VERSION;
+        h.kind = 99;
+        assert_eq!(h.check(1), None);
+    }
+
+    #[test]
+    fn long_messages_are_cut_on_a_char_boundary() {
+        let text = "é".repeat(200);
+        let m = CommandMsg::with_message(Header::new(1, Kind::Error, 0, 0, 0, 0.0), &text);
+        assert!(m.text().len() <= MESSAGE_LEN);
+        assert!(m.text().chars().all(|c| c == 'é'));
+    }
+}

@@ -1,0 +1,135 @@
+//! How a process waits for the sample it needs next.
+//!
+//! Measured on the 2-core target (see README): busy-polling five processes on two cores
+//! collapses to ~100 ticks/s (the spinners starve the process they wait for); blocking on an
+//! iceoryx2 event costs one wake-up (~15 µs on a VM) per sample; yielding keeps the cores
+//! busy but hands them over at once. `Hybrid` — yield for a short spin budget, then block —
+//! is the default: ~yield latency when the answer is quick, no burnt core when it is not.
+
+use std::time::{Duration, Instant};
+
+/// Waiting strategy (`--wait`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WaitStrategy {
+    /// Spin on the sample (`spin_loop`); only sensible with a core per process.
+    Poll,
+    /// Spin with `sched_yield` between checks.
+    Yield,
+    /// Block on the iceoryx2 event (one wake-up per sample).
+    Block,
+    /// Yield for [`SPIN_BUDGET`], then block.
+    Hybrid,
+}
+
+/// How long `Hybrid` yields before it blocks.
+pub const SPIN_BUDGET: Duration = Duration::from_micros(50);
+
+impl WaitStrategy {
+    /// Every strategy, in the order of the benchmark tables.
+    pub const ALL: [WaitStrategy; 4] = [Self::Poll, Self::Yield, Self::Block, Self::Hybrid];
+
+    /// Its command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Poll => "poll",
+            Self::Yield => "yield",
+            Self::Block => "block",
+            Self::Hybrid => "hybrid",
+        }
+    }
+
+    /// Parses a command-line name.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|w| w.name() == s)
+    }
+
+    /// Whether senders must notify the event (a waiter may be blocked on it).
+    pub fn notifies(self) -> bool {
+        matches!(self, Self::Block | Self::Hybrid)
+    }
+}
+
+/// One step of a wait loop: what to do before checking the condition again.
+#[derive(Debug)]
+pub(crate) enum Step {
+    /// Spin or yield, then check again.
+    Spin,
+    /// Block on the event for at most this long, then check again.
+    Block(Duration),
+}
+
+/// The wait loop's pacing: which [`Step`] comes next, given when the wait began.
+#[derive(Debug)]
+pub(crate) struct Pacer {
+    strategy: WaitStrategy,
+    begun: Instant,
+    /// Longest single block, so the caller can check liveness in between.
+    slice: Duration,
+}
+
+impl Pacer {
+    pub fn new(strategy: WaitStrategy, slice: Duration) -> Self {
+        Self {
+            strategy,
+            begun: Instant::now(),
+            slice,
+        }
+    }
+
+    /// The next step before `deadline`.
+    pub fn step(&self, now: Instant, deadline: Instant) -> Step {
+        let left = deadline.saturating_duration_since(now).min(self.slice);
+        match self.strategy {
+            WaitStrategy::Poll => {
+                std::hint::spin_loop();
+                Step::Spin
+            }
+            WaitStrategy::Yield => {
+                std::thread::yield_now();
+                Step::Spin
+            }
+            WaitStrategy::Block => Step::Block(left),
+            WaitStrategy::Hybrid => {
+                if now.duration_since(self.begun) < SPIN_BUDGET {
+                    std::thread::yield_now();
+                    Step::Spin
+                } else {
+                    Step::Block(left)
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for w in WaitStrategy::ALL {
+            assert_eq!(WaitStrategy::parse(w.name()), Some(w));
+        }
+        assert_eq!(WaitStrategy::parse("busy"), None);
+    }
+
+    #[test]
+    fn hybrid_spins_first_then_blocks_within_the_deadline() {
+        let p = Pacer::new(WaitStrategy::Hybrid, Duration::from_millis(10));
+        let now = Instant::now();
+        assert!(matches!(
+            p.step(now, now + Duration::from_secs(1)),
+            Step::Spin
+        ));
+        let later = now + Duration::from_millis(1);
+        match p.step(later, later + Duration::from_millis(3)) {
+            Step::Block(d) => assert_eq!(d, Duration::from_millis(3)),
+            s => panic!("expected a block, got {s:?}"),
+        }
+        match p.step(later, later + Duration::from_secs(3)) {
+            Step::Block(d) => assert_eq!(d, Duration::from_millis(10), "capped by the slice"),
+            s => panic!("expected a block, got {s:?}"),
+        }
+    }
+}

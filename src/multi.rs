@@ -1,0 +1,161 @@
+//! `kairos run` across processes: the world (this process) and one `kairos arm` child per
+//! arm, over the run's private iceoryx2 domain.
+//!
+//! Each arm process gets its setup on stdin: the scenario text it was parsed from (the
+//! cell's one source of truth, so the arm rebuilds its controller with the very same
+//! numbers), its index, and the scheduled start and `t_f` of each of its tasks as exact
+//! bit patterns. It keeps only its own arm.
+
+use crate::sim::{self, Ended, Observer, RunError};
+use kairos_runtime::arm::{Injected, Link};
+use kairos_runtime::ipc::RunId;
+use kairos_runtime::world::ArmSpawn;
+use kairos_runtime::{Remote, WorldOptions};
+use kairos_scenario::{Coupling, Scenario};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::sync::atomic::AtomicUsize;
+
+/// What an arm process reads on stdin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmSetup {
+    /// The scenario's label (file path) for error messages.
+    pub label: String,
+    /// The scenario text.
+    pub text: String,
+    /// Per task of this arm: `(start, t_f)` as `f64::to_bits`.
+    pub timing: Vec<[u64; 2]>,
+    /// Its link to the run.
+    pub link: Link,
+}
+
+/// Why an arm process could not serve.
+#[derive(Debug, thiserror::Error)]
+pub enum ArmError {
+    /// The setup on stdin was unreadable.
+    #[error("arm setup: {0}")]
+    Setup(String),
+    /// The runtime failed.
+    #[error("{0}")]
+    Runtime(#[from] kairos_runtime::RuntimeError),
+}
+
+/// The setup of arm `i` of a scheduled scenario.
+pub fn setup(scenario: &Scenario, i: usize, link: Link) -> ArmSetup {
+    let arm = &scenario.arms[i];
+    ArmSetup {
+        label: scenario.origin.0.path().to_owned(),
+        text: scenario.origin.0.text().to_owned(),
+        timing: arm
+            .tasks
+            .iter()
+            .map(|t| {
+                [
+                    t.start.unwrap_or(0.0).to_bits(),
+                    t.t_f.unwrap_or(f64::NAN).to_bits(),
+                ]
+            })
+            .collect(),
+        link,
+    }
+}
+
+/// Serves one arm (the body of `kairos arm`): reads the setup from `input`, rebuilds the
+/// controller, answers the world until it says stop.
+pub fn serve_arm(input: impl std::io::Read) -> Result<(), ArmError> {
+    let setup: ArmSetup =
+        serde_json::from_reader(input).map_err(|e| ArmError::Setup(e.to_string()))?;
+    let mut scenario = Scenario::parse(Path::new(&setup.label), setup.text)
+        .map_err(|e| ArmError::Setup(e.to_string()))?;
+    let i = setup.link.arm;
+    let arm = scenario
+        .arms
+        .get_mut(i)
+        .ok_or_else(|| ArmError::Setup(format!("no arm {i} in the scenario")))?;
+    if arm.tasks.len() != setup.timing.len() {
+        return Err(ArmError::Setup(format!(
+            "arm {}: {} tasks but {} timings",
+            arm.name,
+            arm.tasks.len(),
+            setup.timing.len()
+        )));
+    }
+    for (task, [start, t_f]) in arm.tasks.iter_mut().zip(&setup.timing) {
+        task.start = Some(f64::from_bits(*start));
+        task.t_f = Some(f64::from_bits(*t_f));
+    }
+    let ctrl = arm
+        .arm_controller()
+        .map_err(|e| ArmError::Setup(format!("arm {}: {e}", arm.name)))?;
+    kairos_runtime::arm::serve(&setup.link, &ctrl)?;
+    Ok(())
+}
+
+/// An arm's name and process id.
+pub type ArmPid = (String, u32);
+
+/// Options of a multi-process run.
+#[derive(Debug, Clone)]
+pub struct MultiOptions {
+    /// The world's settings.
+    pub world: WorldOptions,
+    /// The `kairos` executable to spawn as `kairos arm`.
+    pub exe: std::path::PathBuf,
+    /// Simulated faults: `(arm index, fault)`.
+    pub inject: Vec<(usize, Injected)>,
+}
+
+/// Runs a scheduled scenario with one process per arm. `started` is told the arms' pids
+/// once all are connected.
+pub fn run(
+    scenario: &Scenario,
+    coupling: Coupling,
+    opts: &MultiOptions,
+    observer: &mut dyn Observer,
+    signal: Option<&AtomicUsize>,
+    started: &mut dyn FnMut(&[ArmPid]),
+) -> Result<Ended, RunError> {
+    // Fail on a bad controller here, before any process starts.
+    sim::controllers(scenario)?;
+    // Leftovers of killed runs (never in the way: every run has its own prefix).
+    kairos_runtime::clean::clean(std::time::Duration::from_secs(10));
+    let run = RunId::fresh();
+    let world_pid = std::process::id();
+    let spawns = scenario
+        .arms
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let link = Link {
+                token: run.token,
+                arm: i,
+                wait: opts.world.wait,
+                world_pid,
+                inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
+            };
+            let stdin = serde_json::to_vec(&setup(scenario, i, link))
+                .map_err(|e| RunError::Runtime(format!("arm {}: setup: {e}", a.name)))?;
+            let mut command = std::process::Command::new(&opts.exe);
+            command.arg("arm").arg("--name").arg(&a.name);
+            Ok(ArmSpawn {
+                name: a.name.clone(),
+                model: a.arm.clone(),
+                command,
+                stdin,
+            })
+        })
+        .collect::<Result<Vec<_>, RunError>>()?;
+    let mut remote =
+        Remote::start(run, spawns, opts.world).map_err(|e| RunError::Runtime(e.to_string()))?;
+    let pids: Vec<_> = scenario
+        .arms
+        .iter()
+        .map(|a| a.name.clone())
+        .zip(remote.pids())
+        .collect();
+    started(&pids);
+    let ended = sim::run_source(scenario, coupling, &mut remote, observer, signal);
+    drop(remote);
+    kairos_runtime::clean::remove_run(run);
+    ended
+}
