@@ -386,10 +386,10 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
             sim::run_source(&scenario, coupling, &mut local, &mut observer, Some(&flag))
         }
         Some(opts) => {
-            let mut announce = |pids: &[(String, u32)]| {
+            let mut announce = |prefix: &str, pids: &[(String, u32)]| {
                 let list: Vec<String> = pids.iter().map(|(n, p)| format!("{n} pid {p}")).collect();
                 eprintln!(
-                    "kairos: world pid {}, {} arm process(es): {}",
+                    "kairos: run {prefix}, world pid {}, {} arm process(es): {}",
                     std::process::id(),
                     pids.len(),
                     list.join(", ")

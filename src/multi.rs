@@ -105,15 +105,15 @@ pub struct MultiOptions {
     pub inject: Vec<(usize, Injected)>,
 }
 
-/// Runs a scheduled scenario with one process per arm. `started` is told the arms' pids
-/// once all are connected.
+/// Runs a scheduled scenario with one process per arm. `started` is told the run's
+/// iceoryx2 prefix and the arms' pids once all are connected.
 pub fn run(
     scenario: &Scenario,
     coupling: Coupling,
     opts: &MultiOptions,
     observer: &mut dyn Observer,
     signal: Option<&AtomicUsize>,
-    started: &mut dyn FnMut(&[ArmPid]),
+    started: &mut dyn FnMut(&str, &[ArmPid]),
 ) -> Result<Ended, RunError> {
     // Fail on a bad controller here, before any process starts.
     sim::controllers(scenario)?;
@@ -153,7 +153,7 @@ pub fn run(
         .map(|a| a.name.clone())
         .zip(remote.pids())
         .collect();
-    started(&pids);
+    started(&run.prefix(), &pids);
     let ended = sim::run_source(scenario, coupling, &mut remote, observer, signal);
     drop(remote);
     kairos_runtime::clean::remove_run(run);

@@ -6,7 +6,7 @@
 use crate::RuntimeError;
 use crate::ipc::{self, COMMAND_EVENT, Ipc, RunId};
 use crate::msg::{CommandMsg, Header, Kind, StateMsg};
-use crate::wait::{Pacer, Step, WaitStrategy};
+use crate::wait::{Pacer, Step, WaitStrategy, block_on};
 use kairos_control::ArmController;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -188,12 +188,12 @@ fn next_state(
             world_alive(link)?;
             next_check = now + PARENT_CHECK;
         }
-        match pacer.step(now, next_check) {
+        // No deadline of its own: blocks last one slice, then the world is checked.
+        match pacer.step(now, now + PARENT_CHECK) {
             Step::Spin => {}
+            Step::Sleep(d) => std::thread::sleep(d),
             Step::Block(d) => {
-                listener
-                    .timed_wait(|_| {}, d)
-                    .map_err(|e| RuntimeError::ipc(what, format!("{e:?}")))?;
+                block_on(listener, d, what)?;
             }
         }
     }

@@ -6,7 +6,24 @@
 //! busy but hands them over at once. `Hybrid` — yield for a short spin budget, then block —
 //! is the default: ~yield latency when the answer is quick, no burnt core when it is not.
 
+use crate::RuntimeError;
+use crate::ipc::Ipc;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use std::time::{Duration, Instant};
+
+/// Blocks on `listener` for at most `d`. A signal ending the wait early (`EINTR`: Ctrl-C
+/// reaches the whole process group) is a spurious wake, not an error: the caller checks
+/// its stop flag and its condition again.
+pub(crate) fn block_on(
+    listener: &Listener<Ipc>,
+    d: Duration,
+    what: &str,
+) -> Result<(), RuntimeError> {
+    match listener.timed_wait(|_| {}, d) {
+        Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+        Err(e) => Err(RuntimeError::ipc(what, format!("{e:?}"))),
+    }
+}
 
 /// Waiting strategy (`--wait`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -57,7 +74,16 @@ pub(crate) enum Step {
     Spin,
     /// Block on the event for at most this long, then check again.
     Block(Duration),
+    /// Sleep this long, then check again: a wait too short to block on the event, whose
+    /// timeout is a socket timeout (`SO_RCVTIMEO`), rounded up to the kernel's tick (4–10 ms).
+    Sleep(Duration),
 }
+
+/// Shortest wait worth blocking on an event (a socket timeout rounds up to a kernel tick).
+pub const BLOCK_MIN: Duration = Duration::from_millis(12);
+
+/// Sleep step of a wait shorter than [`BLOCK_MIN`] (timer precision: high-resolution).
+pub const SLEEP_STEP: Duration = Duration::from_micros(50);
 
 /// The wait loop's pacing: which [`Step`] comes next, given when the wait began.
 #[derive(Debug)]
@@ -77,6 +103,14 @@ impl Pacer {
         }
     }
 
+    fn block(left: Duration) -> Step {
+        if left >= BLOCK_MIN {
+            Step::Block(left)
+        } else {
+            Step::Sleep(left.min(SLEEP_STEP))
+        }
+    }
+
     /// The next step before `deadline`.
     pub fn step(&self, now: Instant, deadline: Instant) -> Step {
         let left = deadline.saturating_duration_since(now).min(self.slice);
@@ -89,13 +123,13 @@ impl Pacer {
                 std::thread::yield_now();
                 Step::Spin
             }
-            WaitStrategy::Block => Step::Block(left),
+            WaitStrategy::Block => Self::block(left),
             WaitStrategy::Hybrid => {
                 if now.duration_since(self.begun) < SPIN_BUDGET {
                     std::thread::yield_now();
                     Step::Spin
                 } else {
-                    Step::Block(left)
+                    Self::block(left)
                 }
             }
         }
@@ -116,20 +150,25 @@ mod tests {
 
     #[test]
     fn hybrid_spins_first_then_blocks_within_the_deadline() {
-        let p = Pacer::new(WaitStrategy::Hybrid, Duration::from_millis(10));
+        let p = Pacer::new(WaitStrategy::Hybrid, Duration::from_millis(100));
         let now = Instant::now();
         assert!(matches!(
             p.step(now, now + Duration::from_secs(1)),
             Step::Spin
         ));
         let later = now + Duration::from_millis(1);
-        match p.step(later, later + Duration::from_millis(3)) {
-            Step::Block(d) => assert_eq!(d, Duration::from_millis(3)),
+        match p.step(later, later + Duration::from_millis(30)) {
+            Step::Block(d) => assert_eq!(d, Duration::from_millis(30)),
             s => panic!("expected a block, got {s:?}"),
         }
         match p.step(later, later + Duration::from_secs(3)) {
-            Step::Block(d) => assert_eq!(d, Duration::from_millis(10), "capped by the slice"),
+            Step::Block(d) => assert_eq!(d, Duration::from_millis(100), "capped by the slice"),
             s => panic!("expected a block, got {s:?}"),
+        }
+        // Too short for a socket timeout: fine-grained sleeps instead.
+        match p.step(later, later + Duration::from_millis(1)) {
+            Step::Sleep(d) => assert_eq!(d, SLEEP_STEP),
+            s => panic!("expected a sleep, got {s:?}"),
         }
     }
 }

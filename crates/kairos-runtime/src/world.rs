@@ -27,7 +27,7 @@
 use crate::hold::hold_torque;
 use crate::ipc::{self, COMMAND_BUFFER, COMMAND_EVENT, Ipc, RunId};
 use crate::msg::{CommandMsg, Header, Kind, StateMsg};
-use crate::wait::{Pacer, Step, WaitStrategy};
+use crate::wait::{Pacer, Step, WaitStrategy, block_on};
 use crate::{CommandSource, RuntimeError, SourceError};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -43,7 +43,7 @@ use std::process::{Child, Stdio};
 use std::time::{Duration, Instant};
 
 /// How often a waiting world checks that its arms are alive.
-const LIVENESS_SLICE: Duration = Duration::from_millis(10);
+const LIVENESS_SLICE: Duration = Duration::from_millis(20);
 
 /// How long stopped arms get to exit before they are killed.
 const EXIT_GRACE: Duration = Duration::from_secs(2);
@@ -596,12 +596,11 @@ impl Remote {
             if now >= deadline {
                 return Ok(dead);
             }
-            match pacer.step(now, deadline.min(next_check)) {
+            match pacer.step(now, deadline) {
                 Step::Spin => {}
+                Step::Sleep(d) => std::thread::sleep(d),
                 Step::Block(d) => {
-                    self.listener
-                        .timed_wait(|_| {}, d)
-                        .map_err(|e| RuntimeError::ipc(COMMAND_EVENT, dbg(e)))?;
+                    block_on(&self.listener, d, COMMAND_EVENT)?;
                 }
             }
         }
@@ -719,7 +718,9 @@ impl Remote {
                 self.send(i, tick, t, &states[i])?;
             }
         }
-        let deadline = start.max(woke) + period;
+        // The tick's deadline is the next tick's start; a world that woke late (stalled)
+        // still gives the arms half a period, and so catches up by half a period per tick.
+        let deadline = (start + period).max(woke + period / 2);
         let mut fresh = vec![false; self.arms.len()];
         let dead = self.collect(tick, deadline, |i, c| {
             out[i] = c;
@@ -731,6 +732,11 @@ impl Remote {
         for i in 0..self.arms.len() {
             if fresh[i] {
                 continue;
+            }
+            if !self.arms[i].held
+                && let Some(status) = self.exited(i)
+            {
+                self.fault(i, tick, t, FaultKind::Died { status })?;
             }
             if !self.arms[i].held {
                 let arm = &mut self.arms[i];
@@ -973,9 +979,7 @@ fn handshake(
                 ),
             });
         }
-        listener
-            .timed_wait(|_| {}, Duration::from_millis(5))
-            .map_err(|e| RuntimeError::ipc(COMMAND_EVENT, dbg(e)))?;
+        block_on(listener, Duration::from_millis(5), COMMAND_EVENT)?;
     }
     Ok(())
 }

@@ -1,0 +1,510 @@
+//! [`LogFile`]: reading a finished, indexed run log.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use mcap::records::{self, Metadata, op};
+use mcap::{MAGIC, MessageStream, Summary};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use crate::error::LogError;
+
+/// Bytes of the magic plus a header record's opcode and length.
+const HEADER_PREFIX: usize = 8 + 1 + 8;
+
+/// Reads the whole file, refusing a directory and an empty file.
+pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>, LogError> {
+    let meta = fs::metadata(path).map_err(|e| LogError::io(path, "open", e))?;
+    if meta.is_dir() {
+        return Err(LogError::IsDirectory {
+            path: path.to_path_buf(),
+        });
+    }
+    let data = fs::read(path).map_err(|e| LogError::io(path, "read", e))?;
+    if data.is_empty() {
+        return Err(LogError::Empty {
+            path: path.to_path_buf(),
+        });
+    }
+    Ok(data)
+}
+
+/// Checks the magic and the header record; returns the header and the offset just past it.
+pub(crate) fn check_header(path: &Path, data: &[u8]) -> Result<(records::Header, usize), LogError> {
+    let n = data.len().min(MAGIC.len());
+    if data[..n] != MAGIC[..n] {
+        let found: Vec<String> = data[..n].iter().map(|b| format!("{b:02x}")).collect();
+        return Err(LogError::NotMcap {
+            path: path.to_path_buf(),
+            found: found.join(" "),
+        });
+    }
+    let truncated = || LogError::TruncatedHeader {
+        path: path.to_path_buf(),
+        len: data.len() as u64,
+    };
+    if data.len() < HEADER_PREFIX {
+        return Err(truncated());
+    }
+    if data[8] != op::HEADER {
+        return Err(LogError::corrupt(
+            path,
+            format!(
+                "the magic is followed by a record of opcode {:#04x}, not a header",
+                data[8]
+            ),
+        ));
+    }
+    let mut len_bytes = [0u8; 8];
+    len_bytes.copy_from_slice(&data[9..HEADER_PREFIX]);
+    let len = u64::from_le_bytes(len_bytes);
+    let end = usize::try_from(len)
+        .ok()
+        .and_then(|l| l.checked_add(HEADER_PREFIX))
+        .filter(|&end| end <= data.len())
+        .ok_or_else(truncated)?;
+    match mcap::parse_record(op::HEADER, &data[HEADER_PREFIX..end]) {
+        Ok(records::Record::Header(h)) => Ok((h, end)),
+        Ok(_) => Err(LogError::corrupt(path, "unreadable header record")),
+        Err(e) => Err(LogError::corrupt(path, format!("header record: {e}"))),
+    }
+}
+
+/// One message as stored.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LogMessage {
+    /// Its channel's topic.
+    pub topic: String,
+    /// Per-channel sequence number.
+    pub sequence: u32,
+    /// Log time, ns of simulated time.
+    pub log_time: u64,
+    /// Publish time, ns (= log time for kairos logs).
+    pub publish_time: u64,
+    /// The payload (JSON for kairos logs).
+    pub data: Vec<u8>,
+}
+
+/// What is in a log, for `kairos log info` and reports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Info {
+    /// The file.
+    pub path: PathBuf,
+    /// File size.
+    pub file_bytes: u64,
+    /// MCAP profile (empty for kairos logs).
+    pub profile: String,
+    /// Library that wrote the file.
+    pub library: String,
+    /// Earliest log time, ns.
+    pub start_time_ns: u64,
+    /// Latest log time, ns.
+    pub end_time_ns: u64,
+    /// `end − start`, s.
+    pub duration_s: f64,
+    /// Messages in all channels.
+    pub messages: u64,
+    /// Channels, by id.
+    pub channels: Vec<ChannelInfo>,
+    /// Attachments, in file order.
+    pub attachments: Vec<AttachmentInfo>,
+    /// Metadata records by name (a repeated name: the last one).
+    pub metadata: BTreeMap<String, BTreeMap<String, String>>,
+    /// Number of chunks.
+    pub chunks: usize,
+    /// Chunk compressions used, e.g. "zstd" ("none" for uncompressed chunks).
+    pub compression: String,
+    /// Sum of the chunks' compressed sizes.
+    pub compressed_bytes: u64,
+    /// Sum of the chunks' uncompressed sizes.
+    pub uncompressed_bytes: u64,
+}
+
+/// One channel of an [`Info`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChannelInfo {
+    /// Channel id.
+    pub id: u16,
+    /// Topic.
+    pub topic: String,
+    /// Schema name ("" when schemaless).
+    pub schema: String,
+    /// Schema encoding (e.g. "jsonschema").
+    pub schema_encoding: String,
+    /// Message encoding (e.g. "json").
+    pub message_encoding: String,
+    /// Channel metadata.
+    pub metadata: BTreeMap<String, String>,
+    /// Messages on the channel.
+    pub messages: u64,
+    /// `messages / duration`, Hz (0 when the log spans no time).
+    pub rate_hz: f64,
+}
+
+/// One attachment of an [`Info`].
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct AttachmentInfo {
+    /// Name.
+    pub name: String,
+    /// Media type.
+    pub media_type: String,
+    /// Size, bytes.
+    pub size: u64,
+}
+
+#[derive(Debug)]
+struct StoredAttachment {
+    name: String,
+    media_type: String,
+    data: Vec<u8>,
+}
+
+/// A finished, indexed run log, read into memory.
+pub struct LogFile {
+    path: PathBuf,
+    data: Vec<u8>,
+    header: records::Header,
+    summary: Summary,
+    metadata: Vec<Metadata>,
+    attachments: Vec<StoredAttachment>,
+    /// Messages per channel id, first and last log time.
+    counts: (BTreeMap<u16, u64>, u64, u64),
+}
+
+impl std::fmt::Debug for LogFile {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LogFile")
+            .field("path", &self.path)
+            .field("bytes", &self.data.len())
+            .field("channels", &self.summary.channels.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl LogFile {
+    /// Opens and checks a finished log: its summary, metadata and attachments are read now,
+    /// so the accessors below cannot fail. A crashed run's `.partial` file is refused with
+    /// [`LogError::NotFinished`]: [`recover`](crate::recover) it first.
+    pub fn open(path: &Path) -> Result<LogFile, LogError> {
+        let data = read_input(path)?;
+        let (header, _) = check_header(path, &data)?;
+        if data.len() < 2 * MAGIC.len() + HEADER_PREFIX || !data.ends_with(MAGIC) {
+            return Err(LogError::NotFinished {
+                path: path.to_path_buf(),
+            });
+        }
+        let summary = match Summary::read(&data) {
+            Ok(Some(s)) => s,
+            Ok(None) => {
+                return Err(LogError::NotIndexed {
+                    path: path.to_path_buf(),
+                });
+            }
+            Err(e) => return Err(LogError::corrupt(path, format!("summary: {e}"))),
+        };
+        let metadata = summary
+            .metadata_indexes
+            .iter()
+            .map(|i| {
+                mcap::read::metadata(&data, i)
+                    .map_err(|e| LogError::corrupt(path, format!("metadata `{}`: {e}", i.name)))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let attachments = summary
+            .attachment_indexes
+            .iter()
+            .map(|i| {
+                mcap::read::attachment(&data, i)
+                    .map(|a| StoredAttachment {
+                        name: a.name,
+                        media_type: a.media_type,
+                        data: a.data.into_owned(),
+                    })
+                    .map_err(|e| LogError::corrupt(path, format!("attachment `{}`: {e}", i.name)))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut log = LogFile {
+            path: path.to_path_buf(),
+            data,
+            header,
+            summary,
+            metadata,
+            attachments,
+            counts: (BTreeMap::new(), 0, 0),
+        };
+        log.counts = log.count()?;
+        Ok(log)
+    }
+
+    /// The file.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The raw bytes of the file (e.g. for [`mcap::read::LinearReader`]).
+    pub fn data(&self) -> &[u8] {
+        &self.data
+    }
+
+    /// The parsed summary section.
+    pub fn summary(&self) -> &Summary {
+        &self.summary
+    }
+
+    /// Message count per channel id, from the statistics record (or by counting).
+    fn count(&self) -> Result<(BTreeMap<u16, u64>, u64, u64), LogError> {
+        if let Some(s) = &self.summary.stats {
+            return Ok((
+                s.channel_message_counts.clone(),
+                s.message_start_time,
+                s.message_end_time,
+            ));
+        }
+        let mut counts = BTreeMap::new();
+        let (mut start, mut end) = (u64::MAX, 0);
+        for m in self.messages() {
+            let m = m?;
+            let id = self
+                .summary
+                .channels
+                .values()
+                .find(|c| c.topic == m.topic)
+                .map_or(0, |c| c.id);
+            *counts.entry(id).or_insert(0) += 1;
+            start = start.min(m.log_time);
+            end = end.max(m.log_time);
+        }
+        Ok((counts, start.min(end), end))
+    }
+
+    /// A summary of the file: times, channels with counts and rates, attachments, metadata,
+    /// chunks and compression.
+    pub fn info(&self) -> Info {
+        let (counts, start, end) = &self.counts;
+        let (start, end) = (*start, *end);
+        let duration_s = end.saturating_sub(start) as f64 * 1e-9;
+        let mut ids: Vec<u16> = self.summary.channels.keys().copied().collect();
+        ids.sort_unstable();
+        let channels = ids
+            .iter()
+            .filter_map(|id| self.summary.channels.get(id))
+            .map(|c| {
+                let messages = counts.get(&c.id).copied().unwrap_or(0);
+                ChannelInfo {
+                    id: c.id,
+                    topic: c.topic.clone(),
+                    schema: c.schema.as_ref().map_or(String::new(), |s| s.name.clone()),
+                    schema_encoding: c
+                        .schema
+                        .as_ref()
+                        .map_or(String::new(), |s| s.encoding.clone()),
+                    message_encoding: c.message_encoding.clone(),
+                    metadata: c.metadata.clone(),
+                    messages,
+                    rate_hz: if duration_s > 0.0 {
+                        messages as f64 / duration_s
+                    } else {
+                        0.0
+                    },
+                }
+            })
+            .collect();
+        let chunks = &self.summary.chunk_indexes;
+        let compression: BTreeSet<&str> = chunks
+            .iter()
+            .map(|c| {
+                if c.compression.is_empty() {
+                    "none"
+                } else {
+                    c.compression.as_str()
+                }
+            })
+            .collect();
+        Info {
+            path: self.path.clone(),
+            file_bytes: self.data.len() as u64,
+            profile: self.header.profile.clone(),
+            library: self.header.library.clone(),
+            start_time_ns: start,
+            end_time_ns: end,
+            duration_s,
+            messages: counts.values().sum(),
+            channels,
+            attachments: self
+                .attachments
+                .iter()
+                .map(|a| AttachmentInfo {
+                    name: a.name.clone(),
+                    media_type: a.media_type.clone(),
+                    size: a.data.len() as u64,
+                })
+                .collect(),
+            metadata: self
+                .metadata
+                .iter()
+                .map(|m| (m.name.clone(), m.metadata.clone()))
+                .collect(),
+            chunks: chunks.len(),
+            compression: compression.into_iter().collect::<Vec<_>>().join(","),
+            compressed_bytes: chunks.iter().map(|c| c.compressed_size).sum(),
+            uncompressed_bytes: chunks.iter().map(|c| c.uncompressed_size).sum(),
+        }
+    }
+
+    /// Every message in **file order** (for kairos logs: call order, so log time is
+    /// non-decreasing per topic). For log-time order over all topics use
+    /// [`messages_by_log_time`](Self::messages_by_log_time).
+    pub fn messages(&self) -> Messages<'_> {
+        Messages {
+            path: &self.path,
+            inner: MessageStream::new(&self.data).map_err(Some),
+        }
+    }
+
+    /// Every message, sorted by log time (stable: ties keep file order).
+    pub fn messages_by_log_time(&self) -> Result<Vec<LogMessage>, LogError> {
+        let mut all = self.messages().collect::<Result<Vec<_>, _>>()?;
+        all.sort_by_key(|m| m.log_time);
+        Ok(all)
+    }
+
+    /// The topics, sorted.
+    pub fn topics(&self) -> Vec<String> {
+        let set: BTreeSet<&str> = self
+            .summary
+            .channels
+            .values()
+            .map(|c| c.topic.as_str())
+            .collect();
+        set.into_iter().map(String::from).collect()
+    }
+
+    /// The messages of one topic, in log-time order (stable); reads only the chunks that hold
+    /// the topic. An unknown topic is an error (naming the topics there are).
+    pub fn topic_messages(&self, topic: &str) -> Result<Vec<LogMessage>, LogError> {
+        let ids: BTreeSet<u16> = self
+            .summary
+            .channels
+            .values()
+            .filter(|c| c.topic == topic)
+            .map(|c| c.id)
+            .collect();
+        if ids.is_empty() {
+            return Err(LogError::invalid(
+                &self.path,
+                format!("no topic {topic:?}; topics: {}", self.topics().join(", ")),
+            ));
+        }
+        let mut chunks: Vec<&records::ChunkIndex> = self
+            .summary
+            .chunk_indexes
+            .iter()
+            .filter(|c| {
+                c.message_index_offsets.is_empty()
+                    || c.message_index_offsets.keys().any(|id| ids.contains(id))
+            })
+            .collect();
+        chunks.sort_by_key(|c| c.chunk_start_offset);
+        let mut out = Vec::new();
+        for c in chunks {
+            let stream = self
+                .summary
+                .stream_chunk(&self.data, c)
+                .map_err(|e| LogError::corrupt(&self.path, format!("chunk: {e}")))?;
+            for m in stream {
+                let m = m.map_err(|e| LogError::corrupt(&self.path, format!("chunk: {e}")))?;
+                if ids.contains(&m.channel.id) {
+                    out.push(LogMessage {
+                        topic: m.channel.topic.clone(),
+                        sequence: m.sequence,
+                        log_time: m.log_time,
+                        publish_time: m.publish_time,
+                        data: m.data.into_owned(),
+                    });
+                }
+            }
+        }
+        out.sort_by_key(|m| m.log_time);
+        Ok(out)
+    }
+
+    /// The messages of one topic decoded as `T`, in log-time order.
+    pub fn read_topic<T: DeserializeOwned>(&self, topic: &str) -> Result<Vec<T>, LogError> {
+        self.topic_messages(topic)?
+            .iter()
+            .enumerate()
+            .map(|(index, m)| {
+                serde_json::from_slice(&m.data).map_err(|source| LogError::Decode {
+                    path: self.path.clone(),
+                    topic: topic.to_string(),
+                    index,
+                    source,
+                })
+            })
+            .collect()
+    }
+
+    /// The messages of one topic as JSON values, in log-time order.
+    pub fn json_messages(&self, topic: &str) -> Result<Vec<serde_json::Value>, LogError> {
+        self.read_topic(topic)
+    }
+
+    /// The contents of the first attachment called `name`.
+    pub fn attachment(&self, name: &str) -> Option<Vec<u8>> {
+        self.attachments
+            .iter()
+            .find(|a| a.name == name)
+            .map(|a| a.data.clone())
+    }
+
+    /// The metadata record called `name` (the last one, if repeated).
+    pub fn metadata(&self, name: &str) -> Option<BTreeMap<String, String>> {
+        self.metadata
+            .iter()
+            .rev()
+            .find(|m| m.name == name)
+            .map(|m| m.metadata.clone())
+    }
+}
+
+/// Iterator over a log's messages in file order; see [`LogFile::messages`]. Stops after the
+/// first error.
+pub struct Messages<'a> {
+    path: &'a Path,
+    /// The stream, or the error starting it (yielded once).
+    inner: Result<MessageStream<'a>, Option<mcap::McapError>>,
+}
+
+impl std::fmt::Debug for Messages<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Messages")
+            .field("path", &self.path)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Iterator for Messages<'_> {
+    type Item = Result<LogMessage, LogError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let stream = match &mut self.inner {
+            Ok(s) => s,
+            Err(e) => {
+                let e = e.take()?;
+                return Some(Err(LogError::corrupt(self.path, format!("messages: {e}"))));
+            }
+        };
+        Some(match stream.next()? {
+            Ok(m) => Ok(LogMessage {
+                topic: m.channel.topic.clone(),
+                sequence: m.sequence,
+                log_time: m.log_time,
+                publish_time: m.publish_time,
+                data: m.data.into_owned(),
+            }),
+            Err(e) => Err(LogError::corrupt(self.path, format!("messages: {e}"))),
+        })
+    }
+}

@@ -1,0 +1,202 @@
+//! A killed run, a truncated file, a dropped writer, a panic: recovery and `Drop`.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+mod common;
+
+use std::collections::BTreeMap;
+
+use common::{ARMS, Written, create, tick, tmp_dir, write_finished};
+use kairos_log::{ArmState, LogError, LogFile, LogOptions, recover, topics};
+
+/// Simulates SIGKILL: the writer vanishes without destructors, so the file holds exactly
+/// what the last flush handed to the OS.
+#[test]
+fn killed_run_recovers_everything_up_to_the_last_flush() {
+    let dir = tmp_dir("killed");
+    let path = dir.join("run.mcap");
+    let mut log = create(&path, &LogOptions::default());
+    let mut w = Written::new();
+    for k in 0..=1234 {
+        tick(&mut log, k, &mut w);
+    }
+    let stats = log.stats();
+    let partial = log.partial_path().to_path_buf();
+    std::mem::forget(log);
+
+    // Flushes at the first message with t ≥ 0.5 s and t ≥ 1.0 s after the previous one.
+    assert_eq!(stats.last_flush_t, 1.0);
+    assert_eq!(stats.flushes, 3);
+    assert!(stats.flushed_messages < stats.messages);
+    assert!(!path.exists());
+    match LogFile::open(&partial) {
+        Err(LogError::NotFinished { .. }) => {}
+        other => panic!("expected NotFinished, got {other:?}"),
+    }
+    let msg = LogFile::open(&partial).unwrap_err().to_string();
+    assert!(
+        msg.contains("kairos log recover") && msg.contains("run.mcap.partial"),
+        "{msg}"
+    );
+
+    let out = dir.join("recovered.mcap");
+    let report = recover(&partial, &out).unwrap();
+    eprintln!("{}", serde_json::to_string(&report).unwrap());
+    assert!(report.lossy);
+    assert!(!report.finished);
+    assert_eq!(report.messages, stats.flushed_messages);
+    assert_eq!(
+        report.metadata, 1,
+        "`run` survives, `results` never written"
+    );
+    assert_eq!(report.attachments, 2);
+    assert_eq!(report.schemas, 8);
+    assert_eq!(report.channels, 11);
+    assert_eq!(report.dropped_chunks, 0);
+
+    let rec = LogFile::open(&out).unwrap();
+    assert_eq!(rec.metadata("run"), Some(common::run_meta()));
+    assert_eq!(rec.metadata("results"), None);
+    for a in common::attachments() {
+        assert_eq!(rec.attachment(&a.name), Some(a.data));
+    }
+    // The kept messages are exactly the first `flushed_messages` written, in order.
+    let order: Vec<String> = rec.messages().map(|m| m.unwrap().topic).collect();
+    assert_eq!(order, w.order[..stats.flushed_messages as usize]);
+    let end = rec.info().end_time_ns;
+    assert_eq!(end, 1_000_000_000);
+    for (arm, name) in ARMS.iter().enumerate() {
+        let states: Vec<ArmState> = rec.read_topic(&topics::arm_state(name)).unwrap();
+        assert!(states.len() >= 1000);
+        assert_eq!(states[..], w.states[arm][..states.len()]);
+    }
+}
+
+/// A file cut inside its last chunk (the chunk's length says more than there is).
+#[test]
+fn file_cut_mid_chunk_keeps_the_complete_chunks() {
+    let dir = tmp_dir("cut");
+    let path = dir.join("run.mcap");
+    let w = write_finished(&path, &LogOptions::default(), 1600);
+    let full = LogFile::open(&path).unwrap();
+    let last = full
+        .summary()
+        .chunk_indexes
+        .iter()
+        .max_by_key(|c| c.chunk_start_offset)
+        .unwrap()
+        .clone();
+    let in_last = full
+        .summary()
+        .stream_chunk(full.data(), &last)
+        .unwrap()
+        .count() as u64;
+    assert!(in_last > 0);
+    let total = full.info().messages;
+    let cut_at = (last.chunk_start_offset + last.chunk_length / 2) as usize;
+    let cut = dir.join("cut.mcap.partial");
+    std::fs::write(&cut, &full.data()[..cut_at]).unwrap();
+
+    let out = dir.join("recovered.mcap");
+    let report = recover(&cut, &out).unwrap();
+    assert!(report.lossy);
+    assert_eq!(
+        report.dropped_bytes,
+        (cut_at as u64) - last.chunk_start_offset
+    );
+    assert_eq!(report.messages, total - in_last);
+    let rec = LogFile::open(&out).unwrap();
+    assert_eq!(rec.info().messages, total - in_last);
+    let order: Vec<String> = rec.messages().map(|m| m.unwrap().topic).collect();
+    assert_eq!(order, w.order[..order.len()]);
+    assert_eq!(rec.metadata("run"), Some(common::run_meta()));
+}
+
+/// No flush for a long time: closed chunks still reach the file (closing a chunk seeks back
+/// to patch its length, which flushes the buffer); the open chunk is lost.
+#[test]
+fn killed_without_periodic_flush_keeps_a_prefix() {
+    let dir = tmp_dir("noflush");
+    let path = dir.join("run.mcap");
+    let options = LogOptions {
+        flush_interval: 1000.0,
+        ..LogOptions::default()
+    };
+    let mut log = create(&path, &options);
+    let mut w = Written::new();
+    for k in 0..=3300 {
+        tick(&mut log, k, &mut w);
+    }
+    let partial = log.partial_path().to_path_buf();
+    std::mem::forget(log);
+    let out = dir.join("recovered.mcap");
+    let report = recover(&partial, &out).unwrap();
+    assert!(report.lossy);
+    let rec = LogFile::open(&out).unwrap();
+    let order: Vec<String> = rec.messages().map(|m| m.unwrap().topic).collect();
+    assert_eq!(order.len() as u64, report.messages);
+    assert!(order.len() < w.order.len());
+    assert_eq!(order, w.order[..order.len()]);
+}
+
+#[test]
+fn recovering_a_finished_file_copies_everything() {
+    let dir = tmp_dir("refinish");
+    let path = dir.join("run.mcap");
+    write_finished(&path, &LogOptions::default(), 900);
+    let out = dir.join("copy.mcap");
+    let report = recover(&path, &out).unwrap();
+    assert!(!report.lossy && report.finished);
+    assert_eq!(report.dropped_bytes, 0);
+    assert_eq!(report.metadata, 2);
+    let a = LogFile::open(&path).unwrap();
+    let b = LogFile::open(&out).unwrap();
+    assert_eq!(b.metadata("results"), Some(common::results()));
+    let ma: Vec<_> = a.messages().map(Result::unwrap).collect();
+    let mb: Vec<_> = b.messages().map(Result::unwrap).collect();
+    assert_eq!(ma, mb);
+    serde_json::to_string(&report).unwrap();
+}
+
+#[test]
+fn dropping_without_finish_finishes_with_status_aborted() {
+    let dir = tmp_dir("dropped");
+    let path = dir.join("run.mcap");
+    {
+        let mut log = create(&path, &LogOptions::default());
+        let mut w = Written::new();
+        for k in 0..=300 {
+            tick(&mut log, k, &mut w);
+        }
+    }
+    assert!(path.exists());
+    assert!(!dir.join("run.mcap.partial").exists());
+    let log = LogFile::open(&path).unwrap();
+    assert_eq!(
+        log.metadata("results"),
+        Some(BTreeMap::from([
+            ("status".into(), "aborted".into()),
+            ("panicking".into(), "false".into()),
+        ]))
+    );
+    assert_eq!(log.info().end_time_ns, 300_000_000);
+}
+
+#[test]
+fn a_panic_unwinding_through_the_writer_leaves_a_finished_file() {
+    let dir = tmp_dir("panicked");
+    let path = dir.join("run.mcap");
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        let mut log = create(&path, &LogOptions::default());
+        let mut w = Written::new();
+        for k in 0..=250 {
+            tick(&mut log, k, &mut w);
+        }
+        panic!("controller diverged (test)");
+    }));
+    assert!(result.is_err());
+    let log = LogFile::open(&path).unwrap();
+    let results = log.metadata("results").unwrap();
+    assert_eq!(results["status"], "aborted");
+    assert_eq!(results["panicking"], "true");
+    assert_eq!(log.info().end_time_ns, 250_000_000);
+}

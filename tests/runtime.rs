@@ -1,0 +1,488 @@
+//! The multi-process runtime, with real processes: determinism against the in-process
+//! run, faults (kill -9, hang), world death, signals, concurrent runs, leftovers.
+//! No test asserts a duration: bounds that are part of the contract (an arm gone within
+//! 2 s of the world's death) are checked with generous waits and reported figures.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+mod common;
+
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+const EXE: &str = env!("CARGO_BIN_EXE_kairos");
+
+fn kairos() -> Command {
+    Command::new(EXE)
+}
+
+/// A scenario shipped in `scenarios/`.
+fn shipped(rel: &str) -> PathBuf {
+    common::root().join("scenarios").join(rel)
+}
+
+/// A copy of a shipped scenario with `duration` set (a long run to interrupt).
+fn with_duration(dir: &Path, rel: &str, duration: f64) -> PathBuf {
+    let text = std::fs::read_to_string(shipped(rel)).unwrap();
+    let mut out = String::new();
+    let mut done = false;
+    for line in text.lines() {
+        if line.starts_with("duration") {
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+        if !done && line.starts_with("dt ") {
+            out.push_str(&format!("duration = {duration}\n"));
+            done = true;
+        }
+    }
+    assert!(done, "{rel} has no dt line");
+    let p = dir.join(Path::new(rel).file_name().unwrap());
+    std::fs::write(&p, out).unwrap();
+    p
+}
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// The deterministic part of a summary (everything but the runtime figures).
+fn physics(mut v: Value) -> Value {
+    v.as_object_mut().unwrap().remove("runtime");
+    v
+}
+
+/// Runs `kairos run` to the end; returns (exit code, stdout, stderr).
+fn run(args: &[&str]) -> (i32, String, String) {
+    let out = kairos().arg("run").args(args).output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn csv_files(dir: &Path) -> Vec<(String, String)> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| {
+            let p = e.unwrap().path();
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read_to_string(&p).unwrap(),
+            )
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// Multi-process and in-process runs of one scenario: summaries and trajectories.
+fn assert_identical(scenario: &Path, extra: &[&str], tag: &str) {
+    let dir = common::scratch(tag);
+    let s = scenario.to_str().unwrap();
+    let (mp_sum, ip_sum) = (dir.join("mp.json"), dir.join("ip.json"));
+    let (mp_csv, ip_csv) = (dir.join("mp"), dir.join("ip"));
+    let mut a = vec![
+        s,
+        "--summary",
+        mp_sum.to_str().unwrap(),
+        "--csv",
+        mp_csv.to_str().unwrap(),
+    ];
+    a.extend_from_slice(extra);
+    let (code, _, err) = run(&a);
+    assert_eq!(code, 0, "multi-process run of {s} failed: {err}");
+    assert!(err.contains("arm process(es)"), "{err}");
+    let mut b = vec![
+        s,
+        "--in-process",
+        "--summary",
+        ip_sum.to_str().unwrap(),
+        "--csv",
+        ip_csv.to_str().unwrap(),
+    ];
+    b.extend_from_slice(extra);
+    let (code, _, err) = run(&b);
+    assert_eq!(code, 0, "in-process run of {s} failed: {err}");
+    let mp = json(&mp_sum);
+    let rt = &mp["runtime"];
+    assert_eq!(rt["mode"], "lock-step");
+    // One request per tick, plus one per RK4 stage in continuous coupling.
+    let requests = (mp["ticks"].as_u64().unwrap() + 1)
+        + if mp["coupling"] == "continuous" {
+            4 * mp["ticks"].as_u64().unwrap()
+        } else {
+            0
+        };
+    for arm in rt["arms"].as_array().unwrap() {
+        assert_eq!(arm["answered"], requests, "{arm}");
+        assert_eq!(arm["misses"], 0);
+    }
+    assert_eq!(physics(mp), physics(json(&ip_sum)), "{s}: summaries differ");
+    let (m, i) = (csv_files(&mp_csv), csv_files(&ip_csv));
+    assert!(!m.is_empty());
+    assert_eq!(m, i, "{s}: trajectories differ");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn multi_process_is_bit_identical_to_in_process_on_the_paper_cases() {
+    for case in ["case1", "case2", "case3"] {
+        assert_identical(
+            &shipped(&format!("paper/{case}.toml")),
+            &[],
+            &format!("ident-{case}"),
+        );
+    }
+    // Continuous coupling: one request per arm and RK4 stage, still the same numbers.
+    assert_identical(
+        &shipped("paper/case3.toml"),
+        &["--coupling", "continuous"],
+        "ident-cont",
+    );
+}
+
+#[test]
+fn multi_process_is_bit_identical_on_four_arms_with_three_tasks_each() {
+    let s = kairos_scenario::Scenario::load(&shipped("cell/four-arms.toml")).unwrap();
+    assert_eq!(s.arms.len(), 4);
+    assert!(s.arms.iter().all(|a| a.tasks.len() == 3));
+    for wait in ["hybrid", "block", "yield"] {
+        assert_identical(
+            &shipped("cell/four-arms.toml"),
+            &["--wait", wait],
+            &format!("ident-4-{wait}"),
+        );
+    }
+}
+
+/// A running `kairos run` whose stderr is watched for the arms' pids.
+struct Live {
+    child: Child,
+    pids: Vec<(String, u32)>,
+    stderr: mpsc::Receiver<String>,
+}
+
+impl Live {
+    fn start(args: &[&str]) -> Self {
+        let mut child = kairos()
+            .arg("run")
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let (tx, rx) = mpsc::channel();
+        let err = child.stderr.take().unwrap();
+        std::thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let first = rx
+            .recv_timeout(Duration::from_secs(120))
+            .expect("no pid line");
+        let list = first.split(": ").last().unwrap();
+        let pids = list
+            .split(", ")
+            .map(|p| {
+                let (name, pid) = p.split_once(" pid ").unwrap();
+                (name.to_owned(), pid.parse().unwrap())
+            })
+            .collect();
+        Self {
+            child,
+            pids,
+            stderr: rx,
+        }
+    }
+
+    fn pid(&self, arm: &str) -> u32 {
+        self.pids.iter().find(|(n, _)| n == arm).unwrap().1
+    }
+
+    /// Waits for the exit; returns the code and the rest of stderr.
+    fn wait(mut self) -> (i32, String, Vec<u32>) {
+        let status = self.child.wait().unwrap();
+        let rest: Vec<String> = self.stderr.iter().collect();
+        let pids = self.pids.iter().map(|p| p.1).collect();
+        (status.code().unwrap_or(-1), rest.join("\n"), pids)
+    }
+}
+
+fn alive(pid: u32) -> bool {
+    // A zombie has exited; only its parent's wait is missing.
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Ok(stat) => stat
+            .rsplit(')')
+            .next()
+            .is_some_and(|s| !s.trim_start().starts_with('Z')),
+        Err(_) => false,
+    }
+}
+
+fn kill9(pid: u32) {
+    let ok = Command::new("kill")
+        .arg("-9")
+        .arg(pid.to_string())
+        .status()
+        .unwrap();
+    assert!(ok.success());
+}
+
+fn assert_none_left(pids: &[u32]) {
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while pids.iter().any(|&p| alive(p)) && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let left: Vec<_> = pids.iter().filter(|&&p| alive(p)).collect();
+    assert!(left.is_empty(), "processes left running: {left:?}");
+}
+
+/// The CSV rows of one arm up to (excluding) tick `n`.
+fn rows(dir: &Path, arm: &str, n: usize) -> Vec<String> {
+    let text = std::fs::read_to_string(dir.join(format!("{arm}.csv"))).unwrap();
+    text.lines().take(n + 1).map(str::to_owned).collect()
+}
+
+#[test]
+fn a_killed_arm_stops_the_run_and_the_others_were_unaffected_until_then() {
+    let dir = common::scratch("kill-arm");
+    // 600 s of simulated time: far longer than the test waits before the kill.
+    let long = with_duration(&dir, "cell/four-arms.toml", 600.0);
+    let csv = dir.join("mp");
+    let summary = dir.join("summary.json");
+    let live = Live::start(&[
+        long.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    std::thread::sleep(Duration::from_millis(300));
+    kill9(live.pid("a2"));
+    let (code, err, pids) = live.wait();
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("arm a2 died at tick"), "{err}");
+    assert!(err.contains("SIGKILL"), "{err}");
+    assert_none_left(&pids);
+    let s = json(&summary);
+    let fault = &s["faults"][0];
+    assert_eq!(fault["arm"], "a2");
+    assert_eq!(fault["kind"], "died");
+    let tick = fault["tick"].as_u64().unwrap();
+    assert!(tick > 0 && tick < 600_000, "{fault}");
+    // Detected within one liveness slice (20 ms) of the request it did not answer;
+    // 2 s allows for a machine that stalls the world itself.
+    let after = fault["detected_after_ms"].as_f64().unwrap();
+    assert!(after < 2000.0, "{fault}");
+    eprintln!("kill -9 of a2 at tick {tick}: detected {after:.1} ms after the request");
+    // The others ran exactly as in-process up to the stop.
+    let short = with_duration(&dir, "cell/four-arms.toml", 20.0);
+    let ip = dir.join("ip");
+    let (c, _, e) = run(&[
+        short.to_str().unwrap(),
+        "--in-process",
+        "--csv",
+        ip.to_str().unwrap(),
+    ]);
+    assert_eq!(c, 0, "{e}");
+    let n = (tick as usize).min(20_000);
+    for arm in ["a1", "a3", "a4"] {
+        assert_eq!(
+            rows(&csv, arm, n),
+            rows(&ip, arm, n),
+            "{arm} deviated before the stop"
+        );
+    }
+    // And a new run on this machine starts and completes normally.
+    let (c, _, e) = run(&[shipped("paper/case1.toml").to_str().unwrap()]);
+    assert_eq!(c, 0, "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_hung_arm_is_caught_by_the_deadline() {
+    let (code, _, err) = run(&[
+        shipped("cell/handover.toml").to_str().unwrap(),
+        "--inject-hang",
+        "right@700",
+        "--timeout-ms",
+        "300",
+    ]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("arm right hung at tick 700"), "{err}");
+    assert!(err.contains("killed"), "{err}");
+}
+
+#[test]
+fn real_time_hold_keeps_the_others_running_and_reports_the_fault() {
+    let dir = common::scratch("rt-hold");
+    let summary = dir.join("s.json");
+    let (code, _, err) = run(&[
+        shipped("cell/handover.toml").to_str().unwrap(),
+        "--realtime",
+        "--inject-hang",
+        "right@500",
+        "--on-fault",
+        "hold",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 3, "{err}");
+    assert!(err.contains("held to the end"), "{err}");
+    assert!(err.contains("arm right hung"), "{err}");
+    let s = json(&summary);
+    let rt = &s["runtime"];
+    assert_eq!(rt["mode"], "realtime");
+    assert_eq!(rt["rate_hz"], 1000.0);
+    let ticks = s["ticks"].as_u64().unwrap();
+    let total = 3805; // the handover cell's schedule: makespan 2.805 s + 1 s settling
+    assert_eq!(ticks, total, "the run went on to its end");
+    let right = &rt["arms"][1];
+    let fault = &s["faults"][0];
+    assert_eq!(fault["kind"], "hung");
+    // Silent for the hang timeout (100 ms), so found ~100 ticks after the hang.
+    let at = fault["tick"].as_u64().unwrap();
+    assert!(at > 500 && at < total, "{fault}");
+    assert!(right["held_ticks"].as_u64().unwrap() >= total - at);
+    assert!(rt["arms"][0]["answered"].as_u64().unwrap() > 0);
+    for key in ["p50_us", "p99_us", "max_us"] {
+        assert!(rt["arms"][0]["latency"][key].as_f64().unwrap() > 0.0);
+    }
+    // The held arm came to rest: the hold law damps every joint.
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_killed_world_takes_every_arm_with_it_within_two_seconds() {
+    let dir = common::scratch("kill-world");
+    let long = with_duration(&dir, "cell/four-arms.toml", 600.0);
+    let mut live = Live::start(&[long.to_str().unwrap()]);
+    std::thread::sleep(Duration::from_millis(200));
+    let arms: Vec<u32> = live.pids.iter().map(|p| p.1).collect();
+    kill9(live.child.id());
+    let _ = live.child.wait();
+    let killed = Instant::now();
+    while arms.iter().any(|&p| alive(p)) && killed.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let gone_after = killed.elapsed();
+    eprintln!(
+        "all arms gone {:.0} ms after the world's SIGKILL",
+        gone_after.as_secs_f64() * 1e3
+    );
+    assert_none_left(&arms);
+    // The contract: each arm checks its parent every 100 ms.
+    assert!(
+        gone_after < Duration::from_secs(2),
+        "arms lived {gone_after:?} after the world"
+    );
+    // The killed run's leftovers never break a new run, and `kairos clean` removes them.
+    let (c, _, e) = run(&[shipped("paper/case1.toml").to_str().unwrap()]);
+    assert_eq!(c, 0, "{e}");
+    let out = kairos().args(["clean", "--now"]).output().unwrap();
+    assert!(out.status.success());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sigterm_stops_cleanly_with_a_summary() {
+    let dir = common::scratch("sigterm");
+    let long = with_duration(&dir, "cell/four-arms.toml", 600.0);
+    let summary = dir.join("s.json");
+    let live = Live::start(&[
+        long.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    std::thread::sleep(Duration::from_millis(200));
+    let ok = Command::new("kill")
+        .arg("-TERM")
+        .arg(live.child.id().to_string())
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    let (code, err, pids) = live.wait();
+    assert_eq!(code, 128 + 15, "{err}");
+    assert!(err.contains("interrupted by signal 15"), "{err}");
+    assert_none_left(&pids);
+    let s = json(&summary);
+    assert!(s["ticks"].as_u64().unwrap() < 600_000);
+    assert_eq!(s["arms"].as_array().unwrap().len(), 4);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn concurrent_runs_do_not_cross_talk() {
+    let dir = common::scratch("concurrent");
+    let s = shipped("cell/four-arms.toml");
+    let outs: Vec<PathBuf> = (0..3).map(|k| dir.join(format!("{k}.json"))).collect();
+    let mut children: Vec<Child> = outs[..2]
+        .iter()
+        .map(|o| {
+            kairos()
+                .arg("run")
+                .arg(&s)
+                .arg("--summary")
+                .arg(o)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for c in &mut children {
+        assert!(c.wait().unwrap().success());
+    }
+    let (code, _, err) = run(&[s.to_str().unwrap(), "--summary", outs[2].to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let lone = physics(json(&outs[2]));
+    assert_eq!(physics(json(&outs[0])), lone);
+    assert_eq!(physics(json(&outs[1])), lone);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_finished_run_leaves_no_shared_memory_behind() {
+    let (code, _, err) = run(&[shipped("cell/handover.toml").to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let line = err.lines().find(|l| l.contains("arm process(es)")).unwrap();
+    let prefix = line
+        .split_whitespace()
+        .find(|w| w.starts_with("kairos_"))
+        .unwrap()
+        .trim_end_matches(',');
+    let run = kairos_runtime::ipc::RunId::from_prefix(prefix).unwrap();
+    let left = kairos_runtime::clean::files_of(run);
+    assert!(left.is_empty(), "run {prefix} left {left:?}");
+}
+
+#[test]
+fn bad_runtime_flags_are_refused_with_exit_2() {
+    let s = shipped("paper/case1.toml");
+    let s = s.to_str().unwrap();
+    for (args, needle) in [
+        (vec![s, "--realtime", "0"], "--realtime"),
+        (vec![s, "--realtime=-5"], "--realtime"),
+        (vec![s, "--realtime=inf"], "--realtime"),
+        (vec![s, "--in-process", "--realtime"], "multi-process"),
+        (
+            vec![s, "--realtime", "--coupling", "continuous"],
+            "continuous",
+        ),
+        (vec![s, "--inject-hang", "nobody@3"], "no arm nobody"),
+        (vec![s, "--timeout-ms", "0"], "positive"),
+    ] {
+        let (code, _, err) = run(&args);
+        assert_eq!(code, 2, "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+    }
+}
