@@ -5,6 +5,7 @@
 //! crates (`kairos-model`, `kairos-control`, `kairos-plant`, `kairos-scenario`).
 #![warn(missing_docs)]
 
+pub mod bench;
 pub mod cells;
 pub mod csv;
 pub mod metrics;
@@ -13,6 +14,7 @@ pub mod multi;
 pub mod plan;
 pub mod plot;
 pub mod report;
+pub mod runlog;
 pub mod sim;
 pub mod trace;
 

@@ -4,8 +4,10 @@ use clap::{Parser, Subcommand};
 use kairos::csv::CsvWriter;
 use kairos::metrics::Summary;
 use kairos::multi::MultiOptions;
-use kairos::sim::{self, Local, Observer, Recorder, RunError, Stop};
+use kairos::runlog::{LogObserver, RunInfo};
+use kairos::sim::{self, Local, Observer, Recorder, RunError, Stop, TickView};
 use kairos::trace::Sample;
+use kairos_log::{LogError, LogOptions};
 use kairos_runtime::arm::Injected;
 use kairos_runtime::{Mode, OnFault, WaitStrategy, WorldOptions};
 use kairos_scenario::{Coupling, Scenario};
@@ -40,6 +42,25 @@ enum Command {
         #[arg(long)]
         name: Option<String>,
     },
+    /// Summarise a run log: channels, counts, rates, attachments, metadata, and the physics
+    /// (per task arrival error, joint speed after arrival; clearances) recomputed from it.
+    Inspect {
+        /// The log (.mcap).
+        log: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run-log tools.
+    Log {
+        #[command(subcommand)]
+        what: LogWhat,
+    },
+    /// Measure the multi-process runtime on this machine (see README, performance).
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
     /// Remove the iceoryx2 leftovers of killed kairos runs (runs still alive are kept).
     Clean {
         /// Also remove runs whose files changed in the last 10 s (none may be starting).
@@ -61,6 +82,43 @@ enum Command {
         /// Output directory.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum LogWhat {
+    /// Turn the .partial log of a killed run into a valid, indexed MCAP file (every complete
+    /// chunk kept). Nothing is written to OUT on error.
+    Recover {
+        /// The damaged log.
+        input: PathBuf,
+        /// The file to write.
+        output: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchWhat {
+    /// Lock-step ticks/s and round trips per wait strategy; real-time misses and latency.
+    Ipc {
+        /// Arm counts for lock-step.
+        #[arg(long, value_delimiter = ',', default_value = "1,4,8")]
+        arms: Vec<usize>,
+        /// Wait strategies for lock-step.
+        #[arg(long, value_delimiter = ',', default_value = "poll,yield,block,hybrid")]
+        wait: Vec<String>,
+        /// Lock-step ticks per run.
+        #[arg(long, default_value_t = 20_000)]
+        ticks: u64,
+        /// Arm counts for real time.
+        #[arg(long, value_delimiter = ',', default_value = "4,8")]
+        realtime_arms: Vec<usize>,
+        /// Seconds per real-time run (0: skip).
+        #[arg(long, default_value_t = 60.0)]
+        realtime_secs: f64,
+        /// Write the figures as JSON.
+        #[arg(long, value_name = "PATH")]
+        json: Option<PathBuf>,
     },
 }
 
@@ -104,6 +162,21 @@ struct RunArgs {
     /// What an arm fault does: stop the run, or hold that arm and go on.
     #[arg(long, default_value = "stop", value_parser = ["stop", "hold"])]
     on_fault: String,
+    /// Write the run's MCAP log here (default: runs/<scenario>-<UTC time>.mcap).
+    #[arg(long, value_name = "PATH", conflicts_with = "no_log")]
+    log: Option<PathBuf>,
+    /// Do not write a log.
+    #[arg(long)]
+    no_log: bool,
+    /// Flush the log every S seconds of simulated time (a killed run loses at most that).
+    #[arg(long, value_name = "S", default_value_t = 0.5)]
+    log_flush: f64,
+    /// Rate of the log's /scene channel [Hz of simulated time].
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    scene_rate: f64,
+    /// Rate of the log's /clearance channel [Hz of simulated time].
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    clearance_rate: f64,
     /// Tests: make arm NAME stop answering at tick TICK (NAME@TICK).
     #[arg(long, hide = true, value_name = "NAME@TICK")]
     inject_hang: Vec<String>,
@@ -136,11 +209,17 @@ fn main() -> ExitCode {
         Command::Run(args) => run(&args),
         Command::Arm { .. } => arm(),
         Command::Clean { now } => clean(now),
+        Command::Bench { what } => bench(what),
+        Command::Inspect { log, json } => inspect(&log, json),
+        Command::Log {
+            what: LogWhat::Recover { input, output },
+        } => recover(&input, &output),
         Command::Schedule { scenario, json } => schedule_only(&scenario, json.as_deref()),
         Command::Plot { scenario, out } => run(&RunArgs {
             scenario: Some(scenario),
             plot: Some(out),
             in_process: true,
+            no_log: true,
             ..RunArgs::default()
         }),
     };
@@ -153,17 +232,72 @@ fn main() -> ExitCode {
     }
 }
 
-struct Both<'a>(Option<&'a mut CsvWriter>, Option<&'a mut Recorder>);
+/// Every output of a run, fed tick by tick.
+struct Outputs<'a> {
+    csv: Option<&'a mut CsvWriter>,
+    recorder: Option<&'a mut Recorder>,
+    log: Option<&'a mut LogObserver>,
+}
 
-impl Observer for Both<'_> {
+impl Observer for Outputs<'_> {
     fn observe(&mut self, arm: usize, sample: &Sample) {
-        if let Some(c) = self.0.as_deref_mut() {
+        if let Some(c) = self.csv.as_deref_mut() {
             c.observe(arm, sample);
         }
-        if let Some(r) = self.1.as_deref_mut() {
+        if let Some(r) = self.recorder.as_deref_mut() {
             r.observe(arm, sample);
         }
+        if let Some(l) = self.log.as_deref_mut() {
+            l.observe(arm, sample);
+        }
     }
+
+    fn end_tick(&mut self, tick: &TickView<'_>) {
+        if let Some(l) = self.log.as_deref_mut() {
+            l.end_tick(tick);
+        }
+    }
+}
+
+/// `runs/<scenario>-<UTC time>.mcap`, not overwriting an existing log.
+fn default_log_path(scenario: &str) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let (days, rem) = ((secs / 86_400) as i64, secs % 86_400);
+    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    let stamp = format!(
+        "{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    );
+    let safe: String = scenario
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let mut path = PathBuf::from("runs").join(format!("{safe}-{stamp}.mcap"));
+    let mut k = 1;
+    while path.exists() || path.with_extension("mcap.partial").exists() {
+        path = PathBuf::from("runs").join(format!("{safe}-{stamp}-{k}.mcap"));
+        k += 1;
+    }
+    path
 }
 
 /// The built-in default cell: a synchronised handover between two arms.
@@ -257,6 +391,11 @@ impl Default for RunArgs {
             hold_last: 3,
             on_fault: "stop".into(),
             inject_hang: Vec::new(),
+            log: None,
+            no_log: false,
+            log_flush: 0.5,
+            scene_rate: 50.0,
+            clearance_rate: 50.0,
         }
     }
 }
@@ -377,8 +516,42 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         None => None,
     };
     let mut recorder = args.plot.as_deref().map(|_| Recorder::new(&scenario));
+    let mut log = if args.no_log {
+        None
+    } else {
+        let options = LogOptions {
+            flush_interval: args.log_flush,
+            scene_rate: args.scene_rate,
+            clearance_rate: args.clearance_rate,
+            ..LogOptions::default()
+        };
+        let log_path = args
+            .log
+            .clone()
+            .unwrap_or_else(|| default_log_path(&scenario.name));
+        let info = RunInfo {
+            mode: match &multi {
+                None => "in-process".into(),
+                Some(m) => m.world.mode.name().into(),
+            },
+            plant: "exact".into(),
+            wait: multi
+                .as_ref()
+                .map_or_else(|| "none".into(), |m| m.world.wait.name().into()),
+        };
+        let obs = LogObserver::create(&log_path, &options, &scenario, schedule.as_ref(), &info)
+            .map_err(|e| match e {
+                LogError::InvalidOption { .. } => Failure::input(e),
+                e => Failure::run(e),
+            })?;
+        Some(obs)
+    };
     let flag = stop_flag()?;
-    let mut observer = Both(csv.as_mut(), recorder.as_mut());
+    let mut observer = Outputs {
+        csv: csv.as_mut(),
+        recorder: recorder.as_mut(),
+        log: log.as_mut(),
+    };
     let coupling = scenario.coupling;
     let ended = match &multi {
         None => {
@@ -409,6 +582,12 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     let mut summary = ended.summary;
     summary.schedule = schedule.as_ref().map(Into::into);
     print_summary(&summary);
+    if let Some(l) = log {
+        let written = l
+            .finish(&summary, ended.stopped.as_ref())
+            .map_err(|e| Failure::run(format!("log: {e}")))?;
+        println!("log: {}", written.display());
+    }
     if let Some(p) = args.summary.as_deref() {
         let json = serde_json::to_string_pretty(&summary)
             .map_err(|e| Failure::run(format!("summary: {e}")))?;
@@ -471,6 +650,136 @@ fn arm() -> Result<(), Failure> {
     signal_hook::flag::register(SIGINT, ignored)
         .map_err(|e| Failure::run(format!("arm: cannot install the signal handler: {e}")))?;
     kairos::multi::serve_arm(std::io::stdin().lock()).map_err(|e| Failure::run(format!("arm: {e}")))
+}
+
+fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
+    let r = kairos_log::recover(input, output).map_err(Failure::input)?;
+    println!(
+        "{} -> {}: {} message(s), {} attachment(s), {} metadata record(s){}",
+        input.display(),
+        output.display(),
+        r.messages,
+        r.attachments,
+        r.metadata,
+        if r.lossy {
+            format!(
+                "; lossy: dropped an unfinished tail of {} byte(s)",
+                r.dropped_bytes
+            )
+        } else {
+            String::new()
+        }
+    );
+    Ok(())
+}
+
+fn inspect(path: &Path, json: bool) -> Result<(), Failure> {
+    let ins = kairos::runlog::inspect(path).map_err(Failure::input)?;
+    if json {
+        let text = serde_json::to_string_pretty(&ins)
+            .map_err(|e| Failure::run(format!("inspect: {e}")))?;
+        println!("{text}");
+        return Ok(());
+    }
+    let i = &ins.info;
+    println!("{}", path.display());
+    println!(
+        "  duration {:.3} s, {} messages, {} chunks ({}), {} bytes",
+        i.duration_s, i.messages, i.chunks, i.compression, i.file_bytes
+    );
+    println!("  channels:");
+    for c in &i.channels {
+        println!(
+            "    {:<28} {:>9} msgs {:>9.1} Hz  {} ({})",
+            c.topic, c.messages, c.rate_hz, c.schema, c.message_encoding
+        );
+    }
+    println!("  attachments:");
+    for a in &i.attachments {
+        println!("    {:<28} {:>9} bytes  {}", a.name, a.size, a.media_type);
+    }
+    println!("  metadata:");
+    for (name, m) in &i.metadata {
+        let keys: Vec<String> = m
+            .iter()
+            .filter(|(k, _)| k.as_str() != "summary")
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        println!("    {name}: {}", keys.join(", "));
+    }
+    println!(
+        "  physics recomputed from the log ({} ticks):",
+        ins.physics.ticks
+    );
+    for arm in &ins.physics.arms {
+        for (k, t) in arm.tasks.iter().enumerate() {
+            println!(
+                "    {:<10} task {:>2}: arrival {:>8.3} s, error {:>10.3e} m, max |qd| after {:>10.3e} rad/s",
+                arm.name,
+                k + 1,
+                t.arrival,
+                t.arrival_error,
+                t.max_joint_speed_after
+            );
+        }
+    }
+    for c in &ins.physics.clearance {
+        println!(
+            "    {:<28} min clearance {:>9.4} m at {:>7.3} s, {} tick(s) in contact",
+            c.pair, c.min, c.time, c.contacts
+        );
+    }
+    match ins.matches_run_summary {
+        Some(true) => println!("  matches the run's own summary: yes"),
+        Some(false) => println!("  matches the run's own summary: NO"),
+        None => println!("  no run summary in the log (crashed run?)"),
+    }
+    Ok(())
+}
+
+fn bench(what: BenchWhat) -> Result<(), Failure> {
+    let BenchWhat::Ipc {
+        arms,
+        wait,
+        ticks,
+        realtime_arms,
+        realtime_secs,
+        json,
+    } = what;
+    let waits = wait
+        .iter()
+        .map(|w| {
+            WaitStrategy::parse(w)
+                .ok_or_else(|| Failure::input(format!("--wait {w}: unknown strategy")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if arms.iter().chain(&realtime_arms).any(|&n| n == 0 || n > 16) {
+        return Err(Failure::input("--arms, --realtime-arms: 1 to 16 arms"));
+    }
+    if ticks == 0 || !(realtime_secs >= 0.0 && realtime_secs.is_finite()) {
+        return Err(Failure::input(
+            "--ticks must be positive, --realtime-secs finite and not negative",
+        ));
+    }
+    let exe = std::env::current_exe()
+        .map_err(|e| Failure::run(format!("cannot find the kairos executable: {e}")))?;
+    let opts = kairos::bench::IpcBenchOptions {
+        arms,
+        waits,
+        ticks,
+        realtime_arms,
+        realtime_secs,
+        exe,
+    };
+    let result = kairos::bench::ipc(&opts, &mut |line| println!("{line}"))
+        .map_err(|e| Failure::run(format!("bench ipc: {e}")))?;
+    if let Some(p) = json {
+        let text = serde_json::to_string_pretty(&result)
+            .map_err(|e| Failure::run(format!("bench: {e}")))?;
+        write_file(&p, &(text + "\n"))
+            .map_err(|e| Failure::run(format!("{}: cannot write: {e}", p.display())))?;
+    }
+    Ok(())
 }
 
 fn clean(now: bool) -> Result<(), Failure> {

@@ -29,6 +29,8 @@ enum Other {
 pub struct ClearanceMonitor {
     pairs: Vec<(usize, Other, PairClearance)>,
     obstacles: Vec<Obstacle>,
+    /// Every pair's clearance at the last tick observed.
+    last: Vec<f64>,
 }
 
 impl ClearanceMonitor {
@@ -54,6 +56,7 @@ impl ClearanceMonitor {
             }
         }
         Self {
+            last: vec![f64::INFINITY; pairs.len()],
             pairs,
             obstacles: s.obstacles.clone(),
         }
@@ -66,7 +69,7 @@ impl ClearanceMonitor {
 
     /// Takes one tick: the arms' shapes in scenario order.
     pub fn observe(&mut self, t: f64, shapes: &[ArmShape]) {
-        for (a, other, rec) in &mut self.pairs {
+        for ((a, other, rec), last) in self.pairs.iter_mut().zip(&mut self.last) {
             let d = match other {
                 Other::Arm(b) => arm_arm(&shapes[*a], &shapes[*b]).distance,
                 Other::Obstacle(o) => arm_obstacle(&shapes[*a], &self.obstacles[*o]).distance,
@@ -78,7 +81,18 @@ impl ClearanceMonitor {
             if d < 0.0 {
                 rec.contacts += 1;
             }
+            *last = d;
         }
+    }
+
+    /// The pairs' names, in record order.
+    pub fn names(&self) -> impl Iterator<Item = &str> {
+        self.pairs.iter().map(|(_, _, r)| r.pair.as_str())
+    }
+
+    /// Every pair's clearance at the last tick observed [m], in record order.
+    pub fn last(&self) -> &[f64] {
+        &self.last
     }
 
     /// The records, arm–arm pairs first per arm.

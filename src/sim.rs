@@ -59,6 +59,28 @@ pub enum RunError {
 pub trait Observer {
     /// Arm `arm` (scenario order) at one tick.
     fn observe(&mut self, arm: usize, sample: &Sample);
+
+    /// The whole tick, after every arm's [`observe`](Observer::observe).
+    fn end_tick(&mut self, _tick: &TickView<'_>) {}
+}
+
+/// One tick of a run, as the world saw it.
+#[derive(Debug)]
+pub struct TickView<'a> {
+    /// Tick number.
+    pub tick: u64,
+    /// Simulated time [s].
+    pub t: f64,
+    /// Every arm's sample, scenario order.
+    pub samples: &'a [Sample],
+    /// Joint positions of every arm, base to end effector.
+    pub points: &'a [Vec<kairos_model::Vec2>],
+    /// The collision monitor, with this tick's clearances.
+    pub clearance: &'a ClearanceMonitor,
+    /// Arms whose command missed this tick's deadline (real time).
+    pub missed: &'a [bool],
+    /// Every fault so far.
+    pub faults: &'a [Fault],
 }
 
 impl Observer for () {
@@ -254,6 +276,8 @@ fn run_loop(
     let mut states = vec![JointState::at_rest(JVec::zeros()); n];
     let mut monitor = ClearanceMonitor::new(scenario);
     let mut shapes = Vec::with_capacity(n);
+    let mut samples = Vec::with_capacity(n);
+    let mut points = vec![Vec::new(); n];
     let mut stopped = None;
     let mut last_tick = 0;
     for tick in 0..=ticks {
@@ -278,6 +302,7 @@ fn run_loop(
             Err(e) => return Err(source_error(scenario, e)),
         }
         shapes.clear();
+        samples.clear();
         for i in 0..n {
             let state = states[i];
             let kin = models[i].kinematics(&state.q);
@@ -290,6 +315,9 @@ fn run_loop(
             };
             monitors[i].observe(&sample);
             observer.observe(i, &sample);
+            samples.push(sample);
+            points[i].clear();
+            points[i].extend_from_slice(kin.points());
             taus[i] = commands[i].tau;
             if !monitor.is_empty() {
                 shapes.push(ArmShape::new(&models[i], &state.q));
@@ -298,6 +326,15 @@ fn run_loop(
         if !monitor.is_empty() {
             monitor.observe(t, &shapes);
         }
+        observer.end_tick(&TickView {
+            tick,
+            t,
+            samples: &samples,
+            points: &points,
+            clearance: &monitor,
+            missed: source.missed(),
+            faults: source.faults(),
+        });
         if tick == ticks {
             break;
         }

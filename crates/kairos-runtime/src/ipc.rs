@@ -80,7 +80,10 @@ pub fn service_name(name: &str) -> Result<ServiceName, RuntimeError> {
 }
 
 /// A node of this run, with iceoryx2's signal handling off (kairos handles signals).
+/// iceoryx2 logs errors only (its warnings — e.g. about a peer caught mid-creation while
+/// cleaning dead nodes — are noise here); `IOX2_LOG_LEVEL` raises it.
 pub fn node(cfg: &Config, name: &str) -> Result<Node<Ipc>, RuntimeError> {
+    set_log_level_from_env_or(LogLevel::Error);
     let node_name = NodeName::new(name).map_err(|e| RuntimeError::ipc(name, format!("{e:?}")))?;
     NodeBuilder::new()
         .name(&node_name)

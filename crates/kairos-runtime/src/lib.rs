@@ -99,6 +99,12 @@ pub trait CommandSource: TorqueLaw {
         out: &mut [Command],
     ) -> Result<(), SourceError>;
 
+    /// Per arm: whether its command of the last tick missed the deadline (real time; the
+    /// world applied a substitute). Empty when nothing can miss.
+    fn missed(&self) -> &[bool] {
+        &[]
+    }
+
     /// Arms that faulted and are held (`--on-fault hold`), in the order they faulted.
     fn faults(&self) -> &[Fault] {
         &[]

@@ -322,6 +322,8 @@ pub struct Remote {
     finished: Option<RuntimeStats>,
     /// Kept for the ports' lifetime.
     _node: Node<Ipc>,
+    /// Per arm: missed the last tick's deadline.
+    missed: Vec<bool>,
     /// Scratch: which arms still owe the current request.
     pending: Vec<bool>,
     /// Scratch: when each pending request was sent.
@@ -475,6 +477,7 @@ impl Remote {
             token: run.token,
             opts,
             pending: vec![false; arms.len()],
+            missed: vec![false; arms.len()],
             sent: vec![now; arms.len()],
             arms,
             listener,
@@ -730,6 +733,7 @@ impl Remote {
             self.fault(i, tick, t, kind)?;
         }
         for i in 0..self.arms.len() {
+            self.missed[i] = !fresh[i] && !self.arms[i].held;
             if fresh[i] {
                 continue;
             }
@@ -861,6 +865,10 @@ impl CommandSource for Remote {
 
     fn faults(&self) -> &[Fault] {
         &self.faults
+    }
+
+    fn missed(&self) -> &[bool] {
+        &self.missed
     }
 
     fn take_error(&mut self) -> Option<SourceError> {

@@ -1,0 +1,231 @@
+//! `kairos bench ipc`: the multi-process runtime's throughput and latency on this machine.
+//!
+//! A bench cell has `n` copies of the paper's arm, 5 m apart (no contention: the figures
+//! measure the runtime, not the scheduler), each moving to its goal in 5 s. Lock-step runs
+//! report ticks per second of wall time and the round trip (state sent → command in) per
+//! wait strategy; real-time runs report misses and tick latency at the cell's 1 kHz.
+
+use crate::multi::{self, MultiOptions};
+use crate::sim::RunError;
+use kairos_runtime::{Mode, OnFault, RuntimeStats, WaitStrategy, WorldOptions};
+use kairos_scenario::Scenario;
+use serde::Serialize;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// The bench cell's scenario text: `arms` paper arms, `duration` seconds (at least 1 s;
+/// the motion lasts `min(duration, 5 s)`).
+pub fn cell(arms: usize, duration: f64) -> String {
+    let mut s = format!(
+        "name = \"bench-{arms}\"\ndt = 0.001\nduration = {duration}\ngravity = [0.0, -9.81]\n"
+    );
+    for i in 0..arms {
+        let x = 5.0 * i as f64;
+        let _ = write!(
+            s,
+            r#"
+[[arms]]
+name = "arm{i}"
+base = [{x}, 0.0]
+q0 = [3.141592653589793, -2.9670597283903604, -1.0471975511965976]
+links = [
+  {{ length = 1.0, mass = 0.8, com = 0.4,  inertia = 0.06666, radius = 0.05 }},
+  {{ length = 1.5, mass = 1.2, com = 0.6,  inertia = 0.225,   radius = 0.05 }},
+  {{ length = 0.5, mass = 0.4, com = 0.25, inertia = 0.00833, radius = 0.05 }},
+]
+controller = {{ kind = "tbg", p = 8.0, beta = 0.5, alpha = 1.0, k1 = [0.25, 0.25], k2 = [1.0, 1.0], k3 = [1.0, 1.0, 1.0] }}
+subtask = {{ kind = "joint_target", joint = 1, target = 2.6179938779914944 }}
+
+[[arms.tasks]]
+goal = [{gx}, 1.5]
+t_f = {t_f}
+"#,
+            gx = x,
+            t_f = duration.min(5.0)
+        );
+    }
+    s
+}
+
+/// One lock-step measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct LockStepRow {
+    /// Arms (processes besides the world).
+    pub arms: usize,
+    /// Wait strategy.
+    pub wait: String,
+    /// Ticks run.
+    pub ticks: u64,
+    /// Ticks per second of wall time.
+    pub ticks_per_s: f64,
+    /// Round trip of arm 0: median [µs].
+    pub round_trip_p50_us: f64,
+    /// Round trip of arm 0: 99th percentile [µs].
+    pub round_trip_p99_us: f64,
+}
+
+/// One real-time measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct RealTimeRow {
+    /// Arms.
+    pub arms: usize,
+    /// Wait strategy.
+    pub wait: String,
+    /// Rate [Hz].
+    pub rate_hz: f64,
+    /// Wall time [s].
+    pub seconds: f64,
+    /// Ticks.
+    pub ticks: u64,
+    /// Misses over all arms.
+    pub misses: u64,
+    /// Of those, in ticks where the world itself woke more than a period late.
+    pub misses_in_world_stalls: u64,
+    /// Ticks where the world woke more than a period late.
+    pub world_stalls: u64,
+    /// The world's largest wake-up lateness [µs] (a machine stall shows here).
+    pub world_lateness_max_us: f64,
+    /// Tick latency (state sent → command in), median over arms' medians [µs].
+    pub latency_p50_us: f64,
+    /// Largest 99th percentile over arms [µs].
+    pub latency_p99_us: f64,
+    /// Largest latency [µs].
+    pub latency_max_us: f64,
+}
+
+/// Everything `kairos bench ipc` measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct IpcBench {
+    /// Lock-step rows.
+    pub lock_step: Vec<LockStepRow>,
+    /// Real-time rows.
+    pub realtime: Vec<RealTimeRow>,
+}
+
+/// What to measure.
+#[derive(Debug, Clone)]
+pub struct IpcBenchOptions {
+    /// Arm counts.
+    pub arms: Vec<usize>,
+    /// Wait strategies for lock-step.
+    pub waits: Vec<WaitStrategy>,
+    /// Lock-step ticks per run, at least 1000 (busy-polling runs get a twentieth: it
+    /// collapses on 2 cores).
+    pub ticks: u64,
+    /// Arm counts for real time.
+    pub realtime_arms: Vec<usize>,
+    /// Real-time seconds per run (0: none).
+    pub realtime_secs: f64,
+    /// The `kairos` executable.
+    pub exe: PathBuf,
+}
+
+fn run_cell(
+    arms: usize,
+    duration: f64,
+    wait: WaitStrategy,
+    mode: Mode,
+    exe: &Path,
+) -> Result<RuntimeStats, RunError> {
+    let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
+    let mut s = Scenario::parse(&label, cell(arms, duration))
+        .map_err(|e| RunError::Runtime(e.to_string()))?;
+    crate::plan::schedule(&mut s).map_err(|e| RunError::Runtime(e.to_string()))?;
+    let opts = MultiOptions {
+        world: WorldOptions {
+            wait,
+            mode,
+            on_fault: OnFault::Stop,
+            startup_timeout: Duration::from_secs(30),
+            dt: s.dt,
+        },
+        exe: exe.to_owned(),
+        inject: Vec::new(),
+    };
+    let ended = multi::run(&s, s.coupling, &opts, &mut (), None, &mut |_, _| {})?;
+    if let Some(stop) = ended.stopped {
+        return Err(RunError::Runtime(format!("bench run stopped: {stop:?}")));
+    }
+    ended
+        .summary
+        .runtime
+        .ok_or_else(|| RunError::Runtime("no runtime figures".into()))
+}
+
+/// Runs the measurements; `progress` is told each finished row.
+pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<IpcBench, RunError> {
+    let mut lock_step = Vec::new();
+    for &n in &opts.arms {
+        for &wait in &opts.waits {
+            let ticks = if wait == WaitStrategy::Poll {
+                (opts.ticks / 20).max(1000)
+            } else {
+                opts.ticks
+            };
+            let mode = Mode::LockStep {
+                timeout: Duration::from_secs(10),
+            };
+            let rt = run_cell(n, ticks.max(1000) as f64 * 1e-3, wait, mode, &opts.exe)?;
+            let a0 = &rt.arms[0].latency;
+            let row = LockStepRow {
+                arms: n,
+                wait: wait.name().into(),
+                ticks: rt.ticks,
+                ticks_per_s: rt.ticks_per_s,
+                round_trip_p50_us: a0.p50_us,
+                round_trip_p99_us: a0.p99_us,
+            };
+            progress(&format!(
+                "lock-step {n} arm(s) {:<6} {:>9.0} ticks/s, round trip p50 {:.0} µs p99 {:.0} µs",
+                row.wait, row.ticks_per_s, row.round_trip_p50_us, row.round_trip_p99_us
+            ));
+            lock_step.push(row);
+        }
+    }
+    let mut realtime = Vec::new();
+    if opts.realtime_secs > 0.0 {
+        for &n in &opts.realtime_arms {
+            let wait = WaitStrategy::Hybrid;
+            let mode = Mode::RealTime {
+                rate_hz: 1000.0,
+                hold_last: 3,
+                hang_timeout: Duration::from_millis(500),
+            };
+            let rt = run_cell(n, opts.realtime_secs, wait, mode, &opts.exe)?;
+            let mut p50s: Vec<f64> = rt.arms.iter().map(|a| a.latency.p50_us).collect();
+            p50s.sort_by(f64::total_cmp);
+            let row = RealTimeRow {
+                arms: n,
+                wait: wait.name().into(),
+                rate_hz: 1000.0,
+                seconds: rt.wall_s,
+                ticks: rt.ticks,
+                misses: rt.arms.iter().map(|a| a.misses).sum(),
+                misses_in_world_stalls: rt.arms.iter().map(|a| a.misses_in_world_stalls).sum(),
+                world_stalls: rt.world_stalls,
+                world_lateness_max_us: rt.world_lateness.max_us,
+                latency_p50_us: p50s[p50s.len() / 2],
+                latency_p99_us: rt.arms.iter().map(|a| a.latency.p99_us).fold(0.0, f64::max),
+                latency_max_us: rt.arms.iter().map(|a| a.latency.max_us).fold(0.0, f64::max),
+            };
+            progress(&format!(
+                "realtime 1 kHz {n} arm(s): {} ticks in {:.1} s, {} misses ({} in world stalls), latency p50 {:.0} µs p99 {:.0} µs max {:.0} µs; world stalls {}, max lateness {:.0} µs",
+                row.ticks,
+                row.seconds,
+                row.misses,
+                row.misses_in_world_stalls,
+                row.latency_p50_us,
+                row.latency_p99_us,
+                row.latency_max_us,
+                row.world_stalls,
+                row.world_lateness_max_us
+            ));
+            realtime.push(row);
+        }
+    }
+    Ok(IpcBench {
+        lock_step,
+        realtime,
+    })
+}
