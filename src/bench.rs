@@ -128,10 +128,39 @@ fn run_cell(
     mode: Mode,
     exe: &Path,
 ) -> Result<RuntimeStats, RunError> {
+    run_logged(arms, duration, wait, mode, exe, None).map(|(rt, _)| rt)
+}
+
+/// A bench-cell run, logged to `log` if given: the runtime figures and the log's size.
+fn run_logged(
+    arms: usize,
+    duration: f64,
+    wait: WaitStrategy,
+    mode: Mode,
+    exe: &Path,
+    log: Option<&Path>,
+) -> Result<(RuntimeStats, Option<LogFigures>), RunError> {
     let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
     let mut s = Scenario::parse(&label, cell(arms, duration))
         .map_err(|e| RunError::Runtime(e.to_string()))?;
-    crate::plan::schedule(&mut s).map_err(|e| RunError::Runtime(e.to_string()))?;
+    let schedule = crate::plan::schedule(&mut s).map_err(|e| RunError::Runtime(e.to_string()))?;
+    let mut observer = match log {
+        Some(p) => Some(
+            crate::runlog::LogObserver::create(
+                p,
+                &kairos_log::LogOptions::default(),
+                &s,
+                schedule.as_ref(),
+                &crate::runlog::RunInfo {
+                    mode: mode.name().into(),
+                    plant: "exact".into(),
+                    wait: wait.name().into(),
+                },
+            )
+            .map_err(|e| RunError::Runtime(e.to_string()))?,
+        ),
+        None => None,
+    };
     let opts = MultiOptions {
         world: WorldOptions {
             wait,
@@ -143,14 +172,202 @@ fn run_cell(
         exe: exe.to_owned(),
         inject: Vec::new(),
     };
-    let ended = multi::run(&s, s.coupling, &opts, &mut (), None, &mut |_, _| {})?;
+    let ended = match observer.as_mut() {
+        Some(o) => multi::run(&s, s.coupling, &opts, o, None, &mut |_, _| {})?,
+        None => multi::run(&s, s.coupling, &opts, &mut (), None, &mut |_, _| {})?,
+    };
     if let Some(stop) = ended.stopped {
         return Err(RunError::Runtime(format!("bench run stopped: {stop:?}")));
     }
-    ended
+    let figures = match observer {
+        Some(o) => {
+            let path = o
+                .finish(&ended.summary, None)
+                .map_err(|e| RunError::Runtime(e.to_string()))?;
+            let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
+            let file =
+                kairos_log::LogFile::open(&path).map_err(|e| RunError::Runtime(e.to_string()))?;
+            let info = file.info();
+            Some(LogFigures {
+                bytes,
+                messages: info.messages,
+                arm_ticks: (ended.summary.ticks + 1) * arms as u64,
+            })
+        }
+        None => None,
+    };
+    let rt = ended
         .summary
         .runtime
-        .ok_or_else(|| RunError::Runtime("no runtime figures".into()))
+        .ok_or_else(|| RunError::Runtime("no runtime figures".into()))?;
+    Ok((rt, figures))
+}
+
+/// A log's size.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct LogFigures {
+    /// File size [bytes].
+    pub bytes: u64,
+    /// Messages.
+    pub messages: u64,
+    /// Arm-ticks logged.
+    pub arm_ticks: u64,
+}
+
+/// One logging-overhead measurement.
+#[derive(Debug, Clone, Serialize)]
+pub struct LogRow {
+    /// Arms.
+    pub arms: usize,
+    /// `lock-step` or `realtime`.
+    pub mode: String,
+    /// Ticks per second without / with the log (lock-step).
+    pub ticks_per_s: [f64; 2],
+    /// Overhead of logging on the wall time [%] (lock-step).
+    pub overhead_pct: f64,
+    /// Misses without / with the log (real time).
+    pub misses: [u64; 2],
+    /// Of those, in world stalls.
+    pub misses_in_world_stalls: [u64; 2],
+    /// Bytes on disk per arm-tick (whole file / arm-ticks).
+    pub bytes_per_arm_tick: f64,
+    /// Messages written per second of wall time.
+    pub messages_per_s: f64,
+    /// Messages.
+    pub messages: u64,
+}
+
+/// What `kairos bench log` measures.
+#[derive(Debug, Clone)]
+pub struct LogBenchOptions {
+    /// Arms of the lock-step runs.
+    pub arms: usize,
+    /// Lock-step ticks per run.
+    pub ticks: u64,
+    /// Runs of each kind.
+    pub repeats: usize,
+    /// Arms of the real-time runs.
+    pub realtime_arms: usize,
+    /// Seconds per real-time run.
+    pub realtime_secs: f64,
+    /// The `kairos` executable.
+    pub exe: PathBuf,
+    /// Where the temporary log goes.
+    pub dir: PathBuf,
+}
+
+/// `kairos bench log`: lock-step runs of `arms` arms with and without the log (best of
+/// `repeats` each, interleaved), and real-time runs of `realtime_arms` for `realtime_secs`.
+pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Vec<LogRow>, RunError> {
+    let LogBenchOptions {
+        arms,
+        ticks,
+        repeats,
+        realtime_arms,
+        realtime_secs,
+        ref exe,
+        ref dir,
+    } = *o;
+    let mut rows = Vec::new();
+    let lock = Mode::LockStep {
+        timeout: Duration::from_secs(10),
+    };
+    let path = dir.join("bench-log.mcap");
+    let (mut best, mut best_logged) = (0.0_f64, 0.0_f64);
+    let mut fig = None;
+    for _ in 0..repeats.max(1) {
+        let (rt, _) = run_logged(
+            arms,
+            ticks as f64 * 1e-3,
+            WaitStrategy::Hybrid,
+            lock,
+            exe,
+            None,
+        )?;
+        best = best.max(rt.ticks_per_s);
+        let (rt, f) = run_logged(
+            arms,
+            ticks as f64 * 1e-3,
+            WaitStrategy::Hybrid,
+            lock,
+            exe,
+            Some(&path),
+        )?;
+        if rt.ticks_per_s > best_logged {
+            best_logged = rt.ticks_per_s;
+            fig = f;
+        }
+    }
+    let f = fig.ok_or_else(|| RunError::Runtime("no log written".into()))?;
+    let wall = f.arm_ticks as f64 / arms as f64 / best_logged;
+    let row = LogRow {
+        arms,
+        mode: "lock-step".into(),
+        ticks_per_s: [best, best_logged],
+        overhead_pct: (best / best_logged - 1.0) * 100.0,
+        misses: [0, 0],
+        misses_in_world_stalls: [0, 0],
+        bytes_per_arm_tick: f.bytes as f64 / f.arm_ticks as f64,
+        messages_per_s: f.messages as f64 / wall,
+        messages: f.messages,
+    };
+    progress(&format!(
+        "lock-step {arms} arms: {:.0} ticks/s without the log, {:.0} with ({:+.1} %); {:.0} B per arm-tick; {:.0} messages/s",
+        row.ticks_per_s[0],
+        row.ticks_per_s[1],
+        row.overhead_pct,
+        row.bytes_per_arm_tick,
+        row.messages_per_s
+    ));
+    rows.push(row);
+    if realtime_secs > 0.0 {
+        let rt_mode = Mode::RealTime {
+            rate_hz: 1000.0,
+            hold_last: 3,
+            hang_timeout: Duration::from_millis(500),
+        };
+        let (plain, _) = run_logged(
+            realtime_arms,
+            realtime_secs,
+            WaitStrategy::Hybrid,
+            rt_mode,
+            exe,
+            None,
+        )?;
+        let (logged, f) = run_logged(
+            realtime_arms,
+            realtime_secs,
+            WaitStrategy::Hybrid,
+            rt_mode,
+            exe,
+            Some(&path),
+        )?;
+        let f = f.ok_or_else(|| RunError::Runtime("no log written".into()))?;
+        let misses = |r: &RuntimeStats| r.arms.iter().map(|a| a.misses).sum::<u64>();
+        let stalls =
+            |r: &RuntimeStats| r.arms.iter().map(|a| a.misses_in_world_stalls).sum::<u64>();
+        let row = LogRow {
+            arms: realtime_arms,
+            mode: "realtime".into(),
+            ticks_per_s: [plain.ticks_per_s, logged.ticks_per_s],
+            overhead_pct: 0.0,
+            misses: [misses(&plain), misses(&logged)],
+            misses_in_world_stalls: [stalls(&plain), stalls(&logged)],
+            bytes_per_arm_tick: f.bytes as f64 / f.arm_ticks as f64,
+            messages_per_s: f.messages as f64 / logged.wall_s,
+            messages: f.messages,
+        };
+        progress(&format!(
+            "realtime 1 kHz {realtime_arms} arms, {realtime_secs} s: misses {} without the log ({} in world stalls), {} with ({} in world stalls)",
+            row.misses[0],
+            row.misses_in_world_stalls[0],
+            row.misses[1],
+            row.misses_in_world_stalls[1]
+        ));
+        rows.push(row);
+    }
+    let _ = std::fs::remove_file(&path);
+    Ok(rows)
 }
 
 /// Runs the measurements; `progress` is told each finished row.

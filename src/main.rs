@@ -99,6 +99,28 @@ enum LogWhat {
 
 #[derive(Subcommand)]
 enum BenchWhat {
+    /// The cost of logging: lock-step ticks/s with and without the log, bytes per
+    /// arm-tick, messages/s; real-time misses with and without the log.
+    Log {
+        /// Arms of the lock-step runs.
+        #[arg(long, default_value_t = 4)]
+        arms: usize,
+        /// Lock-step ticks per run.
+        #[arg(long, default_value_t = 20_000)]
+        ticks: u64,
+        /// Runs of each kind (the best counts).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Arms of the real-time runs.
+        #[arg(long, default_value_t = 8)]
+        realtime_arms: usize,
+        /// Seconds per real-time run (0: skip).
+        #[arg(long, default_value_t = 60.0)]
+        realtime_secs: f64,
+        /// Where the temporary log goes.
+        #[arg(long, value_name = "DIR", default_value = "runs")]
+        dir: PathBuf,
+    },
     /// Lock-step ticks/s and round trips per wait strategy; real-time misses and latency.
     Ipc {
         /// Arm counts for lock-step.
@@ -738,14 +760,42 @@ fn inspect(path: &Path, json: bool) -> Result<(), Failure> {
 }
 
 fn bench(what: BenchWhat) -> Result<(), Failure> {
-    let BenchWhat::Ipc {
-        arms,
-        wait,
-        ticks,
-        realtime_arms,
-        realtime_secs,
-        json,
-    } = what;
+    let (arms, wait, ticks, realtime_arms, realtime_secs, json) = match what {
+        BenchWhat::Ipc {
+            arms,
+            wait,
+            ticks,
+            realtime_arms,
+            realtime_secs,
+            json,
+        } => (arms, wait, ticks, realtime_arms, realtime_secs, json),
+        BenchWhat::Log {
+            arms,
+            ticks,
+            repeats,
+            realtime_arms,
+            realtime_secs,
+            dir,
+        } => {
+            if arms == 0 || arms > 16 || realtime_arms == 0 || realtime_arms > 16 || ticks < 1000 {
+                return Err(Failure::input("--arms 1 to 16, --ticks at least 1000"));
+            }
+            let exe = std::env::current_exe()
+                .map_err(|e| Failure::run(format!("cannot find the kairos executable: {e}")))?;
+            let opts = kairos::bench::LogBenchOptions {
+                arms,
+                ticks,
+                repeats,
+                realtime_arms,
+                realtime_secs,
+                exe,
+                dir,
+            };
+            kairos::bench::log(&opts, &mut |l| println!("{l}"))
+                .map_err(|e| Failure::run(format!("bench log: {e}")))?;
+            return Ok(());
+        }
+    };
     let waits = wait
         .iter()
         .map(|w| {

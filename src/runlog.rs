@@ -441,36 +441,36 @@ impl Observer for LogObserver {
         if self.error.is_some() {
             return;
         }
-        // Task starts and arrivals, from the controllers' phases.
+        // Task starts and arrivals, from the controllers' phases: a motion ends when its arm
+        // stops moving on that task (to hold it, or straight into the next task).
         for (i, s) in v.samples.iter().enumerate() {
             let now = (s.command.task, s.command.phase);
             let before = self.last[i];
             if now != before {
-                match now {
-                    (Some(k), Phase::Moving) => self.event(
+                if let (Some(k), Phase::Moving) = before {
+                    let err = self.goals[i].get(k).map_or(f64::NAN, |g| (s.x - g).norm());
+                    self.event(
+                        v.t,
+                        "arrival",
+                        Some(i),
+                        Some(k),
+                        Level::Info,
+                        format!(
+                            "{} arrives at task {} (error {err:.3e} m)",
+                            self.names[i],
+                            k + 1
+                        ),
+                    );
+                }
+                if let (Some(k), Phase::Moving) = now {
+                    self.event(
                         v.t,
                         "task_start",
                         Some(i),
                         Some(k),
                         Level::Info,
                         format!("{} starts task {}", self.names[i], k + 1),
-                    ),
-                    (Some(k), Phase::Holding) => {
-                        let err = self.goals[i].get(k).map_or(f64::NAN, |g| (s.x - g).norm());
-                        self.event(
-                            v.t,
-                            "arrival",
-                            Some(i),
-                            Some(k),
-                            Level::Info,
-                            format!(
-                                "{} arrives at task {} (error {err:.3e} m)",
-                                self.names[i],
-                                k + 1
-                            ),
-                        );
-                    }
-                    _ => {}
+                    );
                 }
                 self.last[i] = now;
             }

@@ -486,3 +486,45 @@ fn bad_runtime_flags_are_refused_with_exit_2() {
         assert!(err.contains(needle), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn bench_ipc_measures_each_strategy_and_real_time() {
+    let dir = common::scratch("bench-ipc");
+    let json_path = dir.join("bench.json");
+    let out = kairos()
+        .args([
+            "bench",
+            "ipc",
+            "--arms",
+            "1,2",
+            "--wait",
+            "hybrid,block",
+            "--ticks",
+            "1000",
+            "--realtime-arms",
+            "2",
+            "--realtime-secs",
+            "1",
+            "--json",
+        ])
+        .arg(&json_path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let b = json(&json_path);
+    let rows = b["lock_step"].as_array().unwrap();
+    assert_eq!(rows.len(), 4, "{b}");
+    for r in rows {
+        assert!(r["ticks_per_s"].as_f64().unwrap() > 0.0);
+        assert!(r["ticks"].as_u64().unwrap() >= 1000);
+    }
+    let rt = &b["realtime"][0];
+    assert_eq!(rt["arms"], 2);
+    assert!(rt["ticks"].as_u64().unwrap() >= 1000);
+    assert!(rt["misses_in_world_stalls"].as_u64().unwrap() <= rt["misses"].as_u64().unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -320,8 +320,8 @@ pub struct Remote {
     lateness: Histogram,
     world_stalls: u64,
     finished: Option<RuntimeStats>,
-    /// Kept for the ports' lifetime.
-    _node: Node<Ipc>,
+    /// The world's node (also keeps the ports alive).
+    node: Node<Ipc>,
     /// Per arm: missed the last tick's deadline.
     missed: Vec<bool>,
     /// Scratch: which arms still owe the current request.
@@ -489,7 +489,7 @@ impl Remote {
             lateness: Histogram::new(),
             world_stalls: 0,
             finished: None,
-            _node: node,
+            node,
         })
     }
 
@@ -624,6 +624,7 @@ impl Remote {
 
     /// Records a fault of arm `i`: kills a hung process, applies the policy.
     fn fault(&mut self, i: usize, tick: u64, t: f64, kind: FaultKind) -> Result<(), SourceError> {
+        let detected_after_ms = self.sent[i].elapsed().as_secs_f64() * 1e3;
         let arm = &mut self.arms[i];
         if let Some(mut c) = arm.child.take() {
             let _ = c.kill();
@@ -637,8 +638,11 @@ impl Remote {
             tick,
             t,
             kind,
-            detected_after_ms: self.sent[i].elapsed().as_secs_f64() * 1e3,
+            detected_after_ms,
         };
+        // Its process is gone (reaped above): let iceoryx2 release its ports and memory
+        // (`Node::list` sees it dead now; the per-run prefix limits this to our run).
+        let _ = self.node.try_cleanup_dead_nodes();
         self.faults.push(fault.clone());
         match self.opts.on_fault {
             OnFault::Stop => Err(SourceError::Fault(fault)),
