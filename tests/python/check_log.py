@@ -4,12 +4,19 @@
     python3 tests/python/check_log.py LOG.mcap [--expect-topic T ...] [--stream]
 
 Validates every JSON message against its channel's schema record (JSON Schema draft
-2020-12, Foxglove's official schemas included), requires the `run` metadata record, reads the
-attachments, and prints a JSON report on stdout:
+2020-12, Foxglove's official schemas included); decodes every CDR message (`cdr` + `ros2msg`:
+the per-arm state, command and TBG topics) with `mcap-ros2-support`, checks the kairos
+records' fields (exactly the schema's fields, finite numbers, NaN only for an absent goal or
+error, len(q) == len(qd), one joint count per arm across state and command, task >= -1) and
+re-encodes each with `mcap-ros2-support`'s serializer, which must give back the stored bytes
+(so layout, alignment and padding are what ROS 2 tools expect); requires the `run` metadata
+record, reads the attachments, and prints a JSON report on stdout:
 
     {"file": ..., "mode": "indexed"|"stream", "messages": N, "channels": {topic: count},
-     "schemas": {topic: schema name}, "metadata": {name: {key: value}},
-     "attachments": [names], "truncated": null | "reader error at the end"}
+     "encodings": {topic: "json"|"cdr"}, "schemas": {topic: schema name},
+     "validated_json": N, "decoded_cdr": N, "reencoded_cdr": N,
+     "metadata": {name: {key: value}}, "attachments": [names],
+     "truncated": null | "reader error at the end"}
 
 Exit status: 0 when everything checks, 1 on the first failure (reported on stderr with the
 topic and the message's index on its topic, from 0), 2 on bad usage.
@@ -19,20 +26,43 @@ finished (a summary), and the per-channel counts must match its statistics. `--s
 linearly (`NonSeekingReader`, `log_time_order=False`), for recovered or `.partial` files: a
 truncated tail ends the read and is reported as "truncated" (exit 0 unless --strict).
 
-Needs `pip install mcap jsonschema`.
+Messages are decoded one by one through `mcap_ros2.decoder.DecoderFactory().decoder_for(...)`
+rather than `iter_decoded_messages`, so that a message that does not decode is reported with
+its topic and index (and, with --stream, is not mistaken for a truncated tail).
+
+Needs `pip install mcap mcap-ros2-support jsonschema`.
 """
 
 import argparse
 import json
+import math
 import sys
 
 try:
     from jsonschema import Draft202012Validator
     from jsonschema.exceptions import best_match
     from mcap.reader import NonSeekingReader, make_reader
+    from mcap_ros2.decoder import DecoderFactory
 except ImportError as e:  # pragma: no cover - environment problem
-    print(f"check_log: missing dependency ({e}): pip install mcap jsonschema", file=sys.stderr)
+    print(
+        f"check_log: missing dependency ({e}): pip install mcap mcap-ros2-support jsonschema",
+        file=sys.stderr,
+    )
     sys.exit(2)
+
+try:  # the serializer behind mcap_ros2.writer; private module, so optional
+    from mcap_ros2._dynamic import serialize_dynamic
+except ImportError:  # pragma: no cover - other mcap-ros2-support versions
+    serialize_dynamic = None
+
+# Fields of the kairos CDR records, in schema order (see crates/kairos-log/src/schemas.rs).
+KAIROS_CDR_FIELDS = {
+    "kairos/msg/ArmState": ["t", "tick", "q", "qd", "x", "xd", "goal", "error"],
+    "kairos/msg/ArmCommand": ["t", "tick", "tau"],
+    "kairos/msg/TbgState": [
+        "t", "tick", "task", "xi", "s", "a", "zeta", "q_subtask", "phase"
+    ],
+}
 
 
 class Failure(Exception):
@@ -50,7 +80,15 @@ class Checker:
         self.validators = {}  # schema id -> validator
         self.counts = {}  # topic -> messages
         self.schema_names = {}  # topic -> schema name
-        self.skipped = {}  # topic -> non-JSON messages (not validated)
+        self.encodings = {}  # topic -> message encoding
+        self.skipped = {}  # topic -> messages of other encodings (not checked)
+        self.cdr_factory = DecoderFactory()
+        self.cdr_decoders = {}  # schema id -> decode function
+        self.cdr_encoders = {}  # schema id -> encode function
+        self.validated_json = 0
+        self.decoded_cdr = 0
+        self.reencoded_cdr = 0
+        self.joints = {}  # arm -> (joint count, where it was first seen)
 
     def validator(self, schema):
         v = self.validators.get(schema.id)
@@ -73,7 +111,11 @@ class Checker:
         topic = channel.topic
         index = self.counts.get(topic, 0)
         self.counts[topic] = index + 1
+        self.encodings[topic] = channel.message_encoding
         where = f"{topic} message {index} (log time {message.log_time} ns)"
+        if channel.message_encoding == "cdr":
+            self.cdr_message(schema, channel, message, where)
+            return
         if channel.message_encoding != "json":
             self.skipped[topic] = self.skipped.get(topic, 0) + 1
             return
@@ -90,6 +132,108 @@ class Checker:
             raise Failure(
                 f"{where}: violates schema {schema.name!r} at {at}: {err.message}"
             )
+        self.validated_json += 1
+
+    def cdr_codec(self, schema):
+        decoder = self.cdr_decoders.get(schema.id)
+        if decoder is None:
+            try:
+                decoder = self.cdr_factory.decoder_for("cdr", schema)
+            except Exception as e:
+                raise Failure(
+                    f"schema {schema.name!r} ({schema.encoding}) does not parse: "
+                    f"{type(e).__name__}: {e}"
+                )
+            if decoder is None:
+                raise Failure(
+                    f"schema {schema.name!r} has encoding {schema.encoding!r}: "
+                    "mcap-ros2-support decodes CDR with 'ros2msg' schemas only"
+                )
+            self.cdr_decoders[schema.id] = decoder
+            if serialize_dynamic is not None:
+                encoders = serialize_dynamic(schema.name, schema.data.decode())
+                self.cdr_encoders[schema.id] = encoders[schema.name]
+        return decoder, self.cdr_encoders.get(schema.id)
+
+    def cdr_message(self, schema, channel, message, where):
+        if schema is None:
+            raise Failure(f"{where}: CDR channel without a schema")
+        self.schema_names[channel.topic] = schema.name
+        decode, encode = self.cdr_codec(schema)
+        try:
+            msg = decode(message.data)
+        except Exception as e:
+            raise Failure(f"{where}: does not decode as {schema.name!r}: {type(e).__name__}: {e}")
+        self.decoded_cdr += 1
+        fields = KAIROS_CDR_FIELDS.get(schema.name)
+        if fields is not None:
+            try:
+                check_kairos_record(schema.name, fields, msg)
+            except ValueError as e:
+                raise Failure(f"{where}: {schema.name}: {e}")
+            if schema.name != "kairos/msg/TbgState":
+                joints = len(msg.q) if schema.name == "kairos/msg/ArmState" else len(msg.tau)
+                arm = channel.metadata.get("arm", channel.topic)
+                seen = self.joints.setdefault(arm, (joints, where))
+                if seen[0] != joints:
+                    raise Failure(
+                        f"{where}: {joints} joints, but {seen[1]} had {seen[0]} (arm {arm!r})"
+                    )
+        if encode is not None:
+            try:
+                again = encode(msg)
+            except Exception as e:
+                raise Failure(f"{where}: re-encoding failed: {type(e).__name__}: {e}")
+            if again != message.data:
+                raise Failure(
+                    f"{where}: re-encoding with mcap-ros2-support gives different bytes "
+                    f"({len(again)} vs {len(message.data)} stored): layout or padding differs"
+                )
+            self.reencoded_cdr += 1
+
+
+def check_kairos_record(name, fields, msg):
+    """Raises ValueError naming the first field that breaks the kairos conventions."""
+    have = list(getattr(msg, "__slots__", vars(msg)))
+    if have != fields:
+        raise ValueError(f"fields {have}, expected {fields}")
+
+    def finite(field, v):
+        if not math.isfinite(v):
+            raise ValueError(f"{field} = {v}: must be finite")
+
+    finite("t", msg.t)
+    if msg.t < 0:
+        raise ValueError(f"t = {msg.t}: must be >= 0")
+    if name == "kairos/msg/ArmState":
+        if len(msg.q) != len(msg.qd):
+            raise ValueError(f"len(q) = {len(msg.q)} but len(qd) = {len(msg.qd)}")
+        for field in ("q", "qd", "x", "xd"):
+            for i, v in enumerate(getattr(msg, field)):
+                finite(f"{field}[{i}]", v)
+        for field in ("x", "xd", "goal"):
+            if len(getattr(msg, field)) != 2:
+                raise ValueError(f"{field} has {len(getattr(msg, field))} entries, not 2")
+        absent = [math.isnan(v) for v in msg.goal]
+        if absent[0] != absent[1]:
+            raise ValueError(f"goal = {list(msg.goal)}: NaN (absent) in one coordinate only")
+        for i, v in enumerate(msg.goal):
+            if not math.isnan(v):
+                finite(f"goal[{i}]", v)
+        if not math.isnan(msg.error):
+            finite("error", msg.error)
+            if msg.error < 0:
+                raise ValueError(f"error = {msg.error}: must be >= 0 (or NaN: no goal)")
+    elif name == "kairos/msg/ArmCommand":
+        for i, v in enumerate(msg.tau):
+            finite(f"tau[{i}]", v)
+    else:
+        if msg.task < -1:
+            raise ValueError(f"task = {msg.task}: must be -1 (idle) or >= 0")
+        for field in ("xi", "s", "a", "zeta", "q_subtask"):
+            finite(field, getattr(msg, field))
+        if not isinstance(msg.phase, str):
+            raise ValueError(f"phase = {msg.phase!r}: not a string")
 
 
 def check_indexed(path, checker):
@@ -207,7 +351,11 @@ def main():
         "mode": "stream" if args.stream else "indexed",
         "messages": sum(checker.counts.values()),
         "channels": dict(sorted(checker.counts.items())),
+        "encodings": dict(sorted(checker.encodings.items())),
         "schemas": dict(sorted(checker.schema_names.items())),
+        "validated_json": checker.validated_json,
+        "decoded_cdr": checker.decoded_cdr,
+        "reencoded_cdr": checker.reencoded_cdr,
         "metadata": metadata,
         "attachments": attachments,
         "truncated": truncated,

@@ -15,8 +15,8 @@ pub enum LogError {
         #[source]
         source: std::io::Error,
     },
-    /// The MCAP library refused an operation.
-    #[error("{}: {op}: {source}", path.display())]
+    /// The MCAP library refused an operation (an I/O failure names the OS error too).
+    #[error("{}: {op}: {}", path.display(), mcap_text(source))]
     Mcap {
         /// The file.
         path: PathBuf,
@@ -47,8 +47,9 @@ pub enum LogError {
         /// What is wrong.
         reason: String,
     },
-    /// A number to be written is NaN or infinite; JSON cannot hold it.
-    #[error("{}: {topic}: {field} = {value} at t = {t} s: JSON has no NaN or infinity", path.display())]
+    /// A number to be written is NaN or infinite: JSON cannot hold it, and in the CDR
+    /// topics NaN means "absent".
+    #[error("{}: {topic}: {field} = {value} at t = {t} s: logged numbers must be finite", path.display())]
     NonFinite {
         /// The log file.
         path: PathBuf,
@@ -120,8 +121,11 @@ pub enum LogError {
         #[source]
         source: serde_json::Error,
     },
-    /// A message could not be decoded as the requested type.
-    #[error("{}: {topic} message {index}: cannot decode JSON: {source}", path.display())]
+    /// A message could not be decoded as the requested type (JSON messages are parsed
+    /// into it, CDR ones first decoded into their record, see [`LogFile::read_topic`]).
+    ///
+    /// [`LogFile::read_topic`]: crate::LogFile::read_topic
+    #[error("{}: {topic} message {index}: cannot decode as the requested type: {source}", path.display())]
     Decode {
         /// The log file.
         path: PathBuf,
@@ -139,6 +143,15 @@ pub enum LogError {
         /// The file.
         path: PathBuf,
     },
+}
+
+/// The library's message, with the OS error when it is an I/O failure (the library's own text
+/// says only "I/O error from writing, or reading a compression stream").
+fn mcap_text(e: &mcap::McapError) -> String {
+    match e {
+        mcap::McapError::Io(io) => format!("{e}: {io}"),
+        _ => e.to_string(),
+    }
 }
 
 impl LogError {

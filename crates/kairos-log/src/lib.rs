@@ -3,44 +3,83 @@
 //! files; readable from Rust ([`LogFile`]), Python (`tests/python/check_log.py`) and Foxglove,
 //! and recoverable after a crash ([`recover`]).
 //!
-//! **Encoding.** Every message is JSON (`json`) with a JSON Schema record (`jsonschema`,
-//! draft 2020-12): the `kairos.*` schemas are written by hand in [`schemas`]; `/scene`
+//! **Encoding.** The three per-arm, per-tick topics are **CDR** (message encoding `cdr`,
+//! ROS 2 `.msg` schemas, schema encoding `ros2msg`): several times cheaper to encode than
+//! JSON, and decoded natively by Foxglove, `mcap-ros2-support` (Python) and every ROS 2 tool. Every
+//! other topic is **JSON** (`json`) with a JSON Schema record (`jsonschema`, draft 2020-12):
+//! the `kairos.*` schemas are written by hand in [`schemas`]; `/scene`
 //! (`foxglove.SceneUpdate`) and `/log` (`foxglove.Log`) use the official Foxglove schemas,
-//! vendored unchanged under `schemas/`. Optional fields are *omitted* when `None` (not
+//! vendored unchanged under `schemas/`. Optional JSON fields are *omitted* when `None` (not
 //! written as `null`): Foxglove's JSON Schema parser rejects a field typed
-//! `["number", "null"]`, which would make the whole topic undecodable there. JSON has no NaN
-//! or infinity, so the writer refuses non-finite numbers ([`LogError::NonFinite`]).
+//! `["number", "null"]`, which would make the whole topic undecodable there. The writer
+//! refuses NaN and infinite numbers everywhere ([`LogError::NonFinite`]): JSON has none, and
+//! in CDR a NaN means "absent".
+//!
+//! **CDR mapping.** Schema names are ROS 2 style, `kairos/msg/<Type>` (decoders resolve
+//! ros2msg schemas as `package/msg/Type`; `mcap-ros2-support` refuses `kairos.ArmState`).
+//! Each message is the header `00 01 00 00` (CDR_LE) and the fields in schema order,
+//! little endian, each aligned to its size relative to the body after the header; the
+//! schema texts are [`schemas::ARM_STATE`], [`schemas::ARM_COMMAND`], [`schemas::TBG_STATE`].
+//!
+//! | record field | ros2msg field | absent (`None`) | Foxglove plot path |
+//! | --- | --- | --- | --- |
+//! | [`ArmState`] `t`, `tick` | `float64 t`, `uint64 tick` | | `/arm/left/state.t` |
+//! | `q`, `qd` | `float64[] q`, `float64[] qd` (same length) | | `.q[1]`, `.qd[0]`, `.q[:]` |
+//! | `x`, `xd` | `float64[2] x`, `float64[2] xd` | | `.x[0]`, `.x[1]` |
+//! | `goal: Option<[f64; 2]>` | `float64[2] goal` | `[NaN, NaN]` | `.goal[0]` (gap when idle) |
+//! | `error: Option<f64>` | `float64 error` | NaN | `.error` (gap when no goal) |
+//! | [`ArmCommand`] `t`, `tick`, `tau` | `float64 t`, `uint64 tick`, `float64[] tau` | | `/arm/left/command.tau[2]` |
+//! | [`TbgState`] `t`, `tick` | `float64 t`, `uint64 tick` | | |
+//! | `task: Option<u64>` | `int64 task` | -1 | `/arm/left/tbg.task` |
+//! | `xi`, `s`, `a`, `zeta` | `float64` each, same names | | `.xi`, `.s` |
+//! | `q_subtask` (JSON `Q`) | `float64 q_subtask` | | `.q_subtask` |
+//! | `phase` | `string phase` (last: no padding after it) | | State Transitions on `.phase` |
+//!
+//! NaN is always `0x7ff8_0000_0000_0000`, so files stay byte-identical. [`LogFile::read_topic`]
+//! decodes CDR back into the same records, bit-exact (−0.0, subnormals, `f64::MAX`); asked for
+//! another type (e.g. [`serde_json::Value`] via [`LogFile::json_messages`]) it gives the
+//! record's JSON form, the same as the JSON encoding would have stored.
 //!
 //! **Time.** Log time = publish time = simulated time in ns, `(t * 1e9).round()`; the same
 //! instant is in each Foxglove message's `timestamp`. Sequence numbers count per channel.
 //!
 //! **Topics** (`<name>` is the arm's name):
 //!
-//! | topic | schema | rate |
-//! | --- | --- | --- |
-//! | `/arm/<name>/state` | `kairos.ArmState` ([`ArmState`]) | every call |
-//! | `/arm/<name>/command` | `kairos.ArmCommand` ([`ArmCommand`]) | every call |
-//! | `/arm/<name>/tbg` | `kairos.TbgState` ([`TbgState`]) | every call |
-//! | `/schedule` | `kairos.Schedule` ([`ScheduleRecord`]) | once |
-//! | `/clearance` | `kairos.Clearance` ([`ClearanceRecord`]) | decimated to [`LogOptions::clearance_rate`] |
-//! | `/scene` | `foxglove.SceneUpdate` | decimated to [`LogOptions::scene_rate`] |
-//! | `/events` | `kairos.Event` ([`EventRecord`]) | every call |
-//! | `/log` | `foxglove.Log` | one per event |
+//! | topic | schema | encoding | rate |
+//! | --- | --- | --- | --- |
+//! | `/arm/<name>/state` | `kairos/msg/ArmState` ([`ArmState`]) | cdr | every call |
+//! | `/arm/<name>/command` | `kairos/msg/ArmCommand` ([`ArmCommand`]) | cdr | every call |
+//! | `/arm/<name>/tbg` | `kairos/msg/TbgState` ([`TbgState`]) | cdr | every call |
+//! | `/schedule` | `kairos.Schedule` ([`ScheduleRecord`]) | json | once |
+//! | `/clearance` | `kairos.Clearance` ([`ClearanceRecord`]) | json | decimated to [`LogOptions::clearance_rate`] |
+//! | `/scene` | `foxglove.SceneUpdate` | json | decimated to [`LogOptions::scene_rate`] |
+//! | `/events` | `kairos.Event` ([`EventRecord`]) | json | every call |
+//! | `/log` | `foxglove.Log` | json | one per event |
+//!
+//! **Threads.** [`RunLog`]'s methods check and encode in the caller's thread and hand
+//! batches (up to 10 ms of simulated time) over a bounded queue (about a second of data) to
+//! a writer thread that owns the MCAP writer: zstd compression and file I/O never run in the
+//! caller's thread, and the caller blocks only when that queue is full. One consumer writes
+//! in call order, so the same calls still give a byte-identical file. A write error in the
+//! thread is returned by the next call (and [`RunLog::finish`]).
 //!
 //! **Crash safety.** [`RunLog`] writes `<path>.partial`: metadata `run` and the attachments
-//! first, then zstd chunks, closing a chunk and flushing it to the OS every
-//! [`LogOptions::flush_interval`] of simulated time; [`RunLog::finish`] (or `Drop`, e.g. while
-//! a panic unwinds) writes metadata `results`, the summary and footer, syncs and renames to
-//! `<path>`. A killed run leaves the `.partial` file, which [`recover`] turns into a valid
-//! indexed file holding everything up to the last flush.
+//! first, then zstd chunks; at every [`LogOptions::flush_interval`] of simulated time the
+//! writer thread closes a chunk and flushes it to the OS when it reaches that point.
+//! [`RunLog::finish`] (or `Drop`, e.g. while a panic unwinds) waits for the thread, writes
+//! metadata `results`, the summary and footer, syncs and renames to `<path>`. A killed run
+//! leaves the `.partial` file, which [`recover`] turns into a valid indexed file holding
+//! everything up to the last flush the thread had done.
 #![warn(missing_docs)]
 
+mod cdr;
 mod error;
 mod reader;
 mod records;
 mod recover;
 mod scene;
 pub mod schemas;
+mod worker;
 mod writer;
 
 pub use error::LogError;

@@ -9,7 +9,24 @@ use mcap::{MAGIC, MessageStream, Summary};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
+use crate::cdr::{CdrError, CdrRecord};
 use crate::error::LogError;
+use crate::records::{ArmCommand, ArmState, TbgState};
+use crate::schemas;
+
+/// How a channel's messages are decoded.
+#[derive(Debug, Clone, Copy)]
+enum Payload {
+    Json,
+    ArmState,
+    ArmCommand,
+    TbgState,
+}
+
+/// A record's JSON form (bit-exact: `serde_json` keeps the f64 as it is).
+fn json_form(rec: &impl Serialize) -> serde_json::Result<serde_json::Value> {
+    serde_json::to_value(rec)
+}
 
 /// Bytes of the magic plus a header record's opcode and length.
 const HEADER_PREFIX: usize = 8 + 1 + 8;
@@ -83,7 +100,8 @@ pub struct LogMessage {
     pub log_time: u64,
     /// Publish time, ns (= log time for kairos logs).
     pub publish_time: u64,
-    /// The payload (JSON for kairos logs).
+    /// The payload: CDR (header `00 01 00 00` first) on the per-arm state, command and TBG
+    /// topics, JSON on the others.
     pub data: Vec<u8>,
 }
 
@@ -384,19 +402,16 @@ impl LogFile {
     /// The messages of one topic, in log-time order (stable); reads only the chunks that hold
     /// the topic. An unknown topic is an error (naming the topics there are).
     pub fn topic_messages(&self, topic: &str) -> Result<Vec<LogMessage>, LogError> {
-        let ids: BTreeSet<u16> = self
-            .summary
-            .channels
-            .values()
-            .filter(|c| c.topic == topic)
-            .map(|c| c.id)
-            .collect();
-        if ids.is_empty() {
-            return Err(LogError::invalid(
-                &self.path,
-                format!("no topic {topic:?}; topics: {}", self.topics().join(", ")),
-            ));
-        }
+        Ok(self
+            .channel_messages(topic)?
+            .into_iter()
+            .map(|(_, m)| m)
+            .collect())
+    }
+
+    /// [`topic_messages`](Self::topic_messages) with each message's channel id.
+    fn channel_messages(&self, topic: &str) -> Result<Vec<(u16, LogMessage)>, LogError> {
+        let ids = self.topic_channels(topic)?;
         let mut chunks: Vec<&records::ChunkIndex> = self
             .summary
             .chunk_indexes
@@ -416,37 +431,114 @@ impl LogFile {
             for m in stream {
                 let m = m.map_err(|e| LogError::corrupt(&self.path, format!("chunk: {e}")))?;
                 if ids.contains(&m.channel.id) {
-                    out.push(LogMessage {
-                        topic: m.channel.topic.clone(),
-                        sequence: m.sequence,
-                        log_time: m.log_time,
-                        publish_time: m.publish_time,
-                        data: m.data.into_owned(),
-                    });
+                    out.push((
+                        m.channel.id,
+                        LogMessage {
+                            topic: m.channel.topic.clone(),
+                            sequence: m.sequence,
+                            log_time: m.log_time,
+                            publish_time: m.publish_time,
+                            data: m.data.into_owned(),
+                        },
+                    ));
                 }
             }
         }
-        out.sort_by_key(|m| m.log_time);
+        out.sort_by_key(|(_, m)| m.log_time);
         Ok(out)
     }
 
+    /// The channel ids of `topic`; an unknown topic is an error.
+    fn topic_channels(&self, topic: &str) -> Result<BTreeSet<u16>, LogError> {
+        let ids: BTreeSet<u16> = self
+            .summary
+            .channels
+            .values()
+            .filter(|c| c.topic == topic)
+            .map(|c| c.id)
+            .collect();
+        if ids.is_empty() {
+            return Err(LogError::invalid(
+                &self.path,
+                format!("no topic {topic:?}; topics: {}", self.topics().join(", ")),
+            ));
+        }
+        Ok(ids)
+    }
+
+    /// How the messages of channel `id` are decoded.
+    fn payload(&self, id: u16) -> Result<Payload, LogError> {
+        let Some(c) = self.summary.channels.get(&id) else {
+            return Err(LogError::corrupt(&self.path, format!("no channel {id}")));
+        };
+        let schema = c
+            .schema
+            .as_ref()
+            .map(|s| (s.name.as_str(), s.encoding.as_str()));
+        match (c.message_encoding.as_str(), schema) {
+            (schemas::MESSAGE_ENCODING, _) => Ok(Payload::Json),
+            (schemas::CDR_MESSAGE_ENCODING, Some((name, schemas::CDR_SCHEMA_ENCODING))) => {
+                match name {
+                    schemas::ARM_STATE_NAME => Ok(Payload::ArmState),
+                    schemas::ARM_COMMAND_NAME => Ok(Payload::ArmCommand),
+                    schemas::TBG_STATE_NAME => Ok(Payload::TbgState),
+                    other => Err(LogError::invalid(
+                        &self.path,
+                        format!("{}: CDR schema {other:?} is not a kairos record", c.topic),
+                    )),
+                }
+            }
+            (encoding, schema) => Err(LogError::invalid(
+                &self.path,
+                format!(
+                    "{}: message encoding {encoding:?} with schema {schema:?}: this reader decodes json and kairos cdr",
+                    c.topic
+                ),
+            )),
+        }
+    }
+
     /// The messages of one topic decoded as `T`, in log-time order.
+    ///
+    /// JSON messages are parsed as `T`. CDR messages (`/arm/<name>/state`, `/command`,
+    /// `/tbg`) are decoded into their record ([`ArmState`](crate::ArmState),
+    /// [`ArmCommand`](crate::ArmCommand), [`TbgState`](crate::TbgState), bit-exact), which is
+    /// then converted to `T` through its JSON form: `T` = the record itself, or any type
+    /// that deserialises from the record's JSON (e.g. [`serde_json::Value`]).
     pub fn read_topic<T: DeserializeOwned>(&self, topic: &str) -> Result<Vec<T>, LogError> {
-        self.topic_messages(topic)?
-            .iter()
+        let msgs = self.channel_messages(topic)?;
+        let mut payloads = BTreeMap::new();
+        for id in self.topic_channels(topic)? {
+            payloads.insert(id, self.payload(id)?);
+        }
+        msgs.iter()
             .enumerate()
-            .map(|(index, m)| {
-                serde_json::from_slice(&m.data).map_err(|source| LogError::Decode {
+            .map(|(index, (id, m))| {
+                let decode_err = |source| LogError::Decode {
                     path: self.path.clone(),
                     topic: topic.to_string(),
                     index,
                     source,
-                })
+                };
+                let cdr_err = |e: CdrError| {
+                    LogError::corrupt(&self.path, format!("{topic} message {index}: CDR: {e}"))
+                };
+                let value = match payloads.get(id).copied().unwrap_or(Payload::Json) {
+                    Payload::Json => return serde_json::from_slice(&m.data).map_err(decode_err),
+                    Payload::ArmState => json_form(&ArmState::from_cdr(&m.data).map_err(cdr_err)?),
+                    Payload::ArmCommand => {
+                        json_form(&ArmCommand::from_cdr(&m.data).map_err(cdr_err)?)
+                    }
+                    Payload::TbgState => json_form(&TbgState::from_cdr(&m.data).map_err(cdr_err)?),
+                }
+                .map_err(decode_err)?;
+                T::deserialize(value).map_err(decode_err)
             })
             .collect()
     }
 
-    /// The messages of one topic as JSON values, in log-time order.
+    /// The messages of one topic as JSON values, in log-time order (CDR records in their
+    /// JSON form, as [`read_topic`](Self::read_topic) describes).
     pub fn json_messages(&self, topic: &str) -> Result<Vec<serde_json::Value>, LogError> {
         self.read_topic(topic)
     }

@@ -1,10 +1,12 @@
-//! The records a run publishes. Each is one JSON message; field names are the JSON names, and
-//! `Option` fields are omitted when `None` (see the crate docs for why not `null`). Reading
-//! accepts both an absent field and `null`.
+//! The records a run publishes. [`ArmState`], [`ArmCommand`] and [`TbgState`] are stored as
+//! CDR (see the crate docs for the field mapping), the others as one JSON message each; serde
+//! gives every record its JSON form: field names are the JSON names, and `Option` fields are
+//! omitted when `None` (see the crate docs for why not `null`). Reading accepts both an
+//! absent field and `null`.
 
 use serde::{Deserialize, Serialize};
 
-/// State of one arm at one control tick (`/arm/<name>/state`, `kairos.ArmState`).
+/// State of one arm at one control tick (`/arm/<name>/state`, `kairos/msg/ArmState`, CDR).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ArmState {
     /// Simulated time, s.
@@ -19,15 +21,16 @@ pub struct ArmState {
     pub x: [f64; 2],
     /// End-effector velocity, m/s.
     pub xd: [f64; 2],
-    /// Goal of the active task, m; absent when the arm has no active task.
+    /// Goal of the active task, m; absent when the arm has no active task (CDR: NaN, NaN).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub goal: Option<[f64; 2]>,
-    /// `|x − goal|`, m; absent when there is no goal.
+    /// `|x − goal|`, m; absent when there is no goal (CDR: NaN).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error: Option<f64>,
 }
 
-/// The torque command of one arm at one tick (`/arm/<name>/command`, `kairos.ArmCommand`).
+/// The torque command of one arm at one tick (`/arm/<name>/command`, `kairos/msg/ArmCommand`,
+/// CDR).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ArmCommand {
     /// Simulated time, s.
@@ -39,17 +42,17 @@ pub struct ArmCommand {
 }
 
 /// Internals of an arm's time-base generator and subtask (`/arm/<name>/tbg`,
-/// `kairos.TbgState`).
+/// `kairos/msg/TbgState`, CDR).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TbgState {
     /// Simulated time, s.
     pub t: f64,
     /// Control tick, from 0.
     pub tick: u64,
-    /// Index of the active task, from 0; absent when idle.
+    /// Index of the active task, from 0, at most `i64::MAX`; absent when idle (CDR: -1).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub task: Option<u64>,
-    /// Sequencer phase (e.g. "move", "hold").
+    /// Sequencer phase (e.g. "move", "hold"); no NUL characters.
     pub phase: String,
     /// TBG `ξ(t)`.
     pub xi: f64,
@@ -59,7 +62,7 @@ pub struct TbgState {
     pub a: f64,
     /// `ζ`.
     pub zeta: f64,
-    /// The subtask objective `Q` (JSON name `Q`).
+    /// The subtask objective `Q` (JSON name `Q`, CDR name `q_subtask`).
     #[serde(rename = "Q")]
     pub q_subtask: f64,
 }

@@ -1,25 +1,36 @@
-//! The JSON Schemas (draft 2020-12) stored in each log, one per record type.
+//! The schema records stored in each log.
 //!
-//! The `kairos.*` schemas are written by hand to match the records ([`crate::ArmState`], …)
-//! exactly (types, required fields, fixed-length pairs, `additionalProperties: false`);
-//! `Option` fields are optional properties (absent when `None`). The Foxglove schemas are
-//! the official ones, vendored unchanged (`schemas/README.md`).
+//! **ros2msg** (for the `cdr` channels `/arm/<name>/state`, `/command`, `/tbg`): ROS 2
+//! `.msg` texts written by hand to match the CDR layout in `src/cdr.rs` field for field.
+//! The schema names are ROS 2 style, `kairos/msg/ArmState`: decoders resolve a ros2msg
+//! schema by `package/msg/Type` (`mcap-ros2-support` refuses `kairos.ArmState`, a package
+//! name must match `[a-z][a-z0-9_]*`), and field names must be lower case, hence
+//! `q_subtask` where the JSON form of [`crate::TbgState`] says `Q`.
 //!
-//! Every schema keeps to what Foxglove's JSON Schema parser accepts: each property has a
-//! single `type` (no `["number", "null"]`), arrays have typed `items`, and enumerations are
-//! strings with `enum` or the official schemas' numeric `oneOf` constants.
+//! **JSON Schema** (draft 2020-12, for every other channel, message encoding `json`): the
+//! `kairos.*` schemas are written by hand to match the records exactly (types, required
+//! fields, fixed-length pairs, `additionalProperties: false`); `Option` fields are optional
+//! properties (absent when `None`). The Foxglove schemas are the official ones, vendored
+//! unchanged (`schemas/README.md`). Every JSON schema keeps to what Foxglove's JSON Schema
+//! parser accepts: each property has a single `type` (no `["number", "null"]`), arrays have
+//! typed `items`, and enumerations are strings with `enum` or the official schemas' numeric
+//! `oneOf` constants.
 
-/// Schema encoding of every schema record.
+/// Schema encoding of the JSON channels' schema records.
 pub const SCHEMA_ENCODING: &str = "jsonschema";
-/// Message encoding of every channel.
+/// Message encoding of the JSON channels.
 pub const MESSAGE_ENCODING: &str = "json";
+/// Schema encoding of the CDR channels' schema records.
+pub const CDR_SCHEMA_ENCODING: &str = "ros2msg";
+/// Message encoding of the per-arm state, command and TBG channels.
+pub const CDR_MESSAGE_ENCODING: &str = "cdr";
 
-/// Name of the [`ArmState`](crate::ArmState) schema.
-pub const ARM_STATE_NAME: &str = "kairos.ArmState";
-/// Name of the [`ArmCommand`](crate::ArmCommand) schema.
-pub const ARM_COMMAND_NAME: &str = "kairos.ArmCommand";
-/// Name of the [`TbgState`](crate::TbgState) schema.
-pub const TBG_STATE_NAME: &str = "kairos.TbgState";
+/// Name of the [`ArmState`](crate::ArmState) schema (ros2msg).
+pub const ARM_STATE_NAME: &str = "kairos/msg/ArmState";
+/// Name of the [`ArmCommand`](crate::ArmCommand) schema (ros2msg).
+pub const ARM_COMMAND_NAME: &str = "kairos/msg/ArmCommand";
+/// Name of the [`TbgState`](crate::TbgState) schema (ros2msg).
+pub const TBG_STATE_NAME: &str = "kairos/msg/TbgState";
 /// Name of the [`ScheduleRecord`](crate::ScheduleRecord) schema.
 pub const SCHEDULE_NAME: &str = "kairos.Schedule";
 /// Name of the [`ClearanceRecord`](crate::ClearanceRecord) schema.
@@ -31,79 +42,40 @@ pub const SCENE_UPDATE_NAME: &str = "foxglove.SceneUpdate";
 /// Name of the official Foxglove log schema.
 pub const LOG_NAME: &str = "foxglove.Log";
 
-/// `kairos.ArmState`.
-pub const ARM_STATE: &str = r#"{
-  "$schema": "https://json-schema.org/draft/2020-12/schema",
-  "title": "kairos.ArmState",
-  "description": "State of one arm at one control tick",
-  "type": "object",
-  "properties": {
-    "t": { "type": "number", "minimum": 0, "description": "Simulated time, s" },
-    "tick": { "type": "integer", "minimum": 0, "description": "Control tick, from 0" },
-    "q": { "type": "array", "items": { "type": "number" }, "description": "Joint angles, rad" },
-    "qd": { "type": "array", "items": { "type": "number" }, "description": "Joint velocities, rad/s" },
-    "x": {
-      "type": "array", "items": { "type": "number" }, "minItems": 2, "maxItems": 2,
-      "description": "End-effector position (x, y) in the world frame, m"
-    },
-    "xd": {
-      "type": "array", "items": { "type": "number" }, "minItems": 2, "maxItems": 2,
-      "description": "End-effector velocity (x, y), m/s"
-    },
-    "goal": {
-      "type": "array", "items": { "type": "number" }, "minItems": 2, "maxItems": 2,
-      "description": "Goal (x, y) of the active task, m; absent when the arm has no active task"
-    },
-    "error": {
-      "type": "number", "minimum": 0,
-      "description": "Distance |x - goal|, m; absent when there is no goal"
-    }
-  },
-  "required": ["t", "tick", "q", "qd", "x", "xd"],
-  "additionalProperties": false
-}
-"#;
+/// `kairos/msg/ArmState` (ros2msg). Absent values are NaN (see the crate docs).
+pub const ARM_STATE: &str = "\
+# State of one arm at one control tick (kairos).
+float64 t         # simulated time, s
+uint64 tick       # control tick, from 0
+float64[] q       # joint angles, rad
+float64[] qd      # joint velocities, rad/s (as many as q)
+float64[2] x      # end-effector position (x, y), world frame, m
+float64[2] xd     # end-effector velocity, m/s
+float64[2] goal   # goal (x, y) of the active task, m; NaN, NaN when there is none
+float64 error     # |x - goal|, m; NaN when there is no goal
+";
 
-/// `kairos.ArmCommand`.
-pub const ARM_COMMAND: &str = r#"{
-  "$schema": "https://json-schema.org/draft/2020-12/schema",
-  "title": "kairos.ArmCommand",
-  "description": "Torque command of one arm at one control tick",
-  "type": "object",
-  "properties": {
-    "t": { "type": "number", "minimum": 0, "description": "Simulated time, s" },
-    "tick": { "type": "integer", "minimum": 0, "description": "Control tick, from 0" },
-    "tau": { "type": "array", "items": { "type": "number" }, "description": "Joint torques, N m" }
-  },
-  "required": ["t", "tick", "tau"],
-  "additionalProperties": false
-}
-"#;
+/// `kairos/msg/ArmCommand` (ros2msg).
+pub const ARM_COMMAND: &str = "\
+# Torque command of one arm at one control tick (kairos).
+float64 t         # simulated time, s
+uint64 tick       # control tick, from 0
+float64[] tau     # joint torques, N m
+";
 
-/// `kairos.TbgState`.
-pub const TBG_STATE: &str = r#"{
-  "$schema": "https://json-schema.org/draft/2020-12/schema",
-  "title": "kairos.TbgState",
-  "description": "Time-base generator and subtask internals of one arm at one control tick",
-  "type": "object",
-  "properties": {
-    "t": { "type": "number", "minimum": 0, "description": "Simulated time, s" },
-    "tick": { "type": "integer", "minimum": 0, "description": "Control tick, from 0" },
-    "task": {
-      "type": "integer", "minimum": 0,
-      "description": "Index of the active task, from 0; absent when idle"
-    },
-    "phase": { "type": "string", "description": "Sequencer phase" },
-    "xi": { "type": "number", "description": "TBG xi(t)" },
-    "s": { "type": "number", "description": "Virtual time s" },
-    "a": { "type": "number", "description": "a(t)" },
-    "zeta": { "type": "number", "description": "zeta" },
-    "Q": { "type": "number", "description": "Subtask objective Q" }
-  },
-  "required": ["t", "tick", "phase", "xi", "s", "a", "zeta", "Q"],
-  "additionalProperties": false
-}
-"#;
+/// `kairos/msg/TbgState` (ros2msg). The phase comes last: no padding after the string.
+pub const TBG_STATE: &str = "\
+# Time-base generator and subtask internals of one arm at one control tick (kairos).
+float64 t         # simulated time, s
+uint64 tick       # control tick, from 0
+int64 task        # index of the active task, from 0; -1 when idle
+float64 xi        # TBG xi(t)
+float64 s         # virtual time s
+float64 a         # a(t)
+float64 zeta      # zeta
+float64 q_subtask # subtask objective Q
+string phase      # sequencer phase (e.g. move, hold)
+";
 
 /// `kairos.Schedule`.
 pub const SCHEDULE: &str = r#"{
@@ -198,16 +170,20 @@ pub const SCENE_UPDATE: &str = include_str!("../schemas/SceneUpdate.json");
 /// `foxglove.Log`, official (`schemas/Log.json`).
 pub const LOG: &str = include_str!("../schemas/Log.json");
 
-/// Every schema as (name, JSON text).
-pub const ALL: [(&str, &str); 8] = [
-    (ARM_STATE_NAME, ARM_STATE),
-    (ARM_COMMAND_NAME, ARM_COMMAND),
-    (TBG_STATE_NAME, TBG_STATE),
+/// Every JSON schema as (name, JSON text).
+pub const ALL: [(&str, &str); 5] = [
     (SCHEDULE_NAME, SCHEDULE),
     (CLEARANCE_NAME, CLEARANCE),
     (EVENT_NAME, EVENT),
     (SCENE_UPDATE_NAME, SCENE_UPDATE),
     (LOG_NAME, LOG),
+];
+
+/// Every ros2msg schema as (name, `.msg` text).
+pub const ROS2MSG: [(&str, &str); 3] = [
+    (ARM_STATE_NAME, ARM_STATE),
+    (ARM_COMMAND_NAME, ARM_COMMAND),
+    (TBG_STATE_NAME, TBG_STATE),
 ];
 
 #[cfg(test)]

@@ -1,27 +1,52 @@
-//! [`RunLog`]: the crash-safe writer of one run.
+//! [`RunLog`]: the crash-safe writer of one run. The caller's thread checks and encodes
+//! each message (CDR or JSON) into a batch; a writer thread ([`crate::worker`]) owns the MCAP
+//! writer, compresses and writes.
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::{self, File};
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
+use std::sync::mpsc;
 
-use mcap::records::{MessageHeader, Metadata};
-use mcap::{Attachment, Compression, WriteOptions, Writer};
+use mcap::records::Metadata;
+use mcap::{Attachment, Compression, WriteOptions};
 use serde::Serialize;
 
+use crate::cdr::CdrRecord;
 use crate::error::LogError;
 use crate::records::{
     ArmCommand, ArmState, CheckFinite, ClearanceRecord, EventRecord, ScheduleRecord, TbgState,
 };
 use crate::scene::{SceneInfo, Time, write_scene};
+use crate::worker::{Batch, Entry, McapWriter, Worker};
 use crate::{RESULTS_METADATA, RUN_METADATA, schemas, topics};
+
+/// A batch goes to the writer thread when the next message is this much simulated time
+/// after its first one, ns (10 ticks at 1 kHz) ...
+///
+/// Each hand-over costs the caller a few microseconds, mostly waking the writer thread when
+/// it waits for work: measured on the 2-core machine with 4 arms, 1 ms batches (one per tick)
+/// cost the caller ~1.3 µs per arm-tick in all, 10 ms batches ~0.6 µs, 50 ms batches ~0.4 µs.
+/// The batch size changes nothing in the file (chunks and flushes do not depend on it).
+const BATCH_NS: u64 = 10_000_000;
+/// ... or when it holds this many messages ...
+const BATCH_MESSAGES: usize = 1024;
+/// ... or this many payload bytes.
+const BATCH_BYTES: usize = 64 << 10;
+/// Batches that may wait for the writer thread before the caller blocks: with 10 ms batches
+/// about 1.3 s of simulated time (of wall time in real-time mode), so only a disk stalling
+/// that long blocks the control loop, while at most `QUEUE_BATCHES × BATCH_BYTES` = 8 MiB
+/// (plus one message) is in flight. A faster-than-real-time run whose writer cannot keep
+/// up waits here: that is the back-pressure.
+const QUEUE_BATCHES: usize = 128;
 
 /// Tuning of a [`RunLog`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LogOptions {
-    /// Simulated time between flushes, s: a killed run loses at most about this much.
-    /// Each flush closes a chunk (~1.4 % bigger files at 0.5 s for a 1 kHz, 2-arm run).
+    /// Simulated time between flushes, s: a killed run loses at most about this much
+    /// (plus what the writer thread has not reached yet, see [`RunLog`]). Each flush closes
+    /// a chunk (~1.4 % bigger files at 0.5 s for a 1 kHz, 2-arm run).
     pub flush_interval: f64,
     /// Rate of `/scene`, Hz (simulated time).
     pub scene_rate: f64,
@@ -57,13 +82,15 @@ pub struct AttachmentSpec {
 /// Counters of a [`RunLog`] so far.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct WriterStats {
-    /// Messages written.
+    /// Messages accepted (encoded and queued for the writer thread).
     pub messages: u64,
-    /// JSON payload bytes written (before framing and compression).
+    /// Payload bytes accepted (CDR or JSON, before framing and compression).
     pub payload_bytes: u64,
-    /// Flushes done (closed chunk + data handed to the OS), including the one at creation.
+    /// Flushes requested (closed chunk + data handed to the OS), including the one at
+    /// creation; the writer thread does each when it reaches it.
     pub flushes: u64,
-    /// Messages written before the last flush: what a kill now would keep.
+    /// Messages before the last flush: once the writer thread has done that flush (see
+    /// [`RunLog::wait_written`]), what a kill would keep.
     pub flushed_messages: u64,
     /// Simulated time of the message that triggered the last flush, s (0 for creation).
     pub last_flush_t: f64,
@@ -111,24 +138,77 @@ struct ArmChannels {
     state: Chan,
     command: Chan,
     tbg: Chan,
+    /// Joint count, fixed by the first state or command.
+    joints: Option<usize>,
 }
 
-/// The MCAP writer and what every message goes through.
+impl ArmChannels {
+    /// Checks that a record of `field` with `n` entries fits the arm's joint count.
+    fn check_joints(
+        &self,
+        path: &Path,
+        topic: &str,
+        field: &str,
+        n: usize,
+    ) -> Result<(), LogError> {
+        match self.joints {
+            Some(j) if j != n => Err(LogError::invalid(
+                path,
+                format!("{topic}: {field} has {n} entries, the arm has {j} joints"),
+            )),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Where the writer thread stands.
+#[derive(Debug)]
+enum State {
+    Running(Worker),
+    /// Stopped at a write error (already returned once; its text).
+    Failed(String),
+    Finished,
+}
+
+/// The caller's side: checks, encoding into the current batch, counters.
+#[derive(Debug)]
 struct Sink {
     /// The `.partial` file being written (named in errors).
     path: PathBuf,
-    writer: Option<Writer<BufWriter<File>>>,
-    buf: Vec<u8>,
+    state: State,
+    batch: Batch,
+    /// Log time of the batch's first message.
+    batch_start_ns: u64,
     flush_interval: f64,
     stats: WriterStats,
     latest_ns: u64,
 }
 
 impl Sink {
-    fn writer(&mut self) -> Result<&mut Writer<BufWriter<File>>, LogError> {
-        self.writer
-            .as_mut()
-            .ok_or_else(|| LogError::invalid(&self.path, "the log is already finished"))
+    /// `Ok` while messages can be written; surfaces a writer-thread error once.
+    fn live(&mut self) -> Result<(), LogError> {
+        match &self.state {
+            State::Running(w) if w.failed() => Err(self.fail()),
+            State::Running(_) => Ok(()),
+            State::Failed(msg) => Err(LogError::invalid(
+                &self.path,
+                format!("the log stopped at an earlier write error: {msg}"),
+            )),
+            State::Finished => Err(LogError::invalid(&self.path, "the log is already finished")),
+        }
+    }
+
+    /// Collects the error of a writer thread that stopped, and remembers it.
+    fn fail(&mut self) -> LogError {
+        let e = match std::mem::replace(&mut self.state, State::Finished) {
+            State::Running(mut w) => match w.join(&self.path) {
+                Err(e) => e,
+                Ok(_) => LogError::invalid(&self.path, "the writer thread stopped unexpectedly"),
+            },
+            _ => LogError::invalid(&self.path, "the writer thread is not running"),
+        };
+        self.state = State::Failed(e.to_string());
+        e
     }
 
     fn time(&self, topic: &str, t: f64) -> Result<u64, LogError> {
@@ -157,7 +237,19 @@ impl Sink {
         }
     }
 
-    /// Serialises `rec` into the reused buffer and writes it.
+    fn cdr(
+        &mut self,
+        chan: &mut Chan,
+        t_ns: u64,
+        t: f64,
+        rec: &impl CdrRecord,
+    ) -> Result<(), LogError> {
+        self.push(chan, t_ns, t, |buf| {
+            rec.encode_into(buf);
+            Ok(())
+        })
+    }
+
     fn json<T: Serialize>(
         &mut self,
         chan: &mut Chan,
@@ -165,51 +257,80 @@ impl Sink {
         t: f64,
         rec: &T,
     ) -> Result<(), LogError> {
-        self.buf.clear();
-        serde_json::to_writer(&mut self.buf, rec).map_err(|source| LogError::Encode {
-            path: self.path.clone(),
-            topic: chan.topic.clone(),
-            source,
-        })?;
-        self.emit(chan, t_ns, t)
+        self.push(chan, t_ns, t, |buf| serde_json::to_writer(buf, rec))
     }
 
-    /// Writes the buffer as the next message of `chan`, then flushes when due.
-    fn emit(&mut self, chan: &mut Chan, t_ns: u64, t: f64) -> Result<(), LogError> {
-        let header = MessageHeader {
-            channel_id: chan.id,
-            sequence: chan.seq,
-            log_time: t_ns,
-            publish_time: t_ns,
-        };
-        let Self {
-            path, writer, buf, ..
-        } = self;
-        let w = writer
-            .as_mut()
-            .ok_or_else(|| LogError::invalid(path, "the log is already finished"))?;
-        w.write_to_known_channel(&header, buf)
-            .map_err(|e| LogError::mcap(path, "write message", e))?;
-        chan.seq = chan.seq.wrapping_add(1);
-        self.stats.messages += 1;
-        self.stats.payload_bytes += self.buf.len() as u64;
-        self.latest_ns = self.latest_ns.max(t_ns);
-        if t >= self.stats.last_flush_t + self.flush_interval {
-            self.flush(t)?;
+    /// Appends a message encoded by `encode` to the batch as the next message of `chan`.
+    fn push(
+        &mut self,
+        chan: &mut Chan,
+        t_ns: u64,
+        t: f64,
+        encode: impl FnOnce(&mut Vec<u8>) -> serde_json::Result<()>,
+    ) -> Result<(), LogError> {
+        self.live()?;
+        self.cut(t_ns)?;
+        let start = self.batch.data.len();
+        if let Err(source) = encode(&mut self.batch.data) {
+            self.batch.data.truncate(start);
+            return Err(LogError::Encode {
+                path: self.path.clone(),
+                topic: chan.topic.clone(),
+                source,
+            });
+        }
+        self.commit(chan, t_ns, t, start)
+    }
+
+    /// Sends the batch first when a message at `t_ns` would make it span too much time.
+    fn cut(&mut self, t_ns: u64) -> Result<(), LogError> {
+        if !self.batch.is_empty() && t_ns >= self.batch_start_ns.saturating_add(BATCH_NS) {
+            self.send(false, None)?;
         }
         Ok(())
     }
 
-    /// Closes the chunk and hands everything to the OS: mcap's `flush` finishes the chunk and
-    /// flushes its sink, the `BufWriter`, which writes through to the file.
-    fn flush(&mut self, t: f64) -> Result<(), LogError> {
-        let path = self.path.clone();
-        self.writer()?
-            .flush()
-            .map_err(|e| LogError::mcap(&path, "flush", e))?;
-        self.stats.flushes += 1;
-        self.stats.flushed_messages = self.stats.messages;
-        self.stats.last_flush_t = t;
+    /// Indexes the payload written at `start..` as the next message of `chan`, then sends
+    /// the batch when a flush is due or the batch is full.
+    fn commit(&mut self, chan: &mut Chan, t_ns: u64, t: f64, start: usize) -> Result<(), LogError> {
+        if self.batch.is_empty() {
+            self.batch_start_ns = t_ns;
+        }
+        let end = self.batch.data.len();
+        self.batch.index.push(Entry {
+            channel: chan.id,
+            sequence: chan.seq,
+            log_time: t_ns,
+            end,
+        });
+        chan.seq = chan.seq.wrapping_add(1);
+        self.stats.messages += 1;
+        self.stats.payload_bytes += (end - start) as u64;
+        self.latest_ns = self.latest_ns.max(t_ns);
+        if t >= self.stats.last_flush_t + self.flush_interval {
+            self.stats.flushes += 1;
+            self.stats.flushed_messages = self.stats.messages;
+            self.stats.last_flush_t = t;
+            self.send(true, None)
+        } else if self.batch.index.len() >= BATCH_MESSAGES || end >= BATCH_BYTES {
+            self.send(false, None)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Hands the current batch to the writer thread (flushing after it if `flush`).
+    fn send(&mut self, flush: bool, ack: Option<mpsc::SyncSender<()>>) -> Result<(), LogError> {
+        let State::Running(w) = &self.state else {
+            return self.live();
+        };
+        let next = w.fresh_batch();
+        let mut batch = std::mem::replace(&mut self.batch, next);
+        batch.flush = flush;
+        batch.ack = ack;
+        if w.send(batch).is_err() {
+            return Err(self.fail());
+        }
         Ok(())
     }
 }
@@ -219,6 +340,14 @@ impl Sink {
 /// Every method takes simulated time `t` in seconds (finite, ≥ 0); log time and publish
 /// time are `(t * 1e9).round()` ns. Messages are serialised deterministically: the same
 /// calls give a byte-identical file.
+///
+/// The methods only check and encode (CDR or JSON) in the caller's thread; batches of
+/// messages (up to 10 ms of simulated time) go over a bounded queue to a writer thread that
+/// compresses and writes them in order. The caller blocks only when about a second of data
+/// is waiting (the disk stalls, or the writer cannot keep up with a faster-than-real-time
+/// run). A write error in that thread stops it: the next call returns the error, later
+/// calls and [`finish`](Self::finish) say the log stopped, and the `.partial` file stays
+/// for [`recover`](crate::recover).
 pub struct RunLog {
     sink: Sink,
     final_path: PathBuf,
@@ -239,7 +368,7 @@ impl std::fmt::Debug for RunLog {
             .field("path", &self.final_path)
             .field("arms", &self.arm_names().collect::<Vec<_>>())
             .field("stats", &self.sink.stats)
-            .field("finished", &self.sink.writer.is_none())
+            .field("finished", &matches!(self.sink.state, State::Finished))
             .finish_non_exhaustive()
     }
 }
@@ -341,7 +470,8 @@ impl RunLog {
     /// Creates the log at `path`, writing `<path>.partial` until [`finish`](Self::finish)
     /// (parent directories are created). Writes metadata `run` (from `run_meta`) and the
     /// attachments first, registers every schema and channel (arm channels carry metadata
-    /// `{"arm": name}`), and flushes, so even a run killed at once leaves them recoverable.
+    /// `{"arm": name}`), and flushes, so even a run killed at once leaves them recoverable;
+    /// then starts the writer thread.
     ///
     /// `scene.arms` must be empty or name the `arm_names` in order; arm names must be
     /// unique, non-empty, without `/`.
@@ -375,7 +505,8 @@ impl RunLog {
         started
     }
 
-    /// Writes the header, metadata `run`, attachments, schemas and channels to `file`.
+    /// Writes the header, metadata `run`, attachments, schemas and channels to `file`, then
+    /// hands the writer to its thread.
     #[allow(clippy::too_many_arguments)]
     fn start(
         path: &Path,
@@ -423,15 +554,22 @@ impl RunLog {
         }
 
         let mut schema_ids = BTreeMap::new();
-        for (name, text) in schemas::ALL {
+        let json = schemas::ALL.map(|(n, t)| (n, schemas::SCHEMA_ENCODING, t));
+        let ros2 = schemas::ROS2MSG.map(|(n, t)| (n, schemas::CDR_SCHEMA_ENCODING, t));
+        for (name, encoding, text) in ros2.into_iter().chain(json) {
             let id = w
-                .add_schema(name, schemas::SCHEMA_ENCODING, text.as_bytes())
+                .add_schema(name, encoding, text.as_bytes())
                 .map_err(mcap_err("add schema"))?;
             schema_ids.insert(name, id);
         }
         let mut chan = |schema: &str, topic: String, meta: BTreeMap<String, String>| {
             let sid = schema_ids.get(schema).copied().unwrap_or(0);
-            w.add_channel(sid, &topic, schemas::MESSAGE_ENCODING, &meta)
+            let encoding = if schemas::ROS2MSG.iter().any(|(n, _)| *n == schema) {
+                schemas::CDR_MESSAGE_ENCODING
+            } else {
+                schemas::MESSAGE_ENCODING
+            };
+            w.add_channel(sid, &topic, encoding, &meta)
                 .map(|id| Chan { id, seq: 0, topic })
                 .map_err(mcap_err("add channel"))
         };
@@ -451,6 +589,7 @@ impl RunLog {
                     meta.clone(),
                 )?,
                 tbg: chan(schemas::TBG_STATE_NAME, topics::arm_tbg(name), meta)?,
+                joints: None,
             });
         }
         let none = BTreeMap::new;
@@ -460,16 +599,28 @@ impl RunLog {
         let events = chan(schemas::EVENT_NAME, topics::EVENTS.into(), none())?;
         let log = chan(schemas::LOG_NAME, topics::LOG.into(), none())?;
 
-        let mut sink = Sink {
+        // The channels sit in the first chunk: close it now so no crash can lose them.
+        w.flush().map_err(mcap_err("flush"))?;
+        let worker = Worker::spawn(
+            w,
+            partial.clone(),
+            QUEUE_BATCHES,
+            BATCH_BYTES + BATCH_BYTES / 4,
+            BATCH_MESSAGES,
+        )?;
+        let batch = worker.fresh_batch();
+        let sink = Sink {
             path: partial,
-            writer: Some(w),
-            buf: Vec::with_capacity(4096),
+            state: State::Running(worker),
+            batch,
+            batch_start_ns: 0,
             flush_interval: options.flush_interval,
-            stats: WriterStats::default(),
+            stats: WriterStats {
+                flushes: 1,
+                ..WriterStats::default()
+            },
             latest_ns: 0,
         };
-        // The channels sit in the first chunk: close it now so no crash can lose them.
-        sink.flush(0.0)?;
         Ok(RunLog {
             sink,
             final_path: path.to_path_buf(),
@@ -505,28 +656,81 @@ impl RunLog {
         self.sink.stats
     }
 
-    /// Writes an arm's state on `/arm/<name>/state`.
+    /// Hands every message so far to the writer thread and waits until it has written them
+    /// (and done every flush requested so far); returns its error if it stopped at one.
+    /// Messages after the last flush may still sit in the open chunk. For tests,
+    /// measurements and checkpoints; never needed for correctness.
+    pub fn wait_written(&mut self) -> Result<(), LogError> {
+        self.sink.live()?;
+        let (ack, done) = mpsc::sync_channel(1);
+        self.sink.send(false, Some(ack))?;
+        if done.recv().is_err() {
+            return Err(self.sink.fail());
+        }
+        Ok(())
+    }
+
+    /// Writes an arm's state on `/arm/<name>/state` (CDR). `q` and `qd` must have one entry
+    /// per joint (the joint count is fixed by the arm's first state or command).
     pub fn arm_state(&mut self, arm: usize, rec: &ArmState) -> Result<(), LogError> {
-        let chan = &mut arm_mut(&mut self.arms, &self.sink.path, arm)?.state;
-        let t_ns = self.sink.time(&chan.topic, rec.t)?;
-        self.sink.check(&chan.topic, rec.t, rec)?;
-        self.sink.json(chan, t_ns, rec.t, rec)
+        let a = arm_mut(&mut self.arms, &self.sink.path, arm)?;
+        let t_ns = self.sink.time(&a.state.topic, rec.t)?;
+        self.sink.check(&a.state.topic, rec.t, rec)?;
+        let path = &self.sink.path;
+        a.check_joints(path, &a.state.topic, "q", rec.q.len())?;
+        if rec.qd.len() != rec.q.len() {
+            return Err(LogError::invalid(
+                path,
+                format!(
+                    "{}: qd has {} entries, q has {}",
+                    a.state.topic,
+                    rec.qd.len(),
+                    rec.q.len()
+                ),
+            ));
+        }
+        check_count(path, &a.state.topic, rec.q.len())?;
+        self.sink.cdr(&mut a.state, t_ns, rec.t, rec)?;
+        a.joints = Some(rec.q.len());
+        Ok(())
     }
 
-    /// Writes an arm's command on `/arm/<name>/command`.
+    /// Writes an arm's command on `/arm/<name>/command` (CDR). `tau` must have one entry per
+    /// joint.
     pub fn arm_command(&mut self, arm: usize, rec: &ArmCommand) -> Result<(), LogError> {
-        let chan = &mut arm_mut(&mut self.arms, &self.sink.path, arm)?.command;
-        let t_ns = self.sink.time(&chan.topic, rec.t)?;
-        self.sink.check(&chan.topic, rec.t, rec)?;
-        self.sink.json(chan, t_ns, rec.t, rec)
+        let a = arm_mut(&mut self.arms, &self.sink.path, arm)?;
+        let t_ns = self.sink.time(&a.command.topic, rec.t)?;
+        self.sink.check(&a.command.topic, rec.t, rec)?;
+        a.check_joints(&self.sink.path, &a.command.topic, "tau", rec.tau.len())?;
+        check_count(&self.sink.path, &a.command.topic, rec.tau.len())?;
+        self.sink.cdr(&mut a.command, t_ns, rec.t, rec)?;
+        a.joints = Some(rec.tau.len());
+        Ok(())
     }
 
-    /// Writes an arm's TBG internals on `/arm/<name>/tbg`.
+    /// Writes an arm's TBG internals on `/arm/<name>/tbg` (CDR). `task` must be at most
+    /// `i64::MAX`, `phase` without NUL characters.
     pub fn tbg(&mut self, arm: usize, rec: &TbgState) -> Result<(), LogError> {
-        let chan = &mut arm_mut(&mut self.arms, &self.sink.path, arm)?.tbg;
-        let t_ns = self.sink.time(&chan.topic, rec.t)?;
-        self.sink.check(&chan.topic, rec.t, rec)?;
-        self.sink.json(chan, t_ns, rec.t, rec)
+        let a = arm_mut(&mut self.arms, &self.sink.path, arm)?;
+        let topic = &a.tbg.topic;
+        let t_ns = self.sink.time(topic, rec.t)?;
+        self.sink.check(topic, rec.t, rec)?;
+        if let Some(task) = rec.task.filter(|&k| i64::try_from(k).is_err()) {
+            return Err(LogError::invalid(
+                &self.sink.path,
+                format!("{topic}: task = {task}: must be at most {}", i64::MAX),
+            ));
+        }
+        if rec.phase.contains('\0') || rec.phase.len() >= u32::MAX as usize {
+            return Err(LogError::invalid(
+                &self.sink.path,
+                format!(
+                    "{topic}: phase {:?}: must not contain NUL characters",
+                    rec.phase
+                ),
+            ));
+        }
+        self.sink.cdr(&mut a.tbg, t_ns, rec.t, rec)
     }
 
     /// Writes the schedule on `/schedule` (meant once, usually before the first tick). Its
@@ -593,15 +797,10 @@ impl RunLog {
                 });
             }
         }
-        self.sink.buf.clear();
-        write_scene(&mut self.sink.buf, &self.scene_info, t_ns, tick, points).map_err(
-            |source| LogError::Encode {
-                path: self.sink.path.clone(),
-                topic: topics::SCENE.into(),
-                source,
-            },
-        )?;
-        self.sink.emit(&mut self.scene, t_ns, t)?;
+        let info = &self.scene_info;
+        self.sink.push(&mut self.scene, t_ns, t, |buf| {
+            write_scene(buf, info, t_ns, tick, points)
+        })?;
         self.scene_dec.advance(t);
         Ok(())
     }
@@ -633,46 +832,79 @@ impl RunLog {
         self.sink.json(&mut self.log, t_ns, rec.t, &log)
     }
 
-    /// Writes metadata `results` last, the summary and footer, syncs the file to disk and
-    /// renames `<path>.partial` to `<path>`; returns `<path>`.
+    /// Waits for the writer thread to write everything, writes metadata `results` last, the
+    /// summary and footer, syncs the file to disk and renames `<path>.partial` to `<path>`;
+    /// returns `<path>`. After a write error the `.partial` file stays (recover it).
     pub fn finish(mut self, results: &BTreeMap<String, String>) -> Result<PathBuf, LogError> {
         self.close(results)
     }
 
     fn close(&mut self, results: &BTreeMap<String, String>) -> Result<PathBuf, LogError> {
+        self.sink.live()?;
+        if !self.sink.batch.is_empty() {
+            self.sink.send(false, None)?;
+        }
         let partial = self.sink.path.clone();
-        let Some(mut w) = self.sink.writer.take() else {
+        let State::Running(mut worker) = std::mem::replace(&mut self.sink.state, State::Finished)
+        else {
             return Err(LogError::invalid(&partial, "the log is already finished"));
         };
-        w.write_metadata(&Metadata {
-            name: RESULTS_METADATA.to_string(),
-            metadata: results.clone(),
-        })
-        .map_err(|e| LogError::mcap(&partial, "write metadata `results`", e))?;
-        w.finish()
-            .map_err(|e| LogError::mcap(&partial, "finish MCAP", e))?;
-        let file = w
-            .into_inner()
-            .into_inner()
-            .map_err(|e| LogError::io(&partial, "flush", e.into_error()))?;
-        file.sync_all()
-            .map_err(|e| LogError::io(&partial, "sync to disk", e))?;
-        drop(file);
-        fs::rename(&partial, &self.final_path)
-            .map_err(|e| LogError::io(&self.final_path, "rename the .partial file to", e))?;
-        // Make the rename itself durable; not every platform can sync a directory.
-        if let Some(dir) = self.final_path.parent() {
-            let _ = File::open(dir).and_then(|d| d.sync_all());
-        }
+        let w = worker.join(&partial).inspect_err(|e| {
+            self.sink.state = State::Failed(e.to_string());
+        })?;
+        finish_file(w, &partial, &self.final_path, results)?;
         Ok(self.final_path.clone())
     }
 }
 
+/// Writes `results`, the summary and footer, syncs, renames `partial` to `final_path`.
+fn finish_file(
+    mut w: McapWriter,
+    partial: &Path,
+    final_path: &Path,
+    results: &BTreeMap<String, String>,
+) -> Result<(), LogError> {
+    w.write_metadata(&Metadata {
+        name: RESULTS_METADATA.to_string(),
+        metadata: results.clone(),
+    })
+    .map_err(|e| LogError::mcap(partial, "write metadata `results`", e))?;
+    w.finish()
+        .map_err(|e| LogError::mcap(partial, "finish MCAP", e))?;
+    let file = w
+        .into_inner()
+        .into_inner()
+        .map_err(|e| LogError::io(partial, "flush", e.into_error()))?;
+    file.sync_all()
+        .map_err(|e| LogError::io(partial, "sync to disk", e))?;
+    drop(file);
+    fs::rename(partial, final_path)
+        .map_err(|e| LogError::io(final_path, "rename the .partial file to", e))?;
+    // Make the rename itself durable; not every platform can sync a directory.
+    if let Some(dir) = final_path.parent() {
+        let _ = File::open(dir).and_then(|d| d.sync_all());
+    }
+    Ok(())
+}
+
+/// A sequence's length must fit CDR's u32 count.
+fn check_count(path: &Path, topic: &str, n: usize) -> Result<(), LogError> {
+    if u32::try_from(n).is_ok() {
+        Ok(())
+    } else {
+        Err(LogError::invalid(
+            path,
+            format!("{topic}: {n} joints: too many"),
+        ))
+    }
+}
+
 /// Finishes a log dropped without [`RunLog::finish`] (an early return, a panic unwinding)
-/// with results `{"status": "aborted", "panicking": "true"|"false"}`; errors are ignored.
+/// with results `{"status": "aborted", "panicking": "true"|"false"}`, after the writer
+/// thread has written everything; errors are ignored.
 impl Drop for RunLog {
     fn drop(&mut self) {
-        if self.sink.writer.is_some() {
+        if matches!(self.sink.state, State::Running(_)) {
             let results = BTreeMap::from([
                 ("status".to_string(), "aborted".to_string()),
                 (

@@ -9,7 +9,8 @@ use common::{ARMS, Written, create, tick, tmp_dir, write_finished};
 use kairos_log::{ArmState, LogError, LogFile, LogOptions, recover, topics};
 
 /// Simulates SIGKILL: the writer vanishes without destructors, so the file holds exactly
-/// what the last flush handed to the OS.
+/// what the last flush handed to the OS. (`wait_written` first: a real kill also loses
+/// whatever the writer thread had not reached, which a test cannot pin down.)
 #[test]
 fn killed_run_recovers_everything_up_to_the_last_flush() {
     let dir = tmp_dir("killed");
@@ -19,6 +20,7 @@ fn killed_run_recovers_everything_up_to_the_last_flush() {
     for k in 0..=1234 {
         tick(&mut log, k, &mut w);
     }
+    log.wait_written().unwrap();
     let stats = log.stats();
     let partial = log.partial_path().to_path_buf();
     std::mem::forget(log);
@@ -126,6 +128,7 @@ fn killed_without_periodic_flush_keeps_a_prefix() {
     for k in 0..=3300 {
         tick(&mut log, k, &mut w);
     }
+    log.wait_written().unwrap();
     let partial = log.partial_path().to_path_buf();
     std::mem::forget(log);
     let out = dir.join("recovered.mcap");
@@ -134,7 +137,11 @@ fn killed_without_periodic_flush_keeps_a_prefix() {
     let rec = LogFile::open(&out).unwrap();
     let order: Vec<String> = rec.messages().map(|m| m.unwrap().topic).collect();
     assert_eq!(order.len() as u64, report.messages);
-    assert!(order.len() < w.order.len());
+    assert!(
+        !order.is_empty() && order.len() < w.order.len(),
+        "{}",
+        order.len()
+    );
     assert_eq!(order, w.order[..order.len()]);
 }
 
@@ -199,4 +206,94 @@ fn a_panic_unwinding_through_the_writer_leaves_a_finished_file() {
     assert_eq!(results["status"], "aborted");
     assert_eq!(results["panicking"], "true");
     assert_eq!(log.info().end_time_ns, 250_000_000);
+}
+
+/// Env var that turns [`child_writes_until_the_file_size_limit`] on (its value: the
+/// directory to write in).
+const FSIZE_CHILD: &str = "KAIROS_LOG_FSIZE_CHILD";
+
+/// A write error inside the writer thread (here EFBIG: the file-size limit of `ulimit -f`,
+/// with SIGXFSZ ignored) reaches the caller: one call returns it, later calls and `finish`
+/// say the log stopped, and the `.partial` file stays, recoverable.
+#[test]
+fn a_writer_thread_error_surfaces_on_the_next_call_and_on_finish() {
+    let dir = tmp_dir("fsize");
+    let exe = std::env::current_exe().unwrap();
+    // 2048 blocks: 1 MiB (dash counts 512-byte blocks) or 2 MiB (bash, 1 KiB).
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 2048 && exec \"$0\" \"$@\"")
+        .arg(&exe)
+        .args([
+            "--exact",
+            "child_writes_until_the_file_size_limit",
+            "--nocapture",
+            "--test-threads=1",
+        ])
+        .env(FSIZE_CHILD, &dir)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stdout}\n{stderr}");
+    assert!(stdout.contains("child: done"), "{stdout}\n{stderr}");
+    let first = stdout
+        .lines()
+        .find_map(|l| l.split_once("child: first error: ").map(|(_, e)| e))
+        .unwrap_or_else(|| panic!("{stdout}"));
+    assert!(
+        first.contains("run.mcap.partial") && first.contains("File too large"),
+        "{first}"
+    );
+
+    let partial = dir.join("run.mcap.partial");
+    assert!(partial.exists() && !dir.join("run.mcap").exists());
+    let out = dir.join("recovered.mcap");
+    let report = recover(&partial, &out).unwrap();
+    assert!(report.lossy && report.messages > 0, "{report:?}");
+    let rec = LogFile::open(&out).unwrap();
+    assert_eq!(rec.metadata("run"), Some(common::run_meta()));
+}
+
+/// The child of the test above; does nothing unless [`FSIZE_CHILD`] is set.
+#[test]
+fn child_writes_until_the_file_size_limit() {
+    let Some(dir) = std::env::var_os(FSIZE_CHILD) else {
+        return;
+    };
+    let path = std::path::Path::new(&dir).join("run.mcap");
+    let mut log = create(&path, &LogOptions::default());
+    let mut first = None;
+    // Far more than the limit: ~20 MB of chunks for 100 s at 1 kHz.
+    'ticks: for k in 0..100_000 {
+        for arm in 0..ARMS.len() {
+            let (state, command, tbg, _) = common::arm_records(arm, k);
+            for r in [
+                log.arm_state(arm, &state),
+                log.arm_command(arm, &command),
+                log.tbg(arm, &tbg),
+            ] {
+                if let Err(e) = r {
+                    first = Some(e);
+                    break 'ticks;
+                }
+            }
+        }
+    }
+    let first = first.expect("the file-size limit was never hit");
+    println!("child: first error: {first}");
+    assert!(
+        matches!(first, LogError::Mcap { .. } | LogError::Io { .. }),
+        "{first:?}"
+    );
+    let (state, ..) = common::arm_records(0, 0);
+    let again = log.arm_state(0, &state).unwrap_err().to_string();
+    assert!(
+        again.contains("stopped at an earlier write error"),
+        "{again}"
+    );
+    assert!(log.wait_written().is_err());
+    let e = log.finish(&common::results()).unwrap_err().to_string();
+    assert!(e.contains("stopped at an earlier write error"), "{e}");
+    println!("child: done");
 }

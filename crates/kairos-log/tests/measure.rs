@@ -3,87 +3,170 @@
 
 mod common;
 
+use std::path::Path;
 use std::time::Instant;
 
 use common::{ARMS, Written, arm_records, create, tick, tmp_dir};
-use kairos_log::{LogFile, LogOptions};
+use kairos_log::{
+    ArmCommand, ArmState, LogFile, LogOptions, RunLog, SceneInfo, TbgState, WriterStats,
+};
 
-const LAST_TICK: u64 = 4999;
+/// Ticks of the 4-arm runs (5 s at 1 kHz).
+const TICKS: u64 = 5000;
+/// Arms of the simulator's measured lock-step run.
+const N_ARMS: usize = 4;
+/// Ticks of the short run that fits the writer queue (128 batches of 10 ticks each), so the
+/// caller never waits for the writer thread: the caller's own cost.
+const QUEUED_TICKS: u64 = 1000;
+
+type Records = Vec<(ArmState, ArmCommand, TbgState)>;
+
+fn records(ticks: u64) -> Records {
+    (0..ticks)
+        .flat_map(|k| {
+            (0..N_ARMS).map(move |a| {
+                let (s, c, t, _) = arm_records(a, k);
+                (s, c, t)
+            })
+        })
+        .collect()
+}
+
+fn four_arm_log(path: &Path, options: &LogOptions) -> RunLog {
+    let names: Vec<String> = (0..N_ARMS).map(|i| format!("arm{i}")).collect();
+    RunLog::create(
+        path,
+        options,
+        &common::run_meta(),
+        &common::attachments(),
+        SceneInfo::default(),
+        &names,
+    )
+    .unwrap()
+}
+
+/// Writes state + command + TBG of every arm-tick; returns (seconds in the calls, stats).
+fn write_arms(log: &mut RunLog, recs: &Records) -> (f64, WriterStats) {
+    let start = Instant::now();
+    for (i, (s, c, t)) in recs.iter().enumerate() {
+        let arm = i % N_ARMS;
+        log.arm_state(arm, s).unwrap();
+        log.arm_command(arm, c).unwrap();
+        log.tbg(arm, t).unwrap();
+    }
+    (start.elapsed().as_secs_f64(), log.stats())
+}
 
 #[test]
-fn print_bytes_per_arm_tick_and_write_rate() {
+fn print_caller_cost_end_to_end_rate_and_bytes_per_arm_tick() {
     let dir = tmp_dir("measure");
-    let arm_ticks = (LAST_TICK + 1) * ARMS.len() as u64;
+    let recs = records(TICKS);
+    let queued = records(QUEUED_TICKS);
+    let us = 1e6;
+
+    // Reference: what JSON serialisation alone of the same records would cost the caller.
+    let mut buf = Vec::with_capacity(1 << 16);
+    let start = Instant::now();
+    let mut json_bytes = 0;
+    for (s, c, t) in &recs {
+        buf.clear();
+        serde_json::to_writer(&mut buf, s).unwrap();
+        serde_json::to_writer(&mut buf, c).unwrap();
+        serde_json::to_writer(&mut buf, t).unwrap();
+        json_bytes += buf.len();
+    }
+    let json_secs = start.elapsed().as_secs_f64();
+    println!(
+        "reference: JSON serialisation alone of state+command+tbg: {:.2} µs/arm-tick, {:.0} B/arm-tick",
+        json_secs * us / recs.len() as f64,
+        json_bytes as f64 / recs.len() as f64
+    );
+
     for level in [0, 1] {
         let options = LogOptions {
             compression_level: level,
             ..LogOptions::default()
         };
-        // A log with no messages: the fixed part (metadata, attachments, schemas twice, summary).
-        let empty = dir.join(format!("empty-{level}.mcap"));
-        create(&empty, &options).finish(&common::results()).unwrap();
+        let empty = dir.join(format!("empty4-{level}.mcap"));
+        four_arm_log(&empty, &options)
+            .finish(&common::results())
+            .unwrap();
         let empty_bytes = std::fs::metadata(&empty).unwrap().len();
 
-        // Only state + command + TBG: their exact cost on disk.
-        let arms_only = dir.join(format!("arms-{level}.mcap"));
-        let records: Vec<_> = (0..=LAST_TICK)
-            .flat_map(|k| (0..ARMS.len()).map(move |a| (a, arm_records(a, k))))
-            .collect();
-        let mut log = create(&arms_only, &options);
+        // Caller's cost: a run that fits the queue.
+        let path = dir.join(format!("queued-{level}.mcap"));
+        let mut log = four_arm_log(&path, &options);
         let start = Instant::now();
-        for (arm, (state, command, tbg, _)) in &records {
-            log.arm_state(*arm, state).unwrap();
-            log.arm_command(*arm, command).unwrap();
-            log.tbg(*arm, tbg).unwrap();
-        }
-        let stats = log.stats();
+        let (caller, stats) = write_arms(&mut log, &queued);
+        log.wait_written().unwrap();
+        let written = start.elapsed().as_secs_f64();
         log.finish(&common::results()).unwrap();
-        let arm_secs = start.elapsed().as_secs_f64();
-        let arm_bytes = std::fs::metadata(&arms_only).unwrap().len() - empty_bytes;
+        let n = queued.len() as f64;
+        println!(
+            "zstd level {level}, {N_ARMS} arms, {QUEUED_TICKS} ticks (fits the queue): caller {:.2} µs/arm-tick \
+             ({:.2} µs/msg, {:.0} msgs/s); all written after {:.2} µs/arm-tick; {:.0} B CDR payload/arm-tick",
+            caller * us / n,
+            caller * us / stats.messages as f64,
+            stats.messages as f64 / caller,
+            written * us / n,
+            stats.payload_bytes as f64 / n,
+        );
 
-        // The full synthetic run: + clearance and scene at 50 Hz, events.
+        // End to end: a longer run, the caller waiting whenever the queue is full.
+        let path = dir.join(format!("arms4-{level}.mcap"));
+        let mut log = four_arm_log(&path, &options);
+        let start = Instant::now();
+        let (caller, stats) = write_arms(&mut log, &recs);
+        log.finish(&common::results()).unwrap();
+        let total = start.elapsed().as_secs_f64();
+        let n = recs.len() as f64;
+        let bytes = std::fs::metadata(&path).unwrap().len() - empty_bytes;
+        println!(
+            "  {TICKS} ticks: calls returned after {:.2} µs/arm-tick (incl. waiting on a full queue), \
+             finished after {:.2} µs/arm-tick = {:.0} msgs/s end to end, {:.0} arm-ticks/s; \
+             {:.1} B on disk/arm-tick ({:.1} B/msg)",
+            caller * us / n,
+            total * us / n,
+            stats.messages as f64 / total,
+            n / total,
+            bytes as f64 / n,
+            bytes as f64 / stats.messages as f64,
+        );
+
+        // The full synthetic 2-arm run: + clearance and scene at 50 Hz, events.
         let path = dir.join(format!("run-{level}.mcap"));
         let mut log = create(&path, &options);
         let mut w = Written::new();
         let start = Instant::now();
-        for k in 0..=LAST_TICK {
+        for k in 0..TICKS {
             tick(&mut log, k, &mut w);
         }
+        let calls = start.elapsed().as_secs_f64();
         let full = log.stats();
         log.finish(&common::results()).unwrap();
         let secs = start.elapsed().as_secs_f64();
         let info = LogFile::open(&path).unwrap().info();
-
         println!(
-            "zstd level {level}: state+command+tbg only: {} msgs in {arm_secs:.3} s = {:.0} msgs/s \
-             (serialise + write + finish); {:.1} B payload/arm-tick, {:.1} B on disk/arm-tick \
-             ({:.1} B/msg on disk)",
-            stats.messages,
-            stats.messages as f64 / arm_secs,
-            stats.payload_bytes as f64 / arm_ticks as f64,
-            arm_bytes as f64 / arm_ticks as f64,
-            arm_bytes as f64 / stats.messages as f64,
-        );
-        println!(
-            "  full run ({} s sim, 2 arms, 1 kHz, scene + clearance 50 Hz): {} msgs in {secs:.3} s \
-             = {:.0} msgs/s incl. building the records, {:.0}x real time; file {} B ({} B fixed), \
-             {} chunks, chunks compressed/uncompressed {:.3}",
-            (LAST_TICK + 1) as f64 * common::DT,
+            "  full synthetic run ({} s sim, {} arms, 1 kHz, scene + clearance 50 Hz): {} msgs, calls {calls:.3} s, \
+             finished {secs:.3} s = {:.0} msgs/s incl. building the records, {:.0}x real time; \
+             file {} B, {} chunks, compressed/uncompressed {:.3}",
+            TICKS as f64 * common::DT,
+            ARMS.len(),
             full.messages,
             full.messages as f64 / secs,
-            (LAST_TICK + 1) as f64 * common::DT / secs,
+            TICKS as f64 * common::DT / secs,
             info.file_bytes,
-            empty_bytes,
             info.chunks,
             info.compressed_bytes as f64 / info.uncompressed_bytes as f64,
         );
     }
-    let scene = LogFile::open(&dir.join("run-0.mcap"))
-        .unwrap()
-        .topic_messages("/scene")
-        .unwrap();
+    let log = LogFile::open(&dir.join("run-0.mcap")).unwrap();
+    let size = |topic: &str| log.topic_messages(topic).unwrap()[0].data.len();
     println!(
-        "  /scene message: {} B (2 arms x 4 joints, 2 obstacles)",
-        scene[0].data.len()
+        "  message sizes: /arm/left/state {} B, /command {} B, /tbg {} B (CDR, 3 joints); /scene {} B (JSON)",
+        size("/arm/left/state"),
+        size("/arm/left/command"),
+        size("/arm/left/tbg"),
+        size("/scene"),
     );
 }

@@ -78,9 +78,9 @@ fn counts_rates_metadata_and_attachments() {
         .iter()
         .find(|c| c.topic == "/arm/right/tbg")
         .unwrap();
-    assert_eq!(ch.schema, "kairos.TbgState");
-    assert_eq!(ch.schema_encoding, "jsonschema");
-    assert_eq!(ch.message_encoding, "json");
+    assert_eq!(ch.schema, "kairos/msg/TbgState");
+    assert_eq!(ch.schema_encoding, "ros2msg");
+    assert_eq!(ch.message_encoding, "cdr");
     assert_eq!(
         ch.metadata,
         BTreeMap::from([("arm".into(), "right".into())])
@@ -254,7 +254,8 @@ fn same_calls_give_a_byte_identical_file() {
 }
 
 /// Opt-in: `KAIROS_LOG_PYCHECK=1 cargo test -p kairos-log --test roundtrip python` runs
-/// `tests/python/check_log.py` (needs `pip install mcap jsonschema`) on a finished log.
+/// `tests/python/check_log.py` (needs `pip install mcap mcap-ros2-support jsonschema`) on a
+/// finished log.
 #[test]
 fn python_checker_validates_every_message() {
     if std::env::var_os("KAIROS_LOG_PYCHECK").is_none() {
@@ -280,4 +281,9 @@ fn python_checker_validates_every_message() {
     );
     let report: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(report["messages"], 6 * 2001 + 2 * 101 + 1 + 2 * 7);
+    assert_eq!(report["decoded_cdr"], 6 * 2001);
+    assert_eq!(report["reencoded_cdr"], 6 * 2001);
+    assert_eq!(report["validated_json"], 2 * 101 + 1 + 2 * 7);
+    assert_eq!(report["encodings"]["/arm/left/state"], "cdr");
+    assert_eq!(report["schemas"]["/arm/left/state"], "kairos/msg/ArmState");
 }
