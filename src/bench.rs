@@ -117,6 +117,8 @@ pub struct IpcBenchOptions {
     pub realtime_arms: Vec<usize>,
     /// Real-time seconds per run (0: none).
     pub realtime_secs: f64,
+    /// Wait strategy of the real-time runs.
+    pub realtime_wait: WaitStrategy,
     /// The `kairos` executable.
     pub exe: PathBuf,
 }
@@ -329,7 +331,7 @@ pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Vec<Lo
         let (plain, _) = run_logged(
             realtime_arms,
             realtime_secs,
-            WaitStrategy::Hybrid,
+            WaitStrategy::Yield,
             rt_mode,
             exe,
             None,
@@ -337,7 +339,7 @@ pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Vec<Lo
         let (logged, f) = run_logged(
             realtime_arms,
             realtime_secs,
-            WaitStrategy::Hybrid,
+            WaitStrategy::Yield,
             rt_mode,
             exe,
             Some(&path),
@@ -403,7 +405,7 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ipc
     let mut realtime = Vec::new();
     if opts.realtime_secs > 0.0 {
         for &n in &opts.realtime_arms {
-            let wait = WaitStrategy::Hybrid;
+            let wait = opts.realtime_wait;
             let mode = Mode::RealTime {
                 rate_hz: 1000.0,
                 hold_last: 3,
@@ -427,7 +429,8 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ipc
                 latency_max_us: rt.arms.iter().map(|a| a.latency.max_us).fold(0.0, f64::max),
             };
             progress(&format!(
-                "realtime 1 kHz {n} arm(s): {} ticks in {:.1} s, {} misses ({} in world stalls), latency p50 {:.0} µs p99 {:.0} µs max {:.0} µs; world stalls {}, max lateness {:.0} µs",
+                "realtime 1 kHz {n} arm(s) {}: {} ticks in {:.1} s, {} misses ({} in world stalls), latency p50 {:.0} µs p99 {:.0} µs max {:.0} µs; world stalls {}, max lateness {:.0} µs",
+                row.wait,
                 row.ticks,
                 row.seconds,
                 row.misses,

@@ -138,6 +138,9 @@ enum BenchWhat {
         /// Seconds per real-time run (0: skip).
         #[arg(long, default_value_t = 60.0)]
         realtime_secs: f64,
+        /// Wait strategy of the real-time runs.
+        #[arg(long, default_value = "yield", value_parser = ["poll", "yield", "block", "hybrid"])]
+        realtime_wait: String,
         /// Write the figures as JSON.
         #[arg(long, value_name = "PATH")]
         json: Option<PathBuf>,
@@ -164,8 +167,9 @@ struct RunArgs {
     /// multi-process runs give bit-identical results).
     #[arg(long)]
     in_process: bool,
-    /// How processes wait for each other's samples.
-    #[arg(long, default_value = "hybrid", value_parser = ["poll", "yield", "block", "hybrid"])]
+    /// How processes wait for each other's samples; `auto`: hybrid in lock-step, yield in
+    /// real time (the lowest tick latency measured; it keeps the cores busy).
+    #[arg(long, default_value = "auto", value_parser = ["auto", "poll", "yield", "block", "hybrid"])]
     wait: String,
     /// Pace the run by the wall clock at HZ ticks per second (default 1/dt); commands that
     /// miss their tick are counted and replaced (last command, then the hold law).
@@ -406,7 +410,7 @@ impl Default for RunArgs {
             plot: None,
             coupling: None,
             in_process: false,
-            wait: "hybrid".into(),
+            wait: "auto".into(),
             realtime: None,
             timeout_ms: 1000,
             hang_timeout_ms: 100,
@@ -424,8 +428,12 @@ impl Default for RunArgs {
 
 /// The multi-process options of `kairos run`, checked.
 fn multi_options(args: &RunArgs, scenario: &Scenario) -> Result<MultiOptions, Failure> {
-    let wait = WaitStrategy::parse(&args.wait)
-        .ok_or_else(|| Failure::input(format!("--wait {}: unknown strategy", args.wait)))?;
+    let wait = match args.wait.as_str() {
+        "auto" if args.realtime.is_some() => WaitStrategy::Yield,
+        "auto" => WaitStrategy::Hybrid,
+        w => WaitStrategy::parse(w)
+            .ok_or_else(|| Failure::input(format!("--wait {w}: unknown strategy")))?,
+    };
     if args.timeout_ms == 0 || args.hang_timeout_ms == 0 {
         return Err(Failure::input(
             "--timeout-ms and --hang-timeout-ms must be positive",
@@ -760,15 +768,24 @@ fn inspect(path: &Path, json: bool) -> Result<(), Failure> {
 }
 
 fn bench(what: BenchWhat) -> Result<(), Failure> {
-    let (arms, wait, ticks, realtime_arms, realtime_secs, json) = match what {
+    let (arms, wait, ticks, realtime_arms, realtime_secs, realtime_wait, json) = match what {
         BenchWhat::Ipc {
             arms,
             wait,
             ticks,
             realtime_arms,
             realtime_secs,
+            realtime_wait,
             json,
-        } => (arms, wait, ticks, realtime_arms, realtime_secs, json),
+        } => (
+            arms,
+            wait,
+            ticks,
+            realtime_arms,
+            realtime_secs,
+            realtime_wait,
+            json,
+        ),
         BenchWhat::Log {
             arms,
             ticks,
@@ -819,6 +836,7 @@ fn bench(what: BenchWhat) -> Result<(), Failure> {
         ticks,
         realtime_arms,
         realtime_secs,
+        realtime_wait: WaitStrategy::parse(&realtime_wait).unwrap_or(WaitStrategy::Yield),
         exe,
     };
     let result = kairos::bench::ipc(&opts, &mut |line| println!("{line}"))

@@ -333,6 +333,9 @@ fn real_time_hold_keeps_the_others_running_and_reports_the_fault() {
         "right@500",
         "--on-fault",
         "hold",
+        // A test machine runs other tests at once: a generous silence bound.
+        "--hang-timeout-ms",
+        "500",
         "--summary",
         summary.to_str().unwrap(),
     ]);
@@ -349,7 +352,7 @@ fn real_time_hold_keeps_the_others_running_and_reports_the_fault() {
     let right = &rt["arms"][1];
     let fault = &s["faults"][0];
     assert_eq!(fault["kind"], "hung");
-    // Silent for the hang timeout (100 ms), so found ~100 ticks after the hang.
+    // Silent for the hang timeout (500 ms), so found ~500 ticks after the hang.
     let at = fault["tick"].as_u64().unwrap();
     assert!(at > 500 && at < total, "{fault}");
     assert!(right["held_ticks"].as_u64().unwrap() >= total - at);

@@ -52,8 +52,9 @@ pub struct LogOptions {
     pub scene_rate: f64,
     /// Rate of `/clearance`, Hz (simulated time).
     pub clearance_rate: f64,
-    /// zstd level, 0..=22; 0 = the library default (3). Level 1 writes ~1.5× faster for
-    /// ~7 % more bytes.
+    /// zstd level, 0..=22; 0 = the library's default (3). Default 1: at the control rate the
+    /// writer thread's zstd is the log's whole cost, and level 1 is the fastest zstd level
+    /// (measured 15–25 % faster than 3 here, for ~7 % more bytes).
     pub compression_level: i32,
 }
 
@@ -63,7 +64,7 @@ impl Default for LogOptions {
             flush_interval: 0.5,
             scene_rate: 50.0,
             clearance_rate: 50.0,
-            compression_level: 0,
+            compression_level: 1,
         }
     }
 }

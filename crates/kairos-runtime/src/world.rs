@@ -243,7 +243,7 @@ pub struct ArmStats {
     pub answered: u64,
     /// Ticks whose command was not in by the deadline (real time).
     pub misses: u64,
-    /// Of those, in ticks where the world itself woke a period late (the machine stalled).
+    /// Of those, in ticks where the machine stalled the world too (see `world_stalls`).
     pub misses_in_world_stalls: u64,
     /// Samples discarded as stale (a past request) or foreign.
     pub stale: u64,
@@ -270,8 +270,11 @@ pub struct RuntimeStats {
     pub ticks_per_s: f64,
     /// How late the world woke for its ticks (real time).
     pub world_lateness: Latency,
-    /// Ticks where the world woke more than a period late.
+    /// Ticks where the machine stalled the world: it woke more than a period late, or its
+    /// own wait loop stood still for more than half a period.
     pub world_stalls: u64,
+    /// The longest standstill of the world's wait loop [µs].
+    pub world_max_gap_us: f64,
     /// Per arm.
     pub arms: Vec<ArmStats>,
     /// Faults, in order.
@@ -324,6 +327,10 @@ pub struct Remote {
     node: Node<Ipc>,
     /// Per arm: missed the last tick's deadline.
     missed: Vec<bool>,
+    /// The longest time the world's own wait loop did not run in the current tick.
+    gap: Duration,
+    /// The longest such gap of the run.
+    max_gap: Duration,
     /// Scratch: which arms still owe the current request.
     pending: Vec<bool>,
     /// Scratch: when each pending request was sent.
@@ -478,6 +485,8 @@ impl Remote {
             opts,
             pending: vec![false; arms.len()],
             missed: vec![false; arms.len()],
+            gap: Duration::ZERO,
+            max_gap: Duration::ZERO,
             sent: vec![now; arms.len()],
             arms,
             listener,
@@ -600,8 +609,13 @@ impl Remote {
                 return Ok(dead);
             }
             match pacer.step(now, deadline) {
-                Step::Spin => {}
-                Step::Sleep(d) => std::thread::sleep(d),
+                // A yield or a short sleep that returns much later than asked means this
+                // thread was not running: a stall of the machine, seen by the world.
+                Step::Spin => self.gap = self.gap.max(now.elapsed()),
+                Step::Sleep(d) => {
+                    std::thread::sleep(d);
+                    self.gap = self.gap.max(now.elapsed().saturating_sub(d));
+                }
                 Step::Block(d) => {
                     block_on(&self.listener, d, COMMAND_EVENT)?;
                 }
@@ -711,14 +725,14 @@ impl Remote {
         let woke = Instant::now();
         let late = woke.saturating_duration_since(start);
         self.lateness.add(late);
-        let stalled = late > period;
-        if stalled {
+        let woke_late = late > period;
+        if woke_late {
             // The world itself was stopped: nobody could answer; do not blame the arms.
-            self.world_stalls += 1;
             for a in &mut self.arms {
                 a.last_answer = woke;
             }
         }
+        self.gap = Duration::ZERO;
         self.seq += 1;
         for i in 0..self.arms.len() {
             if !self.arms[i].held {
@@ -733,6 +747,13 @@ impl Remote {
             out[i] = c;
             fresh[i] = true;
         })?;
+        self.max_gap = self.max_gap.max(self.gap);
+        // A machine stall seen by the world: it woke a period late, or its own wait loop
+        // stood still for half a period.
+        let stalled = woke_late || self.gap > period / 2;
+        if stalled {
+            self.world_stalls += 1;
+        }
         for (i, kind) in dead {
             self.fault(i, tick, t, kind)?;
         }
@@ -786,6 +807,7 @@ impl Remote {
             },
             world_lateness: self.lateness.summary(),
             world_stalls: self.world_stalls,
+            world_max_gap_us: self.max_gap.as_secs_f64() * 1e6,
             arms: self
                 .arms
                 .iter()
