@@ -285,7 +285,8 @@ impl Observer for Outputs<'_> {
     }
 }
 
-/// `runs/<scenario>-<UTC time>.mcap`, not overwriting an existing log.
+/// `runs/<scenario>-<UTC time>.mcap` (`$KAIROS_RUNS_DIR` instead of `runs` if set), not
+/// overwriting an existing log.
 fn default_log_path(scenario: &str) -> PathBuf {
     let secs = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
@@ -317,10 +318,12 @@ fn default_log_path(scenario: &str) -> PathBuf {
             }
         })
         .collect();
-    let mut path = PathBuf::from("runs").join(format!("{safe}-{stamp}.mcap"));
+    let dir =
+        std::env::var_os("KAIROS_RUNS_DIR").map_or_else(|| PathBuf::from("runs"), PathBuf::from);
+    let mut path = dir.join(format!("{safe}-{stamp}.mcap"));
     let mut k = 1;
     while path.exists() || path.with_extension("mcap.partial").exists() {
-        path = PathBuf::from("runs").join(format!("{safe}-{stamp}-{k}.mcap"));
+        path = dir.join(format!("{safe}-{stamp}-{k}.mcap"));
         k += 1;
     }
     path
@@ -527,6 +530,23 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     } else {
         Some(multi_options(args, &scenario)?)
     };
+    for (flag, v, max) in [
+        ("--log-flush", args.log_flush, 3600.0),
+        ("--scene-rate", args.scene_rate, 1e6),
+        ("--clearance-rate", args.clearance_rate, 1e6),
+    ] {
+        if !(v > 0.0 && v <= max) {
+            return Err(Failure::input(format!(
+                "{flag} {v}: must be positive and at most {max}"
+            )));
+        }
+    }
+    if let Some(p) = args.log.as_deref().filter(|p| p.is_dir()) {
+        return Err(Failure::input(format!(
+            "--log {}: is a directory",
+            p.display()
+        )));
+    }
     // Scheduled for the coupling it will run with: the scheduler certifies that execution.
     let schedule = kairos::plan::schedule(&mut scenario).map_err(Failure::input)?;
     if let Some(sch) = &schedule {
@@ -612,12 +632,6 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
     let mut summary = ended.summary;
     summary.schedule = schedule.as_ref().map(Into::into);
     print_summary(&summary);
-    if let Some(l) = log {
-        let written = l
-            .finish(&summary, ended.stopped.as_ref())
-            .map_err(|e| Failure::run(format!("log: {e}")))?;
-        println!("log: {}", written.display());
-    }
     if let Some(p) = args.summary.as_deref() {
         let json = serde_json::to_string_pretty(&summary)
             .map_err(|e| Failure::run(format!("summary: {e}")))?;
@@ -637,6 +651,13 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         for f in files {
             println!("figure: {}", f.display());
         }
+    }
+    // The log last: a log that cannot be written must not cost the other outputs.
+    if let Some(l) = log {
+        let written = l
+            .finish(&summary, ended.stopped.as_ref())
+            .map_err(|e| Failure::run(format!("log: {e}")))?;
+        println!("log: {}", written.display());
     }
     match ended.stopped {
         None if summary.faults.is_empty() => Ok(()),
@@ -675,10 +696,13 @@ fn run_failure(path: &Path, e: RunError) -> Failure {
 
 /// `kairos arm`: serve one arm for the world that started this process.
 fn arm() -> Result<(), Failure> {
-    // Ctrl-C reaches the whole process group; the world stops the arms itself.
+    // Ctrl-C (and `timeout`, systemd, `kill -TERM -PGID`) reach the whole process group;
+    // the world stops the arms itself, after its own clean stop. SIGKILL still kills.
     let ignored = Arc::new(AtomicBool::new(false));
-    signal_hook::flag::register(SIGINT, ignored)
-        .map_err(|e| Failure::run(format!("arm: cannot install the signal handler: {e}")))?;
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&ignored))
+            .map_err(|e| Failure::run(format!("arm: cannot install the signal handler: {e}")))?;
+    }
     kairos::multi::serve_arm(std::io::stdin().lock()).map_err(|e| Failure::run(format!("arm: {e}")))
 }
 
@@ -917,6 +941,27 @@ fn print_summary(s: &Summary) {
         }
         let q: Vec<String> = arm.final_q.iter().map(|v| format!("{v:.6}")).collect();
         println!("  final q = [{}] rad", q.join(", "));
+    }
+    if let Some(rt) = &s.runtime {
+        println!(
+            "runtime: {} ({} wait), {:.0} ticks/s; world stalls {}, world wake-up lateness max {:.0} µs",
+            rt.mode, rt.wait, rt.ticks_per_s, rt.world_stalls, rt.world_lateness.max_us
+        );
+        for a in &rt.arms {
+            println!(
+                "  {:<12} pid {:>7}: {} answered, {} missed ({} in world stalls), {} stale, {} held; latency p50 {:.0} / p99 {:.0} / max {:.0} µs",
+                a.name,
+                a.pid,
+                a.answered,
+                a.misses,
+                a.misses_in_world_stalls,
+                a.stale,
+                a.held_ticks,
+                a.latency.p50_us,
+                a.latency.p99_us,
+                a.latency.max_us
+            );
+        }
     }
     if !s.clearance.is_empty() {
         println!("clearance (measured every tick)");

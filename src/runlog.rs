@@ -557,7 +557,10 @@ pub enum InspectError {
 /// The physics of a run recomputed from its log.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Recomputed {
-    /// Ticks found (per arm).
+    /// Whether the log ended inside a tick (a recovered crash log): only the ticks every
+    /// arm has complete are used.
+    pub truncated: bool,
+    /// Last complete tick.
     pub ticks: u64,
     /// Per arm, as in the run summary.
     pub arms: Vec<ArmSummary>,
@@ -613,23 +616,27 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
         let states: Vec<ArmState> = log.read_topic(&kairos_log::topics::arm_state(&a.name))?;
         let cmds: Vec<ArmCommand> = log.read_topic(&kairos_log::topics::arm_command(&a.name))?;
         let tbgs: Vec<TbgState> = log.read_topic(&kairos_log::topics::arm_tbg(&a.name))?;
-        if states.len() != cmds.len() || states.len() != tbgs.len() {
-            return Err(bad(format!(
-                "arm {}: {} states, {} commands, {} tbg records",
-                a.name,
-                states.len(),
-                cmds.len(),
-                tbgs.len()
-            )));
+        // A recovered crash log may end inside a tick: keep the complete ticks only.
+        for (k, ((st, c), g)) in states.iter().zip(&cmds).zip(&tbgs).enumerate() {
+            if st.tick != k as u64 || c.tick != k as u64 || g.tick != k as u64 {
+                return Err(bad(format!(
+                    "arm {}: the records of tick {k} are missing or out of order",
+                    a.name
+                )));
+            }
         }
         let tasks = a.timed_tasks().unwrap_or_default();
         monitors.push(ArmMonitor::new(&a.name, a.arm.dof(), dt, &tasks));
         series.push((states, cmds, tbgs));
     }
-    let ticks = series.first().map_or(0, |s| s.0.len());
-    if series.iter().any(|s| s.0.len() != ticks) {
-        return Err(bad("the arms have different numbers of ticks".into()));
-    }
+    let ticks = series
+        .iter()
+        .map(|s| s.0.len().min(s.1.len()).min(s.2.len()))
+        .min()
+        .unwrap_or(0);
+    let complete = series
+        .iter()
+        .all(|s| s.0.len() == ticks && s.1.len() == ticks && s.2.len() == ticks);
     let mut shapes = Vec::with_capacity(scenario.arms.len());
     for k in 0..ticks {
         shapes.clear();
@@ -672,6 +679,7 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
         }
     }
     Ok(Recomputed {
+        truncated: !complete,
         ticks: ticks.saturating_sub(1) as u64,
         arms: monitors.iter().map(ArmMonitor::finish).collect(),
         clearance: monitor.finish(),

@@ -167,7 +167,7 @@ impl CommandSource for Local {
     ) -> Result<(), SourceError> {
         for (i, (ctrl, state)) in self.0.iter().zip(states).enumerate() {
             out[i] = ctrl.command(t, state).map_err(|e| SourceError::Control {
-                arm: i.to_string(),
+                arm: i,
                 tick,
                 message: e.to_string(),
             })?;
@@ -234,7 +234,7 @@ fn arm_name(scenario: &Scenario, i: usize) -> String {
 fn source_error(scenario: &Scenario, e: SourceError) -> RunError {
     match e {
         SourceError::Control { arm, tick, message } => RunError::Control {
-            arm: arm.parse().map_or(arm, |i: usize| arm_name(scenario, i)),
+            arm: arm_name(scenario, arm),
             tick,
             message,
         },

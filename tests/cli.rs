@@ -35,6 +35,11 @@ t_f = 0.8
 fn kairos(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_kairos"))
         .args(args)
+        // The run logs of these tests go to a scratch directory, not the repository.
+        .env(
+            "KAIROS_RUNS_DIR",
+            std::env::temp_dir().join("kairos-cli-test-runs"),
+        )
         .output()
         .expect("kairos runs")
 }

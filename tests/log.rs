@@ -281,6 +281,21 @@ fn a_killed_run_leaves_a_partial_log_that_recovers_up_to_the_last_flush() {
     }
     let report = python_check(&fixed, &[]);
     assert!(report["messages"].as_u64().unwrap() > 1000);
+    // `inspect` recomputes the physics of the complete ticks of a recovered log.
+    let (code, out, err) = kairos(&["inspect", fixed.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let ins: Value = serde_json::from_str(&out).unwrap();
+    let complete = ins["physics"]["ticks"].as_u64().unwrap();
+    assert!(
+        complete + 1 >= states.len().min(right.len()) as u64,
+        "{}",
+        ins["physics"]
+    );
+    assert_eq!(
+        ins["matches_run_summary"],
+        Value::Null,
+        "no summary in a crashed log"
+    );
     // Recovering again refuses to overwrite its input and writes nothing on bad input.
     let (code, _, _) = kairos(&[
         "log",

@@ -58,7 +58,12 @@ fn physics(mut v: Value) -> Value {
 
 /// Runs `kairos run` to the end; returns (exit code, stdout, stderr).
 fn run(args: &[&str]) -> (i32, String, String) {
-    let out = kairos().arg("run").args(args).output().unwrap();
+    let out = kairos()
+        .arg("run")
+        .args(args)
+        .arg("--no-log")
+        .output()
+        .unwrap();
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
@@ -173,6 +178,7 @@ impl Live {
         let mut child = kairos()
             .arg("run")
             .args(args)
+            .arg("--no-log")
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
@@ -360,7 +366,6 @@ fn real_time_hold_keeps_the_others_running_and_reports_the_fault() {
     for key in ["p50_us", "p99_us", "max_us"] {
         assert!(rt["arms"][0]["latency"][key].as_f64().unwrap() > 0.0);
     }
-    // The held arm came to rest: the hold law damps every joint.
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -391,8 +396,10 @@ fn a_killed_world_takes_every_arm_with_it_within_two_seconds() {
     // The killed run's leftovers never break a new run, and `kairos clean` removes them.
     let (c, _, e) = run(&[shipped("paper/case1.toml").to_str().unwrap()]);
     assert_eq!(c, 0, "{e}");
-    let out = kairos().args(["clean", "--now"]).output().unwrap();
+    // (Not `--now`: other tests' runs may be starting; their files are younger than 10 s.)
+    let out = kairos().arg("clean").output().unwrap();
     assert!(out.status.success());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("dead run(s)"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -436,6 +443,7 @@ fn concurrent_runs_do_not_cross_talk() {
                 .arg(&s)
                 .arg("--summary")
                 .arg(o)
+                .arg("--no-log")
                 .stdout(Stdio::null())
                 .stderr(Stdio::null())
                 .spawn()

@@ -44,9 +44,9 @@ const QUEUE_BATCHES: usize = 128;
 /// Tuning of a [`RunLog`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LogOptions {
-    /// Simulated time between flushes, s: a killed run loses at most about this much
-    /// (plus what the writer thread has not reached yet, see [`RunLog`]). Each flush closes
-    /// a chunk (~1.4 % bigger files at 0.5 s for a 1 kHz, 2-arm run).
+    /// The most simulated time a killed run may lose, s: the writer flushes every half
+    /// interval and, before each flush, waits until the previous one is on disk (so the
+    /// writer thread never lags more than that). Each flush closes a chunk.
     pub flush_interval: f64,
     /// Rate of `/scene`, Hz (simulated time).
     pub scene_rate: f64,
@@ -183,6 +183,8 @@ struct Sink {
     flush_interval: f64,
     stats: WriterStats,
     latest_ns: u64,
+    /// Acknowledges the last flush handed to the writer thread once it is on disk.
+    prev_flush: Option<mpsc::Receiver<()>>,
 }
 
 impl Sink {
@@ -308,11 +310,22 @@ impl Sink {
         self.stats.messages += 1;
         self.stats.payload_bytes += (end - start) as u64;
         self.latest_ns = self.latest_ns.max(t_ns);
-        if t >= self.stats.last_flush_t + self.flush_interval {
+        // Flushes every half interval, and before each one waits until the previous one
+        // is on disk: then a SIGKILL loses at most one interval, however far the writer
+        // thread lags. In real time the previous flush (half an interval ago) is long
+        // written, so the loop does not wait.
+        if t >= self.stats.last_flush_t + 0.5 * self.flush_interval {
+            if let Some(done) = self.prev_flush.take()
+                && done.recv().is_err()
+            {
+                return Err(self.fail());
+            }
             self.stats.flushes += 1;
             self.stats.flushed_messages = self.stats.messages;
             self.stats.last_flush_t = t;
-            self.send(true, None)
+            let (ack, done) = mpsc::sync_channel(1);
+            self.prev_flush = Some(done);
+            self.send(true, Some(ack))
         } else if self.batch.index.len() >= BATCH_MESSAGES || end >= BATCH_BYTES {
             self.send(false, None)
         } else {
@@ -621,6 +634,7 @@ impl RunLog {
                 ..WriterStats::default()
             },
             latest_ns: 0,
+            prev_flush: None,
         };
         Ok(RunLog {
             sink,

@@ -25,9 +25,10 @@ fn killed_run_recovers_everything_up_to_the_last_flush() {
     let partial = log.partial_path().to_path_buf();
     std::mem::forget(log);
 
-    // Flushes at the first message with t ≥ 0.5 s and t ≥ 1.0 s after the previous one.
+    // Flushes at creation and every half interval: at the first message with t ≥ 0.25,
+    // 0.5, 0.75 and 1.0 s.
     assert_eq!(stats.last_flush_t, 1.0);
-    assert_eq!(stats.flushes, 3);
+    assert_eq!(stats.flushes, 5);
     assert!(stats.flushed_messages < stats.messages);
     assert!(!path.exists());
     match LogFile::open(&partial) {

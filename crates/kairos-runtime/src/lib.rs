@@ -73,8 +73,8 @@ pub enum SourceError {
     /// An arm's controller refused the state (its own error text).
     #[error("arm {arm}, tick {tick}: {message}")]
     Control {
-        /// Arm name.
-        arm: String,
+        /// Arm index (scenario order).
+        arm: usize,
         /// Tick.
         tick: u64,
         /// The controller's reason.

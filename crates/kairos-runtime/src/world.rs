@@ -546,10 +546,20 @@ impl Remote {
             drop(sample);
             let current = m.header.seq == seq && m.header.arm == i as u32;
             match m.header.check(token) {
-                Some(Kind::Tick) if current => answer = Some(m.command()),
+                Some(Kind::Tick) if current => {
+                    let c = m.command();
+                    if !c.tau.iter().all(|v| v.is_finite()) {
+                        return Err(SourceError::Control {
+                            arm: i,
+                            tick,
+                            message: format!("non-finite torque command {:?}", &m.tau),
+                        });
+                    }
+                    answer = Some(c);
+                }
                 Some(Kind::Error) if current => {
                     return Err(SourceError::Control {
-                        arm: arm.name.clone(),
+                        arm: i,
                         tick,
                         message: m.text(),
                     });
@@ -716,7 +726,18 @@ impl Remote {
         hang_timeout: Duration,
     ) -> Result<(), SourceError> {
         let period = Duration::from_secs_f64(1.0 / rate_hz);
-        let t0 = *self.t0.get_or_insert_with(Instant::now);
+        let t0 = match self.t0 {
+            Some(t0) => t0,
+            None => {
+                // Silence is counted from the first tick, not from the spawn.
+                let t0 = Instant::now();
+                for a in &mut self.arms {
+                    a.last_answer = t0;
+                }
+                self.t0 = Some(t0);
+                t0
+            }
+        };
         let start = t0 + period.mul_f64(tick as f64);
         let now = Instant::now();
         if now < start {
@@ -726,12 +747,6 @@ impl Remote {
         let late = woke.saturating_duration_since(start);
         self.lateness.add(late);
         let woke_late = late > period;
-        if woke_late {
-            // The world itself was stopped: nobody could answer; do not blame the arms.
-            for a in &mut self.arms {
-                a.last_answer = woke;
-            }
-        }
         self.gap = Duration::ZERO;
         self.seq += 1;
         for i in 0..self.arms.len() {
@@ -758,7 +773,7 @@ impl Remote {
             self.fault(i, tick, t, kind)?;
         }
         for i in 0..self.arms.len() {
-            self.missed[i] = !fresh[i] && !self.arms[i].held;
+            self.missed[i] = false;
             if fresh[i] {
                 continue;
             }
@@ -767,6 +782,7 @@ impl Remote {
             {
                 self.fault(i, tick, t, FaultKind::Died { status })?;
             }
+            self.missed[i] = !self.arms[i].held;
             if !self.arms[i].held {
                 let arm = &mut self.arms[i];
                 arm.misses += 1;
@@ -776,7 +792,11 @@ impl Remote {
                 arm.in_row += 1;
                 let silent = arm.last_answer.elapsed();
                 self.pending[i] = false;
-                if silent > hang_timeout {
+                // Hung: silent that long by the wall clock *and* over that many ticks the
+                // world actually served (each with at least half a period to answer) — a
+                // world the machine stalled does not make its arms look hung.
+                let ticks_silent = f64::from(arm.in_row) * period.as_secs_f64();
+                if silent > hang_timeout && ticks_silent >= hang_timeout.as_secs_f64() {
                     let silent_ms = silent.as_secs_f64() * 1e3;
                     self.fault(i, tick, t, FaultKind::Hung { silent_ms })?;
                 } else if let Some(last) = arm.last.filter(|_| arm.in_row <= hold_last) {
@@ -830,7 +850,8 @@ impl Remote {
 impl TorqueLaw for Remote {
     /// Continuous coupling: one request per arm and RK4 stage (lock-step only).
     fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
-        let tick = self.ticks;
+        // The step from the tick `commands` was last asked for.
+        let tick = self.ticks.saturating_sub(1);
         let law_err = |message: String| PlantError::Law { arm, message };
         if arm >= self.arms.len() {
             return Err(law_err("no such arm".into()));
