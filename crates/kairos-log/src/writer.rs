@@ -502,7 +502,12 @@ impl RunLog {
         if let Some(dir) = path.parent() {
             fs::create_dir_all(dir).map_err(|e| LogError::io(dir, "create directory", e))?;
         }
-        let file = File::create(&partial).map_err(|e| LogError::io(&partial, "create", e))?;
+        // Never over another run's (or a crashed run's unrecovered) partial file.
+        let file = fs::OpenOptions::new()
+            .write(true)
+            .create_new(true)
+            .open(&partial)
+            .map_err(|e| LogError::io(&partial, "create (it must not exist yet)", e))?;
         let started = Self::start(
             path,
             partial.clone(),

@@ -48,6 +48,7 @@ pub enum Exit {
 }
 
 fn open_retry<T, E: std::fmt::Debug>(
+    link: &Link,
     what: &str,
     mut f: impl FnMut() -> Result<T, E>,
 ) -> Result<T, RuntimeError> {
@@ -58,7 +59,11 @@ fn open_retry<T, E: std::fmt::Debug>(
             Err(e) if Instant::now() >= deadline => {
                 return Err(RuntimeError::ipc(what, format!("{e:?}")));
             }
-            Err(_) => std::thread::sleep(Duration::from_millis(5)),
+            Err(_) => {
+                // A world that died while this arm was starting: leave at once.
+                world_alive(link)?;
+                std::thread::sleep(Duration::from_millis(5));
+            }
         }
     }
 }
@@ -88,7 +93,7 @@ pub fn serve(link: &Link, ctrl: &ArmController) -> Result<Exit, RuntimeError> {
     let state_name = ipc::service_name(&sname)?;
     let command_name = ipc::service_name(&cname)?;
     let event_name = ipc::service_name(COMMAND_EVENT)?;
-    let states = open_retry(&sname, || {
+    let states = open_retry(link, &sname, || {
         node.service_builder(&state_name)
             .publish_subscribe::<StateMsg>()
             .open()
@@ -98,12 +103,14 @@ pub fn serve(link: &Link, ctrl: &ArmController) -> Result<Exit, RuntimeError> {
         .buffer_size(1)
         .create()
         .map_err(|e| RuntimeError::ipc(&sname, format!("{e:?}")))?;
-    let wake = open_retry(&sname, || node.service_builder(&state_name).event().open())?;
+    let wake = open_retry(link, &sname, || {
+        node.service_builder(&state_name).event().open()
+    })?;
     let listener = wake
         .listener_builder()
         .create()
         .map_err(|e| RuntimeError::ipc(&sname, format!("{e:?}")))?;
-    let commands = open_retry(&cname, || {
+    let commands = open_retry(link, &cname, || {
         node.service_builder(&command_name)
             .publish_subscribe::<CommandMsg>()
             .open()
@@ -113,7 +120,7 @@ pub fn serve(link: &Link, ctrl: &ArmController) -> Result<Exit, RuntimeError> {
         .max_loaned_samples(1)
         .create()
         .map_err(|e| RuntimeError::ipc(&cname, format!("{e:?}")))?;
-    let event = open_retry(COMMAND_EVENT, || {
+    let event = open_retry(link, COMMAND_EVENT, || {
         node.service_builder(&event_name).event().open()
     })?;
     let notifier = event
