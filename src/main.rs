@@ -122,29 +122,32 @@ enum BenchWhat {
         dir: PathBuf,
     },
     /// Lock-step ticks/s and round trips per wait strategy; real-time misses and latency.
-    Ipc {
-        /// Arm counts for lock-step.
-        #[arg(long, value_delimiter = ',', default_value = "1,4,8")]
-        arms: Vec<usize>,
-        /// Wait strategies for lock-step.
-        #[arg(long, value_delimiter = ',', default_value = "poll,yield,block,hybrid")]
-        wait: Vec<String>,
-        /// Lock-step ticks per run.
-        #[arg(long, default_value_t = 20_000)]
-        ticks: u64,
-        /// Arm counts for real time.
-        #[arg(long, value_delimiter = ',', default_value = "4,8")]
-        realtime_arms: Vec<usize>,
-        /// Seconds per real-time run (0: skip).
-        #[arg(long, default_value_t = 60.0)]
-        realtime_secs: f64,
-        /// Wait strategy of the real-time runs.
-        #[arg(long, default_value = "yield", value_parser = ["poll", "yield", "block", "hybrid"])]
-        realtime_wait: String,
-        /// Write the figures as JSON.
-        #[arg(long, value_name = "PATH")]
-        json: Option<PathBuf>,
-    },
+    Ipc(IpcArgs),
+}
+
+#[derive(clap::Args)]
+struct IpcArgs {
+    /// Arm counts for lock-step.
+    #[arg(long, value_delimiter = ',', default_value = "1,4,8")]
+    arms: Vec<usize>,
+    /// Wait strategies for lock-step.
+    #[arg(long, value_delimiter = ',', default_value = "poll,yield,block,hybrid")]
+    wait: Vec<String>,
+    /// Lock-step ticks per run.
+    #[arg(long, default_value_t = 20_000)]
+    ticks: u64,
+    /// Arm counts for real time.
+    #[arg(long, value_delimiter = ',', default_value = "4,8")]
+    realtime_arms: Vec<usize>,
+    /// Seconds per real-time run (0: skip).
+    #[arg(long, default_value_t = 60.0)]
+    realtime_secs: f64,
+    /// Wait strategy of the real-time runs.
+    #[arg(long, default_value = "yield", value_parser = ["poll", "yield", "block", "hybrid"])]
+    realtime_wait: String,
+    /// Write the figures as JSON.
+    #[arg(long, value_name = "PATH")]
+    json: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -792,24 +795,8 @@ fn inspect(path: &Path, json: bool) -> Result<(), Failure> {
 }
 
 fn bench(what: BenchWhat) -> Result<(), Failure> {
-    let (arms, wait, ticks, realtime_arms, realtime_secs, realtime_wait, json) = match what {
-        BenchWhat::Ipc {
-            arms,
-            wait,
-            ticks,
-            realtime_arms,
-            realtime_secs,
-            realtime_wait,
-            json,
-        } => (
-            arms,
-            wait,
-            ticks,
-            realtime_arms,
-            realtime_secs,
-            realtime_wait,
-            json,
-        ),
+    match what {
+        BenchWhat::Ipc(args) => bench_ipc(args),
         BenchWhat::Log {
             arms,
             ticks,
@@ -821,22 +808,37 @@ fn bench(what: BenchWhat) -> Result<(), Failure> {
             if arms == 0 || arms > 16 || realtime_arms == 0 || realtime_arms > 16 || ticks < 1000 {
                 return Err(Failure::input("--arms 1 to 16, --ticks at least 1000"));
             }
-            let exe = std::env::current_exe()
-                .map_err(|e| Failure::run(format!("cannot find the kairos executable: {e}")))?;
             let opts = kairos::bench::LogBenchOptions {
                 arms,
                 ticks,
                 repeats,
                 realtime_arms,
                 realtime_secs,
-                exe,
+                exe: kairos_exe()?,
                 dir,
             };
             kairos::bench::log(&opts, &mut |l| println!("{l}"))
                 .map_err(|e| Failure::run(format!("bench log: {e}")))?;
-            return Ok(());
+            Ok(())
         }
-    };
+    }
+}
+
+fn kairos_exe() -> Result<PathBuf, Failure> {
+    std::env::current_exe()
+        .map_err(|e| Failure::run(format!("cannot find the kairos executable: {e}")))
+}
+
+fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
+    let IpcArgs {
+        arms,
+        wait,
+        ticks,
+        realtime_arms,
+        realtime_secs,
+        realtime_wait,
+        json,
+    } = args;
     let waits = wait
         .iter()
         .map(|w| {
@@ -852,8 +854,7 @@ fn bench(what: BenchWhat) -> Result<(), Failure> {
             "--ticks must be positive, --realtime-secs finite and not negative",
         ));
     }
-    let exe = std::env::current_exe()
-        .map_err(|e| Failure::run(format!("cannot find the kairos executable: {e}")))?;
+    let exe = kairos_exe()?;
     let opts = kairos::bench::IpcBenchOptions {
         arms,
         waits,
