@@ -487,11 +487,7 @@ fn multi_options(args: &RunArgs, scenario: &Scenario) -> Result<MultiOptions, Fa
             .map_err(|_| Failure::input(format!("--inject-hang {spec}: bad tick")))?;
         inject.push((i, Injected::HangAt(tick)));
     }
-    let exe = std::env::current_exe().map_err(|e| {
-        Failure::run(format!(
-            "cannot find the kairos executable to spawn arms: {e}"
-        ))
-    })?;
+    let exe = kairos_exe()?;
     Ok(MultiOptions {
         world: WorldOptions {
             wait,

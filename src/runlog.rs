@@ -162,6 +162,17 @@ fn scene(s: &Scenario) -> SceneInfo {
     }
 }
 
+/// The scenario attachment's name: the file name of the scenario's label (the built-in
+/// cell's label is `<built-in default cell: scenarios/cell/handover.toml>`), or
+/// `scenario.toml` when the label names no `.toml` file.
+fn attachment_name(label: &str) -> String {
+    Path::new(label.trim_end_matches('>'))
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .unwrap_or_else(|| "scenario.toml".to_owned())
+}
+
 /// The git commit this binary was built from, if the build knew it.
 pub fn git_commit() -> Option<&'static str> {
     option_env!("KAIROS_GIT_COMMIT").filter(|c| !c.is_empty())
@@ -205,16 +216,7 @@ impl LogObserver {
         schedule: Option<&kairos_schedule::Schedule>,
         info: &RunInfo,
     ) -> Result<Self, LogError> {
-        let file = Path::new(scenario.origin.0.path()).file_name().map_or_else(
-            || "scenario.toml".to_owned(),
-            |n| n.to_string_lossy().into_owned(),
-        );
-        let file = file.trim_end_matches('>').to_owned();
-        let file = if file.ends_with(".toml") {
-            file
-        } else {
-            "scenario.toml".to_owned()
-        };
+        let file = attachment_name(scenario.origin.0.path());
         let cfg = config(scenario, &file, &info.mode);
         let cfg_json = serde_json::to_vec_pretty(&cfg).map_err(|source| LogError::Encode {
             path: path.to_owned(),
@@ -715,4 +717,19 @@ pub fn inspect(path: &Path) -> Result<Inspection, InspectError> {
         physics,
         matches_run_summary,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::attachment_name;
+
+    #[test]
+    fn the_scenario_attachment_is_named_after_its_file() {
+        assert_eq!(attachment_name("scenarios/cell/crossing.toml"), "crossing.toml");
+        assert_eq!(
+            attachment_name("<built-in default cell: scenarios/cell/handover.toml>"),
+            "handover.toml"
+        );
+        assert_eq!(attachment_name("<bench cell, 4 arms>"), "scenario.toml");
+    }
 }
