@@ -88,7 +88,7 @@ fn whole_case(c: &mut Criterion) {
         s.duration = 5.0;
         s.coupling = coupling;
         group.bench_function(format!("case 3, 5000 ticks, {}", coupling.name()), |b| {
-            b.iter(|| black_box(kairos::sim::run(&s, &mut ()).expect("run")))
+            b.iter(|| black_box(kairos_sim::sim::run(&s, &mut ()).expect("run")))
         });
     }
     group.finish();

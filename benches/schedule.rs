@@ -5,8 +5,8 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use kairos::cells::random_cell;
 use kairos_scenario::Scenario;
+use kairos_test_support::cells::random_cell;
 use std::hint::black_box;
 use std::path::Path;
 
@@ -15,7 +15,7 @@ fn feasible_cell(arms: usize, mut seed: u64) -> (Scenario, kairos_schedule::Prob
     loop {
         let text = random_cell(seed, arms, 3, true);
         let s = Scenario::parse(Path::new("bench.toml"), text).expect("valid cell");
-        let p = kairos::plan::problem(&s).expect("tbg");
+        let p = kairos_sim::plan::problem(&s).expect("tbg");
         if kairos_schedule::schedule(&p).is_ok() {
             return (s, p);
         }

@@ -5,10 +5,10 @@
 //! report ticks per second of wall time and the round trip (state sent → command in) per
 //! wait strategy; real-time runs report misses and tick latency at the cell's 1 kHz.
 
-use crate::multi::{self, MultiOptions};
-use crate::sim::RunError;
 use kairos_runtime::{Mode, OnFault, RuntimeStats, WaitStrategy, WorldOptions};
 use kairos_scenario::Scenario;
+use kairos_sim::multi::{self, MultiOptions};
+use kairos_sim::sim::RunError;
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -145,15 +145,16 @@ fn run_logged(
     let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
     let mut s = Scenario::parse(&label, cell(arms, duration))
         .map_err(|e| RunError::Runtime(e.to_string()))?;
-    let schedule = crate::plan::schedule(&mut s).map_err(|e| RunError::Runtime(e.to_string()))?;
+    let schedule =
+        kairos_sim::plan::schedule(&mut s).map_err(|e| RunError::Runtime(e.to_string()))?;
     let mut observer = match log {
         Some(p) => Some(
-            crate::runlog::LogObserver::create(
+            kairos_sim::runlog::LogObserver::create(
                 p,
                 &kairos_log::LogOptions::default(),
                 &s,
                 schedule.as_ref(),
-                &crate::runlog::RunInfo {
+                &kairos_sim::runlog::RunInfo {
                     mode: mode.name().into(),
                     plant: "exact".into(),
                     wait: wait.name().into(),

@@ -1,16 +1,16 @@
 //! The `kairos` command.
 
 use clap::{Parser, Subcommand};
-use kairos::csv::CsvWriter;
-use kairos::metrics::Summary;
-use kairos::multi::MultiOptions;
-use kairos::runlog::{LogObserver, RunInfo};
-use kairos::sim::{self, Local, Observer, Recorder, RunError, Stop, TickView};
-use kairos::trace::Sample;
 use kairos_log::{LogError, LogOptions};
 use kairos_runtime::arm::Injected;
 use kairos_runtime::{Mode, OnFault, WaitStrategy, WorldOptions};
 use kairos_scenario::{Coupling, Scenario};
+use kairos_sim::csv::CsvWriter;
+use kairos_sim::metrics::Summary;
+use kairos_sim::multi::MultiOptions;
+use kairos_sim::runlog::{LogObserver, RunInfo};
+use kairos_sim::sim::{self, Local, Observer, Recorder, RunError, Stop, TickView};
+use kairos_sim::trace::Sample;
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -349,7 +349,7 @@ fn load(path: Option<&Path>) -> Result<(Scenario, PathBuf), Failure> {
 
 fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
     let (mut scenario, _) = load(Some(path))?;
-    let Some(schedule) = kairos::plan::schedule(&mut scenario).map_err(Failure::input)? else {
+    let Some(schedule) = kairos_sim::plan::schedule(&mut scenario).map_err(Failure::input)? else {
         return Err(Failure::input(format!(
             "{}: an arm uses the apf controller, which cannot be retimed: nothing to schedule",
             path.display()
@@ -357,7 +357,7 @@ fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
     };
     print_schedule(&scenario, &schedule);
     if let Some(p) = json {
-        let report = kairos::report::ScheduleReport::new(&scenario, &schedule);
+        let report = kairos_sim::report::ScheduleReport::new(&scenario, &schedule);
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Failure::run(format!("schedule: {e}")))?;
         write_file(p, &(text + "\n"))
@@ -547,7 +547,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         )));
     }
     // Scheduled for the coupling it will run with: the scheduler certifies that execution.
-    let schedule = kairos::plan::schedule(&mut scenario).map_err(Failure::input)?;
+    let schedule = kairos_sim::plan::schedule(&mut scenario).map_err(Failure::input)?;
     if let Some(sch) = &schedule {
         print_schedule(&scenario, sch);
     }
@@ -617,7 +617,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
                     list.join(", ")
                 );
             };
-            kairos::multi::run(
+            kairos_sim::multi::run(
                 &scenario,
                 coupling,
                 opts,
@@ -702,7 +702,8 @@ fn arm() -> Result<(), Failure> {
         signal_hook::flag::register(sig, Arc::clone(&ignored))
             .map_err(|e| Failure::run(format!("arm: cannot install the signal handler: {e}")))?;
     }
-    kairos::multi::serve_arm(std::io::stdin().lock()).map_err(|e| Failure::run(format!("arm: {e}")))
+    kairos_sim::multi::serve_arm(std::io::stdin().lock())
+        .map_err(|e| Failure::run(format!("arm: {e}")))
 }
 
 fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
@@ -727,7 +728,7 @@ fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
 }
 
 fn inspect(path: &Path, json: bool) -> Result<(), Failure> {
-    let ins = kairos::runlog::inspect(path).map_err(Failure::input)?;
+    let ins = kairos_sim::runlog::inspect(path).map_err(Failure::input)?;
     if json {
         let text = serde_json::to_string_pretty(&ins)
             .map_err(|e| Failure::run(format!("inspect: {e}")))?;

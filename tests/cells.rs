@@ -7,11 +7,11 @@ use common::{root, scenario, scratch};
 use kairos_scenario::Scenario;
 use std::process::Command;
 
-fn run(s: &Scenario) -> kairos::metrics::Summary {
-    kairos::sim::run(s, &mut ()).expect("run")
+fn run(s: &Scenario) -> kairos_sim::metrics::Summary {
+    kairos_sim::sim::run(s, &mut ()).expect("run")
 }
 
-fn min_clearance(summary: &kairos::metrics::Summary) -> f64 {
+fn min_clearance(summary: &kairos_sim::metrics::Summary) -> f64 {
     summary
         .clearance
         .iter()
@@ -22,7 +22,7 @@ fn min_clearance(summary: &kairos::metrics::Summary) -> f64 {
 #[test]
 fn crossing_all_at_once_collides_but_the_schedule_does_not() {
     let mut s = scenario("cell/crossing.toml");
-    let schedule = kairos::plan::schedule(&mut s)
+    let schedule = kairos_sim::plan::schedule(&mut s)
         .expect("feasible")
         .expect("tbg");
     // Everyone at once, each as fast as its torque limits allow.
@@ -56,12 +56,12 @@ fn crossing_all_at_once_collides_but_the_schedule_does_not() {
 #[test]
 fn handover_arrives_together_then_retreats() {
     let mut s = scenario("cell/handover.toml");
-    let schedule = kairos::plan::schedule(&mut s)
+    let schedule = kairos_sim::plan::schedule(&mut s)
         .expect("feasible")
         .expect("tbg");
     let (summary, trace) = {
-        let mut rec = kairos::sim::Recorder::new(&s);
-        let summary = kairos::sim::run(&s, &mut rec).expect("run");
+        let mut rec = kairos_sim::sim::Recorder::new(&s);
+        let summary = kairos_sim::sim::run(&s, &mut rec).expect("run");
         (summary, rec.0)
     };
     let (l, r) = (&summary.arms[0].tasks[0], &summary.arms[1].tasks[0]);
@@ -81,7 +81,7 @@ fn handover_arrives_together_then_retreats() {
 #[test]
 fn four_arm_cell_meets_every_constraint() {
     let mut s = scenario("cell/four-arms.toml");
-    let schedule = kairos::plan::schedule(&mut s)
+    let schedule = kairos_sim::plan::schedule(&mut s)
         .expect("feasible")
         .expect("tbg");
     let summary = run(&s);
@@ -131,7 +131,7 @@ fn kairos(args: &[&str]) -> std::process::Output {
 fn continuous_coupling_is_scheduled_for_its_own_execution() {
     let mut s = scenario("cell/handover.toml");
     s.coupling = kairos_scenario::Coupling::Continuous;
-    kairos::plan::schedule(&mut s)
+    kairos_sim::plan::schedule(&mut s)
         .expect("feasible")
         .expect("tbg");
     let summary = run(&s);

@@ -288,10 +288,7 @@ fn multi_process_view(manifest: &Value) -> Value {
         o.remove("stderr");
         o.remove("summary_sha256");
         o.remove("schedule");
-        if let Some(Value::Object(a)) = o
-            .get_mut("log")
-            .and_then(|l| l.get_mut("attachments"))
-        {
+        if let Some(Value::Object(a)) = o.get_mut("log").and_then(|l| l.get_mut("attachments")) {
             a.remove("config.json");
         }
     }

@@ -75,7 +75,7 @@ fn a_log_read_back_recomputes_the_runs_own_summary() {
     let (log, summary) = run_logged(&dir, &shipped("cell/four-arms.toml"), &[]);
     let run = json(&summary);
     let file = LogFile::open(&log).unwrap();
-    let physics = kairos::runlog::recompute(&file).unwrap();
+    let physics = kairos_sim::runlog::recompute(&file).unwrap();
     let ours = serde_json::to_value(&physics).unwrap();
     assert_eq!(ours["arms"], run["arms"], "per-arm and per-task figures");
     assert_eq!(ours["clearance"], run["clearance"], "clearances");

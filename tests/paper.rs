@@ -11,18 +11,18 @@
 mod common;
 
 use common::{run, scenario};
-use kairos::trace::Trace;
 use kairos_control::Subtask;
 use kairos_model::{Vec2, jvec};
 use kairos_scenario::Coupling;
+use kairos_sim::trace::Trace;
 
-fn cases(coupling: Coupling) -> Vec<(kairos::metrics::Summary, Trace)> {
+fn cases(coupling: Coupling) -> Vec<(kairos_sim::metrics::Summary, Trace)> {
     (1..=3)
         .map(|k| run(scenario(&format!("paper/case{k}.toml")), coupling))
         .collect()
 }
 
-fn sample_at(trace: &Trace, t: f64) -> &kairos::trace::Sample {
+fn sample_at(trace: &Trace, t: f64) -> &kairos_sim::trace::Sample {
     let s = &trace.arms[0].samples;
     let k = (t / trace.dt).round() as usize;
     &s[k]

@@ -2,11 +2,11 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
-use kairos::control::{Command, Phase};
-use kairos::model::{JVec, JointState, Vec2, jvec};
 use kairos::plot::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE, figures};
-use kairos::scenario::Scenario;
-use kairos::trace::{ArmTrace, Sample, Trace};
+use kairos_control::{Command, Phase};
+use kairos_model::{JVec, JointState, Vec2, jvec};
+use kairos_scenario::Scenario;
+use kairos_sim::trace::{ArmTrace, Sample, Trace};
 use std::path::{Path, PathBuf};
 
 const TEXT: &str = r#"
@@ -231,7 +231,7 @@ fn synthetic_run_gives_all_figures() {
 #[test]
 fn recorded_run_gives_all_figures() {
     let scenario = scenario();
-    let (_, trace) = match kairos::sim::run_recorded(&scenario) {
+    let (_, trace) = match kairos_sim::sim::run_recorded(&scenario) {
         Ok(r) => r,
         Err(e) => panic!("run: {e}"),
     };
@@ -400,7 +400,7 @@ fn cell_with_obstacles_gives_the_cell_figure_first() {
     let scenario = cell_scenario();
     assert_eq!(scenario.arms.len(), 2);
     assert_eq!(scenario.obstacles.len(), 2);
-    let (_, trace) = match kairos::sim::run_recorded(&scenario) {
+    let (_, trace) = match kairos_sim::sim::run_recorded(&scenario) {
         Ok(r) => r,
         Err(e) => panic!("run: {e}"),
     };
@@ -419,7 +419,7 @@ fn one_arm_without_obstacles_gives_no_cell_figure() {
     let scenario = scenario();
     assert_eq!(scenario.arms.len(), 1);
     assert!(scenario.obstacles.is_empty());
-    let (_, trace) = match kairos::sim::run_recorded(&scenario) {
+    let (_, trace) = match kairos_sim::sim::run_recorded(&scenario) {
         Ok(r) => r,
         Err(e) => panic!("run: {e}"),
     };
@@ -440,7 +440,7 @@ fn one_arm_without_obstacles_gives_no_cell_figure() {
 /// A recorded cell run, edited: `figures` must not panic and must still draw the cell.
 fn cell_survives(tag: &str, edit: impl FnOnce(&mut Trace)) {
     let scenario = cell_scenario();
-    let (_, mut trace) = match kairos::sim::run_recorded(&scenario) {
+    let (_, mut trace) = match kairos_sim::sim::run_recorded(&scenario) {
         Ok(r) => r,
         Err(e) => panic!("run: {e}"),
     };

@@ -5,11 +5,11 @@
 mod common;
 
 use common::{parse, scenario};
-use kairos::cells::random_cell;
-use kairos::sim::Recorder;
 use kairos_model::JVec;
 use kairos_scenario::Coupling;
 use kairos_schedule::lever_arms;
+use kairos_sim::sim::Recorder;
+use kairos_test_support::cells::random_cell;
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -35,7 +35,7 @@ fn check_cell(seed: u64) -> Cell {
     let text = random_cell(seed, arms, 3, false);
     let mut s = parse(Path::new("random.toml"), &text)
         .unwrap_or_else(|e| panic!("seed {seed}: generator wrote a bad cell: {e}"));
-    let schedule = match kairos::plan::schedule(&mut s) {
+    let schedule = match kairos_sim::plan::schedule(&mut s) {
         Ok(Some(sch)) => sch,
         Ok(None) => panic!("seed {seed}: TBG cell not scheduled"),
         Err(_) => {
@@ -49,7 +49,7 @@ fn check_cell(seed: u64) -> Cell {
     };
     s.coupling = Coupling::Sampled;
     let mut rec = Recorder::new(&s);
-    let summary = kairos::sim::run(&s, &mut rec).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+    let summary = kairos_sim::sim::run(&s, &mut rec).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
     let trace = rec.0;
     let dt = s.dt;
     // References: LB ≤ makespan ≤ sequential.
@@ -180,7 +180,7 @@ fn retimed_path_equals_the_simulated_motion_at_every_t_f() {
         s.arms[0].tasks[0].t_f = Some(t_f);
         s.duration = t_f;
         s.coupling = Coupling::Continuous;
-        let (_, trace) = kairos::sim::run_recorded(&s).expect("run");
+        let (_, trace) = kairos_sim::sim::run_recorded(&s).expect("run");
         let mut worst_q = 0.0_f64;
         let mut worst_tau = 0.0_f64;
         for sample in &trace.arms[0].samples {
@@ -211,7 +211,7 @@ fn retimed_path_equals_the_simulated_motion_at_every_t_f() {
     }
 }
 
-fn clearance_case(subtask: &str) -> (kairos::trace::Trace, Scenario) {
+fn clearance_case(subtask: &str) -> (kairos_sim::trace::Trace, Scenario) {
     let text = std::fs::read_to_string(common::root().join("scenarios/paper/case1.toml"))
         .unwrap()
         .replace("subtask = { kind = \"none\" }", subtask)
@@ -221,7 +221,7 @@ fn clearance_case(subtask: &str) -> (kairos::trace::Trace, Scenario) {
         );
     let mut s = parse(Path::new("clearance.toml"), &text).unwrap();
     s.coupling = Coupling::Continuous;
-    let (_, trace) = kairos::sim::run_recorded(&s).unwrap();
+    let (_, trace) = kairos_sim::sim::run_recorded(&s).unwrap();
     (trace, s)
 }
 
@@ -234,7 +234,7 @@ fn clearance_subtask_pushes_links_away_without_moving_the_end_effector_path() {
         clearance_case("subtask = { kind = \"clearance\", gain = 0.05, influence = 0.5 }");
     let obstacle = s.obstacles[0];
     let arm = &s.arms[0].arm;
-    let min_clear = |t: &kairos::trace::Trace| {
+    let min_clear = |t: &kairos_sim::trace::Trace| {
         t.arms[0]
             .samples
             .iter()
@@ -294,7 +294,7 @@ fn a_passed_pair_check_holds_between_its_samples() {
     for seed in [3u64, 8, 21] {
         let text = random_cell(seed, 3, 3, true);
         let mut s = parse(Path::new("random.toml"), &text).unwrap();
-        let Ok(Some(schedule)) = kairos::plan::schedule(&mut s) else {
+        let Ok(Some(schedule)) = kairos_sim::plan::schedule(&mut s) else {
             continue;
         };
         let tl = &schedule.timelines;

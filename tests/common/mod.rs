@@ -1,9 +1,9 @@
 //! Helpers shared by the integration tests.
 #![allow(dead_code, clippy::expect_used, clippy::unwrap_used)]
 
-use kairos::metrics::Summary;
-use kairos::trace::Trace;
 use kairos_scenario::{Coupling, Scenario};
+use kairos_sim::metrics::Summary;
+use kairos_sim::trace::Trace;
 use std::path::{Path, PathBuf};
 
 /// The repository root.
@@ -23,7 +23,7 @@ pub fn scenario(rel: &str) -> Scenario {
 /// Runs a scenario with a coupling and returns its summary and trace.
 pub fn run(mut s: Scenario, coupling: Coupling) -> (Summary, Trace) {
     s.coupling = coupling;
-    match kairos::sim::run_recorded(&s) {
+    match kairos_sim::sim::run_recorded(&s) {
         Ok(r) => r,
         Err(e) => panic!("{e}"),
     }
