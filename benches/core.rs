@@ -88,7 +88,8 @@ fn whole_case(c: &mut Criterion) {
         s.duration = 5.0;
         s.coupling = coupling;
         group.bench_function(format!("case 3, 5000 ticks, {}", coupling.name()), |b| {
-            b.iter(|| black_box(kairos_sim::sim::run(&s, &mut ()).expect("run")))
+            let timing = kairos_sim::Timing::as_written(&s).expect("timed");
+            b.iter(|| black_box(kairos_sim::Run::new(&s, &timing).execute().expect("run")))
         });
     }
     group.finish();

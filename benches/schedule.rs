@@ -15,7 +15,7 @@ fn feasible_cell(arms: usize, mut seed: u64) -> (Scenario, kairos_schedule::Prob
     loop {
         let text = random_cell(seed, arms, 3, true);
         let s = Scenario::parse(Path::new("bench.toml"), text).expect("valid cell");
-        let p = kairos_sim::plan::problem(&s).expect("tbg");
+        let p = kairos_sim::timing::problem(&s).expect("tbg");
         if kairos_schedule::schedule(&p).is_ok() {
             return (s, p);
         }

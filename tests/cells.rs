@@ -7,8 +7,8 @@ use common::{root, scenario, scratch};
 use kairos_scenario::Scenario;
 use std::process::Command;
 
-fn run(s: &Scenario) -> kairos_sim::metrics::Summary {
-    kairos_sim::sim::run(s, &mut ()).expect("run")
+fn run(s: &Scenario, timing: &kairos_sim::Timing) -> kairos_sim::metrics::Summary {
+    common::run_timed(s, timing).0
 }
 
 fn min_clearance(summary: &kairos_sim::metrics::Summary) -> f64 {
@@ -21,10 +21,8 @@ fn min_clearance(summary: &kairos_sim::metrics::Summary) -> f64 {
 
 #[test]
 fn crossing_all_at_once_collides_but_the_schedule_does_not() {
-    let mut s = scenario("cell/crossing.toml");
-    let schedule = kairos_sim::plan::schedule(&mut s)
-        .expect("feasible")
-        .expect("tbg");
+    let s = scenario("cell/crossing.toml");
+    let (timing, schedule) = common::scheduled(&s);
     // Everyone at once, each as fast as its torque limits allow.
     let mut at_once = s.clone();
     for (arm, times) in at_once.arms.iter_mut().zip(&schedule.tasks) {
@@ -33,14 +31,16 @@ fn crossing_all_at_once_collides_but_the_schedule_does_not() {
             task.t_f = Some((t.min_t_f / s.dt).ceil() * s.dt);
         }
     }
-    let naive = run(&at_once);
+    let mut naive_timing = kairos_sim::Timing::as_written(&at_once).expect("timed");
+    naive_timing.duration = timing.duration;
+    let naive = run(&at_once, &naive_timing);
     eprintln!("crossing: all at once keeps {:.4} m", min_clearance(&naive));
     assert!(
         min_clearance(&naive) < 0.5 * s.margin,
         "all at once keeps {} m",
         min_clearance(&naive)
     );
-    let planned = run(&s);
+    let planned = run(&s, &timing);
     assert!(
         min_clearance(&planned) >= s.margin,
         "scheduled run: {} m",
@@ -55,15 +55,9 @@ fn crossing_all_at_once_collides_but_the_schedule_does_not() {
 
 #[test]
 fn handover_arrives_together_then_retreats() {
-    let mut s = scenario("cell/handover.toml");
-    let schedule = kairos_sim::plan::schedule(&mut s)
-        .expect("feasible")
-        .expect("tbg");
-    let (summary, trace) = {
-        let mut rec = kairos_sim::sim::Recorder::new(&s);
-        let summary = kairos_sim::sim::run(&s, &mut rec).expect("run");
-        (summary, rec.0)
-    };
+    let s = scenario("cell/handover.toml");
+    let (timing, schedule) = common::scheduled(&s);
+    let (summary, trace) = common::run_timed(&s, &timing);
     let (l, r) = (&summary.arms[0].tasks[0], &summary.arms[1].tasks[0]);
     assert_eq!(l.arrival, r.arrival, "sync arrivals differ");
     assert!(l.arrival_error < 1e-6 && r.arrival_error < 1e-6);
@@ -80,11 +74,9 @@ fn handover_arrives_together_then_retreats() {
 
 #[test]
 fn four_arm_cell_meets_every_constraint() {
-    let mut s = scenario("cell/four-arms.toml");
-    let schedule = kairos_sim::plan::schedule(&mut s)
-        .expect("feasible")
-        .expect("tbg");
-    let summary = run(&s);
+    let s = scenario("cell/four-arms.toml");
+    let (timing, schedule) = common::scheduled(&s);
+    let summary = run(&s, &timing);
     assert!(summary.clearance.iter().all(|c| c.contacts == 0));
     assert!(min_clearance(&summary) >= s.margin);
     let t = |a: usize, k: usize| schedule.tasks[a][k];
@@ -131,10 +123,8 @@ fn kairos(args: &[&str]) -> std::process::Output {
 fn continuous_coupling_is_scheduled_for_its_own_execution() {
     let mut s = scenario("cell/handover.toml");
     s.coupling = kairos_scenario::Coupling::Continuous;
-    kairos_sim::plan::schedule(&mut s)
-        .expect("feasible")
-        .expect("tbg");
-    let summary = run(&s);
+    let (timing, _) = common::scheduled(&s);
+    let summary = run(&s, &timing);
     assert_eq!(summary.coupling, "continuous");
     assert!(min_clearance(&summary) >= s.margin);
     for (spec, arm) in s.arms.iter().zip(&summary.arms) {

@@ -231,7 +231,10 @@ fn synthetic_run_gives_all_figures() {
 #[test]
 fn recorded_run_gives_all_figures() {
     let scenario = scenario();
-    let (_, trace) = match kairos_sim::sim::run_recorded(&scenario) {
+    let (_, trace) = match kairos_sim::Timing::as_written(&scenario)
+        .map_err(|e| e.to_string())
+        .and_then(|t| kairos_sim::run_recorded(&scenario, &t).map_err(|e| e.to_string()))
+    {
         Ok(r) => r,
         Err(e) => panic!("run: {e}"),
     };
@@ -400,7 +403,10 @@ fn cell_with_obstacles_gives_the_cell_figure_first() {
     let scenario = cell_scenario();
     assert_eq!(scenario.arms.len(), 2);
     assert_eq!(scenario.obstacles.len(), 2);
-    let (_, trace) = match kairos_sim::sim::run_recorded(&scenario) {
+    let (_, trace) = match kairos_sim::Timing::as_written(&scenario)
+        .map_err(|e| e.to_string())
+        .and_then(|t| kairos_sim::run_recorded(&scenario, &t).map_err(|e| e.to_string()))
+    {
         Ok(r) => r,
         Err(e) => panic!("run: {e}"),
     };
@@ -419,7 +425,10 @@ fn one_arm_without_obstacles_gives_no_cell_figure() {
     let scenario = scenario();
     assert_eq!(scenario.arms.len(), 1);
     assert!(scenario.obstacles.is_empty());
-    let (_, trace) = match kairos_sim::sim::run_recorded(&scenario) {
+    let (_, trace) = match kairos_sim::Timing::as_written(&scenario)
+        .map_err(|e| e.to_string())
+        .and_then(|t| kairos_sim::run_recorded(&scenario, &t).map_err(|e| e.to_string()))
+    {
         Ok(r) => r,
         Err(e) => panic!("run: {e}"),
     };
@@ -440,7 +449,10 @@ fn one_arm_without_obstacles_gives_no_cell_figure() {
 /// A recorded cell run, edited: `figures` must not panic and must still draw the cell.
 fn cell_survives(tag: &str, edit: impl FnOnce(&mut Trace)) {
     let scenario = cell_scenario();
-    let (_, mut trace) = match kairos_sim::sim::run_recorded(&scenario) {
+    let (_, mut trace) = match kairos_sim::Timing::as_written(&scenario)
+        .map_err(|e| e.to_string())
+        .and_then(|t| kairos_sim::run_recorded(&scenario, &t).map_err(|e| e.to_string()))
+    {
         Ok(r) => r,
         Err(e) => panic!("run: {e}"),
     };

@@ -8,7 +8,6 @@ use common::{parse, scenario};
 use kairos_model::JVec;
 use kairos_scenario::Coupling;
 use kairos_schedule::lever_arms;
-use kairos_sim::sim::Recorder;
 use kairos_test_support::cells::random_cell;
 use rayon::prelude::*;
 use std::path::Path;
@@ -35,9 +34,12 @@ fn check_cell(seed: u64) -> Cell {
     let text = random_cell(seed, arms, 3, false);
     let mut s = parse(Path::new("random.toml"), &text)
         .unwrap_or_else(|e| panic!("seed {seed}: generator wrote a bad cell: {e}"));
-    let schedule = match kairos_sim::plan::schedule(&mut s) {
-        Ok(Some(sch)) => sch,
-        Ok(None) => panic!("seed {seed}: TBG cell not scheduled"),
+    let (timing, schedule) = match kairos_sim::resolve(&s) {
+        Ok(kairos_sim::Resolved {
+            timing,
+            schedule: Some(sch),
+        }) => (timing, sch),
+        Ok(_) => panic!("seed {seed}: TBG cell not scheduled"),
         Err(_) => {
             return Cell {
                 feasible: false,
@@ -48,9 +50,8 @@ fn check_cell(seed: u64) -> Cell {
         }
     };
     s.coupling = Coupling::Sampled;
-    let mut rec = Recorder::new(&s);
-    let summary = kairos_sim::sim::run(&s, &mut rec).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
-    let trace = rec.0;
+    let (summary, trace) =
+        kairos_sim::run_recorded(&s, &timing).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
     let dt = s.dt;
     // References: LB ≤ makespan ≤ sequential.
     assert!(
@@ -180,7 +181,7 @@ fn retimed_path_equals_the_simulated_motion_at_every_t_f() {
         s.arms[0].tasks[0].t_f = Some(t_f);
         s.duration = t_f;
         s.coupling = Coupling::Continuous;
-        let (_, trace) = kairos_sim::sim::run_recorded(&s).expect("run");
+        let (_, trace) = common::run_as_written(&s);
         let mut worst_q = 0.0_f64;
         let mut worst_tau = 0.0_f64;
         for sample in &trace.arms[0].samples {
@@ -221,7 +222,7 @@ fn clearance_case(subtask: &str) -> (kairos_sim::trace::Trace, Scenario) {
         );
     let mut s = parse(Path::new("clearance.toml"), &text).unwrap();
     s.coupling = Coupling::Continuous;
-    let (_, trace) = kairos_sim::sim::run_recorded(&s).unwrap();
+    let (_, trace) = common::run_as_written(&s);
     (trace, s)
 }
 
@@ -293,8 +294,8 @@ fn a_passed_pair_check_holds_between_its_samples() {
     // Dense check (every 0.5 ms) of every scheduled random cell's executed timelines.
     for seed in [3u64, 8, 21] {
         let text = random_cell(seed, 3, 3, true);
-        let mut s = parse(Path::new("random.toml"), &text).unwrap();
-        let Ok(Some(schedule)) = kairos_sim::plan::schedule(&mut s) else {
+        let s = parse(Path::new("random.toml"), &text).unwrap();
+        let Ok(Some(schedule)) = kairos_sim::timing::schedule(&s) else {
             continue;
         };
         let tl = &schedule.timelines;

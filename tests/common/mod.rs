@@ -2,8 +2,10 @@
 #![allow(dead_code, clippy::expect_used, clippy::unwrap_used)]
 
 use kairos_scenario::{Coupling, Scenario};
+use kairos_schedule::Schedule;
 use kairos_sim::metrics::Summary;
 use kairos_sim::trace::Trace;
+use kairos_sim::{Resolved, Timing};
 use std::path::{Path, PathBuf};
 
 /// The repository root.
@@ -20,13 +22,33 @@ pub fn scenario(rel: &str) -> Scenario {
     }
 }
 
-/// Runs a scenario with a coupling and returns its summary and trace.
+/// Runs a scenario with a coupling and its file's timing; returns its summary and trace.
 pub fn run(mut s: Scenario, coupling: Coupling) -> (Summary, Trace) {
     s.coupling = coupling;
-    match kairos_sim::sim::run_recorded(&s) {
-        Ok(r) => r,
+    run_as_written(&s)
+}
+
+/// Runs a scenario in-process with its file's timing; returns its summary and trace.
+pub fn run_as_written(s: &Scenario) -> (Summary, Trace) {
+    let timing = Timing::as_written(s).unwrap_or_else(|e| panic!("{e}"));
+    kairos_sim::run_recorded(s, &timing).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Schedules a TBG cell: its timing and schedule (panics if infeasible).
+pub fn scheduled(s: &Scenario) -> (Timing, Schedule) {
+    match kairos_sim::resolve(s) {
+        Ok(Resolved {
+            timing,
+            schedule: Some(schedule),
+        }) => (timing, schedule),
+        Ok(_) => panic!("{}: not a TBG cell", s.name),
         Err(e) => panic!("{e}"),
     }
+}
+
+/// Runs a scenario in-process with `timing`; returns its summary and trace.
+pub fn run_timed(s: &Scenario, timing: &Timing) -> (Summary, Trace) {
+    kairos_sim::run_recorded(s, timing).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// A unique scratch directory for one test.

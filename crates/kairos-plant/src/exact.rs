@@ -63,6 +63,14 @@ fn axpy(s: &JointState, h: f64, k: &JointState) -> JointState {
 }
 
 impl Plant for ExactPlant {
+    fn name(&self) -> &'static str {
+        "exact"
+    }
+
+    fn reevaluates_within_step(&self) -> bool {
+        true
+    }
+
     fn arms(&self) -> usize {
         self.arms.len()
     }

@@ -9,8 +9,10 @@
 //!   stage, the paper's idealisation, for validation.
 #![warn(missing_docs)]
 
+mod coupling;
 mod exact;
 
+pub use coupling::{Coupling, CouplingError};
 pub use exact::ExactPlant;
 
 use kairos_model::{JVec, JointState};
@@ -59,6 +61,11 @@ impl TorqueLaw for Held<'_> {
 
 /// A physics plant for a cell of arms, stepped at a fixed `dt`.
 pub trait Plant {
+    /// The plant's name in summaries and logs (`exact`).
+    fn name(&self) -> &'static str;
+    /// Whether [`step`](Plant::step) evaluates the law wherever its integrator needs a
+    /// torque (so continuous coupling is possible), rather than once per step.
+    fn reevaluates_within_step(&self) -> bool;
     /// Number of arms.
     fn arms(&self) -> usize;
     /// The state of arm `arm`.

@@ -23,26 +23,7 @@ use std::sync::Arc;
 /// Default minimum clearance between two bodies [m].
 pub const DEFAULT_MARGIN: f64 = 0.05;
 
-/// How the controller is coupled to the plant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Coupling {
-    /// Command computed once per tick from the sampled state, held over the tick.
-    #[default]
-    Sampled,
-    /// Controller re-evaluated at every integrator stage (the paper's idealisation).
-    Continuous,
-}
-
-impl Coupling {
-    /// The name used in scenario files.
-    pub fn name(self) -> &'static str {
-        match self {
-            Coupling::Sampled => "sampled",
-            Coupling::Continuous => "continuous",
-        }
-    }
-}
+pub use kairos_plant::Coupling;
 
 /// A validated scenario.
 #[derive(Debug, Clone, PartialEq)]
@@ -135,39 +116,58 @@ pub struct TaskSpec {
 }
 
 impl ArmSpec {
-    /// The tasks with their absolute timing: each starts at the later of its `start` and
-    /// the previous arrival plus that task's `hold`. `None` while a `t_f` is unknown (the
-    /// scheduler fills them in).
+    /// The tasks with their absolute timing as written in the file: each starts at the
+    /// later of its `start` and the previous arrival plus that task's `hold`. `None` while
+    /// a `t_f` is unknown (the scheduler chooses it).
     pub fn timed_tasks(&self) -> Option<Vec<TimedTask>> {
+        let times: Option<Vec<(Option<f64>, f64)>> =
+            self.tasks.iter().map(|t| Some((t.start, t.t_f?))).collect();
+        Some(self.sequence(&times?))
+    }
+
+    /// The tasks with the given `(start, t_f)` each (a schedule's), sequenced like the
+    /// file's: a task never starts before the previous arrival plus its `hold`.
+    pub fn timed_tasks_at(&self, times: &[(f64, f64)]) -> Vec<TimedTask> {
+        let times: Vec<(Option<f64>, f64)> = times.iter().map(|&(s, t_f)| (Some(s), t_f)).collect();
+        self.sequence(&times)
+    }
+
+    fn sequence(&self, times: &[(Option<f64>, f64)]) -> Vec<TimedTask> {
         let mut free_at = 0.0_f64;
         self.tasks
             .iter()
-            .map(|t| {
-                let t_f = t.t_f?;
-                let start = t.start.map_or(free_at, |s| s.max(free_at));
+            .zip(times)
+            .map(|(t, &(start, t_f))| {
+                let start = start.map_or(free_at, |s| s.max(free_at));
                 free_at = start + t_f + t.hold;
-                Some(TimedTask {
+                TimedTask {
                     goal: t.goal,
                     start,
                     t_f,
-                })
+                }
             })
             .collect()
     }
 
-    /// The arm's controller over the whole run; every task needs its `t_f`.
+    /// The arm's controller over the whole run with the file's timing; every task needs
+    /// its `t_f`.
     pub fn arm_controller(&self) -> Result<ArmController, ControlError> {
         let tasks = self.timed_tasks().ok_or(ControlError::Parameter {
             field: "t_f",
             value: f64::NAN,
             reason: "a task has no duration yet: schedule the scenario first",
         })?;
+        self.controller_for(&tasks)
+    }
+
+    /// The arm's controller for resolved tasks (a schedule's timing).
+    pub fn controller_for(&self, tasks: &[TimedTask]) -> Result<ArmController, ControlError> {
         ArmController::new(
             self.arm.clone(),
             self.controller,
             self.subtask.clone(),
             &self.q0,
-            &tasks,
+            tasks,
         )
     }
 }

@@ -1,6 +1,6 @@
 //! One CSV file per arm: `t,x,y,vx,vy,q1..qn,qd1..qdn,tau1..taun,xi,s`, one row per tick.
 
-use crate::sim::Observer;
+use crate::observer::Observer;
 use crate::trace::Sample;
 use std::fs::File;
 use std::io::{BufWriter, Write};

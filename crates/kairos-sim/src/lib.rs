@@ -1,17 +1,33 @@
 //! The run pipeline as a library: a scenario, its resolved timing, a plant, a command
 //! source (in-process controllers or arm processes) and observers give a run summary.
 //!
-//! Everything that runs a cell goes through here — `kairos run`, `kairos bench`, the tests
-//! and sweeps — so there is one simulation loop, and the monitors that make the summary are
-//! the same ones `kairos inspect` runs over a log.
+//! Everything that runs a cell goes through [`Run`] — `kairos run`, `kairos bench`, the
+//! tests and sweeps — so there is one simulation loop, and the monitors that make the
+//! summary ([`tick::Monitors`]) are the same ones `kairos inspect` runs over a log.
+//!
+//! - [`timing`]: the scheduler's answer as a value ([`Timing`]); the scenario stays as
+//!   written;
+//! - [`run`]: the loop and its builder; [`local`]: the in-process command source;
+//!   [`multi`]: the arm processes (`kairos arm`) and their setup;
+//! - [`observer`], [`tick`], [`metrics`], [`monitor`]: who watches a run and what the
+//!   summary is made of; [`trace`], [`csv`], [`runlog`], [`report`]: the outputs.
 #![warn(missing_docs)]
 
 pub mod csv;
+pub mod local;
 pub mod metrics;
 pub mod monitor;
 pub mod multi;
-pub mod plan;
+pub mod observer;
 pub mod report;
+pub mod run;
 pub mod runlog;
-pub mod sim;
+pub mod tick;
+pub mod timing;
 pub mod trace;
+
+pub use local::Local;
+pub use metrics::Summary;
+pub use observer::{Fanout, Observer, Recorder, TickView};
+pub use run::{Ended, Run, RunError, Stop, exact_plant, run_recorded};
+pub use timing::{Resolved, Timing, resolve};

@@ -6,7 +6,10 @@
 //! numbers), its index, and the scheduled start and `t_f` of each of its tasks as exact
 //! bit patterns. It keeps only its own arm.
 
-use crate::sim::{self, Ended, Observer, RunError};
+use crate::observer::Observer;
+use crate::run::{Ended, Run, RunError};
+use crate::timing::Timing;
+use kairos_control::TimedTask;
 use kairos_runtime::arm::{Injected, Link};
 use kairos_runtime::ipc::RunId;
 use kairos_runtime::world::ArmSpawn;
@@ -23,7 +26,7 @@ pub struct ArmSetup {
     pub label: String,
     /// The scenario text.
     pub text: String,
-    /// Per task of this arm: `(start, t_f)` as `f64::to_bits`.
+    /// Per task of this arm, its resolved `(start, t_f)` as `f64::to_bits`.
     pub timing: Vec<[u64; 2]>,
     /// Its link to the run.
     pub link: Link,
@@ -40,21 +43,14 @@ pub enum ArmError {
     Runtime(#[from] kairos_runtime::RuntimeError),
 }
 
-/// The setup of arm `i` of a scheduled scenario.
-pub fn setup(scenario: &Scenario, i: usize, link: Link) -> ArmSetup {
-    let arm = &scenario.arms[i];
+/// The setup of arm `i` of a scenario run with `timing`.
+pub fn setup(scenario: &Scenario, timing: &Timing, i: usize, link: Link) -> ArmSetup {
     ArmSetup {
         label: scenario.origin.0.path().to_owned(),
         text: scenario.origin.0.text().to_owned(),
-        timing: arm
-            .tasks
+        timing: timing.arms[i]
             .iter()
-            .map(|t| {
-                [
-                    t.start.unwrap_or(0.0).to_bits(),
-                    t.t_f.unwrap_or(f64::NAN).to_bits(),
-                ]
-            })
+            .map(|t| [t.start.to_bits(), t.t_f.to_bits()])
             .collect(),
         link,
     }
@@ -65,12 +61,12 @@ pub fn setup(scenario: &Scenario, i: usize, link: Link) -> ArmSetup {
 pub fn serve_arm(input: impl std::io::Read) -> Result<(), ArmError> {
     let setup: ArmSetup =
         serde_json::from_reader(input).map_err(|e| ArmError::Setup(e.to_string()))?;
-    let mut scenario = Scenario::parse(Path::new(&setup.label), setup.text)
+    let scenario = Scenario::parse(Path::new(&setup.label), setup.text)
         .map_err(|e| ArmError::Setup(e.to_string()))?;
     let i = setup.link.arm;
     let arm = scenario
         .arms
-        .get_mut(i)
+        .get(i)
         .ok_or_else(|| ArmError::Setup(format!("no arm {i} in the scenario")))?;
     if arm.tasks.len() != setup.timing.len() {
         return Err(ArmError::Setup(format!(
@@ -80,12 +76,18 @@ pub fn serve_arm(input: impl std::io::Read) -> Result<(), ArmError> {
             setup.timing.len()
         )));
     }
-    for (task, [start, t_f]) in arm.tasks.iter_mut().zip(&setup.timing) {
-        task.start = Some(f64::from_bits(*start));
-        task.t_f = Some(f64::from_bits(*t_f));
-    }
+    let tasks: Vec<TimedTask> = arm
+        .tasks
+        .iter()
+        .zip(&setup.timing)
+        .map(|(task, [start, t_f])| TimedTask {
+            goal: task.goal,
+            start: f64::from_bits(*start),
+            t_f: f64::from_bits(*t_f),
+        })
+        .collect();
     let ctrl = arm
-        .arm_controller()
+        .controller_for(&tasks)
         .map_err(|e| ArmError::Setup(format!("arm {}: {e}", arm.name)))?;
     kairos_runtime::arm::serve(&setup.link, &ctrl)?;
     Ok(())
@@ -105,10 +107,11 @@ pub struct MultiOptions {
     pub inject: Vec<(usize, Injected)>,
 }
 
-/// Runs a scheduled scenario with one process per arm. `started` is told the run's
+/// Runs a scenario with `timing`, one process per arm. `started` is told the run's
 /// iceoryx2 prefix and the arms' pids once all are connected.
 pub fn run(
     scenario: &Scenario,
+    timing: &Timing,
     coupling: Coupling,
     opts: &MultiOptions,
     observer: &mut dyn Observer,
@@ -116,7 +119,7 @@ pub fn run(
     started: &mut dyn FnMut(&str, &[ArmPid]),
 ) -> Result<Ended, RunError> {
     // Fail on a bad controller here, before any process starts.
-    sim::controllers(scenario)?;
+    crate::local::controllers(scenario, timing)?;
     // Leftovers of killed runs (never in the way: every run has its own prefix).
     kairos_runtime::clean::clean(std::time::Duration::from_secs(10));
     let run = RunId::fresh();
@@ -133,7 +136,7 @@ pub fn run(
                 world_pid,
                 inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
             };
-            let stdin = serde_json::to_vec(&setup(scenario, i, link))
+            let stdin = serde_json::to_vec(&setup(scenario, timing, i, link))
                 .map_err(|e| RunError::Runtime(format!("arm {}: setup: {e}", a.name)))?;
             let mut command = std::process::Command::new(&opts.exe);
             command.arg("arm").arg("--name").arg(&a.name);
@@ -154,7 +157,14 @@ pub fn run(
         .zip(remote.pids())
         .collect();
     started(&run.prefix(), &pids);
-    let ended = sim::run_source(scenario, coupling, &mut remote, observer, signal);
+    let mut pipeline = Run::new(scenario, timing)
+        .coupling(coupling)
+        .source(&mut remote)
+        .observer(observer);
+    if let Some(signal) = signal {
+        pipeline = pipeline.stop_on(signal);
+    }
+    let ended = pipeline.execute();
     drop(remote);
     kairos_runtime::clean::remove_run(run);
     ended

@@ -5,10 +5,13 @@
 //! report ticks per second of wall time and the round trip (state sent → command in) per
 //! wait strategy; real-time runs report misses and tick latency at the cell's 1 kHz.
 
+use super::args::{BenchWhat, IpcArgs};
+use super::paths::write_file;
+use super::{Failure, kairos_exe};
 use kairos_runtime::{Mode, OnFault, RuntimeStats, WaitStrategy, WorldOptions};
 use kairos_scenario::Scenario;
+use kairos_sim::RunError;
 use kairos_sim::multi::{self, MultiOptions};
-use kairos_sim::sim::RunError;
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -143,16 +146,17 @@ fn run_logged(
     log: Option<&Path>,
 ) -> Result<(RuntimeStats, Option<LogFigures>), RunError> {
     let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
-    let mut s = Scenario::parse(&label, cell(arms, duration))
+    let s = Scenario::parse(&label, cell(arms, duration))
         .map_err(|e| RunError::Runtime(e.to_string()))?;
-    let schedule =
-        kairos_sim::plan::schedule(&mut s).map_err(|e| RunError::Runtime(e.to_string()))?;
+    let kairos_sim::Resolved { timing, schedule } =
+        kairos_sim::resolve(&s).map_err(|e| RunError::Runtime(e.to_string()))?;
     let mut observer = match log {
         Some(p) => Some(
             kairos_sim::runlog::LogObserver::create(
                 p,
                 &kairos_log::LogOptions::default(),
                 &s,
+                &timing,
                 schedule.as_ref(),
                 &kairos_sim::runlog::RunInfo {
                     mode: mode.name().into(),
@@ -176,8 +180,16 @@ fn run_logged(
         inject: Vec::new(),
     };
     let ended = match observer.as_mut() {
-        Some(o) => multi::run(&s, s.coupling, &opts, o, None, &mut |_, _| {})?,
-        None => multi::run(&s, s.coupling, &opts, &mut (), None, &mut |_, _| {})?,
+        Some(o) => multi::run(&s, &timing, s.coupling, &opts, o, None, &mut |_, _| {})?,
+        None => multi::run(
+            &s,
+            &timing,
+            s.coupling,
+            &opts,
+            &mut (),
+            None,
+            &mut |_, _| {},
+        )?,
     };
     if let Some(stop) = ended.stopped {
         return Err(RunError::Runtime(format!("bench run stopped: {stop:?}")));
@@ -449,4 +461,75 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ipc
         lock_step,
         realtime,
     })
+}
+
+/// `kairos bench …`.
+pub fn command(what: BenchWhat) -> Result<(), Failure> {
+    match what {
+        BenchWhat::Ipc(args) => bench_ipc(args),
+        BenchWhat::Log {
+            arms,
+            ticks,
+            repeats,
+            realtime_arms,
+            realtime_secs,
+            dir,
+        } => {
+            if arms == 0 || arms > 16 || realtime_arms == 0 || realtime_arms > 16 || ticks < 1000 {
+                return Err(Failure::input("--arms 1 to 16, --ticks at least 1000"));
+            }
+            let opts = LogBenchOptions {
+                arms,
+                ticks,
+                repeats,
+                realtime_arms,
+                realtime_secs,
+                exe: kairos_exe()?,
+                dir,
+            };
+            log(&opts, &mut |l| println!("{l}"))
+                .map_err(|e| Failure::run(format!("bench log: {e}")))?;
+            Ok(())
+        }
+    }
+}
+
+fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
+    let IpcArgs {
+        arms,
+        wait,
+        ticks,
+        realtime_arms,
+        realtime_secs,
+        realtime_wait,
+        json,
+    } = args;
+    let waits: Vec<WaitStrategy> = wait.into_iter().map(Into::into).collect();
+    if arms.iter().chain(&realtime_arms).any(|&n| n == 0 || n > 16) {
+        return Err(Failure::input("--arms, --realtime-arms: 1 to 16 arms"));
+    }
+    if ticks == 0 || !(realtime_secs >= 0.0 && realtime_secs.is_finite()) {
+        return Err(Failure::input(
+            "--ticks must be positive, --realtime-secs finite and not negative",
+        ));
+    }
+    let exe = kairos_exe()?;
+    let opts = IpcBenchOptions {
+        arms,
+        waits,
+        ticks,
+        realtime_arms,
+        realtime_secs,
+        realtime_wait: realtime_wait.into(),
+        exe,
+    };
+    let result = ipc(&opts, &mut |line| println!("{line}"))
+        .map_err(|e| Failure::run(format!("bench ipc: {e}")))?;
+    if let Some(p) = json {
+        let text = serde_json::to_string_pretty(&result)
+            .map_err(|e| Failure::run(format!("bench: {e}")))?;
+        write_file(&p, &(text + "\n"))
+            .map_err(|e| Failure::run(format!("{}: cannot write: {e}", p.display())))?;
+    }
+    Ok(())
 }

@@ -1,0 +1,61 @@
+//! The in-process command source: every arm's controller, called directly (the reference
+//! the multi-process runtime reproduces bit for bit in lock-step).
+
+use crate::run::RunError;
+use crate::timing::Timing;
+use kairos_control::{ArmController, Command};
+use kairos_model::{JVec, JointState};
+use kairos_plant::{PlantError, TorqueLaw};
+use kairos_runtime::{CommandSource, SourceError};
+use kairos_scenario::Scenario;
+
+/// The controllers of every arm of a scenario, for `timing`.
+pub fn controllers(scenario: &Scenario, timing: &Timing) -> Result<Vec<ArmController>, RunError> {
+    scenario
+        .arms
+        .iter()
+        .zip(&timing.arms)
+        .map(|(a, tasks)| {
+            a.controller_for(tasks).map_err(|error| RunError::Setup {
+                arm: a.name.clone(),
+                error,
+            })
+        })
+        .collect()
+}
+
+/// The in-process [`CommandSource`]: every arm's controller, called directly.
+#[derive(Debug, Clone)]
+pub struct Local(pub Vec<ArmController>);
+
+impl Local {
+    /// The controllers of `scenario` for `timing`.
+    pub fn new(scenario: &Scenario, timing: &Timing) -> Result<Self, RunError> {
+        controllers(scenario, timing).map(Self)
+    }
+}
+
+impl TorqueLaw for Local {
+    fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
+        kairos_schedule::Continuous(&self.0).torque(arm, t, state)
+    }
+}
+
+impl CommandSource for Local {
+    fn commands(
+        &mut self,
+        tick: u64,
+        t: f64,
+        states: &[JointState],
+        out: &mut [Command],
+    ) -> Result<(), SourceError> {
+        for (i, (ctrl, state)) in self.0.iter().zip(states).enumerate() {
+            out[i] = ctrl.command(t, state).map_err(|e| SourceError::Control {
+                arm: i,
+                tick,
+                message: e.to_string(),
+            })?;
+        }
+        Ok(())
+    }
+}

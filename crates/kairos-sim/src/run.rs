@@ -1,0 +1,359 @@
+//! The one simulation loop, behind the [`Run`] builder: a scenario, its resolved timing, a
+//! plant (the exact model unless one is injected), a command source (the in-process
+//! controllers unless one is injected: the arm processes) and observers give a summary.
+//!
+//! Tick `k` at `t = k·dt`: the source computes every arm's command from the sampled state;
+//! the monitors and observers see `(t, state, command)`; the plant steps to `t + dt` —
+//! holding the command over the tick (sampled coupling) or re-evaluating the controller
+//! wherever its integrator needs a torque (continuous coupling, on a plant that can). After
+//! the last step the final state is observed too, so a run of `N` ticks yields `N + 1`
+//! samples per arm.
+
+use crate::local::Local;
+use crate::metrics::Summary;
+use crate::observer::{Observer, TickView};
+use crate::tick::Monitors;
+use crate::timing::Timing;
+use crate::trace::Sample;
+use kairos_control::{Command, ControlError};
+use kairos_model::{JVec, JointState};
+use kairos_plant::{Coupling, CouplingError, ExactPlant, Held, Plant, PlantError};
+use kairos_runtime::{CommandSource, Fault, SourceError};
+use kairos_scenario::Scenario;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Why a run stopped.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RunError {
+    /// An arm's controller could not be built from the scenario.
+    #[error("arm {arm}: {error}")]
+    Setup {
+        /// Arm name.
+        arm: String,
+        /// The cause.
+        error: ControlError,
+    },
+    /// The plant cannot run the requested coupling.
+    #[error("{0}")]
+    Coupling(#[from] CouplingError),
+    /// A controller failed during the run.
+    #[error("arm {arm}, tick {tick}: {message}")]
+    Control {
+        /// Arm name.
+        arm: String,
+        /// Tick.
+        tick: u64,
+        /// The controller's reason.
+        message: String,
+    },
+    /// An arm process faulted.
+    #[error("{0}")]
+    Fault(Fault),
+    /// The multi-process runtime failed.
+    #[error("runtime: {0}")]
+    Runtime(String),
+    /// The plant failed during the run.
+    #[error("tick {tick}: {error}")]
+    Plant {
+        /// Tick.
+        tick: u64,
+        /// The cause.
+        error: PlantError,
+    },
+}
+
+/// Why a run ended before its last tick.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Stop {
+    /// An arm faulted (`--on-fault stop`).
+    Fault(Fault),
+    /// A signal (SIGINT, SIGTERM) asked for a clean stop.
+    Signal(i32),
+}
+
+/// A finished run: its summary and, if it stopped early, why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Ended {
+    /// The summary up to the last tick run.
+    pub summary: Summary,
+    /// `None`: it ran to the end.
+    pub stopped: Option<Stop>,
+}
+
+/// The exact-model plant of a scenario, every arm at rest in its initial posture.
+pub fn exact_plant(scenario: &Scenario) -> ExactPlant {
+    let models = scenario.arms.iter().map(|a| a.arm.clone()).collect();
+    let initial = scenario
+        .arms
+        .iter()
+        .map(|a| JointState::at_rest(a.q0))
+        .collect();
+    ExactPlant::new(models, initial, scenario.dt)
+}
+
+/// One run of a scenario: what to run it on and who watches. Everything but the scenario
+/// and its timing has a default — the scenario's coupling, the exact plant, the in-process
+/// controllers, no observer, no stop signal.
+///
+/// ```no_run
+/// # fn main() -> Result<(), Box<dyn std::error::Error>> {
+/// let scenario = kairos_scenario::Scenario::load("scenarios/paper/case3.toml".as_ref())?;
+/// let timing = kairos_sim::timing::resolve(&scenario)?.timing;
+/// let ended = kairos_sim::Run::new(&scenario, &timing).execute()?;
+/// println!("{} ticks", ended.summary.ticks);
+/// # Ok(())
+/// # }
+/// ```
+pub struct Run<'a> {
+    scenario: &'a Scenario,
+    timing: &'a Timing,
+    coupling: Coupling,
+    plant: Option<&'a mut dyn Plant>,
+    source: Option<&'a mut dyn CommandSource>,
+    observer: Option<&'a mut dyn Observer>,
+    signal: Option<&'a AtomicUsize>,
+}
+
+impl std::fmt::Debug for Run<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Run")
+            .field("scenario", &self.scenario.name)
+            .field("coupling", &self.coupling)
+            .field("plant", &self.plant.as_ref().map(|p| p.name()))
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'a> Run<'a> {
+    /// A run of `scenario` with `timing`, in the scenario's coupling.
+    pub fn new(scenario: &'a Scenario, timing: &'a Timing) -> Self {
+        Self {
+            scenario,
+            timing,
+            coupling: scenario.coupling,
+            plant: None,
+            source: None,
+            observer: None,
+            signal: None,
+        }
+    }
+
+    /// Runs with this coupling instead of the scenario's.
+    pub fn coupling(mut self, coupling: Coupling) -> Self {
+        self.coupling = coupling;
+        self
+    }
+
+    /// Steps this plant (its arms in scenario order, in their initial state) instead of
+    /// the exact model.
+    pub fn plant(mut self, plant: &'a mut dyn Plant) -> Self {
+        self.plant = Some(plant);
+        self
+    }
+
+    /// Takes the commands from this source (e.g. the arm processes) instead of the
+    /// in-process controllers.
+    pub fn source(mut self, source: &'a mut dyn CommandSource) -> Self {
+        self.source = Some(source);
+        self
+    }
+
+    /// Shows every tick to this observer.
+    pub fn observer(mut self, observer: &'a mut dyn Observer) -> Self {
+        self.observer = Some(observer);
+        self
+    }
+
+    /// Polls `signal` every tick: a nonzero value (the signal number) stops the run
+    /// cleanly at that tick.
+    pub fn stop_on(mut self, signal: &'a AtomicUsize) -> Self {
+        self.signal = Some(signal);
+        self
+    }
+
+    /// Runs to the end (or to a stop) and summarises. The source is finished (its
+    /// processes stopped and reaped) whatever happens.
+    pub fn execute(self) -> Result<Ended, RunError> {
+        let mut exact;
+        let plant: &mut dyn Plant = match self.plant {
+            Some(p) => p,
+            None => {
+                exact = exact_plant(self.scenario);
+                &mut exact
+            }
+        };
+        let mut local;
+        let source: &mut dyn CommandSource = match self.source {
+            Some(s) => s,
+            None => {
+                local = Local::new(self.scenario, self.timing)?;
+                &mut local
+            }
+        };
+        let mut none = ();
+        let observer: &mut dyn Observer = match self.observer {
+            Some(o) => o,
+            None => &mut none,
+        };
+        let looped = self
+            .coupling
+            .check(plant)
+            .map_err(RunError::from)
+            .and_then(|()| {
+                Loop {
+                    scenario: self.scenario,
+                    timing: self.timing,
+                    coupling: self.coupling,
+                    signal: self.signal,
+                }
+                .run(plant, source, observer)
+            });
+        let runtime = source.finish();
+        let faults = source.faults().to_vec();
+        let (mut summary, stopped) = looped?;
+        summary.runtime = runtime;
+        summary.faults = faults;
+        Ok(Ended { summary, stopped })
+    }
+}
+
+struct Loop<'a> {
+    scenario: &'a Scenario,
+    timing: &'a Timing,
+    coupling: Coupling,
+    signal: Option<&'a AtomicUsize>,
+}
+
+impl Loop<'_> {
+    fn arm_name(&self, i: usize) -> String {
+        self.scenario
+            .arms
+            .get(i)
+            .map_or_else(|| i.to_string(), |a| a.name.clone())
+    }
+
+    fn source_error(&self, e: SourceError) -> RunError {
+        match e {
+            SourceError::Control { arm, tick, message } => RunError::Control {
+                arm: self.arm_name(arm),
+                tick,
+                message,
+            },
+            SourceError::Fault(f) => RunError::Fault(f),
+            SourceError::Runtime(e) => RunError::Runtime(e.to_string()),
+        }
+    }
+
+    fn run(
+        &self,
+        plant: &mut dyn Plant,
+        source: &mut dyn CommandSource,
+        observer: &mut dyn Observer,
+    ) -> Result<(Summary, Option<Stop>), RunError> {
+        let scenario = self.scenario;
+        let dt = scenario.dt;
+        let models: Vec<_> = scenario.arms.iter().map(|a| &a.arm).collect();
+        let mut monitors = Monitors::new(scenario, self.timing);
+        let ticks = self.timing.ticks();
+        let n = models.len();
+        let mut taus = vec![JVec::zeros(); n];
+        let mut commands: Vec<Command> = vec![kairos_runtime::msg::idle_command(); n];
+        let mut states = vec![JointState::at_rest(JVec::zeros()); n];
+        let mut samples = Vec::with_capacity(n);
+        let mut points = vec![Vec::new(); n];
+        let mut stopped = None;
+        let mut last_tick = 0;
+        for tick in 0..=ticks {
+            last_tick = tick;
+            if let Some(sig) = self
+                .signal
+                .map(|s| s.load(Ordering::Relaxed))
+                .filter(|&s| s != 0)
+            {
+                stopped = Some(Stop::Signal(sig as i32));
+                break;
+            }
+            let t = tick as f64 * dt;
+            for (i, s) in states.iter_mut().enumerate() {
+                *s = *plant.state(i);
+            }
+            match source.commands(tick, t, &states, &mut commands) {
+                Ok(()) => {}
+                Err(SourceError::Fault(f)) => {
+                    stopped = Some(Stop::Fault(f));
+                    break;
+                }
+                Err(e) => return Err(self.source_error(e)),
+            }
+            samples.clear();
+            for i in 0..n {
+                let state = states[i];
+                let kin = models[i].kinematics(&state.q);
+                samples.push(Sample {
+                    t,
+                    state,
+                    x: kin.end_effector(),
+                    v: kin.jacobian() * state.qd,
+                    command: commands[i],
+                });
+                points[i].clear();
+                points[i].extend_from_slice(kin.points());
+                taus[i] = commands[i].tau;
+            }
+            monitors.observe_tick(t, &samples);
+            for (i, sample) in samples.iter().enumerate() {
+                observer.observe(i, sample);
+            }
+            observer.end_tick(&TickView {
+                tick,
+                t,
+                samples: &samples,
+                points: &points,
+                clearance: monitors.clearance(),
+                missed: source.missed(),
+                faults: source.faults(),
+            });
+            if tick == ticks {
+                break;
+            }
+            let stepped = match self.coupling {
+                Coupling::Sampled => plant.step(&mut Held(&taus)),
+                Coupling::Continuous => plant.step(source),
+            };
+            if let Err(error) = stepped {
+                return match source.take_error() {
+                    Some(SourceError::Fault(f)) => {
+                        stopped = Some(Stop::Fault(f));
+                        break;
+                    }
+                    Some(e) => Err(self.source_error(e)),
+                    None => Err(RunError::Plant { tick, error }),
+                };
+            }
+        }
+        let (arms, clearance) = monitors.finish();
+        let summary = Summary {
+            scenario: scenario.name.clone(),
+            dt,
+            ticks: last_tick,
+            coupling: self.coupling.name().to_owned(),
+            schedule: None,
+            clearance,
+            arms,
+            runtime: None,
+            faults: Vec::new(),
+        };
+        Ok((summary, stopped))
+    }
+}
+
+/// Runs a scenario with its file's timing (or its schedule's, if `timing` came from one)
+/// in-process and records the whole trace: the tests' and benchmarks' shortcut.
+pub fn run_recorded(
+    scenario: &Scenario,
+    timing: &Timing,
+) -> Result<(Summary, crate::trace::Trace), RunError> {
+    let mut rec = crate::observer::Recorder::new(scenario, timing);
+    let ended = Run::new(scenario, timing).observer(&mut rec).execute()?;
+    Ok((ended.summary, rec.0))
+}

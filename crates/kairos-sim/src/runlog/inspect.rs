@@ -1,0 +1,203 @@
+//! `kairos inspect`: a log's contents, and the run's physics recomputed from the log alone
+//! by the run's own monitors.
+
+use super::{CONFIG_ATTACHMENT, RunConfig, phase_of};
+use crate::metrics::ArmSummary;
+use crate::monitor::PairClearance;
+use crate::tick::Monitors;
+use crate::timing::Timing;
+use crate::trace::Sample;
+use kairos_control::{Command, TimedTask};
+use kairos_log::{ArmCommand, ArmState, LogError, LogFile, TbgState};
+use kairos_model::{JVec, JointState, Vec2};
+use kairos_scenario::Scenario;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// Why a log could not be inspected.
+#[derive(Debug, thiserror::Error)]
+pub enum InspectError {
+    /// The file is not a readable, finished log.
+    #[error("{0}")]
+    Log(#[from] LogError),
+    /// It is an MCAP file, but not a kairos run log (or a damaged one).
+    #[error("{path}: {reason}")]
+    Content {
+        /// The log.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// The physics of a run recomputed from its log.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Recomputed {
+    /// Whether the log ended inside a tick (a recovered crash log): only the ticks every
+    /// arm has complete are used.
+    pub truncated: bool,
+    /// Last complete tick.
+    pub ticks: u64,
+    /// Per arm, as in the run summary.
+    pub arms: Vec<ArmSummary>,
+    /// Per pair, as in the run summary (recomputed from the logged joint angles).
+    pub clearance: Vec<PairClearance>,
+}
+
+/// Recomputes a run's per-task and clearance figures from its log alone: the scenario and
+/// the resolved timing from the attachments, every tick's state, command and TBG records.
+pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
+    let path = log.path().to_owned();
+    let bad = |reason: String| InspectError::Content {
+        path: path.clone(),
+        reason,
+    };
+    let cfg_bytes = log.attachment(CONFIG_ATTACHMENT).ok_or_else(|| {
+        bad(format!(
+            "no {CONFIG_ATTACHMENT} attachment: not a kairos run log"
+        ))
+    })?;
+    let cfg: RunConfig =
+        serde_json::from_slice(&cfg_bytes).map_err(|e| bad(format!("{CONFIG_ATTACHMENT}: {e}")))?;
+    let text = log
+        .attachment(&cfg.scenario_attachment)
+        .ok_or_else(|| bad(format!("no {} attachment", cfg.scenario_attachment)))?;
+    let text =
+        String::from_utf8(text).map_err(|e| bad(format!("{}: {e}", cfg.scenario_attachment)))?;
+    let label = PathBuf::from(format!("{}#{}", path.display(), cfg.scenario_attachment));
+    let scenario = Scenario::parse(&label, text).map_err(|e| bad(e.to_string()))?;
+    if scenario.arms.len() != cfg.arms.len() {
+        return Err(bad(
+            "config.json and the scenario disagree on the arms".into()
+        ));
+    }
+    let mut arms = Vec::with_capacity(cfg.arms.len());
+    for (arm, ac) in scenario.arms.iter().zip(&cfg.arms) {
+        if arm.tasks.len() != ac.tasks.len() {
+            return Err(bad(format!(
+                "arm {}: config.json and the scenario disagree on the tasks",
+                arm.name
+            )));
+        }
+        arms.push(
+            arm.tasks
+                .iter()
+                .zip(&ac.tasks)
+                .map(|(t, tc)| TimedTask {
+                    goal: t.goal,
+                    start: tc.start,
+                    t_f: tc.t_f,
+                })
+                .collect(),
+        );
+    }
+    let timing = Timing {
+        arms,
+        duration: cfg.duration,
+        dt: scenario.dt,
+    };
+    let mut series = Vec::new();
+    for a in &scenario.arms {
+        let states: Vec<ArmState> = log.read_topic(&kairos_log::topics::arm_state(&a.name))?;
+        let cmds: Vec<ArmCommand> = log.read_topic(&kairos_log::topics::arm_command(&a.name))?;
+        let tbgs: Vec<TbgState> = log.read_topic(&kairos_log::topics::arm_tbg(&a.name))?;
+        // A recovered crash log may end inside a tick: keep the complete ticks only.
+        for (k, ((st, c), g)) in states.iter().zip(&cmds).zip(&tbgs).enumerate() {
+            if st.tick != k as u64 || c.tick != k as u64 || g.tick != k as u64 {
+                return Err(bad(format!(
+                    "arm {}: the records of tick {k} are missing or out of order",
+                    a.name
+                )));
+            }
+        }
+        series.push((states, cmds, tbgs));
+    }
+    let ticks = series
+        .iter()
+        .map(|s| s.0.len().min(s.1.len()).min(s.2.len()))
+        .min()
+        .unwrap_or(0);
+    let complete = series
+        .iter()
+        .all(|s| s.0.len() == ticks && s.1.len() == ticks && s.2.len() == ticks);
+    let mut monitors = Monitors::new(&scenario, &timing);
+    let mut samples = Vec::with_capacity(series.len());
+    for k in 0..ticks {
+        samples.clear();
+        samples.extend(
+            series
+                .iter()
+                .map(|(states, cmds, tbgs)| logged_sample(&states[k], &cmds[k], &tbgs[k])),
+        );
+        // Every arm's record of a tick carries the same time.
+        let t = samples.last().map_or(0.0, |s| s.t);
+        monitors.observe_tick(t, &samples);
+    }
+    let (arms, clearance) = monitors.finish();
+    Ok(Recomputed {
+        truncated: !complete,
+        ticks: ticks.saturating_sub(1) as u64,
+        arms,
+        clearance,
+    })
+}
+
+/// One arm's sample of one tick, rebuilt from its state, command and TBG records.
+fn logged_sample(st: &ArmState, c: &ArmCommand, g: &TbgState) -> Sample {
+    let n = st.q.len();
+    let mut q = JVec::zeros();
+    let mut qd = JVec::zeros();
+    let mut tau = JVec::zeros();
+    for j in 0..n.min(q.len()) {
+        q[j] = st.q[j];
+        qd[j] = st.qd.get(j).copied().unwrap_or(0.0);
+        tau[j] = c.tau.get(j).copied().unwrap_or(0.0);
+    }
+    Sample {
+        t: st.t,
+        state: JointState { q, qd },
+        x: Vec2::new(st.x[0], st.x[1]),
+        v: Vec2::new(st.xd[0], st.xd[1]),
+        command: Command {
+            tau,
+            task: g.task.map(|k| k as usize),
+            phase: phase_of(&g.phase),
+            xi: g.xi,
+            s: g.s,
+            a: g.a,
+            zeta: g.zeta,
+            subtask: g.q_subtask,
+        },
+    }
+}
+
+/// `kairos inspect`: the file's contents and the recomputed physics.
+#[derive(Debug, Clone, Serialize)]
+pub struct Inspection {
+    /// Like `mcap info`.
+    pub info: kairos_log::Info,
+    /// Recomputed from the log alone.
+    pub physics: Recomputed,
+    /// Whether the recomputed figures equal the run's own summary (metadata `results`);
+    /// `null` when the log has no summary.
+    pub matches_run_summary: Option<bool>,
+}
+
+/// Opens and inspects a log.
+pub fn inspect(path: &Path) -> Result<Inspection, InspectError> {
+    let log = LogFile::open(path)?;
+    let physics = recompute(&log)?;
+    let matches_run_summary = log
+        .metadata(kairos_log::RESULTS_METADATA)
+        .and_then(|m| m.get("summary").cloned())
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+        .map(|run| {
+            let ours = serde_json::to_value(&physics).unwrap_or_default();
+            run.get("arms") == ours.get("arms") && run.get("clearance") == ours.get("clearance")
+        });
+    Ok(Inspection {
+        info: log.info(),
+        physics,
+        matches_run_summary,
+    })
+}

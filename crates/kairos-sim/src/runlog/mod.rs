@@ -1,0 +1,193 @@
+//! A run's MCAP log (the records are `kairos-log`'s): the observer that writes it during a
+//! run, and `kairos inspect`, which recomputes the physics summary from a log alone.
+//!
+//! A log carries two attachments: the scenario file as given, and `config.json`, the
+//! resolved configuration — the duration and every task's start and `t_f` after scheduling,
+//! exact (JSON numbers round-trip `f64`). With them and the per-tick state, command and TBG
+//! records, [`recompute`] rebuilds the run's summary with the same monitors the run used,
+//! so a log's recomputed summary equals the run's own.
+
+mod inspect;
+mod observer;
+
+pub use inspect::{InspectError, Inspection, Recomputed, inspect, recompute};
+pub use observer::LogObserver;
+
+use crate::timing::Timing;
+use kairos_control::Phase;
+use kairos_geometry::Obstacle;
+use kairos_log::{ArmGeometry, ObstacleGeometry, SceneInfo};
+use kairos_scenario::Scenario;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// Name of the resolved-configuration attachment.
+pub const CONFIG_ATTACHMENT: &str = "config.json";
+
+/// The resolved configuration of a run (attachment `config.json`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunConfig {
+    /// Scenario name.
+    pub scenario: String,
+    /// The attachment holding the scenario file as given.
+    pub scenario_attachment: String,
+    /// Control period [s].
+    pub dt: f64,
+    /// Simulated duration [s] (after scheduling).
+    pub duration: f64,
+    /// Coupling.
+    pub coupling: String,
+    /// `in-process`, `lock-step` or `realtime`.
+    pub mode: String,
+    /// Clearance margin [m].
+    pub margin: f64,
+    /// Per arm, its tasks' timing.
+    pub arms: Vec<ArmConfig>,
+}
+
+/// One arm's resolved tasks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ArmConfig {
+    /// Arm name.
+    pub name: String,
+    /// Joints.
+    pub dof: usize,
+    /// Per task: goal, absolute start, `t_f`.
+    pub tasks: Vec<TaskConfig>,
+}
+
+/// One task's resolved timing.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TaskConfig {
+    /// Goal [m].
+    pub goal: [f64; 2],
+    /// Absolute start [s].
+    pub start: f64,
+    /// Duration [s].
+    pub t_f: f64,
+}
+
+/// What the run log records about the run itself (metadata `run`).
+#[derive(Debug, Clone)]
+pub struct RunInfo {
+    /// `in-process`, `lock-step` or `realtime`.
+    pub mode: String,
+    /// `exact`.
+    pub plant: String,
+    /// Wait strategy (multi-process) or `none`.
+    pub wait: String,
+}
+
+pub(crate) fn phase_name(p: Phase) -> &'static str {
+    match p {
+        Phase::Waiting => "waiting",
+        Phase::Moving => "moving",
+        Phase::Holding => "holding",
+    }
+}
+
+pub(crate) fn phase_of(name: &str) -> Phase {
+    match name {
+        "moving" => Phase::Moving,
+        "holding" => Phase::Holding,
+        _ => Phase::Waiting,
+    }
+}
+
+/// The resolved configuration of a run of `scenario` with `timing`.
+pub fn config(scenario: &Scenario, timing: &Timing, attachment: &str, mode: &str) -> RunConfig {
+    RunConfig {
+        scenario: scenario.name.clone(),
+        scenario_attachment: attachment.to_owned(),
+        dt: scenario.dt,
+        duration: timing.duration,
+        coupling: scenario.coupling.name().to_owned(),
+        mode: mode.to_owned(),
+        margin: scenario.margin,
+        arms: scenario
+            .arms
+            .iter()
+            .zip(&timing.arms)
+            .map(|(a, tasks)| ArmConfig {
+                name: a.name.clone(),
+                dof: a.arm.dof(),
+                tasks: tasks
+                    .iter()
+                    .map(|t| TaskConfig {
+                        goal: [t.goal.x, t.goal.y],
+                        start: t.start,
+                        t_f: t.t_f,
+                    })
+                    .collect(),
+            })
+            .collect(),
+    }
+}
+
+pub(crate) fn scene(s: &Scenario) -> SceneInfo {
+    SceneInfo {
+        arms: s
+            .arms
+            .iter()
+            .map(|a| ArmGeometry {
+                name: a.name.clone(),
+                base: [a.arm.base().x, a.arm.base().y],
+                link_radius: a.arm.links().iter().map(|l| l.radius).collect(),
+                goals: a.tasks.iter().map(|t| [t.goal.x, t.goal.y]).collect(),
+            })
+            .collect(),
+        obstacles: s
+            .obstacles
+            .iter()
+            .map(|o| match *o {
+                Obstacle::Circle { center, radius } => ObstacleGeometry::Circle {
+                    center: [center.x, center.y],
+                    radius,
+                },
+                Obstacle::Box {
+                    center,
+                    half_extents,
+                    angle,
+                } => ObstacleGeometry::Box {
+                    center: [center.x, center.y],
+                    half_extents: [half_extents.x, half_extents.y],
+                    angle,
+                },
+            })
+            .collect(),
+    }
+}
+
+/// The scenario attachment's name: the file name of the scenario's label (the built-in
+/// cell's label is `<built-in default cell: scenarios/cell/handover.toml>`), or
+/// `scenario.toml` when the label names no `.toml` file.
+pub(crate) fn attachment_name(label: &str) -> String {
+    Path::new(label.trim_end_matches('>'))
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .unwrap_or_else(|| "scenario.toml".to_owned())
+}
+
+/// The git commit this binary was built from, if the build knew it.
+pub fn git_commit() -> Option<&'static str> {
+    option_env!("KAIROS_GIT_COMMIT").filter(|c| !c.is_empty())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::attachment_name;
+
+    #[test]
+    fn the_scenario_attachment_is_named_after_its_file() {
+        assert_eq!(
+            attachment_name("scenarios/cell/crossing.toml"),
+            "crossing.toml"
+        );
+        assert_eq!(
+            attachment_name("<built-in default cell: scenarios/cell/handover.toml>"),
+            "handover.toml"
+        );
+        assert_eq!(attachment_name("<bench cell, 4 arms>"), "scenario.toml");
+    }
+}

@@ -1,0 +1,380 @@
+//! The observer that writes a run's log while it runs.
+
+use super::{CONFIG_ATTACHMENT, RunInfo, attachment_name, config, git_commit, phase_name, scene};
+use crate::metrics::Summary;
+use crate::observer::{Observer, TickView};
+use crate::run::Stop;
+use crate::timing::Timing;
+use crate::trace::Sample;
+use kairos_control::Phase;
+use kairos_log::{
+    ArmCommand, ArmState, AttachmentSpec, ClearanceRecord, EventRecord, Level, LogError,
+    LogOptions, PairDistance, RunLog, ScheduleRecord, ScheduledTask, TbgState,
+};
+use kairos_model::Vec2;
+use kairos_scenario::Scenario;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Writes a run's log while it runs.
+pub struct LogObserver {
+    log: RunLog,
+    /// Per arm, its task goals.
+    goals: Vec<Vec<Vec2>>,
+    names: Vec<String>,
+    /// Per arm: the last (task, phase) seen.
+    last: Vec<(Option<usize>, Phase)>,
+    /// Per pair: in contact at the last tick.
+    contact: Vec<bool>,
+    faults_seen: usize,
+    /// The first write error; logging stops there, the run goes on.
+    error: Option<LogError>,
+    pairs: Vec<PairDistance>,
+    points: Vec<Vec<[f64; 2]>>,
+    dofs: Vec<usize>,
+    /// The tick being observed.
+    tick: u64,
+}
+
+impl std::fmt::Debug for LogObserver {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LogObserver")
+            .field("path", &self.log.path())
+            .finish()
+    }
+}
+
+impl LogObserver {
+    /// Creates the log of a (scheduled) scenario: metadata `run`, the scenario file and the
+    /// resolved configuration first, then `/schedule`.
+    pub fn create(
+        path: &Path,
+        options: &LogOptions,
+        scenario: &Scenario,
+        timing: &Timing,
+        schedule: Option<&kairos_schedule::Schedule>,
+        info: &RunInfo,
+    ) -> Result<Self, LogError> {
+        let file = attachment_name(scenario.origin.0.path());
+        let cfg = config(scenario, timing, &file, &info.mode);
+        let cfg_json = serde_json::to_vec_pretty(&cfg).map_err(|source| LogError::Encode {
+            path: path.to_owned(),
+            topic: CONFIG_ATTACHMENT.into(),
+            source,
+        })?;
+        let mut meta = BTreeMap::new();
+        meta.insert("kairos_version".into(), env!("CARGO_PKG_VERSION").into());
+        meta.insert(
+            "git_commit".into(),
+            git_commit().unwrap_or("unknown").into(),
+        );
+        meta.insert("scenario".into(), scenario.name.clone());
+        meta.insert("dt".into(), scenario.dt.to_string());
+        meta.insert("mode".into(), info.mode.clone());
+        meta.insert("wait".into(), info.wait.clone());
+        meta.insert("coupling".into(), scenario.coupling.name().into());
+        meta.insert("plant".into(), info.plant.clone());
+        meta.insert("seed".into(), "none (deterministic)".into());
+        meta.insert("time_base".into(), "simulated time, ns since t = 0".into());
+        let attachments = [
+            AttachmentSpec {
+                name: file,
+                media_type: "application/toml".into(),
+                data: scenario.origin.0.text().as_bytes().to_vec(),
+            },
+            AttachmentSpec {
+                name: CONFIG_ATTACHMENT.into(),
+                media_type: "application/json".into(),
+                data: cfg_json,
+            },
+        ];
+        let names: Vec<String> = scenario.arms.iter().map(|a| a.name.clone()).collect();
+        let mut log = RunLog::create(path, options, &meta, &attachments, scene(scenario), &names)?;
+        if let Some(sch) = schedule {
+            log.schedule(&schedule_record(scenario, sch))?;
+        }
+        let n = names.len();
+        Ok(Self {
+            log,
+            goals: scenario
+                .arms
+                .iter()
+                .map(|a| a.tasks.iter().map(|t| t.goal).collect())
+                .collect(),
+            names,
+            last: vec![(None, Phase::Waiting); n],
+            contact: Vec::new(),
+            faults_seen: 0,
+            error: None,
+            pairs: Vec::new(),
+            points: vec![Vec::new(); n],
+            dofs: scenario.arms.iter().map(|a| a.arm.dof()).collect(),
+            tick: 0,
+        })
+    }
+
+    fn record(&mut self, r: Result<(), LogError>) {
+        if let Err(e) = r
+            && self.error.is_none()
+        {
+            self.error = Some(e);
+        }
+    }
+
+    fn event(
+        &mut self,
+        t: f64,
+        kind: &str,
+        arm: Option<usize>,
+        task: Option<usize>,
+        level: Level,
+        message: String,
+    ) {
+        let rec = EventRecord {
+            t,
+            kind: kind.into(),
+            arm: arm.map(|i| self.names[i].clone()),
+            task: task.map(|k| k as u64),
+            level,
+            message,
+        };
+        let r = self.log.event(&rec);
+        self.record(r);
+    }
+
+    /// Writes the end of the run (its summary as metadata `results`) and closes the file.
+    pub fn finish(
+        mut self,
+        summary: &Summary,
+        stopped: Option<&Stop>,
+    ) -> Result<PathBuf, LogError> {
+        let t = summary.ticks as f64 * summary.dt;
+        let status = match stopped {
+            None if summary.faults.is_empty() => "completed",
+            None => "completed with faults",
+            Some(Stop::Fault(_)) => "stopped by a fault",
+            Some(Stop::Signal(_)) => "interrupted",
+        };
+        if let Some(stop) = stopped {
+            let message = match stop {
+                Stop::Fault(f) => format!("run stopped: {f}"),
+                Stop::Signal(s) => format!("run interrupted by signal {s}"),
+            };
+            let arm = match stop {
+                Stop::Fault(f) => Some(f.index),
+                Stop::Signal(_) => None,
+            };
+            if let Stop::Fault(f) = stop
+                && self.faults_seen < summary.faults.len()
+            {
+                self.faults_seen = summary.faults.len();
+                self.event(
+                    f.t,
+                    "fault",
+                    Some(f.index),
+                    None,
+                    Level::Error,
+                    f.to_string(),
+                );
+            }
+            self.event(t, "stop", arm, None, Level::Warning, message);
+        }
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        let mut results = BTreeMap::new();
+        results.insert("status".into(), status.into());
+        results.insert("ticks".into(), summary.ticks.to_string());
+        let json = serde_json::to_string(summary).map_err(|source| LogError::Encode {
+            path: self.log.path().to_owned(),
+            topic: "results".into(),
+            source,
+        })?;
+        results.insert("summary".into(), json);
+        self.log.finish(&results)
+    }
+}
+
+fn schedule_record(s: &Scenario, sch: &kairos_schedule::Schedule) -> ScheduleRecord {
+    let r = crate::report::ScheduleReport::new(s, sch);
+    // JSON has no infinity: a cell with nothing to clear reports f64::MAX.
+    let finite = |v: f64| {
+        if v.is_finite() {
+            v
+        } else {
+            f64::MAX.copysign(v)
+        }
+    };
+    ScheduleRecord {
+        scenario: r.scenario,
+        margin: r.margin,
+        makespan: r.makespan,
+        lower_bound: r.lower_bound,
+        sequential_makespan: r.sequential_makespan,
+        predicted_min_clearance: finite(r.predicted_min_clearance),
+        tasks: r
+            .tasks
+            .into_iter()
+            .map(|t| ScheduledTask {
+                arm: t.arm,
+                task: t.task,
+                goal: t.goal,
+                start: t.start,
+                t_f: t.t_f,
+                arrival: t.arrival,
+                min_t_f: t.min_t_f,
+                predicted_clearance: finite(t.predicted_clearance),
+            })
+            .collect(),
+    }
+}
+
+impl Observer for LogObserver {
+    fn observe(&mut self, arm: usize, s: &Sample) {
+        if self.error.is_some() {
+            return;
+        }
+        let n = self.dofs[arm];
+        let goal = s.command.task.and_then(|k| self.goals[arm].get(k)).copied();
+        let tick = self.tick;
+        let state = ArmState {
+            t: s.t,
+            tick,
+            q: s.state.q.iter().take(n).copied().collect(),
+            qd: s.state.qd.iter().take(n).copied().collect(),
+            x: [s.x.x, s.x.y],
+            xd: [s.v.x, s.v.y],
+            goal: goal.map(|g| [g.x, g.y]),
+            error: goal.map(|g| (s.x - g).norm()),
+        };
+        let r = self.log.arm_state(arm, &state);
+        self.record(r);
+        let cmd = ArmCommand {
+            t: s.t,
+            tick,
+            tau: s.command.tau.iter().take(n).copied().collect(),
+        };
+        let r = self.log.arm_command(arm, &cmd);
+        self.record(r);
+        let c = &s.command;
+        let tbg = TbgState {
+            t: s.t,
+            tick,
+            task: c.task.map(|k| k as u64),
+            phase: phase_name(c.phase).into(),
+            xi: c.xi,
+            // After the motion the hold law's virtual time is s = ∞; JSON has no infinity,
+            // so the log writes the largest finite f64 (plots stay continuous).
+            s: if c.s.is_finite() {
+                c.s
+            } else {
+                f64::MAX.copysign(c.s)
+            },
+            a: c.a,
+            zeta: c.zeta,
+            q_subtask: c.subtask,
+        };
+        let r = self.log.tbg(arm, &tbg);
+        self.record(r);
+    }
+
+    fn end_tick(&mut self, v: &TickView<'_>) {
+        if self.error.is_some() {
+            return;
+        }
+        // Task starts and arrivals, from the controllers' phases: a motion ends when its arm
+        // stops moving on that task (to hold it, or straight into the next task).
+        for (i, s) in v.samples.iter().enumerate() {
+            let now = (s.command.task, s.command.phase);
+            let before = self.last[i];
+            if now != before {
+                if let (Some(k), Phase::Moving) = before {
+                    let err = self.goals[i].get(k).map_or(f64::NAN, |g| (s.x - g).norm());
+                    self.event(
+                        v.t,
+                        "arrival",
+                        Some(i),
+                        Some(k),
+                        Level::Info,
+                        format!(
+                            "{} arrives at task {} (error {err:.3e} m)",
+                            self.names[i],
+                            k + 1
+                        ),
+                    );
+                }
+                if let (Some(k), Phase::Moving) = now {
+                    self.event(
+                        v.t,
+                        "task_start",
+                        Some(i),
+                        Some(k),
+                        Level::Info,
+                        format!("{} starts task {}", self.names[i], k + 1),
+                    );
+                }
+                self.last[i] = now;
+            }
+            if v.missed.get(i).copied().unwrap_or(false) {
+                self.event(
+                    v.t,
+                    "deadline_miss",
+                    Some(i),
+                    s.command.task,
+                    Level::Warning,
+                    format!("{}: no command by the tick's deadline", self.names[i]),
+                );
+            }
+        }
+        for f in v.faults.iter().skip(self.faults_seen) {
+            let msg = f.to_string();
+            self.event(f.t, "fault", Some(f.index), None, Level::Error, msg);
+        }
+        self.faults_seen = v.faults.len();
+        // Contacts: onsets only.
+        let last = v.clearance.last();
+        if self.contact.len() != last.len() {
+            self.contact = vec![false; last.len()];
+        }
+        let names: Vec<&str> = v.clearance.names().collect();
+        for (k, &d) in last.iter().enumerate() {
+            let touching = d < 0.0;
+            if touching && !self.contact[k] {
+                self.event(
+                    v.t,
+                    "contact",
+                    None,
+                    None,
+                    Level::Error,
+                    format!("contact {}: clearance {d:.4} m", names[k]),
+                );
+            }
+            self.contact[k] = touching;
+        }
+        if !last.is_empty() && self.log.clearance_due(v.t) {
+            self.pairs.clear();
+            self.pairs
+                .extend(names.iter().zip(last).map(|(p, &d)| PairDistance {
+                    pair: (*p).to_owned(),
+                    clearance: d,
+                }));
+            let rec = ClearanceRecord {
+                t: v.t,
+                tick: v.tick,
+                pairs: std::mem::take(&mut self.pairs),
+            };
+            let r = self.log.clearance(&rec);
+            self.pairs = rec.pairs;
+            self.record(r);
+        }
+        if self.log.scene_due(v.t) {
+            for (dst, src) in self.points.iter_mut().zip(v.points) {
+                dst.clear();
+                dst.extend(src.iter().map(|p| [p.x, p.y]));
+            }
+            let r = self.log.scene(v.t, v.tick, &self.points);
+            self.record(r);
+        }
+        self.tick = v.tick + 1;
+    }
+}

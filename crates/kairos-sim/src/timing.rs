@@ -1,0 +1,165 @@
+//! Resolved timing: every task's absolute start and `t_f`, and the run's duration — a value
+//! the scheduler returns, and that the controllers, the arm processes' setup, the log's
+//! `config.json` and `/schedule` all consume. The scenario stays as written in its file.
+
+use kairos_control::{Controller, TimedTask};
+use kairos_scenario::{SETTLE_TIME, Scenario, ScenarioError};
+use kairos_schedule::{ArmProblem, Problem, Schedule, TaskProblem, TaskRef};
+
+/// The timing a run executes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Timing {
+    /// Per arm (scenario order), its tasks with absolute start and duration.
+    pub arms: Vec<Vec<TimedTask>>,
+    /// Simulated duration [s].
+    pub duration: f64,
+    /// Control period [s].
+    pub dt: f64,
+}
+
+impl Timing {
+    /// Number of ticks the run takes: `round(duration / dt)`.
+    pub fn ticks(&self) -> u64 {
+        (self.duration / self.dt).round() as u64
+    }
+
+    /// The file's own timing: every task at its `start` and `t_f`, the file's duration.
+    /// An arm with a task whose `t_f` the file leaves to the scheduler gets no tasks here;
+    /// building its controller then fails with that reason.
+    pub fn as_written(s: &Scenario) -> Result<Self, ScenarioError> {
+        let arms = s
+            .arms
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                a.timed_tasks().ok_or_else(|| {
+                    s.origin.error(
+                        &format!("arms[{i}].tasks"),
+                        "a task has no t_f: only the scheduler can time it",
+                    )
+                })
+            })
+            .collect::<Result<_, _>>()?;
+        Ok(Self {
+            arms,
+            duration: s.duration,
+            dt: s.dt,
+        })
+    }
+
+    /// A schedule's timing: each task's scheduled start and `t_f` (sequenced like the
+    /// file's), and a duration that covers the makespan — the file's if it gives one (an
+    /// error if that ends before the last arrival), else the makespan plus the settle time
+    /// rounded up to a tick.
+    pub fn scheduled(s: &Scenario, schedule: &Schedule) -> Result<Self, ScenarioError> {
+        let arms = s
+            .arms
+            .iter()
+            .zip(&schedule.tasks)
+            .map(|(arm, times)| {
+                let times: Vec<(f64, f64)> = times.iter().map(|t| (t.start, t.t_f)).collect();
+                arm.timed_tasks_at(&times)
+            })
+            .collect();
+        let end = schedule.makespan;
+        let duration = if s.duration_given {
+            if s.duration + 0.5 * s.dt < end {
+                return Err(s.origin.error(
+                    "duration",
+                    format!(
+                        "duration = {} s ends before the schedule's last arrival at {end:.3} s",
+                        s.duration
+                    ),
+                ));
+            }
+            s.duration
+        } else {
+            ((end + SETTLE_TIME) / s.dt).ceil() * s.dt
+        };
+        Ok(Self {
+            arms,
+            duration,
+            dt: s.dt,
+        })
+    }
+}
+
+/// A scenario's timing and, for a scheduled cell, the schedule it came from.
+#[derive(Debug, Clone)]
+pub struct Resolved {
+    /// What the run executes.
+    pub timing: Timing,
+    /// `None` for a cell with an APF arm (it runs with the file's timing).
+    pub schedule: Option<Schedule>,
+}
+
+/// The scheduling problem of a scenario; `None` when an arm uses the classic APF
+/// controller, which cannot be retimed (such scenarios run with the file's timing).
+pub fn problem(s: &Scenario) -> Option<Problem> {
+    let arms = s
+        .arms
+        .iter()
+        .map(|a| {
+            let Controller::Tbg(c) = a.controller else {
+                return None;
+            };
+            Some(ArmProblem {
+                name: a.name.clone(),
+                arm: a.arm.clone(),
+                controller: c,
+                subtask: a.subtask.clone(),
+                q0: a.q0,
+                tau_max: a.tau_max,
+                tasks: a
+                    .tasks
+                    .iter()
+                    .map(|t| TaskProblem {
+                        goal: t.goal,
+                        t_f: t.t_f,
+                        start: t.start,
+                        hold: t.hold,
+                        sync: t.sync.clone(),
+                        after: t
+                            .after
+                            .map(|(arm, task)| vec![TaskRef { arm, task }])
+                            .unwrap_or_default(),
+                        deadline: t.deadline,
+                    })
+                    .collect(),
+            })
+        })
+        .collect::<Option<Vec<_>>>()?;
+    Some(Problem {
+        continuous: s.coupling == kairos_scenario::Coupling::Continuous,
+        dt: s.dt,
+        margin: s.margin,
+        obstacles: s.obstacles.clone(),
+        arms,
+    })
+}
+
+/// Schedules a scenario (for the coupling it will run with: the scheduler certifies that
+/// execution). Scheduling errors are located in the scenario file (they are the file's
+/// fault: exit code 2).
+pub fn schedule(s: &Scenario) -> Result<Option<Schedule>, ScenarioError> {
+    let Some(problem) = problem(s) else {
+        return Ok(None);
+    };
+    kairos_schedule::schedule(&problem)
+        .map(Some)
+        .map_err(|e| s.origin.error(&e.field, e.reason))
+}
+
+/// The timing a run of `s` executes: scheduled for a TBG cell, the file's for an APF one.
+pub fn resolve(s: &Scenario) -> Result<Resolved, ScenarioError> {
+    match schedule(s)? {
+        Some(schedule) => Ok(Resolved {
+            timing: Timing::scheduled(s, &schedule)?,
+            schedule: Some(schedule),
+        }),
+        None => Ok(Resolved {
+            timing: Timing::as_written(s)?,
+            schedule: None,
+        }),
+    }
+}

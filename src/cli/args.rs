@@ -1,0 +1,314 @@
+//! The command line's arguments (clap derive): every subcommand and flag, and the choices
+//! of `--wait`, `--coupling` and `--on-fault` as value enums.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use kairos_runtime::{OnFault, WaitStrategy};
+use kairos_scenario::Coupling;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "kairos",
+    version = env!("KAIROS_VERSION"),
+    about = "Schedule and synchronise redundant robot arms that share a workspace"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Schedule a scenario, run it — the world in this process, one `kairos arm` process
+    /// per arm over iceoryx2 shared memory — and print a summary. Without a file, runs the
+    /// built-in default cell (scenarios/cell/handover.toml).
+    Run(RunArgs),
+    /// One arm's controller process (started by `kairos run`; reads its setup on stdin).
+    #[command(hide = true)]
+    Arm {
+        /// The arm's name (for `ps`; the setup says which arm it is).
+        #[arg(long)]
+        name: Option<String>,
+    },
+    /// Summarise a run log: channels, counts, rates, attachments, metadata, and the physics
+    /// (per task arrival error, joint speed after arrival; clearances) recomputed from it.
+    Inspect {
+        /// The log (.mcap).
+        log: PathBuf,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run-log tools.
+    Log {
+        #[command(subcommand)]
+        what: LogWhat,
+    },
+    /// Measure the multi-process runtime on this machine (see README, performance).
+    Bench {
+        #[command(subcommand)]
+        what: BenchWhat,
+    },
+    /// Remove the iceoryx2 leftovers of killed kairos runs (runs still alive are kept).
+    Clean {
+        /// Also remove runs whose files changed in the last 10 s (none may be starting).
+        #[arg(long)]
+        now: bool,
+    },
+    /// Schedule a scenario and print the schedule.
+    Schedule {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Write the schedule as JSON.
+        #[arg(long, value_name = "PATH")]
+        json: Option<PathBuf>,
+    },
+    /// Run a scenario and write the paper's figures (PNG).
+    Plot {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+pub enum LogWhat {
+    /// Turn the .partial log of a killed run into a valid, indexed MCAP file (every complete
+    /// chunk kept). Nothing is written to OUT on error.
+    Recover {
+        /// The damaged log.
+        input: PathBuf,
+        /// The file to write.
+        output: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
+pub enum BenchWhat {
+    /// The cost of logging: lock-step ticks/s with and without the log, bytes per
+    /// arm-tick, messages/s; real-time misses with and without the log.
+    Log {
+        /// Arms of the lock-step runs.
+        #[arg(long, default_value_t = 4)]
+        arms: usize,
+        /// Lock-step ticks per run.
+        #[arg(long, default_value_t = 20_000)]
+        ticks: u64,
+        /// Runs of each kind (the best counts).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Arms of the real-time runs.
+        #[arg(long, default_value_t = 8)]
+        realtime_arms: usize,
+        /// Seconds per real-time run (0: skip).
+        #[arg(long, default_value_t = 60.0)]
+        realtime_secs: f64,
+        /// Where the temporary log goes.
+        #[arg(long, value_name = "DIR", default_value = "runs")]
+        dir: PathBuf,
+    },
+    /// Lock-step ticks/s and round trips per wait strategy; real-time misses and latency.
+    Ipc(IpcArgs),
+}
+
+#[derive(clap::Args)]
+pub struct IpcArgs {
+    /// Arm counts for lock-step.
+    #[arg(long, value_delimiter = ',', default_value = "1,4,8")]
+    pub arms: Vec<usize>,
+    /// Wait strategies for lock-step.
+    #[arg(long, value_delimiter = ',', default_value = "poll,yield,block,hybrid")]
+    pub wait: Vec<WaitArg>,
+    /// Lock-step ticks per run.
+    #[arg(long, default_value_t = 20_000)]
+    pub ticks: u64,
+    /// Arm counts for real time.
+    #[arg(long, value_delimiter = ',', default_value = "4,8")]
+    pub realtime_arms: Vec<usize>,
+    /// Seconds per real-time run (0: skip).
+    #[arg(long, default_value_t = 60.0)]
+    pub realtime_secs: f64,
+    /// Wait strategy of the real-time runs.
+    #[arg(long, value_enum, default_value_t = WaitArg::Yield)]
+    pub realtime_wait: WaitArg,
+    /// Write the figures as JSON.
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Scenario file (TOML); the built-in default cell if omitted.
+    pub scenario: Option<PathBuf>,
+    /// Write the summary as JSON.
+    #[arg(long, value_name = "PATH")]
+    pub summary: Option<PathBuf>,
+    /// Write one CSV per arm into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub csv: Option<PathBuf>,
+    /// Write the paper's figures into this directory.
+    #[arg(long, value_name = "DIR")]
+    pub plot: Option<PathBuf>,
+    /// Override the scenario's controller–plant coupling.
+    #[arg(long, value_enum)]
+    pub coupling: Option<CouplingArg>,
+    /// Run every controller in this process, without IPC (the reference: lock-step
+    /// multi-process runs give bit-identical results).
+    #[arg(long)]
+    pub in_process: bool,
+    /// How processes wait for each other's samples; `auto`: hybrid in lock-step, yield in
+    /// real time (the lowest tick latency measured; it keeps the cores busy).
+    #[arg(long, value_enum, default_value_t = RunWait::Auto)]
+    pub wait: RunWait,
+    /// Pace the run by the wall clock at HZ ticks per second (default 1/dt); commands that
+    /// miss their tick are counted and replaced (last command, then the hold law).
+    #[arg(long, value_name = "HZ", num_args = 0..=1)]
+    pub realtime: Option<Option<f64>>,
+    /// Lock-step: an arm that does not answer one request within this many ms is hung.
+    #[arg(long, value_name = "MS", default_value_t = 1000)]
+    pub timeout_ms: u64,
+    /// Real time: an arm silent this many ms is hung.
+    #[arg(long, value_name = "MS", default_value_t = 100)]
+    pub hang_timeout_ms: u64,
+    /// Real time: misses in a row during which the arm's last command is still applied
+    /// (then the hold law).
+    #[arg(long, value_name = "TICKS", default_value_t = 3)]
+    pub hold_last: u32,
+    /// What an arm fault does: stop the run, or hold that arm and go on.
+    #[arg(long, value_enum, default_value_t = OnFaultArg::Stop)]
+    pub on_fault: OnFaultArg,
+    /// Write the run's MCAP log here (default: runs/<scenario>-<UTC time>.mcap).
+    #[arg(long, value_name = "PATH", conflicts_with = "no_log")]
+    pub log: Option<PathBuf>,
+    /// Do not write a log.
+    #[arg(long)]
+    pub no_log: bool,
+    /// Flush the log every S seconds of simulated time (a killed run loses at most that).
+    #[arg(long, value_name = "S", default_value_t = 0.5)]
+    pub log_flush: f64,
+    /// Rate of the log's /scene channel [Hz of simulated time].
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    pub scene_rate: f64,
+    /// Rate of the log's /clearance channel [Hz of simulated time].
+    #[arg(long, value_name = "HZ", default_value_t = 50.0)]
+    pub clearance_rate: f64,
+    /// Tests: make arm NAME stop answering at tick TICK (NAME@TICK).
+    #[arg(long, hide = true, value_name = "NAME@TICK")]
+    pub inject_hang: Vec<String>,
+}
+
+impl Default for RunArgs {
+    fn default() -> Self {
+        Self {
+            scenario: None,
+            summary: None,
+            csv: None,
+            plot: None,
+            coupling: None,
+            in_process: false,
+            wait: RunWait::Auto,
+            realtime: None,
+            timeout_ms: 1000,
+            hang_timeout_ms: 100,
+            hold_last: 3,
+            on_fault: OnFaultArg::Stop,
+            inject_hang: Vec::new(),
+            log: None,
+            no_log: false,
+            log_flush: 0.5,
+            scene_rate: 50.0,
+            clearance_rate: 50.0,
+        }
+    }
+}
+
+/// How processes wait for each other's samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum WaitArg {
+    /// Busy-spin.
+    Poll,
+    /// Spin with `sched_yield`.
+    Yield,
+    /// Block on the event at once.
+    Block,
+    /// Yield for 50 µs, then block.
+    Hybrid,
+}
+
+impl From<WaitArg> for WaitStrategy {
+    fn from(w: WaitArg) -> Self {
+        match w {
+            WaitArg::Poll => WaitStrategy::Poll,
+            WaitArg::Yield => WaitStrategy::Yield,
+            WaitArg::Block => WaitStrategy::Block,
+            WaitArg::Hybrid => WaitStrategy::Hybrid,
+        }
+    }
+}
+
+/// `kairos run --wait`: a strategy, or `auto` (hybrid in lock-step, yield in real time).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RunWait {
+    /// Hybrid in lock-step, yield in real time.
+    Auto,
+    /// Busy-spin.
+    Poll,
+    /// Spin with `sched_yield`.
+    Yield,
+    /// Block on the event at once.
+    Block,
+    /// Yield for 50 µs, then block.
+    Hybrid,
+}
+
+impl RunWait {
+    /// The strategy for a run that is real-time paced or not.
+    pub fn strategy(self, realtime: bool) -> WaitStrategy {
+        match self {
+            RunWait::Auto if realtime => WaitStrategy::Yield,
+            RunWait::Auto => WaitStrategy::Hybrid,
+            RunWait::Poll => WaitStrategy::Poll,
+            RunWait::Yield => WaitStrategy::Yield,
+            RunWait::Block => WaitStrategy::Block,
+            RunWait::Hybrid => WaitStrategy::Hybrid,
+        }
+    }
+}
+
+/// The controller–plant coupling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CouplingArg {
+    /// Command computed once per tick and held.
+    Sampled,
+    /// Controller re-evaluated at every integrator stage.
+    Continuous,
+}
+
+impl From<CouplingArg> for Coupling {
+    fn from(c: CouplingArg) -> Self {
+        match c {
+            CouplingArg::Sampled => Coupling::Sampled,
+            CouplingArg::Continuous => Coupling::Continuous,
+        }
+    }
+}
+
+/// What an arm fault does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OnFaultArg {
+    /// End the run at that tick.
+    Stop,
+    /// Hold the faulted arm, let the others finish.
+    Hold,
+}
+
+impl From<OnFaultArg> for OnFault {
+    fn from(f: OnFaultArg) -> Self {
+        match f {
+            OnFaultArg::Stop => OnFault::Stop,
+            OnFaultArg::Hold => OnFault::Hold,
+        }
+    }
+}

@@ -1,0 +1,71 @@
+//! The `kairos` command line: arguments, the subcommands, printing, output paths. Every
+//! run goes through `kairos-sim`'s pipeline; this layer only parses, checks and prints.
+
+mod args;
+mod bench;
+mod paths;
+mod print;
+mod run;
+mod tools;
+
+use args::{Cli, Command, LogWhat, RunArgs};
+use clap::Parser;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// A failure and the exit code it maps to: 2 for bad input, 1 for a failed run or output.
+struct Failure {
+    code: u8,
+    message: String,
+}
+
+impl Failure {
+    fn input(message: impl ToString) -> Self {
+        Self {
+            code: 2,
+            message: message.to_string(),
+        }
+    }
+    fn run(message: impl ToString) -> Self {
+        Self {
+            code: 1,
+            message: message.to_string(),
+        }
+    }
+}
+
+/// Parses the command line, runs the subcommand, maps its failure to an exit code.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Run(args) => run::run(&args),
+        Command::Arm { .. } => tools::arm(),
+        Command::Clean { now } => tools::clean(now),
+        Command::Bench { what } => bench::command(what),
+        Command::Inspect { log, json } => tools::inspect(&log, json),
+        Command::Log {
+            what: LogWhat::Recover { input, output },
+        } => tools::recover(&input, &output),
+        Command::Schedule { scenario, json } => run::schedule_only(&scenario, json.as_deref()),
+        Command::Plot { scenario, out } => run::run(&RunArgs {
+            scenario: Some(scenario),
+            plot: Some(out),
+            in_process: true,
+            no_log: true,
+            ..RunArgs::default()
+        }),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(f) => {
+            eprintln!("kairos: {}", f.message);
+            ExitCode::from(f.code)
+        }
+    }
+}
+
+/// The running `kairos` executable (spawned again as `kairos arm`).
+fn kairos_exe() -> Result<PathBuf, Failure> {
+    std::env::current_exe()
+        .map_err(|e| Failure::run(format!("cannot find the kairos executable: {e}")))
+}

@@ -1,0 +1,330 @@
+//! `kairos run` and `kairos schedule`: load, resolve the timing, build the outputs, run the
+//! pipeline, print, write.
+
+use super::args::RunArgs;
+use super::paths::{default_log_path, write_file};
+use super::{Failure, kairos_exe, print};
+use kairos_log::{LogError, LogOptions};
+use kairos_runtime::arm::Injected;
+use kairos_runtime::{Mode, WorldOptions};
+use kairos_scenario::{Coupling, Scenario};
+use kairos_sim::csv::CsvWriter;
+use kairos_sim::multi::MultiOptions;
+use kairos_sim::runlog::{LogObserver, RunInfo};
+use kairos_sim::{Fanout, Local, Recorder, Run, RunError, Stop};
+use signal_hook::consts::{SIGINT, SIGTERM};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::AtomicUsize;
+use std::time::Duration;
+
+/// The built-in default cell: a synchronised handover between two arms.
+const DEFAULT_CELL: &str = include_str!("../../scenarios/cell/handover.toml");
+const DEFAULT_LABEL: &str = "<built-in default cell: scenarios/cell/handover.toml>";
+
+fn load(path: Option<&Path>) -> Result<(Scenario, PathBuf), Failure> {
+    match path {
+        Some(p) => Ok((Scenario::load(p).map_err(Failure::input)?, p.to_owned())),
+        None => {
+            let label = PathBuf::from(DEFAULT_LABEL);
+            let s = Scenario::parse(&label, DEFAULT_CELL.to_owned()).map_err(Failure::input)?;
+            Ok((s, label))
+        }
+    }
+}
+
+/// `kairos schedule`: prints (and writes as JSON) the schedule of a cell.
+pub fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
+    let (scenario, _) = load(Some(path))?;
+    let Some(schedule) = kairos_sim::timing::schedule(&scenario).map_err(Failure::input)? else {
+        return Err(Failure::input(format!(
+            "{}: an arm uses the apf controller, which cannot be retimed: nothing to schedule",
+            path.display()
+        )));
+    };
+    print::schedule(&scenario, &schedule);
+    if let Some(p) = json {
+        let report = kairos_sim::report::ScheduleReport::new(&scenario, &schedule);
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| Failure::run(format!("schedule: {e}")))?;
+        write_file(p, &(text + "\n"))
+            .map_err(|e| Failure::run(format!("{}: cannot write schedule: {e}", p.display())))?;
+        println!("schedule: {}", p.display());
+    }
+    Ok(())
+}
+
+/// The multi-process options of `kairos run`, checked.
+fn multi_options(args: &RunArgs, scenario: &Scenario) -> Result<MultiOptions, Failure> {
+    let wait = args.wait.strategy(args.realtime.is_some());
+    if args.timeout_ms == 0 || args.hang_timeout_ms == 0 {
+        return Err(Failure::input(
+            "--timeout-ms and --hang-timeout-ms must be positive",
+        ));
+    }
+    let mode = match args.realtime {
+        None => Mode::LockStep {
+            timeout: Duration::from_millis(args.timeout_ms),
+        },
+        Some(rate) => {
+            let rate_hz = rate.unwrap_or(1.0 / scenario.dt);
+            if !(rate_hz > 0.0 && rate_hz.is_finite() && rate_hz <= 100_000.0) {
+                return Err(Failure::input(format!(
+                    "--realtime {rate_hz}: the rate must be a positive number of ticks per second, at most 100000"
+                )));
+            }
+            if scenario.coupling == Coupling::Continuous {
+                return Err(Failure::input(
+                    "--realtime: continuous coupling asks the arms four times per tick, which a paced run cannot; use --coupling sampled",
+                ));
+            }
+            Mode::RealTime {
+                rate_hz,
+                hold_last: args.hold_last,
+                hang_timeout: Duration::from_millis(args.hang_timeout_ms),
+            }
+        }
+    };
+    let on_fault = args.on_fault.into();
+    let mut inject = Vec::new();
+    for spec in &args.inject_hang {
+        let (name, tick) = spec
+            .split_once('@')
+            .ok_or_else(|| Failure::input(format!("--inject-hang {spec}: expected NAME@TICK")))?;
+        let i = scenario
+            .arms
+            .iter()
+            .position(|a| a.name == name)
+            .ok_or_else(|| Failure::input(format!("--inject-hang {spec}: no arm {name}")))?;
+        let tick = tick
+            .parse()
+            .map_err(|_| Failure::input(format!("--inject-hang {spec}: bad tick")))?;
+        inject.push((i, Injected::HangAt(tick)));
+    }
+    let exe = kairos_exe()?;
+    Ok(MultiOptions {
+        world: WorldOptions {
+            wait,
+            mode,
+            on_fault,
+            startup_timeout: Duration::from_secs(30),
+            dt: scenario.dt,
+        },
+        exe,
+        inject,
+    })
+}
+
+/// SIGINT and SIGTERM set this to their number: the run stops cleanly at the next tick.
+fn stop_flag() -> Result<Arc<AtomicUsize>, Failure> {
+    let flag = Arc::new(AtomicUsize::new(0));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register_usize(sig, Arc::clone(&flag), sig as usize)
+            .map_err(|e| Failure::run(format!("cannot install the signal handler: {e}")))?;
+    }
+    Ok(flag)
+}
+
+/// `kairos run`: schedules the cell, runs it (multi-process unless `--in-process`), prints
+/// and writes its outputs; the log last, so a log that cannot be written costs nothing else.
+pub fn run(args: &RunArgs) -> Result<(), Failure> {
+    let (mut scenario, path) = load(args.scenario.as_deref())?;
+    let path = path.as_path();
+    if let Some(c) = args.coupling {
+        scenario.coupling = Coupling::from(c);
+    }
+    if args.in_process && (args.realtime.is_some() || !args.inject_hang.is_empty()) {
+        return Err(Failure::input(
+            "--realtime and fault injection need the multi-process runtime (drop --in-process)",
+        ));
+    }
+    let multi = if args.in_process {
+        None
+    } else {
+        Some(multi_options(args, &scenario)?)
+    };
+    for (flag, v, max) in [
+        ("--log-flush", args.log_flush, 3600.0),
+        ("--scene-rate", args.scene_rate, 1e6),
+        ("--clearance-rate", args.clearance_rate, 1e6),
+    ] {
+        if !(v > 0.0 && v <= max) {
+            return Err(Failure::input(format!(
+                "{flag} {v}: must be positive and at most {max}"
+            )));
+        }
+    }
+    if let Some(p) = args.log.as_deref().filter(|p| p.is_dir()) {
+        return Err(Failure::input(format!(
+            "--log {}: is a directory",
+            p.display()
+        )));
+    }
+    // Scheduled for the coupling it will run with: the scheduler certifies that execution.
+    let kairos_sim::Resolved { timing, schedule } =
+        kairos_sim::resolve(&scenario).map_err(Failure::input)?;
+    if let Some(sch) = &schedule {
+        print::schedule(&scenario, sch);
+    }
+    let mut csv = match args.csv.as_deref() {
+        Some(dir) => {
+            let arms: Vec<_> = scenario
+                .arms
+                .iter()
+                .map(|a| (a.name.clone(), a.arm.dof()))
+                .collect();
+            Some(CsvWriter::create(dir, &arms).map_err(|e| {
+                Failure::run(format!("{}: cannot write CSV files: {e}", dir.display()))
+            })?)
+        }
+        None => None,
+    };
+    let mut recorder = args
+        .plot
+        .as_deref()
+        .map(|_| Recorder::new(&scenario, &timing));
+    let mut log = if args.no_log {
+        None
+    } else {
+        let options = LogOptions {
+            flush_interval: args.log_flush,
+            scene_rate: args.scene_rate,
+            clearance_rate: args.clearance_rate,
+            ..LogOptions::default()
+        };
+        let log_path = args
+            .log
+            .clone()
+            .unwrap_or_else(|| default_log_path(&scenario.name));
+        let info = RunInfo {
+            mode: match &multi {
+                None => "in-process".into(),
+                Some(m) => m.world.mode.name().into(),
+            },
+            plant: "exact".into(),
+            wait: multi
+                .as_ref()
+                .map_or_else(|| "none".into(), |m| m.world.wait.name().into()),
+        };
+        let obs = LogObserver::create(
+            &log_path,
+            &options,
+            &scenario,
+            &timing,
+            schedule.as_ref(),
+            &info,
+        )
+        .map_err(|e| match e {
+            LogError::InvalidOption { .. } => Failure::input(e),
+            e => Failure::run(e),
+        })?;
+        Some(obs)
+    };
+    let flag = stop_flag()?;
+    let mut observer = Fanout::default();
+    if let Some(c) = csv.as_mut() {
+        observer.0.push(c);
+    }
+    if let Some(r) = recorder.as_mut() {
+        observer.0.push(r);
+    }
+    if let Some(l) = log.as_mut() {
+        observer.0.push(l);
+    }
+    let coupling = scenario.coupling;
+    let ended = match &multi {
+        None => {
+            let mut local = Local::new(&scenario, &timing).map_err(|e| run_failure(path, e))?;
+            Run::new(&scenario, &timing)
+                .coupling(coupling)
+                .source(&mut local)
+                .observer(&mut observer)
+                .stop_on(&flag)
+                .execute()
+        }
+        Some(opts) => {
+            let mut announce = |prefix: &str, pids: &[(String, u32)]| {
+                let list: Vec<String> = pids.iter().map(|(n, p)| format!("{n} pid {p}")).collect();
+                eprintln!(
+                    "kairos: run {prefix}, world pid {}, {} arm process(es): {}",
+                    std::process::id(),
+                    pids.len(),
+                    list.join(", ")
+                );
+            };
+            kairos_sim::multi::run(
+                &scenario,
+                &timing,
+                coupling,
+                opts,
+                &mut observer,
+                Some(&flag),
+                &mut announce,
+            )
+        }
+    }
+    .map_err(|e| run_failure(path, e))?;
+    let mut summary = ended.summary;
+    summary.schedule = schedule.as_ref().map(Into::into);
+    print::summary(&summary);
+    if let Some(p) = args.summary.as_deref() {
+        let json = serde_json::to_string_pretty(&summary)
+            .map_err(|e| Failure::run(format!("summary: {e}")))?;
+        write_file(p, &(json + "\n"))
+            .map_err(|e| Failure::run(format!("{}: cannot write summary: {e}", p.display())))?;
+        println!("summary: {}", p.display());
+    }
+    if let (Some(c), Some(dir)) = (csv, args.csv.as_deref()) {
+        let files = c
+            .finish()
+            .map_err(|e| Failure::run(format!("{}: cannot write CSV files: {e}", dir.display())))?;
+        println!("csv: {} file(s) in {}", files.len(), dir.display());
+    }
+    if let (Some(rec), Some(dir)) = (recorder, args.plot.as_deref()) {
+        let files = kairos::plot::figures(&scenario, &rec.0, dir)
+            .map_err(|e| Failure::run(format!("{}: cannot write figures: {e}", dir.display())))?;
+        for f in files {
+            println!("figure: {}", f.display());
+        }
+    }
+    // The log last: a log that cannot be written must not cost the other outputs.
+    if let Some(l) = log {
+        let written = l
+            .finish(&summary, ended.stopped.as_ref())
+            .map_err(|e| Failure::run(format!("log: {e}")))?;
+        println!("log: {}", written.display());
+    }
+    match ended.stopped {
+        None if summary.faults.is_empty() => Ok(()),
+        None => Err(Failure {
+            code: 3,
+            message: format!(
+                "{}: {} arm fault(s), held to the end: {}",
+                path.display(),
+                summary.faults.len(),
+                summary
+                    .faults
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        }),
+        Some(Stop::Fault(f)) => Err(Failure {
+            code: 3,
+            message: format!("{}: run stopped: {f}", path.display()),
+        }),
+        Some(Stop::Signal(sig)) => Err(Failure {
+            code: (128 + sig).clamp(1, 255) as u8,
+            message: format!(
+                "{}: interrupted by signal {sig} at tick {}; summary and outputs written",
+                path.display(),
+                summary.ticks
+            ),
+        }),
+    }
+}
+
+fn run_failure(path: &Path, e: RunError) -> Failure {
+    Failure::run(format!("{}: run failed: {e}", path.display()))
+}

@@ -1,0 +1,79 @@
+//! The small subcommands: `arm`, `inspect`, `log recover`, `clean`.
+
+use super::Failure;
+use super::print;
+use signal_hook::consts::{SIGINT, SIGTERM};
+use std::path::Path;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+/// `kairos arm`: serve one arm for the world that started this process.
+pub fn arm() -> Result<(), Failure> {
+    // Ctrl-C (and `timeout`, systemd, `kill -TERM -PGID`) reach the whole process group;
+    // the world stops the arms itself, after its own clean stop. SIGKILL still kills.
+    let ignored = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&ignored))
+            .map_err(|e| Failure::run(format!("arm: cannot install the signal handler: {e}")))?;
+    }
+    kairos_sim::multi::serve_arm(std::io::stdin().lock())
+        .map_err(|e| Failure::run(format!("arm: {e}")))
+}
+
+pub fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
+    let r = kairos_log::recover(input, output).map_err(Failure::input)?;
+    println!(
+        "{} -> {}: {} message(s), {} attachment(s), {} metadata record(s){}",
+        input.display(),
+        output.display(),
+        r.messages,
+        r.attachments,
+        r.metadata,
+        if r.lossy {
+            format!(
+                "; lossy: dropped an unfinished tail of {} byte(s)",
+                r.dropped_bytes
+            )
+        } else {
+            String::new()
+        }
+    );
+    Ok(())
+}
+
+pub fn clean(now: bool) -> Result<(), Failure> {
+    let min_age = if now {
+        Duration::ZERO
+    } else {
+        Duration::from_secs(10)
+    };
+    let r = kairos_runtime::clean::clean(min_age);
+    println!(
+        "removed {} file(s) of {} dead run(s); {} run(s) alive, {} too recent to judge",
+        r.removed_files,
+        r.removed_runs.len(),
+        r.live_runs.len(),
+        r.young_runs.len()
+    );
+    if r.errors.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::run(format!(
+            "could not remove: {}",
+            r.errors.join("; ")
+        )))
+    }
+}
+
+pub fn inspect(path: &Path, json: bool) -> Result<(), Failure> {
+    let ins = kairos_sim::runlog::inspect(path).map_err(Failure::input)?;
+    if json {
+        let text = serde_json::to_string_pretty(&ins)
+            .map_err(|e| Failure::run(format!("inspect: {e}")))?;
+        println!("{text}");
+        return Ok(());
+    }
+    print::inspection(path, &ins);
+    Ok(())
+}
