@@ -1,0 +1,154 @@
+//! Bit-exact outputs of the scheduler on the crossing cell, recorded before the scheduler
+//! was split into its step files: a refactoring must not move a single bit. Run with
+//! `KAIROS_BLESS=1` to rewrite the files after an intended change.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+mod common;
+
+use common::{crossing, fingerprint, handover};
+use kairos_geometry::Obstacle;
+use kairos_model::Vec2;
+use kairos_schedule::TaskRef;
+use kairos_schedule::{Path, Schedule, schedule};
+use std::fmt::Write as _;
+
+fn bits(out: &mut String, name: &str, v: f64) {
+    writeln!(out, "{name} = {:016x} ({v})", v.to_bits()).unwrap();
+}
+
+fn describe(s: &Schedule) -> String {
+    let mut out = String::new();
+    for (a, tasks) in s.tasks.iter().enumerate() {
+        for (k, t) in tasks.iter().enumerate() {
+            bits(&mut out, &format!("arm {a} task {k} start"), t.start);
+            bits(&mut out, &format!("arm {a} task {k} t_f"), t.t_f);
+            bits(&mut out, &format!("arm {a} task {k} arrival"), t.arrival);
+            bits(&mut out, &format!("arm {a} task {k} min_t_f"), t.min_t_f);
+            bits(
+                &mut out,
+                &format!("arm {a} task {k} predicted_clearance"),
+                t.predicted_clearance,
+            );
+        }
+    }
+    bits(&mut out, "makespan", s.makespan);
+    bits(&mut out, "lower_bound", s.lower_bound);
+    bits(&mut out, "sequential_makespan", s.sequential_makespan);
+    bits(
+        &mut out,
+        "predicted_min_clearance",
+        s.predicted_min_clearance,
+    );
+    // The timelines carry the certified (executed) paths: their postures fingerprint the
+    // sampled execution the scheduler simulated.
+    for (a, tl) in s.timelines.iter().enumerate() {
+        let end = s.makespan + 0.5;
+        let postures = (0..=400).flat_map(|i| {
+            let q = tl.posture(end * i as f64 / 400.0);
+            q.iter().copied().collect::<Vec<_>>()
+        });
+        writeln!(out, "arm {a} timeline {:016x}", fingerprint(postures)).unwrap();
+        for m in tl.motions() {
+            let samples = m
+                .path
+                .samples()
+                .flat_map(|(u, q, dq, inertial, g)| {
+                    let mut v = vec![u];
+                    v.extend(q.iter().chain(dq).chain(inertial).chain(g));
+                    v
+                })
+                .collect::<Vec<_>>();
+            writeln!(
+                out,
+                "arm {a} motion at {:016x}: {} intervals, samples {:016x}, point speed {:016x}, manipulability {:016x}",
+                m.start.to_bits(),
+                m.path.intervals(),
+                fingerprint(samples),
+                m.path.point_speed().to_bits(),
+                m.path.min_manipulability().to_bits()
+            )
+            .unwrap();
+        }
+    }
+    out
+}
+
+fn compare(name: &str, got: &str) {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/golden")
+        .join(name);
+    if std::env::var_os("KAIROS_BLESS").is_some() {
+        std::fs::write(&file, got).unwrap();
+        return;
+    }
+    let want = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("{file:?}: {e}"));
+    assert_eq!(got, want, "{name}: the scheduler's output changed");
+}
+
+#[test]
+fn crossing_sampled_schedule_is_bit_identical() {
+    let s = schedule(&crossing(false)).expect("feasible");
+    compare("crossing-sampled.txt", &describe(&s));
+}
+
+#[test]
+fn crossing_continuous_schedule_is_bit_identical() {
+    let s = schedule(&crossing(true)).expect("feasible");
+    compare("crossing-continuous.txt", &describe(&s));
+}
+
+#[test]
+fn path_precomputation_is_bit_identical() {
+    let p = crossing(false);
+    let mut out = String::new();
+    for arm in &p.arms {
+        let path = Path::compute(
+            &arm.arm,
+            &arm.controller,
+            &arm.subtask,
+            &arm.q0,
+            arm.tasks[0].goal,
+        )
+        .expect("path");
+        let samples = path
+            .samples()
+            .flat_map(|(u, q, dq, inertial, g)| {
+                let mut v = vec![u];
+                v.extend(q.iter().chain(dq).chain(inertial).chain(g));
+                v
+            })
+            .collect::<Vec<_>>();
+        writeln!(
+            out,
+            "{}: {} intervals, samples {:016x}, point speed {:016x}, manipulability {:016x}",
+            arm.name,
+            path.intervals(),
+            fingerprint(samples),
+            path.point_speed().to_bits(),
+            path.min_manipulability().to_bits()
+        )
+        .unwrap();
+    }
+    compare("paths.txt", &out);
+}
+
+#[test]
+fn handover_schedule_is_bit_identical() {
+    let s = schedule(&handover(false)).expect("feasible");
+    compare("handover-sampled.txt", &describe(&s));
+}
+
+/// The handover with an `after` constraint, a start time and an obstacle under the meeting
+/// point: every rule of the list scheduling at once.
+#[test]
+fn constrained_handover_schedule_is_bit_identical() {
+    let mut p = handover(false);
+    p.arms[1].tasks[1].after = vec![TaskRef { arm: 0, task: 1 }];
+    p.arms[0].tasks[0].start = Some(0.3);
+    p.obstacles.push(Obstacle::Circle {
+        center: Vec2::new(0.0, 0.45),
+        radius: 0.1,
+    });
+    let s = schedule(&p).expect("feasible");
+    compare("handover-constrained.txt", &describe(&s));
+}
