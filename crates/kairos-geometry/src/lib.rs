@@ -9,11 +9,11 @@
 #![warn(missing_docs)]
 
 mod border;
-mod clearance;
 mod obstacle;
+mod proximity;
 
-pub use clearance::{Clearance, arm_arm, arm_obstacle, capsule_capsule, segment_segment_closest};
 pub use obstacle::Obstacle;
+pub use proximity::{Proximity, arm_arm, arm_obstacle, capsule_capsule, segment_segment_closest};
 
 use kairos_model::{Arm, JVec, Vec2};
 

@@ -120,3 +120,35 @@ fn overlapping_bodies_have_negative_clearance() {
     );
     assert!(circle.point_distance(Vec2::new(0.5, 0.1)) < 0.0);
 }
+
+/// `Proximity` names the links of the closest approach, from 0.
+#[test]
+fn proximity_names_the_closest_links() {
+    use kairos_geometry::{ArmShape, Proximity, arm_arm, arm_obstacle};
+    use kairos_model::{Arm, Link};
+    let link = |length| Link {
+        length,
+        mass: 1.0,
+        com: 0.5 * length,
+        inertia: 0.01,
+        radius: 0.05,
+    };
+    let links = [link(1.0), link(1.0)];
+    let g = Vec2::new(0.0, -9.81);
+    // Two arms pointing up, bases 0.5 m apart.
+    let a = Arm::new(Vec2::zeros(), &links, g).expect("arm");
+    let b = Arm::new(Vec2::new(0.5, 0.0), &links, g).expect("arm");
+    let up = kairos_model::jvec(&[std::f64::consts::FRAC_PI_2, 0.0]);
+    // Tilt arm b's second link towards arm a: its tip comes closest to a's second link.
+    let folded = kairos_model::jvec(&[std::f64::consts::FRAC_PI_2, 0.3]);
+    let p: Proximity = arm_arm(&ArmShape::new(&a, &up), &ArmShape::new(&b, &folded));
+    assert_eq!((p.link, p.other), (1, 1));
+    assert!(p.distance < 0.4);
+    let circle = Obstacle::Circle {
+        center: Vec2::new(0.0, 2.3),
+        radius: 0.1,
+    };
+    let p = arm_obstacle(&ArmShape::new(&a, &up), &circle);
+    assert_eq!((p.link, p.other), (1, 0));
+    assert!((p.distance - 0.15).abs() < 1e-12);
+}

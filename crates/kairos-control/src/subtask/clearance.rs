@@ -11,7 +11,8 @@ use kairos_model::{JVec, Kinematics, Vec2};
 /// pushing outwards).
 const FLOOR: f64 = 1e-3;
 
-/// The clearance subtask's parameters.
+/// The clearance subtask's parameters (a control objective; the geometric query result is
+/// `kairos_geometry::Proximity`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Clearance {
     /// The obstacles the links keep away from.

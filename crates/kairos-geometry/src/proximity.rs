@@ -1,4 +1,5 @@
-//! Signed clearances between arms and between an arm and an obstacle.
+//! Proximity queries: the closest approach between two arms and between an arm and an
+//! obstacle, as a signed clearance and the links where it occurs.
 
 use crate::border::{from_parry, to_parry};
 use crate::{ArmShape, Obstacle};
@@ -7,14 +8,15 @@ use parry2d_f64::math::Pose;
 use parry2d_f64::query::details::closest_points_segment_segment_with_locations;
 use parry2d_f64::shape::Segment;
 
-/// The smallest clearance between two bodies and where it is.
+/// The closest approach of two bodies: their signed clearance and where it occurs (a query
+/// result; not to be confused with `kairos_control::Clearance`, the null-space subtask).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Clearance {
-    /// Signed clearance [m]: negative when overlapping.
+pub struct Proximity {
+    /// Signed clearance between the surfaces [m]: negative when overlapping.
     pub distance: f64,
-    /// Link of the first body (from 0).
+    /// Link of the first body (from 0) where the clearance is smallest.
     pub link: usize,
-    /// Link of the second arm, or the obstacle's index is the caller's.
+    /// Link of the second arm (from 0); 0 against an obstacle, whose index is the caller's.
     pub other: usize,
 }
 
@@ -35,8 +37,8 @@ pub fn capsule_capsule(a0: Vec2, a1: Vec2, ra: f64, b0: Vec2, b1: Vec2, rb: f64)
 }
 
 /// Smallest clearance between any link of `a` and any link of `b`.
-pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Clearance {
-    let mut best = Clearance {
+pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Proximity {
+    let mut best = Proximity {
         distance: f64::INFINITY,
         link: 0,
         other: 0,
@@ -47,7 +49,7 @@ pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Clearance {
             let (b0, b1, rb) = b.link(j);
             let d = capsule_capsule(a0, a1, ra, b0, b1, rb);
             if d < best.distance {
-                best = Clearance {
+                best = Proximity {
                     distance: d,
                     link: i,
                     other: j,
@@ -59,8 +61,8 @@ pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Clearance {
 }
 
 /// Smallest clearance between any link of `a` and the obstacle.
-pub fn arm_obstacle(a: &ArmShape, obstacle: &Obstacle) -> Clearance {
-    let mut best = Clearance {
+pub fn arm_obstacle(a: &ArmShape, obstacle: &Obstacle) -> Proximity {
+    let mut best = Proximity {
         distance: f64::INFINITY,
         link: 0,
         other: 0,
@@ -69,7 +71,7 @@ pub fn arm_obstacle(a: &ArmShape, obstacle: &Obstacle) -> Clearance {
         let (a0, a1, r) = a.link(i);
         let (d, _, _) = obstacle.capsule(a0, a1, r);
         if d < best.distance {
-            best = Clearance {
+            best = Proximity {
                 distance: d,
                 link: i,
                 other: 0,
