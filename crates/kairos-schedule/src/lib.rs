@@ -16,11 +16,12 @@ mod law;
 mod path;
 mod problem;
 mod retime;
+mod rollout;
 mod timeline;
 
 pub use assign::{CAP_FROM, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule};
 pub use law::Continuous;
-pub use path::{PATH_SAMPLES, Path, SPEED_SAFETY, lever_arms};
+pub use path::{PATH_SAMPLES, Path, PathError, SPEED_SAFETY, lever_arms};
 pub use problem::{
     ArmProblem, Problem, Schedule, ScheduleError, ScheduledTask, TaskProblem, TaskRef,
 };

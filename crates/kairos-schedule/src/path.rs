@@ -5,9 +5,21 @@
 //! torque split `τ(u; t_f) = A(u) / t_f² + g(Q(u))`, where `A = M Q'' + h(Q, Q')` is the
 //! inertial part (velocities scale as `1/t_f`, inertial torques as `1/t_f²`, gravity not).
 
-use kairos_control::{ArmController, Controller, Subtask, TbgController, TimedTask};
+use crate::rollout::Rollout;
+use kairos_control::{ArmController, ControlError, Controller, Subtask, TbgController, TimedTask};
 use kairos_model::{Arm, JVec, JointState, MAX_JOINTS, Vec2};
-use kairos_plant::{ExactPlant, Plant};
+use kairos_plant::PlantError;
+
+/// Why a task's path could not be computed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PathError {
+    /// The controller refused the task or could not produce a torque along it.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// The simulation diverged.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+}
 
 /// Samples of the normalised path over `u ∈ [0, 1]`.
 pub const PATH_SAMPLES: usize = 2000;
@@ -53,7 +65,7 @@ impl Path {
         subtask: &Subtask,
         q_start: &JVec,
         goal: Vec2,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, PathError> {
         let du = 1.0 / PATH_SAMPLES as f64;
         let g = &controller.gains;
         let k3 = g.k3.iter().take(arm.dof()).fold(0.0_f64, |m, v| m.max(*v));
@@ -73,9 +85,8 @@ impl Path {
             subtask.clone(),
             q_start,
             &[task],
-        )
-        .map_err(|e| e.to_string())?;
-        let mut plant = ExactPlant::new(vec![arm.clone()], vec![JointState::at_rest(*q_start)], du);
+        )?;
+        let mut rollout = Rollout::new(&ctrl, *q_start, du, true);
         let levers = lever_arms(arm);
         let n = arm.dof();
         let mut path = Path {
@@ -89,22 +100,18 @@ impl Path {
             min_manipulability: f64::INFINITY,
         };
         for k in 0..=PATH_SAMPLES {
-            let t = k as f64 * du;
-            let s = *plant.state(0);
-            let cmd = ctrl.command(t, &s).map_err(|e| e.to_string())?;
+            let (s, tau) = rollout.sample()?;
             let gravity = arm.dynamics(&s.q, &JVec::zeros()).gravity;
             path.q.push(s.q);
             path.dq.push(s.qd);
-            path.inertial.push(cmd.tau - gravity);
+            path.inertial.push(tau - gravity);
             path.gravity.push(gravity);
             let speed: f64 = (0..n).map(|j| s.qd[j].abs() * levers[j]).sum();
             path.point_speed = path.point_speed.max(speed);
             let w = arm.kinematics(&s.q).manipulability().value;
             path.min_manipulability = path.min_manipulability.min(w);
             if k < PATH_SAMPLES {
-                plant
-                    .step(&mut crate::Continuous(std::slice::from_ref(&ctrl)))
-                    .map_err(|e| e.to_string())?;
+                rollout.step(tau)?;
             }
         }
         Ok(path)
