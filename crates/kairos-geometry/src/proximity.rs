@@ -20,6 +20,13 @@ pub struct Proximity {
     pub other: usize,
 }
 
+/// Before any pair of links is compared: infinitely far.
+const FAR: Proximity = Proximity {
+    distance: f64::INFINITY,
+    link: 0,
+    other: 0,
+};
+
 /// Closest points of segments `a0 a1` and `b0 b1` (parry's closed form).
 #[inline]
 pub fn segment_segment_closest(a0: Vec2, a1: Vec2, b0: Vec2, b1: Vec2) -> (Vec2, Vec2) {
@@ -38,11 +45,7 @@ pub fn capsule_capsule(a0: Vec2, a1: Vec2, ra: f64, b0: Vec2, b1: Vec2, rb: f64)
 
 /// Smallest clearance between any link of `a` and any link of `b`.
 pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Proximity {
-    let mut best = Proximity {
-        distance: f64::INFINITY,
-        link: 0,
-        other: 0,
-    };
+    let mut best = FAR;
     for i in 0..a.links() {
         let (a0, a1, ra) = a.link(i);
         for j in 0..b.links() {
@@ -62,11 +65,7 @@ pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Proximity {
 
 /// Smallest clearance between any link of `a` and the obstacle.
 pub fn arm_obstacle(a: &ArmShape, obstacle: &Obstacle) -> Proximity {
-    let mut best = Proximity {
-        distance: f64::INFINITY,
-        link: 0,
-        other: 0,
-    };
+    let mut best = FAR;
     for i in 0..a.links() {
         let (a0, a1, r) = a.link(i);
         let (d, _, _) = obstacle.capsule(a0, a1, r);

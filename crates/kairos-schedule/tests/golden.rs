@@ -5,11 +5,11 @@
 
 mod common;
 
-use common::{crossing, fingerprint, handover};
+use common::{crossing, describe_path, fingerprint, first_path, handover};
 use kairos_geometry::Obstacle;
 use kairos_model::Vec2;
 use kairos_schedule::TaskRef;
-use kairos_schedule::{Path, Schedule, schedule};
+use kairos_schedule::{Schedule, schedule};
 use std::fmt::Write as _;
 
 fn bits(out: &mut String, name: &str, v: f64) {
@@ -49,23 +49,11 @@ fn describe(s: &Schedule) -> String {
         });
         writeln!(out, "arm {a} timeline {:016x}", fingerprint(postures)).unwrap();
         for m in tl.motions() {
-            let samples = m
-                .path
-                .samples()
-                .flat_map(|(u, q, dq, inertial, g)| {
-                    let mut v = vec![u];
-                    v.extend(q.iter().chain(dq).chain(inertial).chain(g));
-                    v
-                })
-                .collect::<Vec<_>>();
             writeln!(
                 out,
-                "arm {a} motion at {:016x}: {} intervals, samples {:016x}, point speed {:016x}, manipulability {:016x}",
+                "arm {a} motion at {:016x}: {}",
                 m.start.to_bits(),
-                m.path.intervals(),
-                fingerprint(samples),
-                m.path.point_speed().to_bits(),
-                m.path.min_manipulability().to_bits()
+                describe_path(&m.path)
             )
             .unwrap();
         }
@@ -102,32 +90,8 @@ fn path_precomputation_is_bit_identical() {
     let p = crossing(false);
     let mut out = String::new();
     for arm in &p.arms {
-        let path = Path::compute(
-            &arm.arm,
-            &arm.controller,
-            &arm.subtask,
-            &arm.q0,
-            arm.tasks[0].goal,
-        )
-        .expect("path");
-        let samples = path
-            .samples()
-            .flat_map(|(u, q, dq, inertial, g)| {
-                let mut v = vec![u];
-                v.extend(q.iter().chain(dq).chain(inertial).chain(g));
-                v
-            })
-            .collect::<Vec<_>>();
-        writeln!(
-            out,
-            "{}: {} intervals, samples {:016x}, point speed {:016x}, manipulability {:016x}",
-            arm.name,
-            path.intervals(),
-            fingerprint(samples),
-            path.point_speed().to_bits(),
-            path.min_manipulability().to_bits()
-        )
-        .unwrap();
+        let path = first_path(arm);
+        writeln!(out, "{}: {}", arm.name, describe_path(&path)).unwrap();
     }
     compare("paths.txt", &out);
 }

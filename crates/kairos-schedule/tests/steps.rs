@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::crossing;
+use common::{crossing, first_path};
 use kairos_model::{JVec, JointState, jvec};
 use kairos_schedule::{
     Motion, PATH_SAMPLES, Path, SPEED_SAFETY, Timeline, check, lever_arms, min_duration,
@@ -14,14 +14,7 @@ use std::sync::Arc;
 
 fn left_path() -> (kairos_schedule::ArmProblem, Path) {
     let arm = crossing(false).arms.remove(0);
-    let path = Path::compute(
-        &arm.arm,
-        &arm.controller,
-        &arm.subtask,
-        &arm.q0,
-        arm.tasks[0].goal,
-    )
-    .expect("path");
+    let path = first_path(&arm);
     (arm, path)
 }
 

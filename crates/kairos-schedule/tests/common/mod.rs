@@ -4,7 +4,7 @@
 
 use kairos_control::{Gains, Subtask, TbgController};
 use kairos_model::{Arm, JVec, Link, Vec2, jvec};
-use kairos_schedule::{ArmProblem, Problem, TaskProblem};
+use kairos_schedule::{ArmProblem, Path, Problem, TaskProblem};
 
 /// The three-link arm of the cell scenarios, based at `base`.
 pub fn cell_arm(base: Vec2) -> Arm {
@@ -65,14 +65,53 @@ pub fn arm(name: &str, base: Vec2, q0: JVec, tau_max: Option<JVec>, goals: &[Vec
     }
 }
 
-/// `scenarios/cell/crossing.toml`: the left arm moves into the spot the right arm leaves.
-pub fn crossing(continuous: bool) -> Problem {
+/// A cell of the given arms at the cells' `dt = 1 ms` and margin 5 cm, without obstacles.
+pub fn cell(continuous: bool, arms: Vec<ArmProblem>) -> Problem {
     Problem {
         dt: 0.001,
         continuous,
         margin: 0.05,
         obstacles: Vec::new(),
-        arms: vec![
+        arms,
+    }
+}
+
+/// The path of an arm's first task from its start posture.
+pub fn first_path(arm: &ArmProblem) -> Path {
+    Path::compute(
+        &arm.arm,
+        &arm.controller,
+        &arm.subtask,
+        &arm.q0,
+        arm.tasks[0].goal,
+    )
+    .expect("path")
+}
+
+/// A path's fingerprint line: every sample's bits, its speed bound and manipulability.
+pub fn describe_path(path: &Path) -> String {
+    let samples = path
+        .samples()
+        .flat_map(|(u, q, dq, inertial, g)| {
+            let mut v = vec![u];
+            v.extend(q.iter().chain(dq).chain(inertial).chain(g));
+            v
+        })
+        .collect::<Vec<_>>();
+    format!(
+        "{} intervals, samples {:016x}, point speed {:016x}, manipulability {:016x}",
+        path.intervals(),
+        fingerprint(samples),
+        path.point_speed().to_bits(),
+        path.min_manipulability().to_bits()
+    )
+}
+
+/// `scenarios/cell/crossing.toml`: the left arm moves into the spot the right arm leaves.
+pub fn crossing(continuous: bool) -> Problem {
+    cell(
+        continuous,
+        vec![
             arm(
                 "left",
                 Vec2::new(-0.9, 0.0),
@@ -88,24 +127,21 @@ pub fn crossing(continuous: bool) -> Problem {
                 &[Vec2::new(1.5, 0.6)],
             ),
         ],
-    }
+    )
 }
 
 /// One arm alone in a cell, with the given goals.
 pub fn single(goals: &[Vec2]) -> Problem {
-    Problem {
-        dt: 0.001,
-        continuous: false,
-        margin: 0.05,
-        obstacles: Vec::new(),
-        arms: vec![arm(
+    cell(
+        false,
+        vec![arm(
             "solo",
             Vec2::zeros(),
             jvec(&[1.2, 0.6, 0.3]),
             Some(jvec(&[25.0, 8.0, 1.5])),
             goals,
         )],
-    }
+    )
 }
 
 /// FNV-1a over the bits of floats: a fingerprint that changes with any last-bit change.
@@ -136,12 +172,9 @@ pub fn handover(continuous: bool) -> Problem {
         a.tasks[0].hold = 0.5;
         a
     };
-    Problem {
-        dt: 0.001,
+    cell(
         continuous,
-        margin: 0.05,
-        obstacles: Vec::new(),
-        arms: vec![
+        vec![
             side("left", -1.0, jvec(&[2.0, -0.8, -0.6]), -0.12, -1.3),
             side(
                 "right",
@@ -151,5 +184,5 @@ pub fn handover(continuous: bool) -> Problem {
                 1.3,
             ),
         ],
-    }
+    )
 }
