@@ -1,4 +1,5 @@
-//! Signed clearances between arms and between an arm and an obstacle.
+//! Proximity queries: the closest approach between two arms and between an arm and an
+//! obstacle, as a signed clearance and the links where it occurs.
 
 use crate::border::{from_parry, to_parry};
 use crate::{ArmShape, Obstacle};
@@ -7,16 +8,24 @@ use parry2d_f64::math::Pose;
 use parry2d_f64::query::details::closest_points_segment_segment_with_locations;
 use parry2d_f64::shape::Segment;
 
-/// The smallest clearance between two bodies and where it is.
+/// The closest approach of two bodies: their signed clearance and where it occurs (a query
+/// result; not to be confused with `kairos_control::Clearance`, the null-space subtask).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Clearance {
-    /// Signed clearance [m]: negative when overlapping.
+pub struct Proximity {
+    /// Signed clearance between the surfaces [m]: negative when overlapping.
     pub distance: f64,
-    /// Link of the first body (from 0).
+    /// Link of the first body (from 0) where the clearance is smallest.
     pub link: usize,
-    /// Link of the second arm, or the obstacle's index is the caller's.
+    /// Link of the second arm (from 0); 0 against an obstacle, whose index is the caller's.
     pub other: usize,
 }
+
+/// Before any pair of links is compared: infinitely far.
+const FAR: Proximity = Proximity {
+    distance: f64::INFINITY,
+    link: 0,
+    other: 0,
+};
 
 /// Closest points of segments `a0 a1` and `b0 b1` (parry's closed form).
 #[inline]
@@ -35,19 +44,15 @@ pub fn capsule_capsule(a0: Vec2, a1: Vec2, ra: f64, b0: Vec2, b1: Vec2, rb: f64)
 }
 
 /// Smallest clearance between any link of `a` and any link of `b`.
-pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Clearance {
-    let mut best = Clearance {
-        distance: f64::INFINITY,
-        link: 0,
-        other: 0,
-    };
+pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Proximity {
+    let mut best = FAR;
     for i in 0..a.links() {
         let (a0, a1, ra) = a.link(i);
         for j in 0..b.links() {
             let (b0, b1, rb) = b.link(j);
             let d = capsule_capsule(a0, a1, ra, b0, b1, rb);
             if d < best.distance {
-                best = Clearance {
+                best = Proximity {
                     distance: d,
                     link: i,
                     other: j,
@@ -59,17 +64,13 @@ pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Clearance {
 }
 
 /// Smallest clearance between any link of `a` and the obstacle.
-pub fn arm_obstacle(a: &ArmShape, obstacle: &Obstacle) -> Clearance {
-    let mut best = Clearance {
-        distance: f64::INFINITY,
-        link: 0,
-        other: 0,
-    };
+pub fn arm_obstacle(a: &ArmShape, obstacle: &Obstacle) -> Proximity {
+    let mut best = FAR;
     for i in 0..a.links() {
         let (a0, a1, r) = a.link(i);
         let (d, _, _) = obstacle.capsule(a0, a1, r);
         if d < best.distance {
-            best = Clearance {
+            best = Proximity {
                 distance: d,
                 link: i,
                 other: 0,
