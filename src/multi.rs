@@ -7,7 +7,7 @@
 //! bit patterns. It keeps only its own arm.
 
 use crate::sim::{self, Ended, Observer, RunError};
-use kairos_runtime::arm::{Injected, Link};
+use kairos_runtime::arm::{Injected, RunLink};
 use kairos_runtime::ipc::RunId;
 use kairos_runtime::world::ArmSpawn;
 use kairos_runtime::{Remote, WorldOptions};
@@ -26,7 +26,7 @@ pub struct ArmSetup {
     /// Per task of this arm: `(start, t_f)` as `f64::to_bits`.
     pub timing: Vec<[u64; 2]>,
     /// Its link to the run.
-    pub link: Link,
+    pub link: RunLink,
 }
 
 /// Why an arm process could not serve.
@@ -41,7 +41,7 @@ pub enum ArmError {
 }
 
 /// The setup of arm `i` of a scheduled scenario.
-pub fn setup(scenario: &Scenario, i: usize, link: Link) -> ArmSetup {
+pub fn setup(scenario: &Scenario, i: usize, link: RunLink) -> ArmSetup {
     let arm = &scenario.arms[i];
     ArmSetup {
         label: scenario.origin.0.path().to_owned(),
@@ -126,7 +126,7 @@ pub fn run(
         .iter()
         .enumerate()
         .map(|(i, a)| {
-            let link = Link {
+            let link = RunLink {
                 token: run.token,
                 arm: i,
                 wait: opts.world.wait,

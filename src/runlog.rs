@@ -725,7 +725,10 @@ mod tests {
 
     #[test]
     fn the_scenario_attachment_is_named_after_its_file() {
-        assert_eq!(attachment_name("scenarios/cell/crossing.toml"), "crossing.toml");
+        assert_eq!(
+            attachment_name("scenarios/cell/crossing.toml"),
+            "crossing.toml"
+        );
         assert_eq!(
             attachment_name("<built-in default cell: scenarios/cell/handover.toml>"),
             "handover.toml"

@@ -27,7 +27,7 @@ pub enum Injected {
 
 /// An arm process's link to its run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Link {
+pub struct RunLink {
     /// The run's token (and so its iceoryx2 prefix).
     pub token: u64,
     /// This arm's index in the scenario.
@@ -48,7 +48,7 @@ pub enum Exit {
 }
 
 fn open_retry<T, E: std::fmt::Debug>(
-    link: &Link,
+    link: &RunLink,
     what: &str,
     mut f: impl FnMut() -> Result<T, E>,
 ) -> Result<T, RuntimeError> {
@@ -68,7 +68,7 @@ fn open_retry<T, E: std::fmt::Debug>(
     }
 }
 
-fn world_alive(link: &Link) -> Result<(), RuntimeError> {
+fn world_alive(link: &RunLink) -> Result<(), RuntimeError> {
     let parent = std::os::unix::process::parent_id();
     if parent == link.world_pid {
         Ok(())
@@ -84,7 +84,7 @@ fn world_alive(link: &Link) -> Result<(), RuntimeError> {
 
 /// Serves the world until it says stop. `ctrl` is this arm's controller, built from the
 /// same scenario and schedule as the world's, so its commands are the in-process ones.
-pub fn serve(link: &Link, ctrl: &ArmController) -> Result<Exit, RuntimeError> {
+pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, RuntimeError> {
     world_alive(link)?;
     let cfg = RunId { token: link.token }.config()?;
     let node = ipc::node(&cfg, &format!("kairos-arm-{}", link.arm))?;
@@ -176,7 +176,7 @@ pub fn serve(link: &Link, ctrl: &ArmController) -> Result<Exit, RuntimeError> {
 
 /// Waits for the next state sample, checking the world's liveness every [`PARENT_CHECK`].
 fn next_state(
-    link: &Link,
+    link: &RunLink,
     subscriber: &iceoryx2::port::subscriber::Subscriber<Ipc, StateMsg, ()>,
     listener: &iceoryx2::port::listener::Listener<Ipc>,
     what: &str,
