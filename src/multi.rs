@@ -37,7 +37,7 @@ pub enum ArmError {
     Setup(String),
     /// The runtime failed.
     #[error("{0}")]
-    Runtime(#[from] kairos_runtime::RuntimeError),
+    Runtime(#[from] kairos_runtime::ServeError),
 }
 
 /// The setup of arm `i` of a scheduled scenario.

@@ -3,8 +3,8 @@
 //! world says stop — or until the world is gone, which it notices within
 //! [`PARENT_CHECK`] (its parent process changes when the world dies, even by SIGKILL).
 
-use crate::RuntimeError;
-use crate::ipc::{self, COMMAND_EVENT, Ipc, RunId};
+use crate::error::IpcError;
+use crate::ipc::{self, ArmPorts, Ipc, RunId};
 use crate::msg::{CommandMsg, Header, Kind, StateMsg};
 use crate::wait::{Pacer, Step, WaitStrategy, block_on};
 use kairos_control::ArmController;
@@ -47,91 +47,55 @@ pub enum Exit {
     Stopped,
 }
 
-fn open_retry<T, E: std::fmt::Debug>(
-    link: &RunLink,
-    what: &str,
-    mut f: impl FnMut() -> Result<T, E>,
-) -> Result<T, RuntimeError> {
-    let deadline = Instant::now() + OPEN_TIMEOUT;
-    loop {
-        match f() {
-            Ok(v) => return Ok(v),
-            Err(e) if Instant::now() >= deadline => {
-                return Err(RuntimeError::ipc(what, format!("{e:?}")));
-            }
-            Err(_) => {
-                // A world that died while this arm was starting: leave at once.
-                world_alive(link)?;
-                std::thread::sleep(Duration::from_millis(5));
-            }
-        }
-    }
+/// Why an arm process stopped serving before the world said stop.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ServeError {
+    /// iceoryx2 refused an operation.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The world process went away.
+    #[error("the world process is gone (parent process is {parent}, not the world {world})")]
+    WorldGone {
+        /// This process's parent now.
+        parent: u32,
+        /// The world's process id.
+        world: u32,
+    },
 }
 
-fn world_alive(link: &RunLink) -> Result<(), RuntimeError> {
+fn world_alive(link: &RunLink) -> Result<(), ServeError> {
     let parent = std::os::unix::process::parent_id();
     if parent == link.world_pid {
         Ok(())
     } else {
-        Err(RuntimeError::WorldGone {
-            reason: format!(
-                "parent process is {parent}, not the world {}",
-                link.world_pid
-            ),
+        Err(ServeError::WorldGone {
+            parent,
+            world: link.world_pid,
         })
     }
 }
 
 /// Serves the world until it says stop. `ctrl` is this arm's controller, built from the
 /// same scenario and schedule as the world's, so its commands are the in-process ones.
-pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, RuntimeError> {
+pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, ServeError> {
     world_alive(link)?;
     let cfg = RunId { token: link.token }.config()?;
     let node = ipc::node(&cfg, &format!("kairos-arm-{}", link.arm))?;
     let sname = ipc::state_service(link.arm);
     let cname = ipc::command_service(link.arm);
-    let state_name = ipc::service_name(&sname)?;
-    let command_name = ipc::service_name(&cname)?;
-    let event_name = ipc::service_name(COMMAND_EVENT)?;
-    let states = open_retry(link, &sname, || {
-        node.service_builder(&state_name)
-            .publish_subscribe::<StateMsg>()
-            .open()
-    })?;
-    let subscriber = states
-        .subscriber_builder()
-        .buffer_size(1)
-        .create()
-        .map_err(|e| RuntimeError::ipc(&sname, format!("{e:?}")))?;
-    let wake = open_retry(link, &sname, || {
-        node.service_builder(&state_name).event().open()
-    })?;
-    let listener = wake
-        .listener_builder()
-        .create()
-        .map_err(|e| RuntimeError::ipc(&sname, format!("{e:?}")))?;
-    let commands = open_retry(link, &cname, || {
-        node.service_builder(&command_name)
-            .publish_subscribe::<CommandMsg>()
-            .open()
-    })?;
-    let publisher = commands
-        .publisher_builder()
-        .max_loaned_samples(1)
-        .create()
-        .map_err(|e| RuntimeError::ipc(&cname, format!("{e:?}")))?;
-    let event = open_retry(link, COMMAND_EVENT, || {
-        node.service_builder(&event_name).event().open()
-    })?;
-    let notifier = event
-        .notifier_builder()
-        .create()
-        .map_err(|e| RuntimeError::ipc(COMMAND_EVENT, format!("{e:?}")))?;
+    // A world that died while this arm was starting: leave at once.
+    let ports = ArmPorts::open(&node, link.arm, OPEN_TIMEOUT, || world_alive(link))?;
+    let ArmPorts {
+        states: subscriber,
+        wake: listener,
+        commands: publisher,
+        notifier,
+    } = ports;
     let arm = link.arm as u32;
-    let send = |m: CommandMsg| -> Result<(), RuntimeError> {
+    let send = |m: CommandMsg| -> Result<(), IpcError> {
         publisher
             .send_copy(m)
-            .map_err(|e| RuntimeError::ipc(&cname, format!("{e:?}")))?;
+            .map_err(|e| IpcError::new(&cname, e))?;
         if link.wait.notifies() {
             let _ = notifier.notify();
         }
@@ -180,14 +144,11 @@ fn next_state(
     subscriber: &iceoryx2::port::subscriber::Subscriber<Ipc, StateMsg, ()>,
     listener: &iceoryx2::port::listener::Listener<Ipc>,
     what: &str,
-) -> Result<StateMsg, RuntimeError> {
-    let pacer = Pacer::new(link.wait, PARENT_CHECK);
+) -> Result<StateMsg, ServeError> {
+    let pacer = Pacer::new(link.wait, PARENT_CHECK, Instant::now());
     let mut next_check = Instant::now() + PARENT_CHECK;
     loop {
-        if let Some(s) = subscriber
-            .receive()
-            .map_err(|e| RuntimeError::ipc(what, format!("{e:?}")))?
-        {
+        if let Some(s) = subscriber.receive().map_err(|e| IpcError::new(what, e))? {
             return Ok(*s);
         }
         let now = Instant::now();

@@ -5,6 +5,9 @@
 //! - [`ipc`]: the run's private iceoryx2 domain (prefix) and service names.
 //! - [`world`]: the world side, [`Remote`], a [`CommandSource`] that spawns, drives and
 //!   watches the arm processes (lock-step or real time, deadlines, faults, hold).
+//! - [`clock`]: the world's clock, injected, so its real-time policy is tested without time
+//!   passing.
+//! - [`error`]: iceoryx2's errors, kept as values.
 //! - [`arm`]: the arm side, [`arm::serve`]: answer states with commands until told to stop.
 //! - [`clean`]: leftovers of killed runs.
 //! - [`hold`]: the hold behaviour of an arm without a live controller.
@@ -16,56 +19,26 @@
 
 pub mod arm;
 pub mod clean;
+pub mod clock;
+pub mod error;
 pub mod hold;
 pub mod ipc;
 pub mod msg;
 mod wait;
 pub mod world;
 
+pub use arm::ServeError;
+pub use clock::{Clock, SystemClock};
+pub use error::{Iceoryx2Error, IpcError};
 pub use wait::{SPIN_BUDGET, WaitStrategy};
 pub use world::{
-    ArmStats, Fault, FaultKind, Latency, Mode, OnFault, Remote, RuntimeStats, WorldOptions,
+    ArmStats, Fault, FaultKind, Latency, Mode, OnFault, Remote, RuntimeStats, SpawnError,
+    WorldOptions,
 };
 
 use kairos_control::Command;
 use kairos_model::JointState;
 use kairos_plant::TorqueLaw;
-
-/// A failure of the runtime itself (not of a controller or an arm).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum RuntimeError {
-    /// iceoryx2 refused an operation.
-    #[error("iceoryx2 ({what}): {reason}")]
-    Ipc {
-        /// The resource.
-        what: String,
-        /// iceoryx2's reason.
-        reason: String,
-    },
-    /// An arm process could not be started or did not connect.
-    #[error("arm {arm}: {reason}")]
-    Spawn {
-        /// Arm name.
-        arm: String,
-        /// Why.
-        reason: String,
-    },
-    /// The world process went away (seen from an arm).
-    #[error("the world process is gone ({reason})")]
-    WorldGone {
-        /// How it was noticed.
-        reason: String,
-    },
-}
-
-impl RuntimeError {
-    pub(crate) fn ipc(what: impl ToString, reason: impl ToString) -> Self {
-        Self::Ipc {
-            what: what.to_string(),
-            reason: reason.to_string(),
-        }
-    }
-}
 
 /// Why a source could not give the commands of a tick.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -83,9 +56,9 @@ pub enum SourceError {
     /// An arm process faulted and the run stops (`--on-fault stop`).
     #[error("{0}")]
     Fault(Fault),
-    /// The runtime failed.
+    /// The runtime failed: iceoryx2 refused to pass a state or a command.
     #[error("{0}")]
-    Runtime(#[from] RuntimeError),
+    Runtime(#[from] IpcError),
 }
 
 /// Gives every arm's command, tick by tick: the in-process controllers or the arm processes.

@@ -6,7 +6,7 @@
 //! busy but hands them over at once. `Hybrid` — yield for a short spin budget, then block —
 //! is the default: ~yield latency when the answer is quick, no burnt core when it is not.
 
-use crate::RuntimeError;
+use crate::error::IpcError;
 use crate::ipc::Ipc;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use std::time::{Duration, Instant};
@@ -14,14 +14,10 @@ use std::time::{Duration, Instant};
 /// Blocks on `listener` for at most `d`. A signal ending the wait early (`EINTR`: Ctrl-C
 /// reaches the whole process group) is a spurious wake, not an error: the caller checks
 /// its stop flag and its condition again.
-pub(crate) fn block_on(
-    listener: &Listener<Ipc>,
-    d: Duration,
-    what: &str,
-) -> Result<(), RuntimeError> {
+pub(crate) fn block_on(listener: &Listener<Ipc>, d: Duration, what: &str) -> Result<(), IpcError> {
     match listener.timed_wait(|_| {}, d) {
         Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
-        Err(e) => Err(RuntimeError::ipc(what, format!("{e:?}"))),
+        Err(e) => Err(IpcError::new(what, e)),
     }
 }
 
@@ -85,7 +81,8 @@ pub const BLOCK_MIN: Duration = Duration::from_millis(12);
 /// Sleep step of a wait shorter than [`BLOCK_MIN`] (timer precision: high-resolution).
 pub const SLEEP_STEP: Duration = Duration::from_micros(50);
 
-/// The wait loop's pacing: which [`Step`] comes next, given when the wait began.
+/// The wait loop's pacing: which [`Step`] comes next, given when the wait began (times are
+/// the caller's: read off its clock).
 #[derive(Debug)]
 pub(crate) struct Pacer {
     strategy: WaitStrategy,
@@ -95,10 +92,11 @@ pub(crate) struct Pacer {
 }
 
 impl Pacer {
-    pub fn new(strategy: WaitStrategy, slice: Duration) -> Self {
+    /// A wait that begins at `now`.
+    pub fn new(strategy: WaitStrategy, slice: Duration, now: Instant) -> Self {
         Self {
             strategy,
-            begun: Instant::now(),
+            begun: now,
             slice,
         }
     }
@@ -150,8 +148,8 @@ mod tests {
 
     #[test]
     fn hybrid_spins_first_then_blocks_within_the_deadline() {
-        let p = Pacer::new(WaitStrategy::Hybrid, Duration::from_millis(100));
         let now = Instant::now();
+        let p = Pacer::new(WaitStrategy::Hybrid, Duration::from_millis(100), now);
         assert!(matches!(
             p.step(now, now + Duration::from_secs(1)),
             Step::Spin
