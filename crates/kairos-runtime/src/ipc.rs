@@ -4,7 +4,7 @@
 //! Every run has its own prefix `kairos_<token>_` on every shared-memory object and file,
 //! so concurrent runs never see each other; the token also stamps every sample.
 
-use crate::error::IpcError;
+use crate::error::{Iceoryx2Error, IpcError};
 use crate::msg::{CommandMsg, StateMsg};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -215,40 +215,32 @@ impl ArmPorts {
         let state_name = service_name(&sname)?;
         let command_name = service_name(&cname)?;
         let event_name = service_name(COMMAND_EVENT)?;
-        let states = until_open(patience, &mut between, || {
+        let states = until_open(patience, &mut between, &sname, || {
             node.service_builder(&state_name)
                 .publish_subscribe::<StateMsg>()
                 .open()
-                .map_err(|e| IpcError::new(&sname, e))
         })?
         .subscriber_builder()
         .buffer_size(1)
         .create()
         .map_err(|e| IpcError::new(&sname, e))?;
-        let wake = until_open(patience, &mut between, || {
-            node.service_builder(&state_name)
-                .event()
-                .open()
-                .map_err(|e| IpcError::new(&sname, e))
+        let wake = until_open(patience, &mut between, &sname, || {
+            node.service_builder(&state_name).event().open()
         })?
         .listener_builder()
         .create()
         .map_err(|e| IpcError::new(&sname, e))?;
-        let commands = until_open(patience, &mut between, || {
+        let commands = until_open(patience, &mut between, &cname, || {
             node.service_builder(&command_name)
                 .publish_subscribe::<CommandMsg>()
                 .open()
-                .map_err(|e| IpcError::new(&cname, e))
         })?
         .publisher_builder()
         .max_loaned_samples(1)
         .create()
         .map_err(|e| IpcError::new(&cname, e))?;
-        let notifier = until_open(patience, &mut between, || {
-            node.service_builder(&event_name)
-                .event()
-                .open()
-                .map_err(|e| IpcError::new(COMMAND_EVENT, e))
+        let notifier = until_open(patience, &mut between, COMMAND_EVENT, || {
+            node.service_builder(&event_name).event().open()
         })?
         .notifier_builder()
         .create()
@@ -262,16 +254,18 @@ impl ArmPorts {
     }
 }
 
-fn until_open<T, E: From<IpcError>>(
+/// Opens service `what`, retrying for up to `patience` while it does not exist yet.
+fn until_open<T, X: Into<Iceoryx2Error>, E: From<IpcError>>(
     patience: Duration,
     between: &mut impl FnMut() -> Result<(), E>,
-    mut open: impl FnMut() -> Result<T, IpcError>,
+    what: &str,
+    mut open: impl FnMut() -> Result<T, X>,
 ) -> Result<T, E> {
     let deadline = Instant::now() + patience;
     loop {
         match open() {
             Ok(v) => return Ok(v),
-            Err(e) if Instant::now() >= deadline => return Err(e.into()),
+            Err(e) if Instant::now() >= deadline => return Err(IpcError::new(what, e).into()),
             Err(_) => {
                 between()?;
                 std::thread::sleep(Duration::from_millis(5));
