@@ -18,7 +18,7 @@
 //! `hang_timeout` (default 100 ms) — by the wall clock and over that many ticks the world
 //! served — is hung; a dead arm is seen at the next tick. When the world itself wakes more
 //! than a period late (the machine stalled it), the tick is a world stall and its misses are
-//! counted as `misses_in_world_stalls`. The rules are [`deadline`]'s, decided from times read
+//! counted as `misses_in_world_stalls`. The rules are `deadline.rs`'s, decided from times read
 //! off an injected [`Clock`].
 //!
 //! # Faults
@@ -28,9 +28,10 @@
 
 //!
 //! # Files
-//! [`options`] (mode, on-fault), [`fault`] (what is reported), [`stats`] (the runtime's
-//! figures), [`deadline`] (the real-time policy), [`spawn`] (processes and handshake); the
-//! ports are created beside their service names in [`crate::ipc`].
+//! This file is the tick loop; beside it `options.rs` (mode, on-fault), `fault.rs` (what is
+//! reported), `stats.rs` (the runtime's figures), `deadline.rs` (the real-time policy),
+//! `spawn.rs` (processes and handshake); the ports are created beside their service names
+//! in [`crate::ipc`].
 
 mod deadline;
 mod fault;
