@@ -10,7 +10,7 @@ use super::paths::write_file;
 use super::{Failure, kairos_exe};
 use kairos_runtime::{Mode, OnFault, RuntimeStats, WaitStrategy, WorldOptions};
 use kairos_scenario::Scenario;
-use kairos_sim::RunError;
+use anyhow::{anyhow, bail};
 use kairos_sim::multi::{self, MultiOptions};
 use serde::Serialize;
 use std::fmt::Write;
@@ -132,7 +132,7 @@ fn run_cell(
     wait: WaitStrategy,
     mode: Mode,
     exe: &Path,
-) -> Result<RuntimeStats, RunError> {
+) -> anyhow::Result<RuntimeStats> {
     run_logged(arms, duration, wait, mode, exe, None).map(|(rt, _)| rt)
 }
 
@@ -144,12 +144,12 @@ fn run_logged(
     mode: Mode,
     exe: &Path,
     log: Option<&Path>,
-) -> Result<(RuntimeStats, Option<LogFigures>), RunError> {
+) -> anyhow::Result<(RuntimeStats, Option<LogFigures>)> {
     let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
     let s = Scenario::parse(&label, cell(arms, duration))
-        .map_err(|e| RunError::Runtime(e.to_string()))?;
+        ?;
     let kairos_sim::Resolved { timing, schedule } =
-        kairos_sim::resolve(&s).map_err(|e| RunError::Runtime(e.to_string()))?;
+        kairos_sim::resolve(&s)?;
     let mut observer = match log {
         Some(p) => Some(
             kairos_sim::runlog::LogObserver::create(
@@ -164,7 +164,7 @@ fn run_logged(
                     wait: wait.name().into(),
                 },
             )
-            .map_err(|e| RunError::Runtime(e.to_string()))?,
+            ?,
         ),
         None => None,
     };
@@ -192,16 +192,16 @@ fn run_logged(
         )?,
     };
     if let Some(stop) = ended.stopped {
-        return Err(RunError::Runtime(format!("bench run stopped: {stop:?}")));
+        bail!("bench run stopped: {stop:?}");
     }
     let figures = match observer {
         Some(o) => {
             let path = o
                 .finish(&ended.summary, None)
-                .map_err(|e| RunError::Runtime(e.to_string()))?;
+                ?;
             let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
             let file =
-                kairos_log::LogFile::open(&path).map_err(|e| RunError::Runtime(e.to_string()))?;
+                kairos_log::LogFile::open(&path)?;
             let info = file.info();
             Some(LogFigures {
                 bytes,
@@ -214,7 +214,7 @@ fn run_logged(
     let rt = ended
         .summary
         .runtime
-        .ok_or_else(|| RunError::Runtime("no runtime figures".into()))?;
+        .ok_or_else(|| anyhow!("no runtime figures"))?;
     Ok((rt, figures))
 }
 
@@ -273,7 +273,7 @@ pub struct LogBenchOptions {
 
 /// `kairos bench log`: lock-step runs of `arms` arms with and without the log (best of
 /// `repeats` each, interleaved), and real-time runs of `realtime_arms` for `realtime_secs`.
-pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Vec<LogRow>, RunError> {
+pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<LogRow>> {
     let LogBenchOptions {
         arms,
         ticks,
@@ -313,7 +313,7 @@ pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Vec<Lo
             fig = f;
         }
     }
-    let f = fig.ok_or_else(|| RunError::Runtime("no log written".into()))?;
+    let f = fig.ok_or_else(|| anyhow!("no log written"))?;
     let wall = f.arm_ticks as f64 / arms as f64 / best_logged;
     let row = LogRow {
         arms,
@@ -357,7 +357,7 @@ pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Vec<Lo
             exe,
             Some(&path),
         )?;
-        let f = f.ok_or_else(|| RunError::Runtime("no log written".into()))?;
+        let f = f.ok_or_else(|| anyhow!("no log written"))?;
         let misses = |r: &RuntimeStats| r.arms.iter().map(|a| a.misses).sum::<u64>();
         let stalls =
             |r: &RuntimeStats| r.arms.iter().map(|a| a.misses_in_world_stalls).sum::<u64>();
@@ -386,7 +386,7 @@ pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Vec<Lo
 }
 
 /// Runs the measurements; `progress` is told each finished row.
-pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<IpcBench, RunError> {
+pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> anyhow::Result<IpcBench> {
     let mut lock_step = Vec::new();
     for &n in &opts.arms {
         for &wait in &opts.waits {

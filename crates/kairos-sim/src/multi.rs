@@ -10,7 +10,7 @@ use crate::observer::Observer;
 use crate::run::{Ended, Run, RunError};
 use crate::timing::Timing;
 use kairos_control::TimedTask;
-use kairos_runtime::arm::{Injected, Link};
+use kairos_runtime::arm::{Injected, RunLink};
 use kairos_runtime::ipc::RunId;
 use kairos_runtime::world::ArmSpawn;
 use kairos_runtime::{Remote, WorldOptions};
@@ -29,7 +29,7 @@ pub struct ArmSetup {
     /// Per task of this arm, its resolved `(start, t_f)` as `f64::to_bits`.
     pub timing: Vec<[u64; 2]>,
     /// Its link to the run.
-    pub link: Link,
+    pub link: RunLink,
 }
 
 /// Why an arm process could not serve.
@@ -40,11 +40,11 @@ pub enum ArmError {
     Setup(String),
     /// The runtime failed.
     #[error("{0}")]
-    Runtime(#[from] kairos_runtime::RuntimeError),
+    Runtime(#[from] kairos_runtime::ServeError),
 }
 
 /// The setup of arm `i` of a scenario run with `timing`.
-pub fn setup(scenario: &Scenario, timing: &Timing, i: usize, link: Link) -> ArmSetup {
+pub fn setup(scenario: &Scenario, timing: &Timing, i: usize, link: RunLink) -> ArmSetup {
     ArmSetup {
         label: scenario.origin.0.path().to_owned(),
         text: scenario.origin.0.text().to_owned(),
@@ -129,7 +129,7 @@ pub fn run(
         .iter()
         .enumerate()
         .map(|(i, a)| {
-            let link = Link {
+            let link = RunLink {
                 token: run.token,
                 arm: i,
                 wait: opts.world.wait,
@@ -137,7 +137,10 @@ pub fn run(
                 inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
             };
             let stdin = serde_json::to_vec(&setup(scenario, timing, i, link))
-                .map_err(|e| RunError::Runtime(format!("arm {}: setup: {e}", a.name)))?;
+                .map_err(|source| RunError::ArmSetup {
+                    arm: a.name.clone(),
+                    source,
+                })?;
             let mut command = std::process::Command::new(&opts.exe);
             command.arg("arm").arg("--name").arg(&a.name);
             Ok(ArmSpawn {
@@ -149,7 +152,7 @@ pub fn run(
         })
         .collect::<Result<Vec<_>, RunError>>()?;
     let mut remote =
-        Remote::start(run, spawns, opts.world).map_err(|e| RunError::Runtime(e.to_string()))?;
+        Remote::start(run, spawns, opts.world).map_err(RunError::Spawn)?;
     let pids: Vec<_> = scenario
         .arms
         .iter()

@@ -23,7 +23,7 @@ use kairos_scenario::Scenario;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Why a run stopped.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[derive(Debug, thiserror::Error)]
 pub enum RunError {
     /// An arm's controller could not be built from the scenario.
     #[error("arm {arm}: {error}")]
@@ -49,9 +49,21 @@ pub enum RunError {
     /// An arm process faulted.
     #[error("{0}")]
     Fault(Fault),
-    /// The multi-process runtime failed.
+    /// The arm processes could not be started.
     #[error("runtime: {0}")]
-    Runtime(String),
+    Spawn(#[source] kairos_runtime::SpawnError),
+    /// An arm process's setup could not be encoded.
+    #[error("runtime: arm {arm}: setup: {source}")]
+    ArmSetup {
+        /// Arm name.
+        arm: String,
+        /// The cause.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The multi-process runtime failed during the run.
+    #[error("runtime: {0}")]
+    Runtime(#[source] kairos_runtime::IpcError),
     /// The plant failed during the run.
     #[error("tick {tick}: {error}")]
     Plant {
@@ -240,7 +252,7 @@ impl Loop<'_> {
                 message,
             },
             SourceError::Fault(f) => RunError::Fault(f),
-            SourceError::Runtime(e) => RunError::Runtime(e.to_string()),
+            SourceError::Runtime(e) => RunError::Runtime(e),
         }
     }
 
