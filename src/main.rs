@@ -4,10 +4,10 @@ use clap::{Parser, Subcommand};
 use kairos::csv::CsvWriter;
 use kairos::metrics::Summary;
 use kairos::multi::MultiOptions;
-use kairos::runlog::{LogObserver, RunInfo};
+use kairos::runlog::{LogObserver, RunInfo, StartError};
 use kairos::sim::{self, Local, Observer, Recorder, RunError, Stop, TickView};
 use kairos::trace::Sample;
-use kairos_log::{LogError, LogOptions};
+use kairos_log::{CreateError, LogOptions};
 use kairos_runtime::arm::Injected;
 use kairos_runtime::{Mode, OnFault, WaitStrategy, WorldOptions};
 use kairos_scenario::{Coupling, Scenario};
@@ -590,7 +590,7 @@ fn run(args: &RunArgs) -> Result<(), Failure> {
         };
         let obs = LogObserver::create(&log_path, &options, &scenario, schedule.as_ref(), &info)
             .map_err(|e| match e {
-                LogError::InvalidOption { .. } => Failure::input(e),
+                StartError::Create(CreateError::InvalidOption { .. }) => Failure::input(e),
                 e => Failure::run(e),
             })?;
         Some(obs)
@@ -706,7 +706,13 @@ fn arm() -> Result<(), Failure> {
 }
 
 fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
-    let r = kairos_log::recover(input, output).map_err(Failure::input)?;
+    let r = kairos_log::recover(input, output).map_err(|e| {
+        if e.is_input_error() {
+            Failure::input(e)
+        } else {
+            Failure::run(e)
+        }
+    })?;
     println!(
         "{} -> {}: {} message(s), {} attachment(s), {} metadata record(s){}",
         input.display(),

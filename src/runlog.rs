@@ -14,9 +14,9 @@ use crate::trace::Sample;
 use kairos_control::{Command, Phase};
 use kairos_geometry::{ArmShape, Obstacle};
 use kairos_log::{
-    ArmCommand, ArmGeometry, ArmState, AttachmentSpec, ClearanceRecord, EventRecord, Level,
-    LogError, LogFile, LogOptions, ObstacleGeometry, PairDistance, RunLog, SceneInfo,
-    ScheduleRecord, ScheduledTask, TbgState,
+    ArmCommand, ArmGeometry, ArmState, AttachmentSpec, ClearanceRecord, CreateError, EventRecord,
+    Level, LogFile, LogOptions, ObstacleGeometry, OpenError, PairDistance, RunLog, SceneInfo,
+    ScheduleRecord, ScheduledTask, TbgState, WriteError,
 };
 use kairos_model::{JVec, JointState, Vec2};
 use kairos_scenario::Scenario;
@@ -178,6 +178,26 @@ pub fn git_commit() -> Option<&'static str> {
     option_env!("KAIROS_GIT_COMMIT").filter(|c| !c.is_empty())
 }
 
+/// Why a run's log could not be started.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    /// The log file could not be created (a bad [`LogOptions`] value among others).
+    #[error(transparent)]
+    Create(#[from] CreateError),
+    /// The resolved configuration could not be encoded as JSON.
+    #[error("{}: {CONFIG_ATTACHMENT}: cannot encode JSON: {source}", path.display())]
+    Config {
+        /// The log file.
+        path: PathBuf,
+        /// serde_json's error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The schedule could not be written.
+    #[error(transparent)]
+    Schedule(#[from] WriteError),
+}
+
 /// Writes a run's log while it runs.
 pub struct LogObserver {
     log: RunLog,
@@ -190,7 +210,7 @@ pub struct LogObserver {
     contact: Vec<bool>,
     faults_seen: usize,
     /// The first write error; logging stops there, the run goes on.
-    error: Option<LogError>,
+    error: Option<WriteError>,
     pairs: Vec<PairDistance>,
     points: Vec<Vec<[f64; 2]>>,
     dofs: Vec<usize>,
@@ -215,12 +235,11 @@ impl LogObserver {
         scenario: &Scenario,
         schedule: Option<&kairos_schedule::Schedule>,
         info: &RunInfo,
-    ) -> Result<Self, LogError> {
+    ) -> Result<Self, StartError> {
         let file = attachment_name(scenario.origin.0.path());
         let cfg = config(scenario, &file, &info.mode);
-        let cfg_json = serde_json::to_vec_pretty(&cfg).map_err(|source| LogError::Encode {
+        let cfg_json = serde_json::to_vec_pretty(&cfg).map_err(|source| StartError::Config {
             path: path.to_owned(),
-            topic: CONFIG_ATTACHMENT.into(),
             source,
         })?;
         let mut meta = BTreeMap::new();
@@ -274,7 +293,7 @@ impl LogObserver {
         })
     }
 
-    fn record(&mut self, r: Result<(), LogError>) {
+    fn record(&mut self, r: Result<(), WriteError>) {
         if let Err(e) = r
             && self.error.is_none()
         {
@@ -308,7 +327,7 @@ impl LogObserver {
         mut self,
         summary: &Summary,
         stopped: Option<&Stop>,
-    ) -> Result<PathBuf, LogError> {
+    ) -> Result<PathBuf, WriteError> {
         let t = summary.ticks as f64 * summary.dt;
         let status = match stopped {
             None if summary.faults.is_empty() => "completed",
@@ -346,7 +365,7 @@ impl LogObserver {
         let mut results = BTreeMap::new();
         results.insert("status".into(), status.into());
         results.insert("ticks".into(), summary.ticks.to_string());
-        let json = serde_json::to_string(summary).map_err(|source| LogError::Encode {
+        let json = serde_json::to_string(summary).map_err(|source| WriteError::Encode {
             path: self.log.path().to_owned(),
             topic: "results".into(),
             source,
@@ -545,7 +564,7 @@ impl Observer for LogObserver {
 pub enum InspectError {
     /// The file is not a readable, finished log.
     #[error("{0}")]
-    Log(#[from] LogError),
+    Log(#[from] OpenError),
     /// It is an MCAP file, but not a kairos run log (or a damaged one).
     #[error("{path}: {reason}")]
     Content {
@@ -725,7 +744,10 @@ mod tests {
 
     #[test]
     fn the_scenario_attachment_is_named_after_its_file() {
-        assert_eq!(attachment_name("scenarios/cell/crossing.toml"), "crossing.toml");
+        assert_eq!(
+            attachment_name("scenarios/cell/crossing.toml"),
+            "crossing.toml"
+        );
         assert_eq!(
             attachment_name("<built-in default cell: scenarios/cell/handover.toml>"),
             "handover.toml"

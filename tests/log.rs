@@ -375,3 +375,26 @@ fn bad_logs_are_refused_with_exit_2_and_nothing_written() {
     assert_eq!(code, 2, "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn recover_exits_1_when_its_output_cannot_be_written() {
+    let dir = common::scratch("log-recover-out");
+    let (log, _) = run_logged(&dir, &shipped("paper/case1.toml"), &[]);
+    // A regular file as the output's parent: no directory can be made there, even by root
+    // (tests may run as root, which a read-only directory would not stop).
+    let file = dir.join("a-file");
+    std::fs::write(&file, "").unwrap();
+    let out = file.join("out.mcap");
+    let (code, _, err) = kairos(&[
+        "log",
+        "recover",
+        log.to_str().unwrap(),
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains(file.to_str().unwrap()),
+        "names the path: {err}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -12,7 +12,7 @@
 //! vendored unchanged under `schemas/`. Optional JSON fields are *omitted* when `None` (not
 //! written as `null`): Foxglove's JSON Schema parser rejects a field typed
 //! `["number", "null"]`, which would make the whole topic undecodable there. The writer
-//! refuses NaN and infinite numbers everywhere ([`LogError::NonFinite`]): JSON has none, and
+//! refuses NaN and infinite numbers everywhere ([`WriteError::NonFinite`]): JSON has none, and
 //! in CDR a NaN means "absent".
 //!
 //! **CDR mapping.** Schema names are ROS 2 style, `kairos/msg/<Type>` (decoders resolve
@@ -73,24 +73,29 @@
 #![warn(missing_docs)]
 
 mod cdr;
+mod decimation;
 mod error;
+mod options;
 mod reader;
 mod records;
 mod recover;
+mod run_log;
 mod scene;
 pub mod schemas;
+mod sink;
 mod worker;
-mod writer;
 
-pub use error::LogError;
+pub use error::{CreateError, IoFailure, McapFailure, OpenError, RecoverError, WriteError};
+pub use options::LogOptions;
 pub use reader::{AttachmentInfo, ChannelInfo, Info, LogFile, LogMessage, Messages};
 pub use records::{
     ArmCommand, ArmState, ClearanceRecord, EventRecord, Level, PairDistance, ScheduleRecord,
     ScheduledTask, TbgState,
 };
 pub use recover::{RecoverReport, recover};
+pub use run_log::{AttachmentSpec, RunLog};
 pub use scene::{ArmGeometry, ObstacleGeometry, SceneInfo};
-pub use writer::{AttachmentSpec, LogOptions, RunLog, WriterStats};
+pub use sink::WriterStats;
 
 /// Topic names and their builders, so writers and readers agree.
 pub mod topics {

@@ -10,7 +10,7 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 
 use crate::cdr::{CdrError, CdrRecord};
-use crate::error::LogError;
+use crate::error::{IoFailure, OpenError};
 use crate::records::{ArmCommand, ArmState, TbgState};
 use crate::schemas;
 
@@ -32,16 +32,16 @@ fn json_form(rec: &impl Serialize) -> serde_json::Result<serde_json::Value> {
 const HEADER_PREFIX: usize = 8 + 1 + 8;
 
 /// Reads the whole file, refusing a directory and an empty file.
-pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>, LogError> {
-    let meta = fs::metadata(path).map_err(|e| LogError::io(path, "open", e))?;
+pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>, OpenError> {
+    let meta = fs::metadata(path).map_err(|e| IoFailure::new(path, "open", e))?;
     if meta.is_dir() {
-        return Err(LogError::IsDirectory {
+        return Err(OpenError::IsDirectory {
             path: path.to_path_buf(),
         });
     }
-    let data = fs::read(path).map_err(|e| LogError::io(path, "read", e))?;
+    let data = fs::read(path).map_err(|e| IoFailure::new(path, "read", e))?;
     if data.is_empty() {
-        return Err(LogError::Empty {
+        return Err(OpenError::Empty {
             path: path.to_path_buf(),
         });
     }
@@ -49,16 +49,19 @@ pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>, LogError> {
 }
 
 /// Checks the magic and the header record; returns the header and the offset just past it.
-pub(crate) fn check_header(path: &Path, data: &[u8]) -> Result<(records::Header, usize), LogError> {
+pub(crate) fn check_header(
+    path: &Path,
+    data: &[u8],
+) -> Result<(records::Header, usize), OpenError> {
     let n = data.len().min(MAGIC.len());
     if data[..n] != MAGIC[..n] {
         let found: Vec<String> = data[..n].iter().map(|b| format!("{b:02x}")).collect();
-        return Err(LogError::NotMcap {
+        return Err(OpenError::NotMcap {
             path: path.to_path_buf(),
             found: found.join(" "),
         });
     }
-    let truncated = || LogError::TruncatedHeader {
+    let truncated = || OpenError::TruncatedHeader {
         path: path.to_path_buf(),
         len: data.len() as u64,
     };
@@ -66,7 +69,7 @@ pub(crate) fn check_header(path: &Path, data: &[u8]) -> Result<(records::Header,
         return Err(truncated());
     }
     if data[8] != op::HEADER {
-        return Err(LogError::corrupt(
+        return Err(OpenError::corrupt(
             path,
             format!(
                 "the magic is followed by a record of opcode {:#04x}, not a header",
@@ -84,8 +87,8 @@ pub(crate) fn check_header(path: &Path, data: &[u8]) -> Result<(records::Header,
         .ok_or_else(truncated)?;
     match mcap::parse_record(op::HEADER, &data[HEADER_PREFIX..end]) {
         Ok(records::Record::Header(h)) => Ok((h, end)),
-        Ok(_) => Err(LogError::corrupt(path, "unreadable header record")),
-        Err(e) => Err(LogError::corrupt(path, format!("header record: {e}"))),
+        Ok(_) => Err(OpenError::corrupt(path, "unreadable header record")),
+        Err(e) => Err(OpenError::corrupt(path, format!("header record: {e}"))),
     }
 }
 
@@ -204,30 +207,30 @@ impl std::fmt::Debug for LogFile {
 impl LogFile {
     /// Opens and checks a finished log: its summary, metadata and attachments are read now,
     /// so the accessors below cannot fail. A crashed run's `.partial` file is refused with
-    /// [`LogError::NotFinished`]: [`recover`](crate::recover) it first.
-    pub fn open(path: &Path) -> Result<LogFile, LogError> {
+    /// [`OpenError::NotFinished`]: [`recover`](crate::recover) it first.
+    pub fn open(path: &Path) -> Result<LogFile, OpenError> {
         let data = read_input(path)?;
         let (header, _) = check_header(path, &data)?;
         if data.len() < 2 * MAGIC.len() + HEADER_PREFIX || !data.ends_with(MAGIC) {
-            return Err(LogError::NotFinished {
+            return Err(OpenError::NotFinished {
                 path: path.to_path_buf(),
             });
         }
         let summary = match Summary::read(&data) {
             Ok(Some(s)) => s,
             Ok(None) => {
-                return Err(LogError::NotIndexed {
+                return Err(OpenError::NotIndexed {
                     path: path.to_path_buf(),
                 });
             }
-            Err(e) => return Err(LogError::corrupt(path, format!("summary: {e}"))),
+            Err(e) => return Err(OpenError::corrupt(path, format!("summary: {e}"))),
         };
         let metadata = summary
             .metadata_indexes
             .iter()
             .map(|i| {
                 mcap::read::metadata(&data, i)
-                    .map_err(|e| LogError::corrupt(path, format!("metadata `{}`: {e}", i.name)))
+                    .map_err(|e| OpenError::corrupt(path, format!("metadata `{}`: {e}", i.name)))
             })
             .collect::<Result<Vec<_>, _>>()?;
         let attachments = summary
@@ -240,7 +243,7 @@ impl LogFile {
                         media_type: a.media_type,
                         data: a.data.into_owned(),
                     })
-                    .map_err(|e| LogError::corrupt(path, format!("attachment `{}`: {e}", i.name)))
+                    .map_err(|e| OpenError::corrupt(path, format!("attachment `{}`: {e}", i.name)))
             })
             .collect::<Result<Vec<_>, _>>()?;
         let mut log = LogFile {
@@ -272,7 +275,7 @@ impl LogFile {
     }
 
     /// Message count per channel id, from the statistics record (or by counting).
-    fn count(&self) -> Result<(BTreeMap<u16, u64>, u64, u64), LogError> {
+    fn count(&self) -> Result<(BTreeMap<u16, u64>, u64, u64), OpenError> {
         if let Some(s) = &self.summary.stats {
             return Ok((
                 s.channel_message_counts.clone(),
@@ -382,7 +385,7 @@ impl LogFile {
     }
 
     /// Every message, sorted by log time (stable: ties keep file order).
-    pub fn messages_by_log_time(&self) -> Result<Vec<LogMessage>, LogError> {
+    pub fn messages_by_log_time(&self) -> Result<Vec<LogMessage>, OpenError> {
         let mut all = self.messages().collect::<Result<Vec<_>, _>>()?;
         all.sort_by_key(|m| m.log_time);
         Ok(all)
@@ -401,7 +404,7 @@ impl LogFile {
 
     /// The messages of one topic, in log-time order (stable); reads only the chunks that hold
     /// the topic. An unknown topic is an error (naming the topics there are).
-    pub fn topic_messages(&self, topic: &str) -> Result<Vec<LogMessage>, LogError> {
+    pub fn topic_messages(&self, topic: &str) -> Result<Vec<LogMessage>, OpenError> {
         Ok(self
             .channel_messages(topic)?
             .into_iter()
@@ -410,7 +413,7 @@ impl LogFile {
     }
 
     /// [`topic_messages`](Self::topic_messages) with each message's channel id.
-    fn channel_messages(&self, topic: &str) -> Result<Vec<(u16, LogMessage)>, LogError> {
+    fn channel_messages(&self, topic: &str) -> Result<Vec<(u16, LogMessage)>, OpenError> {
         let ids = self.topic_channels(topic)?;
         let mut chunks: Vec<&records::ChunkIndex> = self
             .summary
@@ -427,9 +430,9 @@ impl LogFile {
             let stream = self
                 .summary
                 .stream_chunk(&self.data, c)
-                .map_err(|e| LogError::corrupt(&self.path, format!("chunk: {e}")))?;
+                .map_err(|e| OpenError::corrupt(&self.path, format!("chunk: {e}")))?;
             for m in stream {
-                let m = m.map_err(|e| LogError::corrupt(&self.path, format!("chunk: {e}")))?;
+                let m = m.map_err(|e| OpenError::corrupt(&self.path, format!("chunk: {e}")))?;
                 if ids.contains(&m.channel.id) {
                     out.push((
                         m.channel.id,
@@ -449,7 +452,7 @@ impl LogFile {
     }
 
     /// The channel ids of `topic`; an unknown topic is an error.
-    fn topic_channels(&self, topic: &str) -> Result<BTreeSet<u16>, LogError> {
+    fn topic_channels(&self, topic: &str) -> Result<BTreeSet<u16>, OpenError> {
         let ids: BTreeSet<u16> = self
             .summary
             .channels
@@ -458,18 +461,19 @@ impl LogFile {
             .map(|c| c.id)
             .collect();
         if ids.is_empty() {
-            return Err(LogError::invalid(
-                &self.path,
-                format!("no topic {topic:?}; topics: {}", self.topics().join(", ")),
-            ));
+            return Err(OpenError::UnknownTopic {
+                path: self.path.clone(),
+                topic: topic.to_string(),
+                topics: self.topics().join(", "),
+            });
         }
         Ok(ids)
     }
 
     /// How the messages of channel `id` are decoded.
-    fn payload(&self, id: u16) -> Result<Payload, LogError> {
+    fn payload(&self, id: u16) -> Result<Payload, OpenError> {
         let Some(c) = self.summary.channels.get(&id) else {
-            return Err(LogError::corrupt(&self.path, format!("no channel {id}")));
+            return Err(OpenError::corrupt(&self.path, format!("no channel {id}")));
         };
         let schema = c
             .schema
@@ -482,19 +486,19 @@ impl LogFile {
                     schemas::ARM_STATE_NAME => Ok(Payload::ArmState),
                     schemas::ARM_COMMAND_NAME => Ok(Payload::ArmCommand),
                     schemas::TBG_STATE_NAME => Ok(Payload::TbgState),
-                    other => Err(LogError::invalid(
-                        &self.path,
-                        format!("{}: CDR schema {other:?} is not a kairos record", c.topic),
-                    )),
+                    other => Err(OpenError::Unsupported {
+                        path: self.path.clone(),
+                        reason: format!("{}: CDR schema {other:?} is not a kairos record", c.topic),
+                    }),
                 }
             }
-            (encoding, schema) => Err(LogError::invalid(
-                &self.path,
-                format!(
+            (encoding, schema) => Err(OpenError::Unsupported {
+                path: self.path.clone(),
+                reason: format!(
                     "{}: message encoding {encoding:?} with schema {schema:?}: this reader decodes json and kairos cdr",
                     c.topic
                 ),
-            )),
+            }),
         }
     }
 
@@ -505,7 +509,7 @@ impl LogFile {
     /// [`ArmCommand`](crate::ArmCommand), [`TbgState`](crate::TbgState), bit-exact), which is
     /// then converted to `T` through its JSON form: `T` = the record itself, or any type
     /// that deserialises from the record's JSON (e.g. [`serde_json::Value`]).
-    pub fn read_topic<T: DeserializeOwned>(&self, topic: &str) -> Result<Vec<T>, LogError> {
+    pub fn read_topic<T: DeserializeOwned>(&self, topic: &str) -> Result<Vec<T>, OpenError> {
         let msgs = self.channel_messages(topic)?;
         let mut payloads = BTreeMap::new();
         for id in self.topic_channels(topic)? {
@@ -514,14 +518,14 @@ impl LogFile {
         msgs.iter()
             .enumerate()
             .map(|(index, (id, m))| {
-                let decode_err = |source| LogError::Decode {
+                let decode_err = |source| OpenError::Decode {
                     path: self.path.clone(),
                     topic: topic.to_string(),
                     index,
                     source,
                 };
                 let cdr_err = |e: CdrError| {
-                    LogError::corrupt(&self.path, format!("{topic} message {index}: CDR: {e}"))
+                    OpenError::corrupt(&self.path, format!("{topic} message {index}: CDR: {e}"))
                 };
                 let value = match payloads.get(id).copied().unwrap_or(Payload::Json) {
                     Payload::Json => return serde_json::from_slice(&m.data).map_err(decode_err),
@@ -539,7 +543,7 @@ impl LogFile {
 
     /// The messages of one topic as JSON values, in log-time order (CDR records in their
     /// JSON form, as [`read_topic`](Self::read_topic) describes).
-    pub fn json_messages(&self, topic: &str) -> Result<Vec<serde_json::Value>, LogError> {
+    pub fn json_messages(&self, topic: &str) -> Result<Vec<serde_json::Value>, OpenError> {
         self.read_topic(topic)
     }
 
@@ -578,14 +582,14 @@ impl std::fmt::Debug for Messages<'_> {
 }
 
 impl Iterator for Messages<'_> {
-    type Item = Result<LogMessage, LogError>;
+    type Item = Result<LogMessage, OpenError>;
 
     fn next(&mut self) -> Option<Self::Item> {
         let stream = match &mut self.inner {
             Ok(s) => s,
             Err(e) => {
                 let e = e.take()?;
-                return Some(Err(LogError::corrupt(self.path, format!("messages: {e}"))));
+                return Some(Err(OpenError::corrupt(self.path, format!("messages: {e}"))));
             }
         };
         Some(match stream.next()? {
@@ -596,7 +600,7 @@ impl Iterator for Messages<'_> {
                 publish_time: m.publish_time,
                 data: m.data.into_owned(),
             }),
-            Err(e) => Err(LogError::corrupt(self.path, format!("messages: {e}"))),
+            Err(e) => Err(OpenError::corrupt(self.path, format!("messages: {e}"))),
         })
     }
 }

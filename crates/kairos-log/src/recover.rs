@@ -10,7 +10,7 @@ use mcap::records::{self, Record, op};
 use mcap::{Attachment, Compression, McapError, WriteOptions, Writer};
 use serde::Serialize;
 
-use crate::error::LogError;
+use crate::error::{IoFailure, McapFailure, RecoverError};
 use crate::reader::{check_header, read_input};
 
 /// What [`recover`] kept and dropped.
@@ -54,7 +54,7 @@ pub struct RecoverReport {
 /// header: an error naming it). The result is written to a temporary file next to `output`
 /// and renamed on success, so on any error nothing is created at `output`. `output` must
 /// not be the input.
-pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, LogError> {
+pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, RecoverError> {
     let data = read_input(input)?;
     let (header, start) = check_header(input, &data)?;
     check_output(input, output)?;
@@ -63,7 +63,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, LogError> {
         Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
         _ => PathBuf::from("."),
     };
-    fs::create_dir_all(&dir).map_err(|e| LogError::io(&dir, "create directory", e))?;
+    fs::create_dir_all(&dir).map_err(|e| IoFailure::new(&dir, "create directory", e))?;
     let name = output
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -71,7 +71,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, LogError> {
     let tmp = dir.join(format!(".{name}.recover-{}.tmp", std::process::id()));
     let result = copy_records(&data, start, &header, &tmp, output).and_then(|mut report| {
         fs::rename(&tmp, output)
-            .map_err(|e| LogError::io(output, "rename the recovered file to", e))?;
+            .map_err(|e| IoFailure::new(output, "rename the recovered file to", e))?;
         report.input = input.to_path_buf();
         report.output = output.to_path_buf();
         Ok(report)
@@ -82,12 +82,14 @@ pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, LogError> {
     result
 }
 
-fn check_output(input: &Path, output: &Path) -> Result<(), LogError> {
+fn check_output(input: &Path, output: &Path) -> Result<(), RecoverError> {
     let Some(name) = output.file_name() else {
-        return Err(LogError::invalid(output, "the output path names no file"));
+        return Err(RecoverError::NoOutputFile {
+            path: output.to_path_buf(),
+        });
     };
     if output.is_dir() {
-        return Err(LogError::IsDirectory {
+        return Err(RecoverError::OutputIsDirectory {
             path: output.to_path_buf(),
         });
     }
@@ -101,7 +103,7 @@ fn check_output(input: &Path, output: &Path) -> Result<(), LogError> {
     if let (Ok(a), Some(b)) = (input.canonicalize(), canonical_out)
         && a == b
     {
-        return Err(LogError::SameFile {
+        return Err(RecoverError::SameFile {
             path: input.to_path_buf(),
         });
     }
@@ -130,19 +132,19 @@ struct Copier {
 }
 
 impl Copier {
-    fn check(&mut self, r: Result<(), McapError>, op: &'static str) -> Result<(), LogError> {
+    fn check(&mut self, r: Result<(), McapError>, op: &'static str) -> Result<(), RecoverError> {
         match r {
             Ok(()) => Ok(()),
             Err(e) if is_content_error(&e) => {
                 self.report.dropped_records += 1;
                 Ok(())
             }
-            Err(e) => Err(LogError::mcap(&self.output, op, e)),
+            Err(e) => Err(McapFailure::new(&self.output, op, e).into()),
         }
     }
 
     /// Copies a schema, channel, message, metadata or attachment record.
-    fn record(&mut self, rec: Record<'_>) -> Result<(), LogError> {
+    fn record(&mut self, rec: Record<'_>) -> Result<(), RecoverError> {
         match rec {
             Record::Schema { header, data } => {
                 let r = self
@@ -206,7 +208,7 @@ impl Copier {
         }
     }
 
-    fn chunk(&mut self, header: records::ChunkHeader, data: &[u8]) -> Result<(), LogError> {
+    fn chunk(&mut self, header: records::ChunkHeader, data: &[u8]) -> Result<(), RecoverError> {
         // Decode the whole chunk before copying any of it: a chunk counts only when complete.
         let records = mcap::read::ChunkReader::new(header, data)
             .and_then(|r| r.collect::<Result<Vec<_>, _>>());
@@ -229,15 +231,15 @@ fn copy_records(
     header: &records::Header,
     tmp: &Path,
     output: &Path,
-) -> Result<RecoverReport, LogError> {
-    let file = File::create(tmp).map_err(|e| LogError::io(tmp, "create", e))?;
+) -> Result<RecoverReport, RecoverError> {
+    let file = File::create(tmp).map_err(|e| IoFailure::new(tmp, "create", e))?;
     let w = WriteOptions::new()
         .compression(Some(Compression::Zstd))
         .compression_threads(0)
         .profile(header.profile.clone())
         .library(header.library.clone())
         .create(BufWriter::with_capacity(1 << 20, file))
-        .map_err(|e| LogError::mcap(tmp, "start MCAP", e))?;
+        .map_err(|e| McapFailure::new(tmp, "start MCAP", e))?;
     let mut c = Copier {
         w,
         report: RecoverReport {
@@ -306,12 +308,12 @@ fn copy_records(
     let report = c.report.clone();
     let mut w = c.w;
     w.finish()
-        .map_err(|e| LogError::mcap(output, "finish the recovered MCAP", e))?;
+        .map_err(|e| McapFailure::new(output, "finish the recovered MCAP", e))?;
     let file = w
         .into_inner()
         .into_inner()
-        .map_err(|e| LogError::io(tmp, "flush", e.into_error()))?;
+        .map_err(|e| IoFailure::new(tmp, "flush", e.into_error()))?;
     file.sync_all()
-        .map_err(|e| LogError::io(tmp, "sync to disk", e))?;
+        .map_err(|e| IoFailure::new(tmp, "sync to disk", e))?;
     Ok(report)
 }

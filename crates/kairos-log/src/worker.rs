@@ -19,7 +19,7 @@ use std::thread::JoinHandle;
 use mcap::Writer;
 use mcap::records::MessageHeader;
 
-use crate::error::LogError;
+use crate::error::{CreateError, IoFailure, McapFailure, WriteError};
 
 pub(crate) type McapWriter = Writer<BufWriter<File>>;
 
@@ -71,7 +71,7 @@ impl Batch {
 pub(crate) struct Worker {
     tx: Option<SyncSender<Batch>>,
     recycled: Receiver<Batch>,
-    handle: Option<JoinHandle<Result<McapWriter, LogError>>>,
+    handle: Option<JoinHandle<Result<McapWriter, WriteError>>>,
     failed: Arc<AtomicBool>,
     /// Capacity of a fresh batch.
     batch_bytes: usize,
@@ -87,7 +87,7 @@ impl Worker {
         queue: usize,
         batch_bytes: usize,
         batch_messages: usize,
-    ) -> Result<Self, LogError> {
+    ) -> Result<Self, CreateError> {
         let (tx, rx) = mpsc::sync_channel::<Batch>(queue);
         let (recycle, recycled) = mpsc::channel();
         let failed = Arc::new(AtomicBool::new(false));
@@ -96,7 +96,7 @@ impl Worker {
         let handle = std::thread::Builder::new()
             .name("kairos-log".into())
             .spawn(move || run(writer, &thread_path, &rx, &recycle, &flag))
-            .map_err(|e| LogError::io(&path, "start the writer thread", e))?;
+            .map_err(|e| IoFailure::new(&path, "start the writer thread", e))?;
         Ok(Self {
             tx: Some(tx),
             recycled,
@@ -132,13 +132,13 @@ impl Worker {
 
     /// Closes the queue, waits for the thread to write everything queued and returns the
     /// MCAP writer, or the thread's error.
-    pub(crate) fn join(&mut self, path: &std::path::Path) -> Result<McapWriter, LogError> {
+    pub(crate) fn join(&mut self, path: &std::path::Path) -> Result<McapWriter, WriteError> {
         self.tx = None;
         let Some(handle) = self.handle.take() else {
-            return Err(LogError::invalid(
-                path,
-                "the writer thread was already joined",
-            ));
+            return Err(WriteError::Lost {
+                path: path.to_path_buf(),
+                what: "the writer thread was already joined",
+            });
         };
         match handle.join() {
             Ok(r) => r,
@@ -148,11 +148,10 @@ impl Worker {
                     .map(|s| s.to_string())
                     .or_else(|| panic.downcast_ref::<String>().cloned())
                     .unwrap_or_default();
-                Err(LogError::io(
-                    path,
-                    "write (the writer thread panicked)",
-                    std::io::Error::other(what),
-                ))
+                Err(WriteError::Panicked {
+                    path: path.to_path_buf(),
+                    message: what,
+                })
             }
         }
     }
@@ -164,11 +163,11 @@ fn run(
     rx: &Receiver<Batch>,
     recycle: &Sender<Batch>,
     failed: &AtomicBool,
-) -> Result<McapWriter, LogError> {
+) -> Result<McapWriter, WriteError> {
     for mut batch in rx {
         if let Err(e) = write(&mut w, path, &batch) {
             failed.store(true, Ordering::Release);
-            return Err(e);
+            return Err(e.into());
         }
         if let Some(ack) = batch.ack.take() {
             let _ = ack.send(());
@@ -180,7 +179,7 @@ fn run(
     Ok(w)
 }
 
-fn write(w: &mut McapWriter, path: &std::path::Path, batch: &Batch) -> Result<(), LogError> {
+fn write(w: &mut McapWriter, path: &std::path::Path, batch: &Batch) -> Result<(), McapFailure> {
     let mut start = 0;
     for e in &batch.index {
         let header = MessageHeader {
@@ -190,13 +189,13 @@ fn write(w: &mut McapWriter, path: &std::path::Path, batch: &Batch) -> Result<()
             publish_time: e.log_time,
         };
         w.write_to_known_channel(&header, &batch.data[start..e.end])
-            .map_err(|err| LogError::mcap(path, "write message", err))?;
+            .map_err(|err| McapFailure::new(path, "write message", err))?;
         start = e.end;
     }
     if batch.flush {
         // Closes the chunk and flushes the BufWriter through to the file.
         w.flush()
-            .map_err(|err| LogError::mcap(path, "flush", err))?;
+            .map_err(|err| McapFailure::new(path, "flush", err))?;
     }
     Ok(())
 }

@@ -8,12 +8,15 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use common::{create, tmp_dir, write_finished};
-use kairos_log::{ArmCommand, ArmState, LogError, LogFile, LogOptions, RunLog, SceneInfo, recover};
+use kairos_log::{
+    ArmCommand, ArmState, CreateError, LogFile, LogOptions, OpenError, RecoverError, RunLog,
+    SceneInfo, WriteError, recover,
+};
 
 struct Case {
     name: &'static str,
     path: PathBuf,
-    expect: fn(&LogError) -> bool,
+    expect: fn(&OpenError) -> bool,
     words: &'static str,
 }
 
@@ -49,43 +52,43 @@ fn cases(dir: &Path) -> Vec<Case> {
         Case {
             name: "missing",
             path: dir.join("does-not-exist.mcap"),
-            expect: |e| matches!(e, LogError::Io { .. }),
+            expect: |e| matches!(e, OpenError::Io(_)),
             words: "open",
         },
         Case {
             name: "directory",
             path: subdir,
-            expect: |e| matches!(e, LogError::IsDirectory { .. }),
+            expect: |e| matches!(e, OpenError::IsDirectory { .. }),
             words: "is a directory",
         },
         Case {
             name: "empty",
             path: empty,
-            expect: |e| matches!(e, LogError::Empty { .. }),
+            expect: |e| matches!(e, OpenError::Empty { .. }),
             words: "empty file",
         },
         Case {
             name: "random bytes",
             path: random,
-            expect: |e| matches!(e, LogError::NotMcap { .. }),
+            expect: |e| matches!(e, OpenError::NotMcap { .. }),
             words: "not an MCAP file",
         },
         Case {
             name: "text",
             path: text,
-            expect: |e| matches!(e, LogError::NotMcap { .. }),
+            expect: |e| matches!(e, OpenError::NotMcap { .. }),
             words: "bad magic",
         },
         Case {
             name: "first 5 bytes",
             path: five,
-            expect: |e| matches!(e, LogError::TruncatedHeader { len: 5, .. }),
+            expect: |e| matches!(e, OpenError::TruncatedHeader { len: 5, .. }),
             words: "truncated in the MCAP header",
         },
         Case {
             name: "first 12 bytes",
             path: twelve,
-            expect: |e| matches!(e, LogError::TruncatedHeader { len: 12, .. }),
+            expect: |e| matches!(e, OpenError::TruncatedHeader { len: 12, .. }),
             words: "truncated in the MCAP header",
         },
     ]
@@ -110,7 +113,11 @@ fn recover_refuses_bad_files_and_creates_nothing() {
     for c in cases(&dir) {
         let out = dir.join(format!("out-{}.mcap", c.name.replace(' ', "-")));
         let e = recover(&c.path, &out).unwrap_err();
-        assert!((c.expect)(&e), "{}: unexpected {e:?}", c.name);
+        assert!(e.is_input_error(), "{}: {e:?}", c.name);
+        let RecoverError::Input(input) = &e else {
+            panic!("{}: unexpected {e:?}", c.name);
+        };
+        assert!((c.expect)(input), "{}: unexpected {e:?}", c.name);
         assert!(e.to_string().contains(c.path.to_str().unwrap()));
         assert!(!out.exists(), "{}: output created", c.name);
     }
@@ -129,12 +136,32 @@ fn recover_refuses_to_overwrite_its_input() {
     write_finished(&path, &LogOptions::default(), 50);
     let before = std::fs::read(&path).unwrap();
     let e = recover(&path, &path).unwrap_err();
-    assert!(matches!(e, LogError::SameFile { .. }), "{e:?}");
+    assert!(matches!(e, RecoverError::SameFile { .. }), "{e:?}");
+    assert!(e.is_input_error());
     let e = recover(&path, &dir.join(".").join("run.mcap")).unwrap_err();
-    assert!(matches!(e, LogError::SameFile { .. }), "{e:?}");
+    assert!(matches!(e, RecoverError::SameFile { .. }), "{e:?}");
     assert_eq!(std::fs::read(&path).unwrap(), before);
     let e = recover(&path, &dir).unwrap_err();
-    assert!(matches!(e, LogError::IsDirectory { .. }), "{e:?}");
+    assert!(matches!(e, RecoverError::OutputIsDirectory { .. }), "{e:?}");
+    assert!(e.is_input_error());
+    assert!(e.to_string().contains("is a directory"), "{e}");
+}
+
+#[test]
+fn recover_tells_an_unwritable_output_from_a_bad_input() {
+    let dir = tmp_dir("unwritable-output");
+    let path = dir.join("run.mcap");
+    write_finished(&path, &LogOptions::default(), 50);
+    // A regular file as the output's parent stops root too (a read-only directory does not).
+    let file = dir.join("a-file");
+    std::fs::write(&file, b"").unwrap();
+    let out = file.join("out.mcap");
+    let e = recover(&path, &out).unwrap_err();
+    assert!(matches!(e, RecoverError::Write(_)), "{e:?}");
+    assert!(!e.is_input_error(), "{e:?}");
+    assert_eq!(e.path(), file);
+    assert!(e.to_string().contains("create directory"), "{e}");
+    assert!(!out.exists());
 }
 
 #[test]
@@ -169,7 +196,7 @@ fn writer_refuses_bad_options_before_creating_anything() {
             &common::arm_names(),
         )
         .unwrap_err();
-        assert!(matches!(e, LogError::InvalidOption { .. }), "{e:?}");
+        assert!(matches!(e, CreateError::InvalidOption { .. }), "{e:?}");
         assert!(e.to_string().contains("run.mcap"), "{e}");
     }
     let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
@@ -183,7 +210,13 @@ fn writer_refuses_bad_options_before_creating_anything() {
             &arms,
         )
         .unwrap_err();
-        assert!(matches!(e, LogError::InvalidInput { .. }), "{e:?}");
+        assert!(
+            matches!(
+                e,
+                CreateError::BadArmName { .. } | CreateError::DuplicateArm { .. }
+            ),
+            "{e:?}"
+        );
     }
     // Scene arms that are not the logged arms.
     let e = RunLog::create(
@@ -195,6 +228,7 @@ fn writer_refuses_bad_options_before_creating_anything() {
         &names(&["right", "left"]),
     )
     .unwrap_err();
+    assert!(matches!(e, CreateError::SceneArms { .. }), "{e:?}");
     assert!(e.to_string().contains("scene arms"), "{e}");
     assert!(std::fs::read_dir(&dir).unwrap().next().is_none());
     let e = RunLog::create(
@@ -206,7 +240,7 @@ fn writer_refuses_bad_options_before_creating_anything() {
         &[],
     )
     .unwrap_err();
-    assert!(matches!(e, LogError::IsDirectory { .. }), "{e:?}");
+    assert!(matches!(e, CreateError::IsDirectory { .. }), "{e:?}");
 }
 
 #[test]
@@ -226,7 +260,7 @@ fn writer_refuses_bad_records_and_stays_usable() {
     };
     let e = log.arm_state(0, &state).unwrap_err();
     match &e {
-        LogError::NonFinite { field, topic, .. } => {
+        WriteError::NonFinite { field, topic, .. } => {
             assert_eq!(field, "q[1]");
             assert_eq!(topic, "/arm/left/state");
         }
@@ -240,12 +274,16 @@ fn writer_refuses_bad_records_and_stays_usable() {
     };
     assert!(matches!(
         log.arm_command(2, &cmd(0.0)),
-        Err(LogError::InvalidInput { .. })
+        Err(WriteError::UnknownArm {
+            arm: 2,
+            arms: 2,
+            ..
+        })
     ));
     for t in [-1e-3, f64::NAN, f64::INFINITY] {
         assert!(matches!(
             log.arm_command(0, &cmd(t)),
-            Err(LogError::InvalidInput { .. })
+            Err(WriteError::BadTime { .. })
         ));
     }
     assert!(

@@ -9,8 +9,8 @@ use std::path::Path;
 
 use common::tmp_dir;
 use kairos_log::{
-    ArmCommand, ArmState, LogError, LogFile, LogOptions, RunLog, SceneInfo, TbgState, schemas,
-    topics,
+    ArmCommand, ArmState, LogFile, LogOptions, OpenError, RunLog, SceneInfo, TbgState, WriteError,
+    schemas, topics,
 };
 
 /// Finite values that text formats and careless binary code get wrong.
@@ -212,7 +212,7 @@ fn json_form_of_cdr_records_matches_their_serde_form() {
     let e = log
         .read_topic::<ArmCommand>(&topics::arm_state("j2"))
         .unwrap_err();
-    assert!(matches!(e, LogError::Decode { index: 0, .. }), "{e:?}");
+    assert!(matches!(e, OpenError::Decode { index: 0, .. }), "{e:?}");
 }
 
 #[test]
@@ -221,11 +221,11 @@ fn cdr_records_must_fit_their_arm_and_the_encoding() {
     let path = dir.join("run.mcap");
     let mut log = create(&path);
     let (s, c, t) = records(0, 5);
-    let refused = |r: Result<(), LogError>, words: &str| match r {
-        Err(e @ LogError::InvalidInput { .. }) => {
+    let refused = |r: Result<(), WriteError>, words: &str| match r {
+        Err(e @ WriteError::InvalidRecord { .. }) => {
             assert!(e.to_string().contains(words), "{e}");
         }
-        other => panic!("expected InvalidInput with {words:?}, got {other:?}"),
+        other => panic!("expected InvalidRecord with {words:?}, got {other:?}"),
     };
     let mut short_qd = s.clone();
     short_qd.qd.pop();
@@ -259,7 +259,7 @@ fn cdr_records_must_fit_their_arm_and_the_encoding() {
     nan.goal = Some([f64::NAN, 0.0]);
     assert!(matches!(
         log.arm_state(0, &nan),
-        Err(LogError::NonFinite { ref field, .. }) if field == "goal[0]"
+        Err(WriteError::NonFinite { ref field, .. }) if field == "goal[0]"
     ));
     log.tbg(0, &t).unwrap();
     let p = log.finish(&BTreeMap::new()).unwrap();

@@ -6,7 +6,7 @@ mod common;
 use std::collections::BTreeMap;
 
 use common::{ARMS, Written, create, tick, tmp_dir, write_finished};
-use kairos_log::{ArmState, LogError, LogFile, LogOptions, recover, topics};
+use kairos_log::{ArmState, LogFile, LogOptions, OpenError, WriteError, recover, topics};
 
 /// Simulates SIGKILL: the writer vanishes without destructors, so the file holds exactly
 /// what the last flush handed to the OS. (`wait_written` first: a real kill also loses
@@ -32,7 +32,7 @@ fn killed_run_recovers_everything_up_to_the_last_flush() {
     assert!(stats.flushed_messages < stats.messages);
     assert!(!path.exists());
     match LogFile::open(&partial) {
-        Err(LogError::NotFinished { .. }) => {}
+        Err(OpenError::NotFinished { .. }) => {}
         other => panic!("expected NotFinished, got {other:?}"),
     }
     let msg = LogFile::open(&partial).unwrap_err().to_string();
@@ -284,7 +284,7 @@ fn child_writes_until_the_file_size_limit() {
     let first = first.expect("the file-size limit was never hit");
     println!("child: first error: {first}");
     assert!(
-        matches!(first, LogError::Mcap { .. } | LogError::Io { .. }),
+        matches!(first.cause(), WriteError::Mcap(_) | WriteError::Io(_)),
         "{first:?}"
     );
     let (state, ..) = common::arm_records(0, 0);
