@@ -30,6 +30,16 @@ fn kairos(args: &[&str]) -> (i32, String, String) {
     )
 }
 
+/// `kairos log recover INPUT OUTPUT`.
+fn recover_cli(input: &Path, output: &Path) -> (i32, String, String) {
+    kairos(&[
+        "log",
+        "recover",
+        input.to_str().unwrap(),
+        output.to_str().unwrap(),
+    ])
+}
+
 fn json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
@@ -243,12 +253,7 @@ fn a_killed_run_leaves_a_partial_log_that_recovers_up_to_the_last_flush() {
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("recover"), "{err}");
     let fixed = dir.join("fixed.mcap");
-    let (code, out, err) = kairos(&[
-        "log",
-        "recover",
-        part.to_str().unwrap(),
-        fixed.to_str().unwrap(),
-    ]);
+    let (code, out, err) = recover_cli(&part, &fixed);
     assert_eq!(code, 0, "{err}");
     assert!(out.contains("lossy"), "{out}");
     let file = LogFile::open(&fixed).unwrap();
@@ -297,12 +302,7 @@ fn a_killed_run_leaves_a_partial_log_that_recovers_up_to_the_last_flush() {
         "no summary in a crashed log"
     );
     // Recovering again refuses to overwrite its input and writes nothing on bad input.
-    let (code, _, _) = kairos(&[
-        "log",
-        "recover",
-        fixed.to_str().unwrap(),
-        fixed.to_str().unwrap(),
-    ]);
+    let (code, _, _) = recover_cli(&fixed, &fixed);
     assert_eq!(code, 2);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -356,12 +356,7 @@ fn bad_logs_are_refused_with_exit_2_and_nothing_written() {
             "the error names the file: {err}"
         );
         let out = dir.join("out.mcap");
-        let (code, _, err) = kairos(&[
-            "log",
-            "recover",
-            bad.to_str().unwrap(),
-            out.to_str().unwrap(),
-        ]);
+        let (code, _, err) = recover_cli(bad, &out);
         assert_eq!(code, 2, "recover {}: {err}", bad.display());
         assert!(
             !out.exists(),
@@ -385,12 +380,7 @@ fn recover_exits_1_when_its_output_cannot_be_written() {
     let file = dir.join("a-file");
     std::fs::write(&file, "").unwrap();
     let out = file.join("out.mcap");
-    let (code, _, err) = kairos(&[
-        "log",
-        "recover",
-        log.to_str().unwrap(),
-        out.to_str().unwrap(),
-    ]);
+    let (code, _, err) = recover_cli(&log, &out);
     assert_eq!(code, 1, "{err}");
     assert!(
         err.contains(file.to_str().unwrap()),

@@ -7,11 +7,13 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use mcap::records::{self, Record, op};
-use mcap::{Attachment, Compression, McapError, WriteOptions, Writer};
+use mcap::{Attachment, Compression, McapError, WriteOptions};
 use serde::Serialize;
 
 use crate::error::{IoFailure, McapFailure, RecoverError};
 use crate::reader::{check_header, read_input};
+use crate::sink::finish_synced;
+use crate::worker::McapWriter;
 
 /// What [`recover`] kept and dropped.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -124,7 +126,7 @@ fn is_content_error(e: &McapError) -> bool {
 }
 
 struct Copier {
-    w: Writer<BufWriter<File>>,
+    w: McapWriter,
     report: RecoverReport,
     schemas: BTreeSet<u16>,
     channels: BTreeSet<u16>,
@@ -306,14 +308,6 @@ fn copy_records(
     r.lossy = !r.finished || r.dropped_chunks > 0 || r.dropped_records > 0 || r.dropped_bytes > 0;
 
     let report = c.report.clone();
-    let mut w = c.w;
-    w.finish()
-        .map_err(|e| McapFailure::new(output, "finish the recovered MCAP", e))?;
-    let file = w
-        .into_inner()
-        .into_inner()
-        .map_err(|e| IoFailure::new(tmp, "flush", e.into_error()))?;
-    file.sync_all()
-        .map_err(|e| IoFailure::new(tmp, "sync to disk", e))?;
+    finish_synced::<RecoverError>(c.w, output, "finish the recovered MCAP", tmp)?;
     Ok(report)
 }

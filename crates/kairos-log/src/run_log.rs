@@ -4,7 +4,7 @@
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
-use std::fs::{self, File};
+use std::fs;
 use std::path::{Path, PathBuf};
 
 use mcap::Attachment;
@@ -19,6 +19,7 @@ use crate::records::{
 };
 use crate::scene::{SceneInfo, Time, write_scene};
 use crate::sink::{Chan, Sink, WriterStats, open_writer};
+use crate::worker::McapWriter;
 use crate::{RUN_METADATA, schemas, topics};
 
 /// A file stored in the log (scenario, resolved configuration, ...).
@@ -146,106 +147,22 @@ impl RunLog {
             .create_new(true)
             .open(&partial)
             .map_err(|e| IoFailure::new(&partial, "create (it must not exist yet)", e))?;
-        let started = Self::start(
-            path,
-            partial.clone(),
-            file,
-            options,
-            run_meta,
-            attachments,
-            scene,
-            arm_names,
-        );
-        if started.is_err() {
-            let _ = fs::remove_file(&partial);
-        }
-        started
-    }
-
-    /// Writes the header, metadata `run`, attachments, schemas and channels to `file`, then
-    /// hands the writer to its thread.
-    #[allow(clippy::too_many_arguments)]
-    fn start(
-        path: &Path,
-        partial: PathBuf,
-        file: File,
-        options: &LogOptions,
-        run_meta: &BTreeMap<String, String>,
-        attachments: &[AttachmentSpec],
-        scene: SceneInfo,
-        arm_names: &[String],
-    ) -> Result<RunLog, CreateError> {
+        // From here on an error removes the partial file again.
+        let guard = RemoveOnError(Some(partial.clone()));
         let mut w = open_writer(file, &partial, options.compression_level)?;
-        let mcap_err = |op| {
-            let p = partial.clone();
-            move |e| McapFailure::new(&p, op, e)
-        };
-
-        w.write_metadata(&Metadata {
-            name: RUN_METADATA.to_string(),
-            metadata: run_meta.clone(),
-        })
-        .map_err(mcap_err("write metadata `run`"))?;
-        for a in attachments {
-            w.attach(&Attachment {
-                log_time: 0,
-                create_time: 0,
-                name: a.name.clone(),
-                media_type: a.media_type.clone(),
-                data: Cow::Borrowed(&a.data),
-            })
-            .map_err(mcap_err("write attachment"))?;
-        }
-
-        let mut schema_ids = BTreeMap::new();
-        let json = schemas::ALL.map(|(n, t)| (n, schemas::SCHEMA_ENCODING, t));
-        let ros2 = schemas::ROS2MSG.map(|(n, t)| (n, schemas::CDR_SCHEMA_ENCODING, t));
-        for (name, encoding, text) in ros2.into_iter().chain(json) {
-            let id = w
-                .add_schema(name, encoding, text.as_bytes())
-                .map_err(mcap_err("add schema"))?;
-            schema_ids.insert(name, id);
-        }
-        let mut chan = |schema: &str, topic: String, meta: BTreeMap<String, String>| {
-            let sid = schema_ids.get(schema).copied().unwrap_or(0);
-            let encoding = if schemas::ROS2MSG.iter().any(|(n, _)| *n == schema) {
-                schemas::CDR_MESSAGE_ENCODING
-            } else {
-                schemas::MESSAGE_ENCODING
-            };
-            w.add_channel(sid, &topic, encoding, &meta)
-                .map(|id| Chan { id, seq: 0, topic })
-                .map_err(mcap_err("add channel"))
-        };
-        let mut arms = Vec::with_capacity(arm_names.len());
-        for name in arm_names {
-            let meta = BTreeMap::from([("arm".to_string(), name.clone())]);
-            arms.push(ArmChannels {
-                name: name.clone(),
-                state: chan(
-                    schemas::ARM_STATE_NAME,
-                    topics::arm_state(name),
-                    meta.clone(),
-                )?,
-                command: chan(
-                    schemas::ARM_COMMAND_NAME,
-                    topics::arm_command(name),
-                    meta.clone(),
-                )?,
-                tbg: chan(schemas::TBG_STATE_NAME, topics::arm_tbg(name), meta)?,
-                joints: None,
-            });
-        }
-        let none = BTreeMap::new;
-        let schedule = chan(schemas::SCHEDULE_NAME, topics::SCHEDULE.into(), none())?;
-        let clearance = chan(schemas::CLEARANCE_NAME, topics::CLEARANCE.into(), none())?;
-        let scene_chan = chan(schemas::SCENE_UPDATE_NAME, topics::SCENE.into(), none())?;
-        let events = chan(schemas::EVENT_NAME, topics::EVENTS.into(), none())?;
-        let log = chan(schemas::LOG_NAME, topics::LOG.into(), none())?;
-
+        let Channels {
+            arms,
+            schedule,
+            clearance,
+            scene: scene_chan,
+            events,
+            log,
+        } = write_preamble(&mut w, &partial, run_meta, attachments, arm_names)?;
         // The channels sit in the first chunk: close it now so no crash can lose them.
-        w.flush().map_err(mcap_err("flush"))?;
+        w.flush()
+            .map_err(|e| McapFailure::new(&partial, "flush", e))?;
         let sink = Sink::start(w, partial, options.flush_interval)?;
+        guard.disarm();
         Ok(RunLog {
             sink,
             final_path: path.to_path_buf(),
@@ -455,6 +372,115 @@ impl RunLog {
     fn close(&mut self, results: &BTreeMap<String, String>) -> Result<PathBuf, WriteError> {
         self.sink.close(results, &self.final_path)?;
         Ok(self.final_path.clone())
+    }
+}
+
+/// The channels of a log (besides the per-arm ones in [`ArmChannels`]).
+struct Channels {
+    arms: Vec<ArmChannels>,
+    schedule: Chan,
+    clearance: Chan,
+    scene: Chan,
+    events: Chan,
+    log: Chan,
+}
+
+/// Writes metadata `run`, the attachments, every schema and channel (the header is written
+/// by [`open_writer`]).
+fn write_preamble(
+    w: &mut McapWriter,
+    partial: &Path,
+    run_meta: &BTreeMap<String, String>,
+    attachments: &[AttachmentSpec],
+    arm_names: &[String],
+) -> Result<Channels, McapFailure> {
+    let mcap_err = |op| move |e| McapFailure::new(partial, op, e);
+
+    w.write_metadata(&Metadata {
+        name: RUN_METADATA.to_string(),
+        metadata: run_meta.clone(),
+    })
+    .map_err(mcap_err("write metadata `run`"))?;
+    for a in attachments {
+        w.attach(&Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: a.name.clone(),
+            media_type: a.media_type.clone(),
+            data: Cow::Borrowed(&a.data),
+        })
+        .map_err(mcap_err("write attachment"))?;
+    }
+
+    let mut schema_ids = BTreeMap::new();
+    let json = schemas::ALL.map(|(n, t)| (n, schemas::SCHEMA_ENCODING, t));
+    let ros2 = schemas::ROS2MSG.map(|(n, t)| (n, schemas::CDR_SCHEMA_ENCODING, t));
+    for (name, encoding, text) in ros2.into_iter().chain(json) {
+        let id = w
+            .add_schema(name, encoding, text.as_bytes())
+            .map_err(mcap_err("add schema"))?;
+        schema_ids.insert(name, id);
+    }
+    let mut chan = |schema: &str, topic: String, meta: BTreeMap<String, String>| {
+        let sid = schema_ids.get(schema).copied().unwrap_or(0);
+        let encoding = if schemas::ROS2MSG.iter().any(|(n, _)| *n == schema) {
+            schemas::CDR_MESSAGE_ENCODING
+        } else {
+            schemas::MESSAGE_ENCODING
+        };
+        w.add_channel(sid, &topic, encoding, &meta)
+            .map(|id| Chan { id, seq: 0, topic })
+            .map_err(mcap_err("add channel"))
+    };
+    let mut arms = Vec::with_capacity(arm_names.len());
+    for name in arm_names {
+        let meta = BTreeMap::from([("arm".to_string(), name.clone())]);
+        arms.push(ArmChannels {
+            name: name.clone(),
+            state: chan(
+                schemas::ARM_STATE_NAME,
+                topics::arm_state(name),
+                meta.clone(),
+            )?,
+            command: chan(
+                schemas::ARM_COMMAND_NAME,
+                topics::arm_command(name),
+                meta.clone(),
+            )?,
+            tbg: chan(schemas::TBG_STATE_NAME, topics::arm_tbg(name), meta)?,
+            joints: None,
+        });
+    }
+    let none = BTreeMap::new;
+    let schedule = chan(schemas::SCHEDULE_NAME, topics::SCHEDULE.into(), none())?;
+    let clearance = chan(schemas::CLEARANCE_NAME, topics::CLEARANCE.into(), none())?;
+    let scene = chan(schemas::SCENE_UPDATE_NAME, topics::SCENE.into(), none())?;
+    let events = chan(schemas::EVENT_NAME, topics::EVENTS.into(), none())?;
+    let log = chan(schemas::LOG_NAME, topics::LOG.into(), none())?;
+    Ok(Channels {
+        arms,
+        schedule,
+        clearance,
+        scene,
+        events,
+        log,
+    })
+}
+
+/// Removes a file when dropped unless disarmed: a creation failing halfway leaves nothing.
+struct RemoveOnError(Option<PathBuf>);
+
+impl RemoveOnError {
+    fn disarm(mut self) {
+        self.0 = None;
+    }
+}
+
+impl Drop for RemoveOnError {
+    fn drop(&mut self) {
+        if let Some(p) = &self.0 {
+            let _ = fs::remove_file(p);
+        }
     }
 }
 

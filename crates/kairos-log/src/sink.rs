@@ -388,6 +388,25 @@ impl Sink {
     }
 }
 
+/// Finishes an MCAP file (summary, footer), flushes it and syncs it to disk. Errors of the
+/// finishing name `finish_path` and `finish_op`; those of the flush and sync `file_path`.
+pub(crate) fn finish_synced<E: From<McapFailure> + From<IoFailure>>(
+    mut w: McapWriter,
+    finish_path: &Path,
+    finish_op: &'static str,
+    file_path: &Path,
+) -> Result<(), E> {
+    w.finish()
+        .map_err(|e| McapFailure::new(finish_path, finish_op, e))?;
+    let file = w
+        .into_inner()
+        .into_inner()
+        .map_err(|e| IoFailure::new(file_path, "flush", e.into_error()))?;
+    file.sync_all()
+        .map_err(|e| IoFailure::new(file_path, "sync to disk", e))?;
+    Ok(())
+}
+
 /// Writes `results`, the summary and footer, syncs, renames `partial` to `final_path`.
 fn finish_file(
     mut w: McapWriter,
@@ -400,15 +419,7 @@ fn finish_file(
         metadata: results.clone(),
     })
     .map_err(|e| McapFailure::new(partial, "write metadata `results`", e))?;
-    w.finish()
-        .map_err(|e| McapFailure::new(partial, "finish MCAP", e))?;
-    let file = w
-        .into_inner()
-        .into_inner()
-        .map_err(|e| IoFailure::new(partial, "flush", e.into_error()))?;
-    file.sync_all()
-        .map_err(|e| IoFailure::new(partial, "sync to disk", e))?;
-    drop(file);
+    finish_synced::<WriteError>(w, partial, "finish MCAP", partial)?;
     fs::rename(partial, final_path)
         .map_err(|e| IoFailure::new(final_path, "rename the .partial file to", e))?;
     // Make the rename itself durable; not every platform can sync a directory.
