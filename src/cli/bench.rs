@@ -8,9 +8,9 @@
 use super::args::{BenchWhat, IpcArgs};
 use super::paths::write_file;
 use super::{Failure, kairos_exe};
+use anyhow::{anyhow, bail};
 use kairos_runtime::{Mode, OnFault, RuntimeStats, WaitStrategy, WorldOptions};
 use kairos_scenario::Scenario;
-use anyhow::{anyhow, bail};
 use kairos_sim::multi::{self, MultiOptions};
 use serde::Serialize;
 use std::fmt::Write;
@@ -146,26 +146,21 @@ fn run_logged(
     log: Option<&Path>,
 ) -> anyhow::Result<(RuntimeStats, Option<LogFigures>)> {
     let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
-    let s = Scenario::parse(&label, cell(arms, duration))
-        ?;
-    let kairos_sim::Resolved { timing, schedule } =
-        kairos_sim::resolve(&s)?;
+    let s = Scenario::parse(&label, cell(arms, duration))?;
+    let kairos_sim::Resolved { timing, schedule } = kairos_sim::resolve(&s)?;
     let mut observer = match log {
-        Some(p) => Some(
-            kairos_sim::runlog::LogObserver::create(
-                p,
-                &kairos_log::LogOptions::default(),
-                &s,
-                &timing,
-                schedule.as_ref(),
-                &kairos_sim::runlog::RunInfo {
-                    mode: mode.name().into(),
-                    plant: "exact".into(),
-                    wait: wait.name().into(),
-                },
-            )
-            ?,
-        ),
+        Some(p) => Some(kairos_sim::runlog::LogObserver::create(
+            p,
+            &kairos_log::LogOptions::default(),
+            &s,
+            &timing,
+            schedule.as_ref(),
+            &kairos_sim::runlog::RunInfo {
+                mode: mode.name().into(),
+                plant: "exact".into(),
+                wait: wait.name().into(),
+            },
+        )?),
         None => None,
     };
     let opts = MultiOptions {
@@ -196,12 +191,9 @@ fn run_logged(
     }
     let figures = match observer {
         Some(o) => {
-            let path = o
-                .finish(&ended.summary, None)
-                ?;
+            let path = o.finish(&ended.summary, None)?;
             let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
-            let file =
-                kairos_log::LogFile::open(&path)?;
+            let file = kairos_log::LogFile::open(&path)?;
             let info = file.info();
             Some(LogFigures {
                 bytes,

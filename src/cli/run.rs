@@ -4,13 +4,13 @@
 use super::args::RunArgs;
 use super::paths::{default_log_path, write_file};
 use super::{Failure, kairos_exe, print};
-use kairos_log::{LogError, LogOptions};
+use kairos_log::{CreateError, LogOptions};
 use kairos_runtime::arm::Injected;
 use kairos_runtime::{Mode, WorldOptions};
 use kairos_scenario::{Coupling, Scenario};
 use kairos_sim::csv::CsvWriter;
 use kairos_sim::multi::MultiOptions;
-use kairos_sim::runlog::{LogObserver, RunInfo};
+use kairos_sim::runlog::{LogObserver, RunInfo, StartError};
 use kairos_sim::{Fanout, Local, Recorder, Run, RunError, Stop};
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::path::{Path, PathBuf};
@@ -215,7 +215,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             &info,
         )
         .map_err(|e| match e {
-            LogError::InvalidOption { .. } => Failure::input(e),
+            StartError::Create(CreateError::InvalidOption { .. }) => Failure::input(e),
             e => Failure::run(e),
         })?;
         Some(obs)

@@ -22,7 +22,13 @@ pub fn arm() -> Result<(), Failure> {
 }
 
 pub fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
-    let r = kairos_log::recover(input, output).map_err(Failure::input)?;
+    let r = kairos_log::recover(input, output).map_err(|e| {
+        if e.is_input_error() {
+            Failure::input(e)
+        } else {
+            Failure::run(e)
+        }
+    })?;
     println!(
         "{} -> {}: {} message(s), {} attachment(s), {} metadata record(s){}",
         input.display(),

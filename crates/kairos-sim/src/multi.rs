@@ -136,10 +136,12 @@ pub fn run(
                 world_pid,
                 inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
             };
-            let stdin = serde_json::to_vec(&setup(scenario, timing, i, link))
-                .map_err(|source| RunError::ArmSetup {
-                    arm: a.name.clone(),
-                    source,
+            let stdin =
+                serde_json::to_vec(&setup(scenario, timing, i, link)).map_err(|source| {
+                    RunError::ArmSetup {
+                        arm: a.name.clone(),
+                        source,
+                    }
                 })?;
             let mut command = std::process::Command::new(&opts.exe);
             command.arg("arm").arg("--name").arg(&a.name);
@@ -151,8 +153,7 @@ pub fn run(
             })
         })
         .collect::<Result<Vec<_>, RunError>>()?;
-    let mut remote =
-        Remote::start(run, spawns, opts.world).map_err(RunError::Spawn)?;
+    let mut remote = Remote::start(run, spawns, opts.world).map_err(RunError::Spawn)?;
     let pids: Vec<_> = scenario
         .arms
         .iter()

@@ -8,7 +8,7 @@ use crate::tick::Monitors;
 use crate::timing::Timing;
 use crate::trace::Sample;
 use kairos_control::{Command, TimedTask};
-use kairos_log::{ArmCommand, ArmState, LogError, LogFile, TbgState};
+use kairos_log::{ArmCommand, ArmState, LogFile, OpenError, TbgState};
 use kairos_model::{JVec, JointState, Vec2};
 use kairos_scenario::Scenario;
 use serde::Serialize;
@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 pub enum InspectError {
     /// The file is not a readable, finished log.
     #[error("{0}")]
-    Log(#[from] LogError),
+    Log(#[from] OpenError),
     /// It is an MCAP file, but not a kairos run log (or a damaged one).
     #[error("{path}: {reason}")]
     Content {

@@ -11,7 +11,7 @@ mod inspect;
 mod observer;
 
 pub use inspect::{InspectError, Inspection, Recomputed, inspect, recompute};
-pub use observer::LogObserver;
+pub use observer::{LogObserver, StartError};
 
 use crate::timing::Timing;
 use kairos_control::Phase;

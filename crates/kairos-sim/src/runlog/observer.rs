@@ -8,13 +8,33 @@ use crate::timing::Timing;
 use crate::trace::Sample;
 use kairos_control::Phase;
 use kairos_log::{
-    ArmCommand, ArmState, AttachmentSpec, ClearanceRecord, EventRecord, Level, LogError,
-    LogOptions, PairDistance, RunLog, ScheduleRecord, ScheduledTask, TbgState,
+    ArmCommand, ArmState, AttachmentSpec, ClearanceRecord, CreateError, EventRecord, Level,
+    LogOptions, PairDistance, RunLog, ScheduleRecord, ScheduledTask, TbgState, WriteError,
 };
 use kairos_model::Vec2;
 use kairos_scenario::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+
+/// Why a run's log could not be started.
+#[derive(Debug, thiserror::Error)]
+pub enum StartError {
+    /// The log file could not be created (a bad [`LogOptions`] value among others).
+    #[error(transparent)]
+    Create(#[from] CreateError),
+    /// The resolved configuration could not be encoded as JSON.
+    #[error("{}: {CONFIG_ATTACHMENT}: cannot encode JSON: {source}", path.display())]
+    Config {
+        /// The log file.
+        path: PathBuf,
+        /// serde_json's error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// The schedule could not be written.
+    #[error(transparent)]
+    Schedule(#[from] WriteError),
+}
 
 /// Writes a run's log while it runs.
 pub struct LogObserver {
@@ -28,7 +48,7 @@ pub struct LogObserver {
     contact: Vec<bool>,
     faults_seen: usize,
     /// The first write error; logging stops there, the run goes on.
-    error: Option<LogError>,
+    error: Option<WriteError>,
     pairs: Vec<PairDistance>,
     points: Vec<Vec<[f64; 2]>>,
     dofs: Vec<usize>,
@@ -54,12 +74,11 @@ impl LogObserver {
         timing: &Timing,
         schedule: Option<&kairos_schedule::Schedule>,
         info: &RunInfo,
-    ) -> Result<Self, LogError> {
+    ) -> Result<Self, StartError> {
         let file = attachment_name(scenario.origin.0.path());
         let cfg = config(scenario, timing, &file, &info.mode);
-        let cfg_json = serde_json::to_vec_pretty(&cfg).map_err(|source| LogError::Encode {
+        let cfg_json = serde_json::to_vec_pretty(&cfg).map_err(|source| StartError::Config {
             path: path.to_owned(),
-            topic: CONFIG_ATTACHMENT.into(),
             source,
         })?;
         let mut meta = BTreeMap::new();
@@ -113,7 +132,7 @@ impl LogObserver {
         })
     }
 
-    fn record(&mut self, r: Result<(), LogError>) {
+    fn record(&mut self, r: Result<(), WriteError>) {
         if let Err(e) = r
             && self.error.is_none()
         {
@@ -147,7 +166,7 @@ impl LogObserver {
         mut self,
         summary: &Summary,
         stopped: Option<&Stop>,
-    ) -> Result<PathBuf, LogError> {
+    ) -> Result<PathBuf, WriteError> {
         let t = summary.ticks as f64 * summary.dt;
         let status = match stopped {
             None if summary.faults.is_empty() => "completed",
@@ -185,7 +204,7 @@ impl LogObserver {
         let mut results = BTreeMap::new();
         results.insert("status".into(), status.into());
         results.insert("ticks".into(), summary.ticks.to_string());
-        let json = serde_json::to_string(summary).map_err(|source| LogError::Encode {
+        let json = serde_json::to_string(summary).map_err(|source| WriteError::Encode {
             path: self.log.path().to_owned(),
             topic: "results".into(),
             source,
