@@ -3,57 +3,31 @@
 use super::Area;
 use super::error::DrawError;
 use super::style::{FAMILY, PALETTE, TITLE};
-use super::time_panel::{Curve, TimePanel, arrival_marks, no_samples, time_panel};
+use super::time_panel::{Curve, arm_panel, time_panel};
 use super::view::ArmView;
 use kairos_control::Subtask;
 
 /// Fig. 4: the subtask objective over time.
 pub(super) fn fig4(root: &Area<'_>, view: &ArmView<'_>) -> Result<(), DrawError> {
+    let (name, label) = subtask_words(&view.spec.subtask);
     let root = root.titled(
-        &format!(
-            "Arm “{}”: subtask objective ({})",
-            view.name(),
-            subtask_name(&view.spec.subtask)
-        ),
+        &format!("Arm “{}”: subtask objective ({name})", view.name()),
         (FAMILY, TITLE),
     )?;
-    time_panel(
-        &root,
-        TimePanel {
-            caption: "",
-            x_desc: "t [s]",
-            y_desc: subtask_label(&view.spec.subtask),
-            x_range: Some(view.time_range()),
-            y_range: None,
-            curves: vec![Curve::new(
-                "Q(q)",
-                PALETTE[0],
-                view.series(|s| s.command.subtask),
-            )],
-            marks: arrival_marks(view),
-            note: no_samples(view),
-        },
-    )
+    let q = Curve::new("Q(q)", PALETTE[0], view.series(|s| s.command.subtask));
+    time_panel(&root, arm_panel(view, "", label, vec![q]))
 }
 
-/// The value axis: the objective's formula and unit.
-fn subtask_label(subtask: &Subtask) -> &'static str {
+/// The title's words for the subtask and its direction, and the value axis: the
+/// objective's formula and unit.
+fn subtask_words(subtask: &Subtask) -> (&'static str, &'static str) {
     match subtask {
-        Subtask::None => "Q = 0 (no subtask)",
-        Subtask::JointTarget { .. } => "Q = ½ Σ wᵢ (qᵢ* − qᵢ)²  [rad²]",
-        Subtask::Manipulability => "Q = √det(J J^T)  [m²]",
-        Subtask::JointLimits(_) => "Q (joint-limit objective)",
-        Subtask::Clearance(_) => "Q (obstacle potential)",
-    }
-}
-
-/// The title's words for the subtask and its direction.
-fn subtask_name(subtask: &Subtask) -> &'static str {
-    match subtask {
-        Subtask::None => "none",
-        Subtask::JointTarget { .. } => "joint target, minimised",
-        Subtask::Manipulability => "manipulability, maximised",
-        Subtask::JointLimits(_) => "joint limits, minimised",
-        Subtask::Clearance(_) => "obstacle clearance, minimised",
+        Subtask::None => ("none", "Q = 0 (no subtask)"),
+        Subtask::JointTarget { .. } => {
+            ("joint target, minimised", "Q = ½ Σ wᵢ (qᵢ* − qᵢ)²  [rad²]")
+        }
+        Subtask::Manipulability => ("manipulability, maximised", "Q = √det(J J^T)  [m²]"),
+        Subtask::JointLimits(_) => ("joint limits, minimised", "Q (joint-limit objective)"),
+        Subtask::Clearance(_) => ("obstacle clearance, minimised", "Q (obstacle potential)"),
     }
 }

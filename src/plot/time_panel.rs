@@ -131,15 +131,26 @@ pub(super) fn time_panel(area: &Area<'_>, panel: TimePanel<'_>) -> Result<(), Dr
     Ok(())
 }
 
-/// Arrival marks of an arm's tasks.
-pub(super) fn arrival_marks(view: &ArmView<'_>) -> Vec<(f64, RGBColor, String)> {
-    view.arrivals
-        .iter()
-        .map(|t| (*t, MARK, "task arrival".to_string()))
-        .collect()
-}
-
-/// The "no samples" note for an arm without samples.
-pub(super) fn no_samples(view: &ArmView<'_>) -> Option<&'static str> {
-    view.samples().is_empty().then_some("no samples")
+/// A panel of one arm over its recorded time span, with its task arrivals marked and a
+/// "no samples" note when it has none.
+pub(super) fn arm_panel<'a>(
+    view: &ArmView<'_>,
+    caption: &'a str,
+    y_desc: &'a str,
+    curves: Vec<Curve>,
+) -> TimePanel<'a> {
+    TimePanel {
+        caption,
+        x_desc: "t [s]",
+        y_desc,
+        x_range: Some(view.time_range()),
+        y_range: None,
+        curves,
+        marks: view
+            .arrivals
+            .iter()
+            .map(|t| (*t, MARK, "task arrival".to_string()))
+            .collect(),
+        note: view.samples().is_empty().then_some("no samples"),
+    }
 }
