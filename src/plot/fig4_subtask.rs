@@ -1,0 +1,33 @@
+//! Fig. 4: one arm's subtask objective `Q(q)` over time, with its task arrivals.
+
+use super::Area;
+use super::error::DrawError;
+use super::style::{FAMILY, PALETTE, TITLE};
+use super::time_panel::{Curve, arm_panel, time_panel};
+use super::view::ArmView;
+use kairos_control::Subtask;
+
+/// Fig. 4: the subtask objective over time.
+pub(super) fn fig4(root: &Area<'_>, view: &ArmView<'_>) -> Result<(), DrawError> {
+    let (name, label) = subtask_words(&view.spec.subtask);
+    let root = root.titled(
+        &format!("Arm “{}”: subtask objective ({name})", view.name()),
+        (FAMILY, TITLE),
+    )?;
+    let q = Curve::new("Q(q)", PALETTE[0], view.series(|s| s.command.subtask));
+    time_panel(&root, arm_panel(view, "", label, vec![q]))
+}
+
+/// The title's words for the subtask and its direction, and the value axis: the
+/// objective's formula and unit.
+fn subtask_words(subtask: &Subtask) -> (&'static str, &'static str) {
+    match subtask {
+        Subtask::None => ("none", "Q = 0 (no subtask)"),
+        Subtask::JointTarget { .. } => {
+            ("joint target, minimised", "Q = ½ Σ wᵢ (qᵢ* − qᵢ)²  [rad²]")
+        }
+        Subtask::Manipulability => ("manipulability, maximised", "Q = √det(J J^T)  [m²]"),
+        Subtask::JointLimits(_) => ("joint limits, minimised", "Q (joint-limit objective)"),
+        Subtask::Clearance(_) => ("obstacle clearance, minimised", "Q (obstacle potential)"),
+    }
+}
