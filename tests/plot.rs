@@ -2,9 +2,9 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
-use kairos::plot::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE, figures};
 use kairos_control::{Command, Phase};
 use kairos_model::{JVec, JointState, Vec2, jvec};
+use kairos_plot::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE, figures};
 use kairos_scenario::Scenario;
 use kairos_sim::trace::{ArmTrace, Sample, Trace};
 use std::path::{Path, PathBuf};

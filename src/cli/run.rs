@@ -281,7 +281,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         println!("csv: {} file(s) in {}", files.len(), dir.display());
     }
     if let (Some(rec), Some(dir)) = (recorder, args.plot.as_deref()) {
-        let files = kairos::plot::figures(&scenario, &rec.0, dir)
+        let files = kairos_plot::figures(&scenario, &rec.0, dir)
             .map_err(|e| Failure::run(format!("{}: cannot write figures: {e}", dir.display())))?;
         for f in files {
             println!("figure: {}", f.display());

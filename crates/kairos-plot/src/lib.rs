@@ -15,6 +15,7 @@
 //! plotters as family `"sans-serif"`), so no system font is needed. Non-finite values are
 //! left out of the plots (lines break there); empty or constant series get a non-empty
 //! axis range; an arm without samples gets empty axes with a "no samples" note.
+#![warn(missing_docs)]
 
 mod axes;
 mod cell;
@@ -28,9 +29,9 @@ mod style;
 mod time_panel;
 mod view;
 
-// The one place that names the root crate: the figure files reach the trace through
+// The one place that names the run pipeline: the figure files reach the trace through
 // `super::`.
-use crate::trace::{ArmTrace, Sample, Trace};
+use kairos_sim::trace::{ArmTrace, Sample, Trace};
 
 pub use cell::CELL_SNAPSHOTS;
 pub use error::{BackendError, DrawError, PlotError};

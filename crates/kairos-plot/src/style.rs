@@ -18,7 +18,7 @@ pub const FIG5_SIZE: (u32, u32) = (1200, 900);
 
 /// The font family every text uses; the embedded font is registered under this name.
 pub(super) const FAMILY: &str = "sans-serif";
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// Font size of a figure's title [px].
 pub(super) const TITLE: i32 = 24;
