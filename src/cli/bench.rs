@@ -11,7 +11,8 @@ use super::{Failure, kairos_exe};
 use anyhow::{anyhow, bail};
 use kairos_runtime::{Mode, OnFault, RuntimeStats, WaitStrategy, WorldOptions};
 use kairos_scenario::Scenario;
-use kairos_sim::multi::{self, MultiOptions};
+use kairos_sim::Run;
+use kairos_sim::multi::{ArmProcesses, MultiOptions};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -174,18 +175,13 @@ fn run_logged(
         exe: exe.to_owned(),
         inject: Vec::new(),
     };
-    let ended = match observer.as_mut() {
-        Some(o) => multi::run(&s, &timing, s.coupling, &opts, o, None, &mut |_, _| {})?,
-        None => multi::run(
-            &s,
-            &timing,
-            s.coupling,
-            &opts,
-            &mut (),
-            None,
-            &mut |_, _| {},
-        )?,
-    };
+    let mut processes = ArmProcesses::start(&s, &timing, &opts)?;
+    let mut run = Run::new(&s, &timing).source(processes.source());
+    if let Some(o) = observer.as_mut() {
+        run = run.observer(o);
+    }
+    let ended = run.execute()?;
+    drop(processes);
     if let Some(stop) = ended.stopped {
         bail!("bench run stopped: {stop:?}");
     }

@@ -9,7 +9,9 @@ use kairos_runtime::arm::Injected;
 use kairos_runtime::{Mode, WorldOptions};
 use kairos_scenario::{Coupling, Scenario};
 use kairos_sim::csv::CsvWriter;
-use kairos_sim::multi::MultiOptions;
+use kairos_runtime::CommandSource;
+use kairos_plant::Plant;
+use kairos_sim::multi::{ArmProcesses, MultiOptions};
 use kairos_sim::runlog::{LogObserver, RunInfo, StartError};
 use kairos_sim::{Fanout, Local, Recorder, Run, RunError, Stop};
 use signal_hook::consts::{SIGINT, SIGTERM};
@@ -166,6 +168,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     if let Some(sch) = &schedule {
         print::schedule(&scenario, sch);
     }
+    let mut plant = kairos_sim::exact_plant(&scenario);
+    scenario
+        .coupling
+        .check(&plant)
+        .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     let mut csv = match args.csv.as_deref() {
         Some(dir) => {
             let arms: Vec<_> = scenario
@@ -201,7 +208,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
                 None => "in-process".into(),
                 Some(m) => m.world.mode.name().into(),
             },
-            plant: "exact".into(),
+            plant: plant.name().into(),
             wait: multi
                 .as_ref()
                 .map_or_else(|| "none".into(), |m| m.world.wait.name().into()),
@@ -231,38 +238,43 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     if let Some(l) = log.as_mut() {
         observer.0.push(l);
     }
-    let coupling = scenario.coupling;
-    let ended = match &multi {
-        None => {
-            let mut local = Local::new(&scenario, &timing).map_err(|e| run_failure(path, e))?;
-            Run::new(&scenario, &timing)
-                .coupling(coupling)
-                .source(&mut local)
-                .observer(&mut observer)
-                .stop_on(&flag)
-                .execute()
-        }
+    let mut arms = match &multi {
+        None => None,
         Some(opts) => {
-            let mut announce = |prefix: &str, pids: &[(String, u32)]| {
-                let list: Vec<String> = pids.iter().map(|(n, p)| format!("{n} pid {p}")).collect();
-                eprintln!(
-                    "kairos: run {prefix}, world pid {}, {} arm process(es): {}",
-                    std::process::id(),
-                    pids.len(),
-                    list.join(", ")
-                );
-            };
-            kairos_sim::multi::run(
-                &scenario,
-                &timing,
-                coupling,
-                opts,
-                &mut observer,
-                Some(&flag),
-                &mut announce,
-            )
+            let arms = ArmProcesses::start(&scenario, &timing, opts)
+                .map_err(|e| run_failure(path, e))?;
+            let list: Vec<String> = arms
+                .pids()
+                .iter()
+                .map(|(n, p)| format!("{n} pid {p}"))
+                .collect();
+            eprintln!(
+                "kairos: run {}, world pid {}, {} arm process(es): {}",
+                arms.prefix(),
+                std::process::id(),
+                list.len(),
+                list.join(", ")
+            );
+            Some(arms)
         }
-    }
+    };
+    let mut local;
+    let source: &mut dyn CommandSource = match arms.as_mut() {
+        Some(arms) => arms.source(),
+        None => {
+            local = Local::new(&scenario, &timing).map_err(|e| run_failure(path, e))?;
+            &mut local
+        }
+    };
+    let ended = Run::new(&scenario, &timing)
+        .coupling(scenario.coupling)
+        .plant(&mut plant)
+        .source(source)
+        .observer(&mut observer)
+        .stop_on(&flag)
+        .execute();
+    drop(arms);
+    let ended = ended
     .map_err(|e| run_failure(path, e))?;
     let mut summary = ended.summary;
     summary.schedule = schedule.as_ref().map(Into::into);

@@ -6,18 +6,18 @@
 //! numbers), its index, and the scheduled start and `t_f` of each of its tasks as exact
 //! bit patterns. It keeps only its own arm.
 
-use crate::observer::Observer;
-use crate::run::{Ended, Run, RunError};
+use crate::run::RunError;
+#[cfg(doc)]
+use crate::run::Run;
 use crate::timing::Timing;
 use kairos_control::TimedTask;
 use kairos_runtime::arm::{Injected, RunLink};
 use kairos_runtime::ipc::RunId;
 use kairos_runtime::world::ArmSpawn;
-use kairos_runtime::{Remote, WorldOptions};
-use kairos_scenario::{Coupling, Scenario};
+use kairos_runtime::{CommandSource, Remote, WorldOptions};
+use kairos_scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-use std::sync::atomic::AtomicUsize;
 
 /// What an arm process reads on stdin.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -107,69 +107,104 @@ pub struct MultiOptions {
     pub inject: Vec<(usize, Injected)>,
 }
 
-/// Runs a scenario with `timing`, one process per arm. `started` is told the run's
-/// iceoryx2 prefix and the arms' pids once all are connected.
-pub fn run(
-    scenario: &Scenario,
-    timing: &Timing,
-    coupling: Coupling,
-    opts: &MultiOptions,
-    observer: &mut dyn Observer,
-    signal: Option<&AtomicUsize>,
-    started: &mut dyn FnMut(&str, &[ArmPid]),
-) -> Result<Ended, RunError> {
-    // Fail on a bad controller here, before any process starts.
-    crate::local::controllers(scenario, timing)?;
-    // Leftovers of killed runs (never in the way: every run has its own prefix).
-    kairos_runtime::clean::clean(std::time::Duration::from_secs(10));
-    let run = RunId::fresh();
-    let world_pid = std::process::id();
-    let spawns = scenario
-        .arms
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            let link = RunLink {
-                token: run.token,
-                arm: i,
-                wait: opts.world.wait,
-                world_pid,
-                inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
-            };
-            let stdin =
-                serde_json::to_vec(&setup(scenario, timing, i, link)).map_err(|source| {
-                    RunError::ArmSetup {
-                        arm: a.name.clone(),
-                        source,
-                    }
-                })?;
-            let mut command = std::process::Command::new(&opts.exe);
-            command.arg("arm").arg("--name").arg(&a.name);
-            Ok(ArmSpawn {
-                name: a.name.clone(),
-                model: a.arm.clone(),
-                command,
-                stdin,
-            })
-        })
-        .collect::<Result<Vec<_>, RunError>>()?;
-    let mut remote = Remote::start(run, spawns, opts.world).map_err(RunError::Spawn)?;
-    let pids: Vec<_> = scenario
-        .arms
-        .iter()
-        .map(|a| a.name.clone())
-        .zip(remote.pids())
-        .collect();
-    started(&run.prefix(), &pids);
-    let mut pipeline = Run::new(scenario, timing)
-        .coupling(coupling)
-        .source(&mut remote)
-        .observer(observer);
-    if let Some(signal) = signal {
-        pipeline = pipeline.stop_on(signal);
+/// The arm processes of one run: a [`CommandSource`] for [`Run`] that starts one
+/// `kairos arm` child per arm over the run's private iceoryx2 domain, and stops, reaps and
+/// removes them (and the run's iceoryx2 files) when dropped.
+///
+/// ```no_run
+/// # use kairos_sim::{Run, multi::{ArmProcesses, MultiOptions}};
+/// # fn demo(scenario: &kairos_scenario::Scenario, timing: &kairos_sim::Timing, opts: &MultiOptions) -> Result<(), kairos_sim::RunError> {
+/// let mut arms = ArmProcesses::start(scenario, timing, opts)?;
+/// let ended = Run::new(scenario, timing).source(arms.source()).execute()?;
+/// # Ok(()) }
+/// ```
+#[derive(Debug)]
+pub struct ArmProcesses {
+    // Fields drop in order: the processes are stopped and reaped before the run's files go.
+    remote: Remote,
+    files: RunFiles,
+    pids: Vec<ArmPid>,
+}
+
+/// Removes a run's iceoryx2 files when dropped.
+#[derive(Debug)]
+struct RunFiles(RunId);
+
+impl Drop for RunFiles {
+    fn drop(&mut self) {
+        kairos_runtime::clean::remove_run(self.0);
     }
-    let ended = pipeline.execute();
-    drop(remote);
-    kairos_runtime::clean::remove_run(run);
-    ended
+}
+
+impl ArmProcesses {
+    /// Spawns and connects every arm of `scenario` for `timing`; returns once each has said
+    /// hello (tick 0 has not gone out yet).
+    pub fn start(
+        scenario: &Scenario,
+        timing: &Timing,
+        opts: &MultiOptions,
+    ) -> Result<Self, RunError> {
+        // Fail on a bad controller here, before any process starts.
+        crate::local::controllers(scenario, timing)?;
+        // Leftovers of killed runs (never in the way: every run has its own prefix).
+        kairos_runtime::clean::clean(std::time::Duration::from_secs(10));
+        let run = RunId::fresh();
+        let world_pid = std::process::id();
+        let spawns = scenario
+            .arms
+            .iter()
+            .enumerate()
+            .map(|(i, a)| {
+                let link = RunLink {
+                    token: run.token,
+                    arm: i,
+                    wait: opts.world.wait,
+                    world_pid,
+                    inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
+                };
+                let stdin =
+                    serde_json::to_vec(&setup(scenario, timing, i, link)).map_err(|source| {
+                        RunError::ArmSetup {
+                            arm: a.name.clone(),
+                            source,
+                        }
+                    })?;
+                let mut command = std::process::Command::new(&opts.exe);
+                command.arg("arm").arg("--name").arg(&a.name);
+                Ok(ArmSpawn {
+                    name: a.name.clone(),
+                    model: a.arm.clone(),
+                    command,
+                    stdin,
+                })
+            })
+            .collect::<Result<Vec<_>, RunError>>()?;
+        let remote = Remote::start(run, spawns, opts.world).map_err(RunError::Spawn)?;
+        let pids = scenario
+            .arms
+            .iter()
+            .map(|a| a.name.clone())
+            .zip(remote.pids())
+            .collect();
+        Ok(Self {
+            remote,
+            files: RunFiles(run),
+            pids,
+        })
+    }
+
+    /// The run's iceoryx2 prefix (every shared-memory object and file of the run).
+    pub fn prefix(&self) -> String {
+        self.files.0.prefix()
+    }
+
+    /// Every arm's name and process id, scenario order.
+    pub fn pids(&self) -> &[ArmPid] {
+        &self.pids
+    }
+
+    /// The command source to give [`Run::source`].
+    pub fn source(&mut self) -> &mut dyn CommandSource {
+        &mut self.remote
+    }
 }
