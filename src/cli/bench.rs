@@ -9,6 +9,7 @@ use super::args::{BenchWhat, IpcArgs};
 use super::paths::write_file;
 use super::{Failure, kairos_exe};
 use anyhow::{anyhow, bail};
+use kairos_plant::Plant;
 use kairos_runtime::{Mode, OnFault, RuntimeStats, WaitStrategy, WorldOptions};
 use kairos_scenario::Scenario;
 use kairos_sim::Run;
@@ -149,6 +150,7 @@ fn run_logged(
     let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
     let s = Scenario::parse(&label, cell(arms, duration))?;
     let kairos_sim::Resolved { timing, schedule } = kairos_sim::resolve(&s)?;
+    let mut plant = kairos_sim::exact_plant(&s);
     let mut observer = match log {
         Some(p) => Some(kairos_sim::runlog::LogObserver::create(
             p,
@@ -158,7 +160,7 @@ fn run_logged(
             schedule.as_ref(),
             &kairos_sim::runlog::RunInfo {
                 mode: mode.name().into(),
-                plant: "exact".into(),
+                plant: plant.name().into(),
                 wait: wait.name().into(),
             },
         )?),
@@ -176,7 +178,9 @@ fn run_logged(
         inject: Vec::new(),
     };
     let mut processes = ArmProcesses::start(&s, &timing, &opts)?;
-    let mut run = Run::new(&s, &timing).source(processes.source());
+    let mut run = Run::new(&s, &timing)
+        .plant(&mut plant)
+        .source(processes.source());
     if let Some(o) = observer.as_mut() {
         run = run.observer(o);
     }

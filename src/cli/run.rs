@@ -5,12 +5,12 @@ use super::args::RunArgs;
 use super::paths::{default_log_path, write_file};
 use super::{Failure, kairos_exe, print};
 use kairos_log::{CreateError, LogOptions};
+use kairos_plant::Plant;
+use kairos_runtime::CommandSource;
 use kairos_runtime::arm::Injected;
 use kairos_runtime::{Mode, WorldOptions};
 use kairos_scenario::{Coupling, Scenario};
 use kairos_sim::csv::CsvWriter;
-use kairos_runtime::CommandSource;
-use kairos_plant::Plant;
 use kairos_sim::multi::{ArmProcesses, MultiOptions};
 use kairos_sim::runlog::{LogObserver, RunInfo, StartError};
 use kairos_sim::{Fanout, Local, Recorder, Run, RunError, Stop};
@@ -46,7 +46,7 @@ pub fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
     };
     print::schedule(&scenario, &schedule);
     if let Some(p) = json {
-        let report = kairos_sim::report::ScheduleReport::new(&scenario, &schedule);
+        let report = kairos_sim::report::schedule_record(&scenario, &schedule);
         let text = serde_json::to_string_pretty(&report)
             .map_err(|e| Failure::run(format!("schedule: {e}")))?;
         write_file(p, &(text + "\n"))
@@ -241,8 +241,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let mut arms = match &multi {
         None => None,
         Some(opts) => {
-            let arms = ArmProcesses::start(&scenario, &timing, opts)
-                .map_err(|e| run_failure(path, e))?;
+            let arms =
+                ArmProcesses::start(&scenario, &timing, opts).map_err(|e| run_failure(path, e))?;
             let list: Vec<String> = arms
                 .pids()
                 .iter()
@@ -274,8 +274,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         .stop_on(&flag)
         .execute();
     drop(arms);
-    let ended = ended
-    .map_err(|e| run_failure(path, e))?;
+    let ended = ended.map_err(|e| run_failure(path, e))?;
     let mut summary = ended.summary;
     summary.schedule = schedule.as_ref().map(Into::into);
     print::summary(&summary);

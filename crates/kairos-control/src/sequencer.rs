@@ -6,10 +6,12 @@ use crate::controller::{Motion, apf::ApfController, tbg::TbgController};
 use crate::{Command, ControlError, Controller, Phase, Subtask, Tbg, TimeScale};
 use kairos_model::{Arm, JVec, JointState, Vec2};
 
-/// One motion with its timing.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// One motion with its timing: the resolved timing of a task, as the scheduler returns it,
+/// the controllers run it and a run log's `config.json` records it (`goal` as `[x, y]`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimedTask {
     /// End-effector goal in the world frame [m].
+    #[serde(with = "xy")]
     pub goal: Vec2,
     /// Start time [s], absolute.
     pub start: f64,
@@ -158,5 +160,20 @@ impl ArmController {
             cmd.xi = 1.0;
         }
         Ok(cmd)
+    }
+}
+
+/// A [`Vec2`] as the JSON array `[x, y]`.
+mod xy {
+    use kairos_model::Vec2;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &Vec2, s: S) -> Result<S::Ok, S::Error> {
+        [v.x, v.y].serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec2, D::Error> {
+        let [x, y] = <[f64; 2]>::deserialize(d)?;
+        Ok(Vec2::new(x, y))
     }
 }

@@ -89,8 +89,8 @@ pub use error::{CreateError, IoFailure, McapFailure, OpenError, RecoverError, Wr
 pub use options::LogOptions;
 pub use reader::{AttachmentInfo, ChannelInfo, Info, LogFile, LogMessage, Messages};
 pub use records::{
-    ArmCommand, ArmState, ClearanceRecord, EventRecord, Level, PairDistance, ScheduleRecord,
-    ScheduledTask, TbgState,
+    ArmCommand, ArmState, ClearanceRecord, EventRecord, Level, PairDistance, ScheduleEntry,
+    ScheduleRecord, TbgState,
 };
 pub use recover::{RecoverReport, recover};
 pub use run_log::{AttachmentSpec, RunLog};

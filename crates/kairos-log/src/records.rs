@@ -85,12 +85,12 @@ pub struct ScheduleRecord {
     /// Smallest predicted clearance over the schedule, m.
     pub predicted_min_clearance: f64,
     /// The scheduled tasks.
-    pub tasks: Vec<ScheduledTask>,
+    pub tasks: Vec<ScheduleEntry>,
 }
 
 /// One task of a [`ScheduleRecord`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct ScheduledTask {
+pub struct ScheduleEntry {
     /// Arm name.
     pub arm: String,
     /// Task number on its arm, from 1.

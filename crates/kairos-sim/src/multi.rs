@@ -6,9 +6,9 @@
 //! numbers), its index, and the scheduled start and `t_f` of each of its tasks as exact
 //! bit patterns. It keeps only its own arm.
 
-use crate::run::RunError;
 #[cfg(doc)]
 use crate::run::Run;
+use crate::run::RunError;
 use crate::timing::Timing;
 use kairos_control::TimedTask;
 use kairos_runtime::arm::{Injected, RunLink};

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use kairos_log::{
     ArmCommand, ArmGeometry, ArmState, AttachmentSpec, ClearanceRecord, EventRecord, Level,
-    LogOptions, ObstacleGeometry, PairDistance, RunLog, SceneInfo, ScheduleRecord, ScheduledTask,
+    LogOptions, ObstacleGeometry, PairDistance, RunLog, SceneInfo, ScheduleEntry, ScheduleRecord,
     TbgState,
 };
 
@@ -105,7 +105,7 @@ pub fn schedule() -> ScheduleRecord {
         sequential_makespan: 2.0,
         predicted_min_clearance: 0.123_456_789_012_345_6,
         tasks: (0..ARMS.len())
-            .map(|i| ScheduledTask {
+            .map(|i| ScheduleEntry {
                 arm: ARMS[i].into(),
                 task: 1,
                 goal: goal(i),

@@ -85,8 +85,7 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
                 .zip(&ac.tasks)
                 .map(|(t, tc)| TimedTask {
                     goal: t.goal,
-                    start: tc.start,
-                    t_f: tc.t_f,
+                    ..*tc
                 })
                 .collect(),
         );

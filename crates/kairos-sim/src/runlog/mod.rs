@@ -14,7 +14,7 @@ pub use inspect::{InspectError, Inspection, Recomputed, inspect, recompute};
 pub use observer::{LogObserver, StartError};
 
 use crate::timing::Timing;
-use kairos_control::Phase;
+use kairos_control::{Phase, TimedTask};
 use kairos_geometry::Obstacle;
 use kairos_log::{ArmGeometry, ObstacleGeometry, SceneInfo};
 use kairos_scenario::Scenario;
@@ -53,18 +53,7 @@ pub struct ArmConfig {
     /// Joints.
     pub dof: usize,
     /// Per task: goal, absolute start, `t_f`.
-    pub tasks: Vec<TaskConfig>,
-}
-
-/// One task's resolved timing.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct TaskConfig {
-    /// Goal [m].
-    pub goal: [f64; 2],
-    /// Absolute start [s].
-    pub start: f64,
-    /// Duration [s].
-    pub t_f: f64,
+    pub tasks: Vec<TimedTask>,
 }
 
 /// What the run log records about the run itself (metadata `run`).
@@ -111,14 +100,7 @@ pub fn config(scenario: &Scenario, timing: &Timing, attachment: &str, mode: &str
             .map(|(a, tasks)| ArmConfig {
                 name: a.name.clone(),
                 dof: a.arm.dof(),
-                tasks: tasks
-                    .iter()
-                    .map(|t| TaskConfig {
-                        goal: [t.goal.x, t.goal.y],
-                        start: t.start,
-                        t_f: t.t_f,
-                    })
-                    .collect(),
+                tasks: tasks.clone(),
             })
             .collect(),
     }

@@ -3,13 +3,14 @@
 use super::{CONFIG_ATTACHMENT, RunInfo, attachment_name, config, git_commit, phase_name, scene};
 use crate::metrics::Summary;
 use crate::observer::{Observer, TickView};
+use crate::report;
 use crate::run::Stop;
 use crate::timing::Timing;
 use crate::trace::Sample;
 use kairos_control::Phase;
 use kairos_log::{
     ArmCommand, ArmState, AttachmentSpec, ClearanceRecord, CreateError, EventRecord, Level,
-    LogOptions, PairDistance, RunLog, ScheduleRecord, ScheduledTask, TbgState, WriteError,
+    LogOptions, PairDistance, RunLog, TbgState, WriteError,
 };
 use kairos_model::Vec2;
 use kairos_scenario::Scenario;
@@ -110,7 +111,7 @@ impl LogObserver {
         let names: Vec<String> = scenario.arms.iter().map(|a| a.name.clone()).collect();
         let mut log = RunLog::create(path, options, &meta, &attachments, scene(scenario), &names)?;
         if let Some(sch) = schedule {
-            log.schedule(&schedule_record(scenario, sch))?;
+            log.schedule(&report::finite(report::schedule_record(scenario, sch)))?;
         }
         let n = names.len();
         Ok(Self {
@@ -211,40 +212,6 @@ impl LogObserver {
         })?;
         results.insert("summary".into(), json);
         self.log.finish(&results)
-    }
-}
-
-fn schedule_record(s: &Scenario, sch: &kairos_schedule::Schedule) -> ScheduleRecord {
-    let r = crate::report::ScheduleReport::new(s, sch);
-    // JSON has no infinity: a cell with nothing to clear reports f64::MAX.
-    let finite = |v: f64| {
-        if v.is_finite() {
-            v
-        } else {
-            f64::MAX.copysign(v)
-        }
-    };
-    ScheduleRecord {
-        scenario: r.scenario,
-        margin: r.margin,
-        makespan: r.makespan,
-        lower_bound: r.lower_bound,
-        sequential_makespan: r.sequential_makespan,
-        predicted_min_clearance: finite(r.predicted_min_clearance),
-        tasks: r
-            .tasks
-            .into_iter()
-            .map(|t| ScheduledTask {
-                arm: t.arm,
-                task: t.task,
-                goal: t.goal,
-                start: t.start,
-                t_f: t.t_f,
-                arrival: t.arrival,
-                min_t_f: t.min_t_f,
-                predicted_clearance: finite(t.predicted_clearance),
-            })
-            .collect(),
     }
 }
 
