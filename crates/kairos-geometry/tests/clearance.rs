@@ -3,16 +3,14 @@
 
 use kairos_geometry::{Obstacle, capsule_capsule};
 use kairos_model::Vec2;
+use kairos_test_support::rng::Rng;
 
-struct Rng(u64);
-impl Rng {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
+/// Random points of the square [-2, 2]² from the shared fixed-seed generator.
+trait Points {
+    fn point(&mut self) -> Vec2;
+}
+
+impl Points for Rng {
     fn point(&mut self) -> Vec2 {
         Vec2::new(4.0 * self.uniform() - 2.0, 4.0 * self.uniform() - 2.0)
     }

@@ -4,22 +4,16 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use kairos_model::{Arm, JMat, JVec, Link, MassFactor, OpSpace, Vec2, jvec};
+use kairos_test_support::paper;
+use kairos_test_support::rng::Rng;
 
-/// SplitMix64: a fixed-seed generator so every run checks the same configurations.
-struct Rng(u64);
+/// Random joint vectors from the shared fixed-seed generator, so every run checks the
+/// same configurations.
+trait Joints {
+    fn joints(&mut self, n: usize, amp: f64) -> JVec;
+}
 
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
+impl Joints for Rng {
     fn joints(&mut self, n: usize, amp: f64) -> JVec {
         let mut v = JVec::zeros();
         for i in 0..n {
@@ -30,30 +24,7 @@ impl Rng {
 }
 
 fn paper_arm() -> Arm {
-    let links = [
-        Link {
-            length: 1.0,
-            mass: 0.8,
-            com: 0.4,
-            inertia: 0.06666,
-            radius: 0.05,
-        },
-        Link {
-            length: 1.5,
-            mass: 1.2,
-            com: 0.6,
-            inertia: 0.225,
-            radius: 0.05,
-        },
-        Link {
-            length: 0.5,
-            mass: 0.4,
-            com: 0.25,
-            inertia: 0.00833,
-            radius: 0.05,
-        },
-    ];
-    Arm::new(Vec2::new(0.3, -0.2), &links, Vec2::new(0.0, -9.81)).expect("valid arm")
+    paper::arm(Vec2::new(0.3, -0.2))
 }
 
 fn random_arm(rng: &mut Rng, n: usize) -> Arm {

@@ -2,28 +2,8 @@
 //! overlapping workspaces, goals in the upper half plane, circle obstacles above the arms,
 //! occasional sync pairs between neighbours.
 
+use crate::rng::Rng;
 use std::fmt::Write;
-
-/// SplitMix64: a small deterministic generator (same cells on every machine).
-#[derive(Debug, Clone)]
-pub struct Rng(pub u64);
-
-impl Rng {
-    /// Uniform in `[0, 1)`.
-    pub fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// Uniform in `[lo, hi)`.
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.uniform()
-    }
-}
 
 /// The scenario text of a random cell with `arms` arms and up to `tasks` tasks each
 /// (`fixed_tasks`: exactly `tasks`).
