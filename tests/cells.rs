@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{root, scenario, scratch};
+use common::{kairos, root, scenario, scratch};
 use kairos_scenario::Scenario;
 use std::process::Command;
 
@@ -110,13 +110,6 @@ fn four_arm_cell_meets_every_constraint() {
             );
         }
     }
-}
-
-fn kairos(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_kairos"))
-        .args(args)
-        .output()
-        .expect("kairos runs")
 }
 
 #[test]

@@ -5,11 +5,12 @@
 
 mod common;
 
-use common::scratch;
+use common::{kairos, scratch};
 use std::path::Path;
-use std::process::{Command, Output};
 
-const BASE: &str = r#"name = "cli-test"
+/// The paper arm with a joint-target subtask, one task.
+const BASE: &str = concat!(
+    r#"name = "cli-test"
 dt = 0.002
 duration = 1.0
 gravity = [0.0, -9.81]
@@ -18,31 +19,15 @@ coupling = "sampled"
 [[arms]]
 name = "arm"
 base = [0.0, 0.0]
-q0 = [3.141592653589793, -2.9670597283903604, -1.0471975511965976]
-links = [
-  { length = 1.0, mass = 0.8, com = 0.4,  inertia = 0.06666, radius = 0.05 },
-  { length = 1.5, mass = 1.2, com = 0.6,  inertia = 0.225,   radius = 0.05 },
-  { length = 0.5, mass = 0.4, com = 0.25, inertia = 0.00833, radius = 0.05 },
-]
-controller = { kind = "tbg", p = 8.0, beta = 0.5, alpha = 1.0, k1 = [0.25, 0.25], k2 = [1.0, 1.0], k3 = [1.0, 1.0, 1.0] }
-subtask = { kind = "joint_target", joint = 1, target = 2.618 }
+"#,
+    kairos_test_support::paper_arm_toml!(),
+    r#"subtask = { kind = "joint_target", joint = 1, target = 2.618 }
 
 [[arms.tasks]]
 goal = [0.0, 1.5]
 t_f = 0.8
-"#;
-
-fn kairos(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_kairos"))
-        .args(args)
-        // The run logs of these tests go to a scratch directory, not the repository.
-        .env(
-            "KAIROS_RUNS_DIR",
-            std::env::temp_dir().join("kairos-cli-test-runs"),
-        )
-        .output()
-        .expect("kairos runs")
-}
+"#
+);
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
     let p = dir.join(name);

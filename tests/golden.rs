@@ -16,14 +16,10 @@
 use serde_json::{Map, Value, json};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
+mod common;
+
+use common::{root, scratch};
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-const EXE: &str = env!("CARGO_BIN_EXE_kairos");
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
 
 fn golden_dir() -> PathBuf {
     root().join("tests/golden")
@@ -73,31 +69,15 @@ fn cases() -> Vec<Case> {
     out
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("kairos-golden-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
 /// Runs `kairos` and returns (exit code, stdout, stderr) with `dir` written as `<OUT>` and
 /// the repository root as `<ROOT>`.
 fn kairos(args: &[&str], dir: &Path) -> (i32, String, String) {
-    let out = Command::new(EXE)
-        .args(args)
-        .env("KAIROS_RUNS_DIR", dir.join("runs"))
-        .output()
-        .unwrap();
-    let clean = |b: &[u8]| {
-        String::from_utf8_lossy(b)
-            .replace(&dir.display().to_string(), "<OUT>")
+    let (code, stdout, stderr) = common::cli().runs_dir(dir.join("runs")).run(args);
+    let clean = |s: String| {
+        s.replace(&dir.display().to_string(), "<OUT>")
             .replace(&root().display().to_string(), "<ROOT>")
     };
-    (
-        out.status.code().unwrap_or(-1),
-        clean(&out.stdout),
-        clean(&out.stderr),
-    )
+    (code, clean(stdout), clean(stderr))
 }
 
 /// The summary's JSON without the nondeterministic `runtime` object.

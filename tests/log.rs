@@ -5,13 +5,12 @@
 
 mod common;
 
+use common::kairos_texts;
 use kairos_log::{ArmState, LogFile};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
-
-const EXE: &str = env!("CARGO_BIN_EXE_kairos");
 
 fn shipped(rel: &str) -> String {
     common::root()
@@ -21,18 +20,9 @@ fn shipped(rel: &str) -> String {
         .into_owned()
 }
 
-fn kairos(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(EXE).args(args).output().unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
 /// `kairos log recover INPUT OUTPUT`.
 fn recover_cli(input: &Path, output: &Path) -> (i32, String, String) {
-    kairos(&[
+    kairos_texts(&[
         "log",
         "recover",
         input.to_str().unwrap(),
@@ -74,7 +64,7 @@ fn run_logged(dir: &Path, scenario: &str, extra: &[&str]) -> (PathBuf, PathBuf) 
         summary.to_str().unwrap(),
     ];
     args.extend_from_slice(extra);
-    let (code, _, err) = kairos(&args);
+    let (code, _, err) = kairos_texts(&args);
     assert_eq!(code, 0, "{err}");
     (log, summary)
 }
@@ -91,7 +81,7 @@ fn a_log_read_back_recomputes_the_runs_own_summary() {
     assert_eq!(ours["clearance"], run["clearance"], "clearances");
     assert_eq!(ours["ticks"], run["ticks"]);
     // The CLI says so too.
-    let (code, out, err) = kairos(&["inspect", log.to_str().unwrap(), "--json"]);
+    let (code, out, err) = kairos_texts(&["inspect", log.to_str().unwrap(), "--json"]);
     assert_eq!(code, 0, "{err}");
     let ins: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(ins["matches_run_summary"], true);
@@ -171,9 +161,9 @@ fn multi_process_and_in_process_logs_hold_identical_messages() {
     let s = shipped("cell/handover.toml");
     let mp = dir.join("mp.mcap");
     let ip = dir.join("ip.mcap");
-    let (c, _, e) = kairos(&["run", &s, "--log", mp.to_str().unwrap()]);
+    let (c, _, e) = kairos_texts(&["run", &s, "--log", mp.to_str().unwrap()]);
     assert_eq!(c, 0, "{e}");
-    let (c, _, e) = kairos(&["run", &s, "--in-process", "--log", ip.to_str().unwrap()]);
+    let (c, _, e) = kairos_texts(&["run", &s, "--in-process", "--log", ip.to_str().unwrap()]);
     assert_eq!(c, 0, "{e}");
     let (a, b) = (LogFile::open(&mp).unwrap(), LogFile::open(&ip).unwrap());
     let msgs = |f: &LogFile| -> Vec<(String, u64, Vec<u8>)> {
@@ -201,7 +191,8 @@ fn start_long(dir: &Path) -> (std::process::Child, PathBuf) {
     let scenario = dir.join("long.toml");
     std::fs::write(&scenario, text).unwrap();
     let log = dir.join("long.mcap");
-    let child = Command::new(EXE)
+    let child = common::cli()
+        .command()
         .args([
             "run",
             scenario.to_str().unwrap(),
@@ -249,7 +240,7 @@ fn a_killed_run_leaves_a_partial_log_that_recovers_up_to_the_last_flush() {
     let part = partial(&log);
     assert!(part.exists());
     // The partial file is not a valid indexed file: inspect refuses it and says why.
-    let (code, _, err) = kairos(&["inspect", part.to_str().unwrap()]);
+    let (code, _, err) = kairos_texts(&["inspect", part.to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("recover"), "{err}");
     let fixed = dir.join("fixed.mcap");
@@ -287,7 +278,7 @@ fn a_killed_run_leaves_a_partial_log_that_recovers_up_to_the_last_flush() {
     let report = python_check(&fixed, &[]);
     assert!(report["messages"].as_u64().unwrap() > 1000);
     // `inspect` recomputes the physics of the complete ticks of a recovered log.
-    let (code, out, err) = kairos(&["inspect", fixed.to_str().unwrap(), "--json"]);
+    let (code, out, err) = kairos_texts(&["inspect", fixed.to_str().unwrap(), "--json"]);
     assert_eq!(code, 0, "{err}");
     let ins: Value = serde_json::from_str(&out).unwrap();
     let complete = ins["physics"]["ticks"].as_u64().unwrap();
@@ -349,7 +340,7 @@ fn bad_logs_are_refused_with_exit_2_and_nothing_written() {
     std::fs::create_dir_all(&directory).unwrap();
     let missing = dir.join("missing.mcap");
     for bad in [&text, &empty, &header, &directory, &missing] {
-        let (code, _, err) = kairos(&["inspect", bad.to_str().unwrap()]);
+        let (code, _, err) = kairos_texts(&["inspect", bad.to_str().unwrap()]);
         assert_eq!(code, 2, "inspect {}: {err}", bad.display());
         assert!(
             err.contains(bad.to_str().unwrap()),
@@ -366,7 +357,7 @@ fn bad_logs_are_refused_with_exit_2_and_nothing_written() {
         );
     }
     // Bad log options are refused before the run, as bad input.
-    let (code, _, err) = kairos(&["run", &shipped("paper/case1.toml"), "--log-flush", "0"]);
+    let (code, _, err) = kairos_texts(&["run", &shipped("paper/case1.toml"), "--log-flush", "0"]);
     assert_eq!(code, 2, "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

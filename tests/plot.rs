@@ -9,24 +9,22 @@ use kairos_scenario::Scenario;
 use kairos_sim::trace::{ArmTrace, Sample, Trace};
 use std::path::{Path, PathBuf};
 
-const TEXT: &str = r#"
+/// The paper arm with the manipulability subtask.
+const TEXT: &str = concat!(
+    r#"
 name = "plot-test"
 dt = 0.001
 duration = 2.0
 [[arms]]
 name = "arm"
-q0 = [3.141592653589793, -2.9670597283903604, -1.0471975511965976]
-links = [
-  { length = 1.0, mass = 0.8, com = 0.4,  inertia = 0.06666 },
-  { length = 1.5, mass = 1.2, com = 0.6,  inertia = 0.225 },
-  { length = 0.5, mass = 0.4, com = 0.25, inertia = 0.00833 },
-]
-controller = { kind = "tbg", p = 8.0, beta = 0.5, alpha = 1.0, k1 = [0.25, 0.25], k2 = [1.0, 1.0], k3 = [1.0, 1.0, 1.0] }
-subtask = { kind = "manipulability" }
+"#,
+    kairos_test_support::paper_arm_toml!(),
+    r#"subtask = { kind = "manipulability" }
 [[arms.tasks]]
 goal = [0.0, 1.5]
 t_f = 1.5
-"#;
+"#
+);
 
 /// Two arms (the handover cell's, with fixed durations) and two obstacles out of reach.
 const CELL_TEXT: &str = r#"

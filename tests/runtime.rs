@@ -6,6 +6,8 @@
 
 mod common;
 
+use kairos_test_support::cli::texts;
+use kairos_test_support::scenario_path;
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -13,20 +15,9 @@ use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
-const EXE: &str = env!("CARGO_BIN_EXE_kairos");
-
-fn kairos() -> Command {
-    Command::new(EXE)
-}
-
-/// A scenario shipped in `scenarios/`.
-fn shipped(rel: &str) -> PathBuf {
-    common::root().join("scenarios").join(rel)
-}
-
 /// A copy of a shipped scenario with `duration` set (a long run to interrupt).
 fn with_duration(dir: &Path, rel: &str, duration: f64) -> PathBuf {
-    let text = std::fs::read_to_string(shipped(rel)).unwrap();
+    let text = std::fs::read_to_string(scenario_path(rel)).unwrap();
     let mut out = String::new();
     let mut done = false;
     for line in text.lines() {
@@ -58,17 +49,14 @@ fn physics(mut v: Value) -> Value {
 
 /// Runs `kairos run` to the end; returns (exit code, stdout, stderr).
 fn run(args: &[&str]) -> (i32, String, String) {
-    let out = kairos()
+    let out = common::cli()
+        .command()
         .arg("run")
         .args(args)
         .arg("--no-log")
         .output()
         .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+    texts(&out)
 }
 
 fn csv_files(dir: &Path) -> Vec<(String, String)> {
@@ -139,14 +127,14 @@ fn assert_identical(scenario: &Path, extra: &[&str], tag: &str) {
 fn multi_process_is_bit_identical_to_in_process_on_the_paper_cases() {
     for case in ["case1", "case2", "case3"] {
         assert_identical(
-            &shipped(&format!("paper/{case}.toml")),
+            &scenario_path(&format!("paper/{case}.toml")),
             &[],
             &format!("ident-{case}"),
         );
     }
     // Continuous coupling: one request per arm and RK4 stage, still the same numbers.
     assert_identical(
-        &shipped("paper/case3.toml"),
+        &scenario_path("paper/case3.toml"),
         &["--coupling", "continuous"],
         "ident-cont",
     );
@@ -154,12 +142,12 @@ fn multi_process_is_bit_identical_to_in_process_on_the_paper_cases() {
 
 #[test]
 fn multi_process_is_bit_identical_on_four_arms_with_three_tasks_each() {
-    let s = kairos_scenario::Scenario::load(&shipped("cell/four-arms.toml")).unwrap();
+    let s = kairos_scenario::Scenario::load(&scenario_path("cell/four-arms.toml")).unwrap();
     assert_eq!(s.arms.len(), 4);
     assert!(s.arms.iter().all(|a| a.tasks.len() == 3));
     for wait in ["hybrid", "block", "yield"] {
         assert_identical(
-            &shipped("cell/four-arms.toml"),
+            &scenario_path("cell/four-arms.toml"),
             &["--wait", wait],
             &format!("ident-4-{wait}"),
         );
@@ -175,7 +163,8 @@ struct Live {
 
 impl Live {
     fn start(args: &[&str]) -> Self {
-        let mut child = kairos()
+        let mut child = common::cli()
+            .command()
             .arg("run")
             .args(args)
             .arg("--no-log")
@@ -309,7 +298,7 @@ fn a_killed_arm_stops_the_run_and_the_others_were_unaffected_until_then() {
         );
     }
     // And a new run on this machine starts and completes normally.
-    let (c, _, e) = run(&[shipped("paper/case1.toml").to_str().unwrap()]);
+    let (c, _, e) = run(&[scenario_path("paper/case1.toml").to_str().unwrap()]);
     assert_eq!(c, 0, "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -317,7 +306,7 @@ fn a_killed_arm_stops_the_run_and_the_others_were_unaffected_until_then() {
 #[test]
 fn a_hung_arm_is_caught_by_the_deadline() {
     let (code, _, err) = run(&[
-        shipped("cell/handover.toml").to_str().unwrap(),
+        scenario_path("cell/handover.toml").to_str().unwrap(),
         "--inject-hang",
         "right@700",
         "--timeout-ms",
@@ -333,7 +322,7 @@ fn real_time_hold_keeps_the_others_running_and_reports_the_fault() {
     let dir = common::scratch("rt-hold");
     let summary = dir.join("s.json");
     let (code, _, err) = run(&[
-        shipped("cell/handover.toml").to_str().unwrap(),
+        scenario_path("cell/handover.toml").to_str().unwrap(),
         "--realtime",
         "--inject-hang",
         "right@500",
@@ -394,10 +383,10 @@ fn a_killed_world_takes_every_arm_with_it_within_two_seconds() {
         "arms lived {gone_after:?} after the world"
     );
     // The killed run's leftovers never break a new run, and `kairos clean` removes them.
-    let (c, _, e) = run(&[shipped("paper/case1.toml").to_str().unwrap()]);
+    let (c, _, e) = run(&[scenario_path("paper/case1.toml").to_str().unwrap()]);
     assert_eq!(c, 0, "{e}");
     // (Not `--now`: other tests' runs may be starting; their files are younger than 10 s.)
-    let out = kairos().arg("clean").output().unwrap();
+    let out = common::cli().command().arg("clean").output().unwrap();
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("dead run(s)"));
     let _ = std::fs::remove_dir_all(&dir);
@@ -433,12 +422,13 @@ fn sigterm_stops_cleanly_with_a_summary() {
 #[test]
 fn concurrent_runs_do_not_cross_talk() {
     let dir = common::scratch("concurrent");
-    let s = shipped("cell/four-arms.toml");
+    let s = scenario_path("cell/four-arms.toml");
     let outs: Vec<PathBuf> = (0..3).map(|k| dir.join(format!("{k}.json"))).collect();
     let mut children: Vec<Child> = outs[..2]
         .iter()
         .map(|o| {
-            kairos()
+            common::cli()
+                .command()
                 .arg("run")
                 .arg(&s)
                 .arg("--summary")
@@ -463,7 +453,7 @@ fn concurrent_runs_do_not_cross_talk() {
 
 #[test]
 fn a_finished_run_leaves_no_shared_memory_behind() {
-    let (code, _, err) = run(&[shipped("cell/handover.toml").to_str().unwrap()]);
+    let (code, _, err) = run(&[scenario_path("cell/handover.toml").to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     let line = err.lines().find(|l| l.contains("arm process(es)")).unwrap();
     let prefix = line
@@ -478,7 +468,7 @@ fn a_finished_run_leaves_no_shared_memory_behind() {
 
 #[test]
 fn bad_runtime_flags_are_refused_with_exit_2() {
-    let s = shipped("paper/case1.toml");
+    let s = scenario_path("paper/case1.toml");
     let s = s.to_str().unwrap();
     for (args, needle) in [
         (vec![s, "--realtime", "0"], "--realtime"),
@@ -502,7 +492,8 @@ fn bad_runtime_flags_are_refused_with_exit_2() {
 fn bench_ipc_measures_each_strategy_and_real_time() {
     let dir = common::scratch("bench-ipc");
     let json_path = dir.join("bench.json");
-    let out = kairos()
+    let out = common::cli()
+        .command()
         .args([
             "bench",
             "ipc",

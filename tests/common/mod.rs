@@ -6,16 +6,30 @@ use kairos_schedule::Schedule;
 use kairos_sim::metrics::Summary;
 use kairos_sim::trace::Trace;
 use kairos_sim::{Resolved, Timing};
+use kairos_test_support::cli::{Cli, texts};
+pub use kairos_test_support::root;
 use std::path::{Path, PathBuf};
+use std::process::Output;
 
-/// The repository root.
-pub fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+/// The `kairos` executable under test; its run logs go to a scratch directory, not to the
+/// repository's `runs/`.
+pub fn cli() -> Cli {
+    Cli::new(env!("CARGO_BIN_EXE_kairos")).runs_dir(std::env::temp_dir().join("kairos-test-runs"))
+}
+
+/// Runs `kairos ARGS` to the end; its output.
+pub fn kairos(args: &[&str]) -> Output {
+    cli().output(args)
+}
+
+/// Runs `kairos ARGS` to the end; its (exit code, stdout, stderr), -1 for a signal.
+pub fn kairos_texts(args: &[&str]) -> (i32, String, String) {
+    texts(&kairos(args))
 }
 
 /// Loads a scenario shipped in `scenarios/`.
 pub fn scenario(rel: &str) -> Scenario {
-    let path = root().join("scenarios").join(rel);
+    let path = kairos_test_support::scenario_path(rel);
     match Scenario::load(&path) {
         Ok(s) => s,
         Err(e) => panic!("{e}"),
