@@ -5,7 +5,6 @@ mod common;
 
 use common::{kairos, root, scenario, scratch};
 use kairos_scenario::Scenario;
-use std::process::Command;
 
 fn run(s: &Scenario, timing: &kairos_sim::Timing) -> kairos_sim::metrics::Summary {
     common::run_timed(s, timing).0
