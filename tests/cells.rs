@@ -3,9 +3,8 @@
 
 mod common;
 
-use common::{root, scenario, scratch};
+use common::{kairos, root, scenario, scratch};
 use kairos_scenario::Scenario;
-use std::process::Command;
 
 fn run(s: &Scenario, timing: &kairos_sim::Timing) -> kairos_sim::metrics::Summary {
     common::run_timed(s, timing).0
@@ -110,13 +109,6 @@ fn four_arm_cell_meets_every_constraint() {
             );
         }
     }
-}
-
-fn kairos(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_kairos"))
-        .args(args)
-        .output()
-        .expect("kairos runs")
 }
 
 #[test]
