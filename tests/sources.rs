@@ -75,6 +75,15 @@ fn state_at(q0: &JVec, dof: usize, tick: u64, arm: usize) -> JointState {
     JointState { q, qd }
 }
 
+/// Every arm's [`state_at`] `tick`.
+fn states_at(s: &Scenario, tick: u64) -> Vec<JointState> {
+    s.arms
+        .iter()
+        .enumerate()
+        .map(|(i, a)| state_at(&a.q0, a.arm.dof(), tick, i))
+        .collect()
+}
+
 /// Every field of two commands, bit for bit.
 fn assert_same(got: &Command, want: &Command, what: &str) {
     let bits = |c: &Command| {
@@ -102,12 +111,7 @@ fn sampled_commands_are_exactly_the_controllers() {
             // Ticks spread over the whole run: before, during and after every motion.
             for tick in (0..timing.ticks()).step_by(97) {
                 let t = tick as f64 * s.dt;
-                let states: Vec<JointState> = s
-                    .arms
-                    .iter()
-                    .enumerate()
-                    .map(|(i, a)| state_at(&a.q0, a.arm.dof(), tick, i))
-                    .collect();
+                let states = states_at(&s, tick);
                 source
                     .commands(tick, t, &states, &mut out)
                     .unwrap_or_else(|e| panic!("{kind:?}: tick {tick}: {e}"));
@@ -135,12 +139,7 @@ fn stage_torques_are_exactly_the_controllers() {
             let mut out = vec![kairos_runtime::msg::idle_command(); n];
             for tick in (0..timing.ticks()).step_by(211) {
                 let t = tick as f64 * s.dt;
-                let states: Vec<JointState> = s
-                    .arms
-                    .iter()
-                    .enumerate()
-                    .map(|(i, a)| state_at(&a.q0, a.arm.dof(), tick, i))
-                    .collect();
+                let states = states_at(&s, tick);
                 source.commands(tick, t, &states, &mut out).unwrap();
                 // An RK4 stage: half a step on, another state.
                 let th = t + 0.5 * s.dt;

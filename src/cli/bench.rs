@@ -283,23 +283,19 @@ pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> anyhow::Resul
     let (mut best, mut best_logged) = (0.0_f64, 0.0_f64);
     let mut fig = None;
     for _ in 0..repeats.max(1) {
-        let (rt, _) = run_logged(
-            arms,
-            ticks as f64 * 1e-3,
-            WaitStrategy::Hybrid,
-            lock,
-            exe,
-            None,
-        )?;
+        let run = |log| {
+            run_logged(
+                arms,
+                ticks as f64 * 1e-3,
+                WaitStrategy::Hybrid,
+                lock,
+                exe,
+                log,
+            )
+        };
+        let (rt, _) = run(None)?;
         best = best.max(rt.ticks_per_s);
-        let (rt, f) = run_logged(
-            arms,
-            ticks as f64 * 1e-3,
-            WaitStrategy::Hybrid,
-            lock,
-            exe,
-            Some(&path),
-        )?;
+        let (rt, f) = run(Some(&path))?;
         if rt.ticks_per_s > best_logged {
             best_logged = rt.ticks_per_s;
             fig = f;

@@ -25,16 +25,7 @@ pub fn default_log_path(scenario: &str) -> PathBuf {
         rem / 60 % 60,
         rem % 60
     );
-    let safe: String = scenario
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
+    let safe = kairos_scenario::file_safe(scenario);
     let dir =
         std::env::var_os("KAIROS_RUNS_DIR").map_or_else(|| PathBuf::from("runs"), PathBuf::from);
     let mut path = dir.join(format!("{safe}-{stamp}.mcap"));

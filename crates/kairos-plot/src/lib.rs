@@ -109,16 +109,7 @@ pub fn figures(scenario: &Scenario, trace: &Trace, out: &Path) -> Result<Vec<Pat
 
 /// A file-name-safe form of an arm name.
 fn file_stem(name: &str) -> String {
-    let stem: String = name
-        .chars()
-        .map(|c| {
-            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
-                c
-            } else {
-                '_'
-            }
-        })
-        .collect();
+    let stem = kairos_scenario::file_safe(name);
     if stem.is_empty() {
         "arm".to_string()
     } else {

@@ -25,6 +25,20 @@ pub const DEFAULT_MARGIN: f64 = 0.05;
 
 pub use kairos_plant::Coupling;
 
+/// A file-name-safe form of a scenario or arm name (for output files): ASCII letters,
+/// digits, `-` and `_` are kept, every other character becomes `_`.
+pub fn file_safe(name: &str) -> String {
+    name.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
 /// A validated scenario.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Scenario {
