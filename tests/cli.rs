@@ -385,3 +385,24 @@ fn run_writes_summary_and_csv() {
     assert!((last[0] - 1.0).abs() < 1e-12);
     assert!((last[1] - 0.0).abs() < 1e-6 && (last[2] - 1.5).abs() < 1e-6);
 }
+
+#[test]
+fn version_names_the_commit_it_was_built_from() {
+    let out = kairos(&["--version"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout).trim().to_owned();
+    let prefix = format!("kairos {} (", env!("CARGO_PKG_VERSION"));
+    assert!(text.starts_with(&prefix), "{text}");
+    let head = std::process::Command::new("git")
+        .args(["rev-parse", "--short=12", "HEAD"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned());
+    match head {
+        // The build script re-runs when HEAD moves, so the binary names the checkout's commit.
+        Some(commit) => assert_eq!(text, format!("{prefix}git {commit})")),
+        None => assert_eq!(text, format!("{prefix}an unknown commit)")),
+    }
+}
