@@ -7,13 +7,22 @@
 //!   does);
 //! - **continuous** (a law that evaluates the controller): re-evaluated at every integrator
 //!   stage, the paper's idealisation, for validation.
+//!
+//! Two plants: [`ExactPlant`] integrates the arms' own model (no contacts: bodies pass
+//! through each other) and [`RapierPlant`] steps them as rapier2d multibodies whose links
+//! and the cell's obstacles collide ([`Plant::contacts`]).
 #![warn(missing_docs)]
 
+mod border;
+mod contact;
 mod coupling;
 mod exact;
+mod rapier;
 
+pub use contact::{Contact, ContactBody};
 pub use coupling::{Coupling, CouplingError};
 pub use exact::ExactPlant;
+pub use rapier::{RapierError, RapierOptions, RapierPlant};
 
 use kairos_model::{JVec, JointState};
 
@@ -61,7 +70,7 @@ impl TorqueLaw for Held<'_> {
 
 /// A physics plant for a cell of arms, stepped at a fixed `dt`.
 pub trait Plant {
-    /// The plant's name in summaries and logs (`exact`).
+    /// The plant's name in summaries and logs (`exact`, `rapier`).
     fn name(&self) -> &'static str;
     /// Whether [`step`](Plant::step) evaluates the law wherever its integrator needs a
     /// torque (so continuous coupling is possible), rather than once per step.
@@ -82,4 +91,8 @@ pub trait Plant {
     /// needs a torque; one that cannot re-evaluate within a step calls it once at the
     /// start of the step (sampled coupling only).
     fn step(&mut self, law: &mut dyn TorqueLaw) -> Result<(), PlantError>;
+    /// The contacts of the last step (none on a plant without contacts).
+    fn contacts(&self) -> &[Contact] {
+        &[]
+    }
 }

@@ -2,35 +2,11 @@
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
-use kairos_model::{Arm, JVec, JointState, Link, Vec2, jvec};
-use kairos_plant::{ExactPlant, Held, Plant};
+mod common;
 
-fn paper_arm() -> Arm {
-    let links = [
-        Link {
-            length: 1.0,
-            mass: 0.8,
-            com: 0.4,
-            inertia: 0.06666,
-            radius: 0.05,
-        },
-        Link {
-            length: 1.5,
-            mass: 1.2,
-            com: 0.6,
-            inertia: 0.225,
-            radius: 0.05,
-        },
-        Link {
-            length: 0.5,
-            mass: 0.4,
-            com: 0.25,
-            inertia: 0.00833,
-            radius: 0.05,
-        },
-    ];
-    Arm::new(Vec2::zeros(), &links, Vec2::new(0.0, -9.81)).expect("valid arm")
-}
+use common::paper_arm;
+use kairos_model::{JVec, JointState, jvec};
+use kairos_plant::{ExactPlant, Held, Plant};
 
 fn swing(dt: f64, duration: f64, q0: JVec) -> (ExactPlant, Vec<f64>) {
     let arm = paper_arm();
