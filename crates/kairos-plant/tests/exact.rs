@@ -81,3 +81,49 @@ fn non_finite_torque_is_an_error_and_leaves_the_state_unchanged() {
     assert_eq!(*plant.state(0), start);
     assert_eq!(plant.tick(), 0);
 }
+
+/// Counts the law's calls and returns a torque that depends on time and state.
+struct Counting(usize);
+
+impl kairos_plant::TorqueLaw for Counting {
+    fn torque(
+        &mut self,
+        _arm: usize,
+        t: f64,
+        s: &JointState,
+    ) -> Result<JVec, kairos_plant::PlantError> {
+        self.0 += 1;
+        Ok(-2.0 * s.qd + jvec(&[t.sin(), 0.0, 0.0]))
+    }
+}
+
+#[test]
+fn substeps_are_rk4_steps_of_dt_over_substeps() {
+    let arm = paper_arm();
+    let start = vec![JointState::at_rest(jvec(&[-1.2, 0.5, 0.3]))];
+    // One substep is the plant of `new`, bit for bit.
+    let mut one = ExactPlant::new(vec![arm.clone()], start.clone(), 1e-3);
+    let mut same = ExactPlant::new(vec![arm.clone()], start.clone(), 1e-3).with_substeps(1);
+    // Four substeps of a 2 ms tick are the 0.5 ms plant's four ticks (h = 2e-3 / 4 exactly),
+    // under a held command and under a law re-evaluated at every stage alike.
+    let mut fine = ExactPlant::new(vec![arm.clone()], start.clone(), 5e-4);
+    let mut coarse = ExactPlant::new(vec![arm], start, 2e-3).with_substeps(4);
+    assert_eq!(coarse.substeps(), 4);
+    let (mut fine_law, mut coarse_law) = (Counting(0), Counting(0));
+    for _ in 0..200 {
+        one.step(&mut Held(&[jvec(&[1.0, -0.5, 0.2])])).unwrap();
+        same.step(&mut Held(&[jvec(&[1.0, -0.5, 0.2])])).unwrap();
+        coarse.step(&mut coarse_law).unwrap();
+        for _ in 0..4 {
+            fine.step(&mut fine_law).unwrap();
+        }
+    }
+    assert_eq!(one.state(0), same.state(0));
+    // The substep times t + j·h and the fine plant's tick·h round alike to within an ulp,
+    // so the states agree to round-off rather than bit for bit.
+    assert!((coarse.state(0).q - fine.state(0).q).amax() < 1e-12);
+    assert!((coarse.state(0).qd - fine.state(0).qd).amax() < 1e-12);
+    // Continuous coupling: 4 stages × 4 substeps per tick.
+    assert_eq!(coarse_law.0, 200 * 16);
+    assert_eq!(fine_law.0, coarse_law.0);
+}
