@@ -14,7 +14,7 @@ use kairos_model::{Arm, JVec, JointState, Vec2, jvec};
 use kairos_plant::{
     ContactBody, ExactPlant, Held, Plant, PlantError, RapierOptions, RapierPlant, TorqueLaw,
 };
-use kairos_test_support::cells::Rng;
+use kairos_test_support::rng::Rng;
 
 /// A plant under test.
 trait Kind {
