@@ -53,9 +53,15 @@ fn cases() -> Vec<Case> {
         }
     }
     for cell in ["crossing", "handover", "four-arms", "infeasible"] {
+        // crossing.toml has since gained its own timing (for `--as-written`): the golden
+        // case keeps the file as it was recorded.
+        let scenario = match cell {
+            "crossing" => golden_dir().join("inputs/cells/crossing.toml"),
+            _ => root().join(format!("scenarios/cell/{cell}.toml")),
+        };
         out.push(Case {
             name: format!("cell-{cell}"),
-            scenario: root().join(format!("scenarios/cell/{cell}.toml")),
+            scenario,
             flags: vec![],
         });
     }

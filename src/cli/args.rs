@@ -3,7 +3,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use kairos_runtime::{OnFault, WaitStrategy};
-use kairos_scenario::Coupling;
+use kairos_scenario::{Coupling, PlantKind};
 use std::path::PathBuf;
 
 #[derive(Parser)]
@@ -154,6 +154,13 @@ pub struct RunArgs {
     /// Override the scenario's controller–plant coupling.
     #[arg(long, value_enum)]
     pub coupling: Option<CouplingArg>,
+    /// Override the scenario's physics plant (its options then take their defaults).
+    #[arg(long, value_enum)]
+    pub plant: Option<PlantArg>,
+    /// Run the file's own timing: every task at its `start` and `t_f`, no scheduling
+    /// (tasks without `t_f` are refused) — to see what the scheduler prevents.
+    #[arg(long)]
+    pub as_written: bool,
     /// Run every controller in this process, without IPC (the reference: lock-step
     /// multi-process runs give bit-identical results).
     #[arg(long)]
@@ -207,6 +214,8 @@ impl Default for RunArgs {
             csv: None,
             plot: None,
             coupling: None,
+            plant: None,
+            as_written: false,
             in_process: false,
             wait: RunWait::Auto,
             realtime: None,
@@ -309,6 +318,24 @@ impl From<OnFaultArg> for OnFault {
         match f {
             OnFaultArg::Stop => OnFault::Stop,
             OnFaultArg::Hold => OnFault::Hold,
+        }
+    }
+}
+
+/// The physics plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlantArg {
+    /// The controller's own model (RK4).
+    Exact,
+    /// rapier2d multibodies with contacts.
+    Rapier,
+}
+
+impl From<PlantArg> for PlantKind {
+    fn from(p: PlantArg) -> Self {
+        match p {
+            PlantArg::Exact => PlantKind::Exact,
+            PlantArg::Rapier => PlantKind::Rapier,
         }
     }
 }

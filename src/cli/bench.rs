@@ -9,7 +9,6 @@ use super::args::{BenchWhat, IpcArgs};
 use super::paths::write_file;
 use super::{Failure, kairos_exe};
 use anyhow::{anyhow, bail};
-use kairos_plant::Plant;
 use kairos_runtime::{Mode, OnFault, RuntimeStats, WaitStrategy, WorldOptions};
 use kairos_scenario::Scenario;
 use kairos_sim::Run;
@@ -160,7 +159,7 @@ fn run_logged(
             schedule.as_ref(),
             &kairos_sim::runlog::RunInfo {
                 mode: mode.name().into(),
-                plant: plant.name().into(),
+                plant: s.plant,
                 wait: wait.name().into(),
             },
         )?),

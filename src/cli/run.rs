@@ -5,15 +5,14 @@ use super::args::RunArgs;
 use super::paths::{default_log_path, write_file};
 use super::{Failure, kairos_exe, print};
 use kairos_log::{CreateError, LogOptions};
-use kairos_plant::Plant;
 use kairos_runtime::CommandSource;
 use kairos_runtime::arm::Injected;
 use kairos_runtime::{Mode, WorldOptions};
-use kairos_scenario::{Coupling, Scenario};
+use kairos_scenario::{Coupling, PlantKind, PlantSpec, Scenario};
 use kairos_sim::csv::CsvWriter;
 use kairos_sim::multi::{ArmProcesses, MultiOptions};
 use kairos_sim::runlog::{LogObserver, RunInfo, StartError};
-use kairos_sim::{Fanout, Local, Recorder, Run, RunError, Stop};
+use kairos_sim::{Fanout, Local, Recorder, Run, RunError, Stop, Timing};
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -135,6 +134,18 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     if let Some(c) = args.coupling {
         scenario.coupling = Coupling::from(c);
     }
+    if let Some(kind) = args.plant.map(PlantKind::from)
+        && kind != scenario.plant.kind
+    {
+        scenario.plant = PlantSpec::of(kind);
+    }
+    if !scenario.plant.kind.supports(scenario.coupling) {
+        return Err(Failure::input(format!(
+            "{}: continuous coupling re-evaluates the controller within a step, which the {} plant cannot: use --coupling sampled",
+            path.display(),
+            scenario.plant.kind.name()
+        )));
+    }
     if args.in_process && (args.realtime.is_some() || !args.inject_hang.is_empty()) {
         return Err(Failure::input(
             "--realtime and fault injection need the multi-process runtime (drop --in-process)",
@@ -163,15 +174,22 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         )));
     }
     // Scheduled for the coupling it will run with: the scheduler certifies that execution.
-    let kairos_sim::Resolved { timing, schedule } =
-        kairos_sim::resolve(&scenario).map_err(Failure::input)?;
+    let kairos_sim::Resolved { timing, schedule } = if args.as_written {
+        kairos_sim::Resolved {
+            timing: Timing::as_written(&scenario).map_err(Failure::input)?,
+            schedule: None,
+        }
+    } else {
+        kairos_sim::resolve(&scenario).map_err(Failure::input)?
+    };
     if let Some(sch) = &schedule {
         print::schedule(&scenario, sch);
     }
-    let mut plant = kairos_sim::exact_plant(&scenario);
+    let mut plant =
+        kairos_sim::plant(&scenario, scenario.plant).map_err(|e| run_failure(path, e))?;
     scenario
         .coupling
-        .check(&plant)
+        .check(&*plant)
         .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
     let mut csv = match args.csv.as_deref() {
         Some(dir) => {
@@ -208,7 +226,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
                 None => "in-process".into(),
                 Some(m) => m.world.mode.name().into(),
             },
-            plant: plant.name().into(),
+            plant: scenario.plant,
             wait: multi
                 .as_ref()
                 .map_or_else(|| "none".into(), |m| m.world.wait.name().into()),
@@ -268,7 +286,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     };
     let ended = Run::new(&scenario, &timing)
         .coupling(scenario.coupling)
-        .plant(&mut plant)
+        .plant(&mut *plant)
         .source(source)
         .observer(&mut observer)
         .stop_on(&flag)

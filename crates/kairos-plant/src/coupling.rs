@@ -51,3 +51,72 @@ pub enum CouplingError {
         plant: &'static str,
     },
 }
+
+/// Which physics plant a run steps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantKind {
+    /// The controller's own model, integrated by fixed-step RK4 ([`ExactPlant`](crate::ExactPlant)):
+    /// a perfect plant without contacts.
+    #[default]
+    Exact,
+    /// rapier2d multibodies with contacts ([`RapierPlant`](crate::RapierPlant)): a physics
+    /// engine that is not the controller's model.
+    Rapier,
+}
+
+impl PlantKind {
+    /// The name used in scenario files, summaries and logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlantKind::Exact => "exact",
+            PlantKind::Rapier => "rapier",
+        }
+    }
+
+    /// Integrator substeps per control tick when the file gives none: one RK4 step for the
+    /// exact plant (its error at 1 ms is far below the controller's), four rapier solver
+    /// substeps (rapier's error is first order in the substep).
+    pub fn default_substeps(self) -> usize {
+        match self {
+            PlantKind::Exact => 1,
+            PlantKind::Rapier => 4,
+        }
+    }
+
+    /// Whether the plant can run `coupling` (continuous coupling needs a plant that
+    /// re-evaluates the law within a step: not rapier).
+    pub fn supports(self, coupling: Coupling) -> bool {
+        !(self == PlantKind::Rapier && coupling == Coupling::Continuous)
+    }
+}
+
+/// A plant and its options, as a scenario gives them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlantSpec {
+    /// Which plant.
+    pub kind: PlantKind,
+    /// Integrator substeps per control tick (RK4 steps for the exact plant, rapier solver
+    /// substeps for rapier); ≥ 1.
+    pub substeps: usize,
+    /// rapier: arm–arm and arm–obstacle contacts (on) or none (off); always off for the
+    /// exact plant, which has no contacts.
+    pub contacts: bool,
+}
+
+impl Default for PlantSpec {
+    fn default() -> Self {
+        Self::of(PlantKind::Exact)
+    }
+}
+
+impl PlantSpec {
+    /// `kind` with its default options.
+    pub fn of(kind: PlantKind) -> Self {
+        Self {
+            kind,
+            substeps: kind.default_substeps(),
+            contacts: kind == PlantKind::Rapier,
+        }
+    }
+}

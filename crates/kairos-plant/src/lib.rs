@@ -20,7 +20,7 @@ mod exact;
 mod rapier;
 
 pub use contact::{Contact, ContactBody};
-pub use coupling::{Coupling, CouplingError};
+pub use coupling::{Coupling, CouplingError, PlantKind, PlantSpec};
 pub use exact::ExactPlant;
 pub use rapier::{RapierError, RapierOptions, RapierPlant};
 

@@ -23,7 +23,7 @@ use std::sync::Arc;
 /// Default minimum clearance between two bodies [m].
 pub const DEFAULT_MARGIN: f64 = 0.05;
 
-pub use kairos_plant::Coupling;
+pub use kairos_plant::{Coupling, PlantKind, PlantSpec};
 
 /// A file-name-safe form of a scenario or arm name (for output files): ASCII letters,
 /// digits, `-` and `_` are kept, every other character becomes `_`.
@@ -59,6 +59,8 @@ pub struct Scenario {
     pub gravity: Vec2,
     /// Controller–plant coupling.
     pub coupling: Coupling,
+    /// The physics plant and its options (`plant = …`; default: the exact model).
+    pub plant: PlantSpec,
     /// The arms.
     pub arms: Vec<ArmSpec>,
     /// The file it came from, for locating later errors (scheduling) in it.

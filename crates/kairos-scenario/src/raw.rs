@@ -2,6 +2,7 @@
 //! keys; optional keys get their defaults in `validate`.
 
 use crate::Coupling;
+use kairos_plant::PlantKind;
 use serde::Deserialize;
 
 #[derive(Debug, Deserialize)]
@@ -13,6 +14,7 @@ pub struct Scenario {
     pub gravity: Option<Vec<f64>>,
     #[serde(default)]
     pub coupling: Coupling,
+    pub plant: Option<Plant>,
     pub margin: Option<f64>,
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
@@ -125,4 +127,51 @@ pub struct Task {
     pub sync: Option<String>,
     pub after: Option<String>,
     pub deadline: Option<f64>,
+}
+
+/// `plant = "rapier"`, or a table: `plant = { kind = "rapier", substeps = 4 }` / `[plant]`.
+#[derive(Debug, Default)]
+pub struct Plant {
+    pub kind: Option<PlantKind>,
+    pub substeps: Option<i64>,
+    pub contacts: Option<bool>,
+}
+
+impl<'de> Deserialize<'de> for Plant {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> serde::de::Visitor<'de> for V {
+            type Value = Plant;
+
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a plant name (\"exact\" or \"rapier\") or a table with kind, substeps, contacts")
+            }
+
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Plant, E> {
+                let kind = PlantKind::deserialize(serde::de::value::StrDeserializer::<E>::new(v))?;
+                Ok(Plant {
+                    kind: Some(kind),
+                    ..Plant::default()
+                })
+            }
+
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                mut map: A,
+            ) -> Result<Plant, A::Error> {
+                const FIELDS: &[&str] = &["kind", "substeps", "contacts"];
+                let mut p = Plant::default();
+                while let Some(key) = map.next_key::<String>()? {
+                    match key.as_str() {
+                        "kind" => p.kind = Some(map.next_value()?),
+                        "substeps" => p.substeps = Some(map.next_value()?),
+                        "contacts" => p.contacts = Some(map.next_value()?),
+                        other => return Err(serde::de::Error::unknown_field(other, FIELDS)),
+                    }
+                }
+                Ok(p)
+            }
+        }
+        d.deserialize_any(V)
+    }
 }

@@ -1,7 +1,10 @@
 //! Checks every value of a deserialised scenario and resolves defaults.
 
 use crate::raw::{self, ControllerKind, SubtaskKind};
-use crate::{ArmSpec, DEFAULT_MARGIN, Obstacle, Origin, Scenario, ScenarioError, Source, TaskSpec};
+use crate::{
+    ArmSpec, Coupling, DEFAULT_MARGIN, Obstacle, Origin, PlantKind, PlantSpec, Scenario,
+    ScenarioError, Source, TaskSpec,
+};
 use kairos_control::{
     ApfController, Clearance, Controller, DEFAULT_A_MAX, Gains, JointLimits, Subtask,
     TbgController, check_convergence,
@@ -191,6 +194,7 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
             format!("the tasks arrive until {fixed_end} s, after the run ends (duration = {d} s)"),
         ));
     }
+    let plant = plant(&c, raw.plant.as_ref(), raw.coupling)?;
     Ok(Scenario {
         name: raw.name,
         dt,
@@ -200,9 +204,49 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
         obstacles,
         gravity,
         coupling: raw.coupling,
+        plant,
         arms,
         origin: Origin(source.clone()),
     })
+}
+
+/// Most substeps per tick a file may ask for (a bound on the work per tick, not physics).
+pub const MAX_SUBSTEPS: i64 = 1000;
+
+fn plant(c: &Check<'_>, raw: Option<&raw::Plant>, coupling: Coupling) -> Result<PlantSpec> {
+    let Some(raw) = raw else {
+        return Ok(PlantSpec::default());
+    };
+    let kind = raw.kind.unwrap_or_default();
+    let mut spec = PlantSpec::of(kind);
+    if let Some(n) = raw.substeps {
+        if !(1..=MAX_SUBSTEPS).contains(&n) {
+            return Err(c.err(
+                "plant.substeps",
+                format!("must be a whole number from 1 to {MAX_SUBSTEPS}, got {n}"),
+            ));
+        }
+        spec.substeps = n as usize;
+    }
+    if let Some(on) = raw.contacts {
+        if kind == PlantKind::Exact {
+            return Err(c.err(
+                "plant.contacts",
+                "the exact plant has no contacts (bodies pass through each other): use kind = \"rapier\"",
+            ));
+        }
+        spec.contacts = on;
+    }
+    if !kind.supports(coupling) {
+        return Err(c.err(
+            "coupling",
+            format!(
+                "continuous coupling re-evaluates the controller within a step, which the {} plant cannot: use coupling = \"sampled\"",
+                kind.name()
+            ),
+        ));
+    }
+    Ok(spec)
 }
 
 fn obstacle(c: &Check<'_>, p: &str, o: &raw::Obstacle) -> Result<Obstacle> {

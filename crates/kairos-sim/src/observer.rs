@@ -28,6 +28,9 @@ pub struct TickView<'a> {
     pub points: &'a [Vec<kairos_model::Vec2>],
     /// The collision monitor, with this tick's clearances.
     pub clearance: &'a ClearanceMonitor,
+    /// The plant's contacts during the step that ended at this tick (rapier; the exact
+    /// plant has none).
+    pub contacts: &'a [kairos_plant::Contact],
     /// Arms whose command missed this tick's deadline (real time).
     pub missed: &'a [bool],
     /// Every fault so far.

@@ -17,7 +17,7 @@ use crate::timing::Timing;
 use crate::trace::Sample;
 use kairos_control::{Command, ControlError};
 use kairos_model::{JVec, JointState};
-use kairos_plant::{Coupling, CouplingError, ExactPlant, Held, Plant, PlantError};
+use kairos_plant::{Coupling, CouplingError, Held, Plant, PlantError, RapierError};
 use kairos_runtime::{CommandSource, Fault, SourceError};
 use kairos_scenario::Scenario;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -33,6 +33,9 @@ pub enum RunError {
         /// The cause.
         error: ControlError,
     },
+    /// The rapier plant could not be built from the scenario.
+    #[error("rapier plant: {0}")]
+    Rapier(#[from] RapierError),
     /// The plant cannot run the requested coupling.
     #[error("{0}")]
     Coupling(#[from] CouplingError),
@@ -92,19 +95,8 @@ pub struct Ended {
     pub stopped: Option<Stop>,
 }
 
-/// The exact-model plant of a scenario, every arm at rest in its initial posture.
-pub fn exact_plant(scenario: &Scenario) -> ExactPlant {
-    let models = scenario.arms.iter().map(|a| a.arm.clone()).collect();
-    let initial = scenario
-        .arms
-        .iter()
-        .map(|a| JointState::at_rest(a.q0))
-        .collect();
-    ExactPlant::new(models, initial, scenario.dt)
-}
-
 /// One run of a scenario: what to run it on and who watches. Everything but the scenario
-/// and its timing has a default — the scenario's coupling, the exact plant, the in-process
+/// and its timing has a default — the scenario's coupling and plant, the in-process
 /// controllers, no observer, no stop signal.
 ///
 /// ```no_run
@@ -157,7 +149,7 @@ impl<'a> Run<'a> {
     }
 
     /// Steps this plant (its arms in scenario order, in their initial state) instead of
-    /// the exact model.
+    /// the one the scenario names.
     pub fn plant(mut self, plant: &'a mut dyn Plant) -> Self {
         self.plant = Some(plant);
         self
@@ -186,12 +178,12 @@ impl<'a> Run<'a> {
     /// Runs to the end (or to a stop) and summarises. The source is finished (its
     /// processes stopped and reaped) whatever happens.
     pub fn execute(self) -> Result<Ended, RunError> {
-        let mut exact;
+        let mut own;
         let plant: &mut dyn Plant = match self.plant {
             Some(p) => p,
             None => {
-                exact = exact_plant(self.scenario);
-                &mut exact
+                own = crate::plant::plant(self.scenario, self.scenario.plant)?;
+                &mut *own
             }
         };
         let mut local;
@@ -322,6 +314,7 @@ impl Loop<'_> {
                 samples: &samples,
                 points: &points,
                 clearance: monitors.clearance(),
+                contacts: plant.contacts(),
                 missed: source.missed(),
                 faults: source.faults(),
             });

@@ -24,22 +24,17 @@ impl Timing {
     }
 
     /// The file's own timing: every task at its `start` and `t_f`, the file's duration.
-    /// An arm with a task whose `t_f` the file leaves to the scheduler gets no tasks here;
-    /// building its controller then fails with that reason.
+    /// A task whose `t_f` the file leaves to the scheduler is an error located at it.
     pub fn as_written(s: &Scenario) -> Result<Self, ScenarioError> {
-        let arms = s
-            .arms
-            .iter()
-            .enumerate()
-            .map(|(i, a)| {
-                a.timed_tasks().ok_or_else(|| {
-                    s.origin.error(
-                        &format!("arms[{i}].tasks"),
-                        "a task has no t_f: only the scheduler can time it",
-                    )
-                })
-            })
-            .collect::<Result<_, _>>()?;
+        for (i, a) in s.arms.iter().enumerate() {
+            if let Some(k) = a.tasks.iter().position(|t| t.t_f.is_none()) {
+                return Err(s.origin.error(
+                    &format!("arms[{i}].tasks[{k}].goal"),
+                    "t_f is required to run the file's own timing (only the scheduler chooses a duration)",
+                ));
+            }
+        }
+        let arms = s.arms.iter().filter_map(|a| a.timed_tasks()).collect();
         Ok(Self {
             arms,
             duration: s.duration,

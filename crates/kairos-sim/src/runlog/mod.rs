@@ -7,6 +7,7 @@
 //! records, [`recompute`] rebuilds the run's summary with the same monitors the run used,
 //! so a log's recomputed summary equals the run's own.
 
+mod contacts;
 mod inspect;
 mod observer;
 
@@ -61,8 +62,8 @@ pub struct ArmConfig {
 pub struct RunInfo {
     /// `in-process`, `lock-step` or `realtime`.
     pub mode: String,
-    /// `exact`.
-    pub plant: String,
+    /// The plant and its options.
+    pub plant: kairos_plant::PlantSpec,
     /// Wait strategy (multi-process) or `none`.
     pub wait: String,
 }

@@ -1,5 +1,6 @@
 //! The observer that writes a run's log while it runs.
 
+use super::contacts::{Episode, Episodes};
 use super::{CONFIG_ATTACHMENT, RunInfo, attachment_name, config, git_commit, phase_name, scene};
 use crate::metrics::Summary;
 use crate::observer::{Observer, TickView};
@@ -13,6 +14,7 @@ use kairos_log::{
     LogOptions, PairDistance, RunLog, TbgState, WriteError,
 };
 use kairos_model::Vec2;
+use kairos_plant::{ContactBody, PlantKind};
 use kairos_scenario::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -47,6 +49,10 @@ pub struct LogObserver {
     last: Vec<(Option<usize>, Phase)>,
     /// Per pair: in contact at the last tick.
     contact: Vec<bool>,
+    /// The plant reports contacts (rapier with contacts on): events are its episodes, not
+    /// the clearance monitor's overlaps.
+    physics_contacts: bool,
+    episodes: Episodes,
     faults_seen: usize,
     /// The first write error; logging stops there, the run goes on.
     error: Option<WriteError>,
@@ -93,7 +99,12 @@ impl LogObserver {
         meta.insert("mode".into(), info.mode.clone());
         meta.insert("wait".into(), info.wait.clone());
         meta.insert("coupling".into(), scenario.coupling.name().into());
-        meta.insert("plant".into(), info.plant.clone());
+        meta.insert("plant".into(), info.plant.kind.name().into());
+        meta.insert("plant_substeps".into(), info.plant.substeps.to_string());
+        if info.plant.kind == PlantKind::Rapier {
+            let on = if info.plant.contacts { "on" } else { "off" };
+            meta.insert("plant_contacts".into(), on.into());
+        }
         meta.insert("seed".into(), "none (deterministic)".into());
         meta.insert("time_base".into(), "simulated time, ns since t = 0".into());
         let attachments = [
@@ -124,6 +135,8 @@ impl LogObserver {
             names,
             last: vec![(None, Phase::Waiting); n],
             contact: Vec::new(),
+            physics_contacts: info.plant.kind == PlantKind::Rapier && info.plant.contacts,
+            episodes: Episodes::default(),
             faults_seen: 0,
             error: None,
             pairs: Vec::new(),
@@ -162,6 +175,30 @@ impl LogObserver {
         self.record(r);
     }
 
+    fn body(&self, b: ContactBody) -> String {
+        match b {
+            ContactBody::Link { arm, link } => format!("{} link {}", self.names[arm], link + 1),
+            ContactBody::Obstacle(i) => format!("obstacle {i}"),
+        }
+    }
+
+    fn episode(&mut self, e: &Episode) {
+        let arm = match e.a {
+            ContactBody::Link { arm, .. } => Some(arm),
+            ContactBody::Obstacle(_) => None,
+        };
+        let message = format!(
+            "contact {} - {} from {:.3} s to {:.3} s: largest penetration {:.4} m, largest impulse {:.3e} N s",
+            self.body(e.a),
+            self.body(e.b),
+            e.start,
+            e.end,
+            e.penetration,
+            e.impulse
+        );
+        self.event(e.start, "contact", arm, None, Level::Error, message);
+    }
+
     /// Writes the end of the run (its summary as metadata `results`) and closes the file.
     pub fn finish(
         mut self,
@@ -169,6 +206,9 @@ impl LogObserver {
         stopped: Option<&Stop>,
     ) -> Result<PathBuf, WriteError> {
         let t = summary.ticks as f64 * summary.dt;
+        for e in self.episodes.close() {
+            self.episode(&e);
+        }
         let status = match stopped {
             None if summary.faults.is_empty() => "completed",
             None => "completed with faults",
@@ -317,7 +357,12 @@ impl Observer for LogObserver {
             self.event(f.t, "fault", Some(f.index), None, Level::Error, msg);
         }
         self.faults_seen = v.faults.len();
-        // Contacts: onsets only.
+        // Contacts: the plant's episodes when it has contacts, else the overlaps' onsets.
+        if self.physics_contacts {
+            for e in self.episodes.update(v.t, v.contacts) {
+                self.episode(&e);
+            }
+        }
         let last = v.clearance.last();
         if self.contact.len() != last.len() {
             self.contact = vec![false; last.len()];
@@ -325,7 +370,7 @@ impl Observer for LogObserver {
         let names: Vec<&str> = v.clearance.names().collect();
         for (k, &d) in last.iter().enumerate() {
             let touching = d < 0.0;
-            if touching && !self.contact[k] {
+            if touching && !self.contact[k] && !self.physics_contacts {
                 self.event(
                     v.t,
                     "contact",
