@@ -102,6 +102,17 @@ pub fn summary(s: &Summary) {
             );
         }
     }
+    for f in &s.shortfalls {
+        println!(
+            "certificate not held on this plant: {} {}: measured {:.4}, certified {:.4}{}",
+            f.kind,
+            f.what,
+            f.measured,
+            f.limit,
+            f.time
+                .map_or_else(String::new, |t| format!(" (at {t:.3} s)"))
+        );
+    }
     if !s.clearance.is_empty() {
         println!("clearance (measured every tick)");
         for c in &s.clearance {

@@ -295,6 +295,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let ended = ended.map_err(|e| run_failure(path, e))?;
     let mut summary = ended.summary;
     summary.schedule = schedule.as_ref().map(Into::into);
+    summary.shortfalls = kairos_sim::certificate::shortfalls(&scenario, &summary);
     print::summary(&summary);
     if let Some(p) = args.summary.as_deref() {
         let json = serde_json::to_string_pretty(&summary)

@@ -13,6 +13,7 @@
 //!   summary is made of; [`trace`], [`csv`], [`runlog`], [`report`]: the outputs.
 #![warn(missing_docs)]
 
+pub mod certificate;
 pub mod csv;
 pub mod local;
 pub mod metrics;

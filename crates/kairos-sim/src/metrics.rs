@@ -32,6 +32,10 @@ pub struct Summary {
     /// Arm processes that faulted.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub faults: Vec<kairos_runtime::Fault>,
+    /// Where the run fell short of its schedule's certificate (a plant that is not the
+    /// scheduler's model; absent when none).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub shortfalls: Vec<crate::certificate::Shortfall>,
 }
 
 /// The schedule's figures in a run summary.

@@ -347,6 +347,7 @@ impl Loop<'_> {
             arms,
             runtime: None,
             faults: Vec::new(),
+            shortfalls: Vec::new(),
         };
         Ok((summary, stopped))
     }
