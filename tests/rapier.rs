@@ -172,6 +172,12 @@ fn crossing_as_written_overlaps_on_the_exact_plant_and_collides_on_rapier() {
         .map(|(a, b)| (a - b).abs())
         .fold(0.0_f64, f64::max);
     assert!(moved > 0.1, "left arm deflected by only {moved} rad");
+    // `kairos inspect` recomputes the rapier run's physics from its log alone.
+    let (code, out, err) =
+        common::kairos_texts(&["inspect", rapier_log.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let ins: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(ins["matches_run_summary"], true);
     let run = LogFile::open(&rapier_log).unwrap().metadata("run").unwrap();
     assert_eq!(run["plant"], "rapier");
     assert_eq!(run["plant_substeps"], "4");
@@ -281,5 +287,29 @@ fn bad_plant_settings_are_refused_with_a_located_error() {
     ]);
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("--coupling sampled"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_real_time_run_steps_rapier_too() {
+    let dir = common::scratch("rapier-rt");
+    let summary = dir.join("rt.json");
+    let handover = kairos_test_support::scenario_path("cell/handover.toml");
+    let (code, _, err) = common::kairos_texts(&[
+        "run",
+        handover.to_str().unwrap(),
+        "--plant",
+        "rapier",
+        "--realtime",
+        "--no-log",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    assert_eq!(v["runtime"]["mode"], "realtime");
+    // Paced by the wall clock on a busy machine, misses may replace commands: only that
+    // every tick ran is certain.
+    assert_eq!(v["ticks"].as_u64(), Some(3805));
     let _ = std::fs::remove_dir_all(&dir);
 }
