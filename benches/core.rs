@@ -1,5 +1,7 @@
 //! Core costs: one model evaluation (3 and 7 links), one controller evaluation, one plant
-//! tick (controller + RK4), and a whole paper case (5 000 ticks).
+//! tick (controller + RK4), and a whole paper case (5 000 ticks) on each plant: exact
+//! (sampled and continuous) and rapier (sampled, 1 and 4 solver substeps, contacts off —
+//! one arm, nothing to touch).
 //!
 //! `cargo bench --bench core`
 
@@ -91,6 +93,25 @@ fn whole_case(c: &mut Criterion) {
             let timing = kairos_sim::Timing::as_written(&s).expect("timed");
             b.iter(|| black_box(kairos_sim::Run::new(&s, &timing).execute().expect("run")))
         });
+    }
+    for substeps in [1, 4] {
+        let mut s = paper("case3.toml");
+        s.duration = 5.0;
+        s.coupling = kairos_scenario::Coupling::Sampled;
+        // Run's default plant is the scenario's, built inside `execute` as for the exact
+        // plant above, so both figures include building the plant.
+        s.plant = kairos_plant::PlantSpec {
+            kind: kairos_plant::PlantKind::Rapier,
+            substeps,
+            contacts: false,
+        };
+        group.bench_function(
+            format!("case 3, 5000 ticks, sampled, rapier {substeps} substeps"),
+            |b| {
+                let timing = kairos_sim::Timing::as_written(&s).expect("timed");
+                b.iter(|| black_box(kairos_sim::Run::new(&s, &timing).execute().expect("run")))
+            },
+        );
     }
     group.finish();
 }
