@@ -63,6 +63,10 @@ pub enum Command {
         #[arg(long, value_name = "PATH")]
         json: Option<PathBuf>,
     },
+    /// Run many variants of scenarios (a grid or random draws over any field, repeats) in
+    /// parallel in this process, into one deterministic results table (DIR/results.jsonl,
+    /// DIR/results.csv); shards for cluster job arrays, and their merge.
+    Sweep(SweepArgs),
     /// Run a scenario and write the paper's figures (PNG).
     Plot {
         /// Scenario file (TOML).
@@ -338,4 +342,43 @@ impl From<PlantArg> for PlantKind {
             PlantArg::Rapier => PlantKind::Rapier,
         }
     }
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    #[command(subcommand)]
+    pub what: Option<SweepWhat>,
+    /// The sweep file (TOML).
+    #[arg(required = true)]
+    pub sweep: Option<PathBuf>,
+    /// Output directory (default: sweeps/NAME); a shard writes to DIR/shard-I.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: the machine's cores).
+    #[arg(long, value_name = "N")]
+    pub threads: Option<usize>,
+    /// Run only variants i with i mod N = I (default: from a Slurm array job, or from
+    /// JOB_COMPLETION_INDEX with --shard-count).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+    /// The number of shards of a Kubernetes Indexed Job (with JOB_COMPLETION_INDEX).
+    #[arg(long, value_name = "N")]
+    pub shard_count: Option<u64>,
+    /// Keep the rows DIR holds already and run the rest.
+    #[arg(long)]
+    pub resume: bool,
+}
+
+#[derive(Subcommand)]
+pub enum SweepWhat {
+    /// Combine shard outputs into exactly the bytes of a one-machine run.
+    Merge {
+        /// The shards' directories.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Where the merged sweep goes.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
 }

@@ -6,6 +6,7 @@ mod bench;
 mod paths;
 mod print;
 mod run;
+mod sweep;
 mod tools;
 
 use args::{Cli, Command, LogWhat, RunArgs};
@@ -46,6 +47,7 @@ pub fn main() -> ExitCode {
         Command::Log {
             what: LogWhat::Recover { input, output },
         } => tools::recover(&input, &output),
+        Command::Sweep(args) => sweep::command(&args),
         Command::Schedule { scenario, json } => run::schedule_only(&scenario, json.as_deref()),
         Command::Plot { scenario, out } => run::run(&RunArgs {
             scenario: Some(scenario),

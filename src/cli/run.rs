@@ -117,7 +117,7 @@ fn multi_options(args: &RunArgs, scenario: &Scenario) -> Result<MultiOptions, Fa
 }
 
 /// SIGINT and SIGTERM set this to their number: the run stops cleanly at the next tick.
-fn stop_flag() -> Result<Arc<AtomicUsize>, Failure> {
+pub(super) fn stop_flag() -> Result<Arc<AtomicUsize>, Failure> {
     let flag = Arc::new(AtomicUsize::new(0));
     for sig in [SIGINT, SIGTERM] {
         signal_hook::flag::register_usize(sig, Arc::clone(&flag), sig as usize)

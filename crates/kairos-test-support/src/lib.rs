@@ -3,10 +3,12 @@
 //! the runner of the `kairos` executable and the repository's paths.
 #![warn(missing_docs)]
 
-pub mod cells;
 pub mod cli;
 pub mod paper;
-pub mod rng;
+
+// The generator and the cells are a user feature (`kairos sweep`) now; the tests keep
+// their old paths.
+pub use kairos_random::{cells, rng};
 
 use std::path::{Path, PathBuf};
 

@@ -1,4 +1,4 @@
-//! Seeded random cells, for the randomized tests and the benchmarks: arms on a line with
+//! Seeded random cells, for the randomized tests, the benchmarks and sweeps: arms on a line with
 //! overlapping workspaces, goals in the upper half plane, circle obstacles above the arms,
 //! occasional sync pairs between neighbours.
 

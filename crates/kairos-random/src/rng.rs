@@ -22,6 +22,16 @@ impl Rng {
     }
 }
 
+/// A seed for stream `index` of a family seeded by `seed` (one SplitMix64 output of the
+/// pair): nearby indices give unrelated seeds, and the result depends on nothing else.
+pub fn mix(seed: u64, index: u64) -> u64 {
+    let mut z = seed ^ index.wrapping_mul(0xD1B5_4A32_D192_ED03);
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
 #[cfg(test)]
 mod tests {
     use super::Rng;

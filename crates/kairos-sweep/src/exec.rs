@@ -1,0 +1,153 @@
+//! Running a sweep (or one shard of it) on a rayon pool: the variants not yet done are
+//! handed out in index order from one counter, so a row finishes near its turn; every row
+//! goes to the journal as it completes, and the sorted tables are written at the end —
+//! also after a stop, with what is done.
+
+use crate::file::Sweep;
+use crate::output::{Journal, Manifest, OutputError, Shard, done, finish};
+use crate::row::{self, Row};
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::time::Instant;
+
+/// How to run a sweep.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// Worker threads.
+    pub threads: usize,
+    /// The part to run (`None`: all).
+    pub shard: Option<Shard>,
+    /// Keep the rows a directory already holds and run the rest.
+    pub resume: bool,
+}
+
+/// What a sweep run did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Finished {
+    /// Variants this shard holds.
+    pub total: u64,
+    /// Rows done now (including those resumed).
+    pub done: u64,
+    /// Rows kept from before (`--resume`).
+    pub resumed: u64,
+    /// A stop signal ended it early: the signal's number.
+    pub stopped: Option<usize>,
+}
+
+/// Runs the variants of `shard` not yet in `dir`; `each` sees every new row (progress).
+pub fn execute(
+    sweep: &Sweep,
+    dir: &Path,
+    opts: Options,
+    stop: &AtomicUsize,
+    each: &(dyn Fn(&Row) + Sync),
+) -> Result<Finished, OutputError> {
+    let shard = opts.shard.filter(|s| s.count > 1);
+    let manifest = Manifest {
+        name: sweep.name.clone(),
+        hash: sweep.hash.clone(),
+        variants: sweep.variants(),
+        axes: sweep.axes.iter().map(|a| a.path.clone()).collect(),
+        bases: sweep.bases.len(),
+        shard,
+    };
+    std::fs::create_dir_all(dir).map_err(crate::output::io(dir))?;
+    let existing = Manifest::read(dir)?;
+    let (rows, wall) = if opts.resume {
+        if let Some(m) = &existing
+            && m != &manifest
+        {
+            return Err(OutputError::Refused(format!(
+                "{}: holds another sweep or shard ({} {}{}): cannot resume this one into it",
+                dir.display(),
+                m.name,
+                m.hash,
+                m.shard
+                    .map_or_else(String::new, |s| format!(", shard {}/{}", s.index, s.count))
+            )));
+        }
+        done(dir)?
+    } else {
+        if existing.is_some() {
+            return Err(OutputError::Refused(format!(
+                "{}: holds a sweep's output already: use --resume, or another --out",
+                dir.display()
+            )));
+        }
+        Default::default()
+    };
+    manifest.write(dir)?;
+    let mine = |i: &u64| shard.is_none_or(|s| i % s.count == s.index);
+    let (rows, wall): (
+        std::collections::BTreeMap<_, _>,
+        std::collections::BTreeMap<_, _>,
+    ) = (
+        rows.into_iter()
+            .filter(|(i, _)| mine(i) && *i < manifest.variants)
+            .collect(),
+        wall.into_iter().filter(|(i, _)| mine(i)).collect(),
+    );
+    let resumed = rows.len() as u64;
+    let journal = Mutex::new(Journal::create(dir, &rows, &wall)?);
+    let todo: Vec<u64> = (0..manifest.variants)
+        .filter(|i| mine(i) && !rows.contains_key(i))
+        .collect();
+    let total = resumed + todo.len() as u64;
+    let next = AtomicU64::new(0);
+    let failure: Mutex<Option<OutputError>> = Mutex::new(None);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.threads.max(1))
+        .build()
+        .map_err(|e| OutputError::Refused(format!("--threads: {e}")))?;
+    pool.scope(|s| {
+        for _ in 0..opts.threads.max(1) {
+            s.spawn(|_| {
+                loop {
+                    if stop.load(Ordering::Relaxed) != 0
+                        || failure.lock().is_ok_and(|f| f.is_some())
+                    {
+                        return;
+                    }
+                    let k = next.fetch_add(1, Ordering::Relaxed) as usize;
+                    let Some(&i) = todo.get(k) else { return };
+                    let t0 = Instant::now();
+                    let Some(row) = row::run(sweep, &sweep.variant(i), stop) else {
+                        return;
+                    };
+                    let wall_s = t0.elapsed().as_secs_f64();
+                    let written = match journal.lock() {
+                        Ok(mut j) => j.add(dir, &row, wall_s),
+                        Err(_) => return,
+                    };
+                    if let Err(e) = written {
+                        if let Ok(mut f) = failure.lock() {
+                            f.get_or_insert(e);
+                        }
+                        return;
+                    }
+                    each(&row);
+                }
+            });
+        }
+    });
+    if let Some(e) = failure.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    drop(journal);
+    let (rows, wall) = done(dir)?;
+    let rows: std::collections::BTreeMap<_, _> =
+        rows.into_iter().filter(|(i, _)| mine(i)).collect();
+    let wall = wall
+        .into_iter()
+        .filter(|(i, _)| rows.contains_key(i))
+        .collect();
+    finish(dir, &manifest, &rows, &wall)?;
+    let sig = stop.load(Ordering::Relaxed);
+    Ok(Finished {
+        total,
+        done: rows.len() as u64,
+        resumed,
+        stopped: (sig != 0).then_some(sig),
+    })
+}

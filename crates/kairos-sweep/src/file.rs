@@ -1,0 +1,341 @@
+//! The sweep file: base scenarios, axes (grids and random draws), repeats, the seed;
+//! validated like a scenario, every error one located line.
+
+use crate::edit::{self, Seg};
+use kairos_random::{Rng, mix};
+use kairos_scenario::{Scenario, ScenarioError, Source};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::{Table, Value};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSweep {
+    name: Option<String>,
+    base: Value,
+    #[serde(default)]
+    seed: u64,
+    #[serde(default = "one")]
+    repeats: u64,
+    #[serde(default)]
+    axes: Vec<RawAxis>,
+}
+
+fn one() -> u64 {
+    1
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawAxis {
+    path: String,
+    values: Option<Vec<Value>>,
+    uniform: Option<[f64; 2]>,
+    log_uniform: Option<[f64; 2]>,
+    count: Option<u64>,
+}
+
+/// One base scenario of a sweep.
+#[derive(Debug, Clone)]
+pub struct Base {
+    /// The path as the sweep file gives it (the `base` column when there are several).
+    pub label: String,
+    /// The file, relative to the working directory.
+    pub path: PathBuf,
+    /// Its text.
+    pub text: String,
+    /// Its document, which variants edit.
+    pub doc: Table,
+}
+
+/// One axis: a field path and its values.
+#[derive(Debug, Clone)]
+pub struct Axis {
+    /// The path as written (`arms[*].controller.beta`), the axis's column name.
+    pub path: String,
+    /// Its steps.
+    pub segs: Vec<Seg>,
+    /// The grid, or the draws made from the sweep's seed.
+    pub values: Vec<Value>,
+}
+
+/// A loaded, checked sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The sweep's name (default: the file's stem).
+    pub name: String,
+    /// The file, for errors.
+    pub file: String,
+    /// The base scenarios.
+    pub bases: Vec<Base>,
+    /// The axes, in file order (the last varies fastest).
+    pub axes: Vec<Axis>,
+    /// Runs of each combination.
+    pub repeats: u64,
+    /// The seed of the draws and of every variant's seed.
+    pub seed: u64,
+    /// FNV-1a of the sweep file and the base files: shards of one sweep share it.
+    pub hash: String,
+}
+
+/// One point of a sweep.
+#[derive(Debug, Clone)]
+pub struct Variant<'a> {
+    /// Its index (the row order of the results).
+    pub index: u64,
+    /// The base scenario.
+    pub base: &'a Base,
+    /// One value per axis.
+    pub values: Vec<&'a Value>,
+    /// Which repeat (from 0).
+    pub repeat: u64,
+    /// Its seed, from the sweep's seed and the index.
+    pub seed: u64,
+}
+
+/// A variant's scenario document could not be written back as TOML.
+#[derive(Debug, Clone, thiserror::Error)]
+#[error("cannot write the variant's scenario: {0}")]
+pub struct WriteError(String);
+
+impl Sweep {
+    /// Reads and checks a sweep file; base paths are relative to its directory.
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let source = Source::read(path)?;
+        let raw: RawSweep = source.deserialize()?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let base_list: Vec<(String, String)> = match &raw.base {
+            Value::String(s) => vec![("base".into(), s.clone())],
+            Value::Array(a) if !a.is_empty() => a
+                .iter()
+                .enumerate()
+                .map(|(i, v)| match v {
+                    Value::String(s) => Ok((format!("base[{i}]"), s.clone())),
+                    other => Err(source.error(
+                        &format!("base[{i}]"),
+                        format!("expected a path, found {}", other.type_str()),
+                    )),
+                })
+                .collect::<Result<_, _>>()?,
+            Value::Array(_) => return Err(source.error("base", "give at least one scenario")),
+            other => {
+                return Err(source.error(
+                    "base",
+                    format!(
+                        "expected a path or a list of paths, found {}",
+                        other.type_str()
+                    ),
+                ));
+            }
+        };
+        let mut hash = Fnv::new();
+        hash.add(source.text().as_bytes());
+        let mut bases = Vec::new();
+        for (field, rel) in base_list {
+            let bpath = dir.join(&rel);
+            let text = std::fs::read_to_string(&bpath).map_err(|e| {
+                let e = ScenarioError::io(&bpath, &e);
+                source.error(&field, format!("{}: {}", bpath.display(), e.reason))
+            })?;
+            // The base must be a valid scenario itself; its errors point into its own file.
+            Scenario::parse(&bpath, text.clone())?;
+            let doc: Table = toml::from_str(&text)
+                .map_err(|e| source.error(&field, format!("{}: {e}", bpath.display())))?;
+            hash.add(&[0]);
+            hash.add(text.as_bytes());
+            bases.push(Base {
+                label: rel,
+                path: bpath,
+                text,
+                doc,
+            });
+        }
+        if raw.repeats == 0 {
+            return Err(source.error("repeats", "must be at least 1"));
+        }
+        let mut axes = Vec::new();
+        for (i, a) in raw.axes.into_iter().enumerate() {
+            let at = |k: &str| format!("axes[{i}].{k}");
+            let segs = edit::parse(&a.path).map_err(|e| source.error(&at("path"), e.0))?;
+            let values = match (a.values, a.uniform, a.log_uniform) {
+                (Some(v), None, None) => {
+                    if a.count.is_some() {
+                        return Err(source
+                            .error(&at("count"), "count is for uniform and log_uniform draws"));
+                    }
+                    if v.is_empty() {
+                        return Err(
+                            source.error(&at("values"), "empty axis: give at least one value")
+                        );
+                    }
+                    v
+                }
+                (None, Some(r), None) | (None, None, Some(r)) => {
+                    let log = a.uniform.is_none();
+                    let key = if log { "log_uniform" } else { "uniform" };
+                    if !(r[0].is_finite() && r[1].is_finite() && r[0] < r[1])
+                        || (log && !(r[0] > 0.0))
+                    {
+                        let need = if log {
+                            "0 < lo < hi"
+                        } else {
+                            "lo < hi, both finite"
+                        };
+                        return Err(source.error(
+                            &at(key),
+                            format!("expected [lo, hi] with {need}, got [{}, {}]", r[0], r[1]),
+                        ));
+                    }
+                    let count = match a.count {
+                        Some(0) => {
+                            return Err(
+                                source.error(&at("count"), "empty axis: count must be at least 1")
+                            );
+                        }
+                        Some(c) => c,
+                        None => return Err(source.error(&at(key), "a random axis needs a count")),
+                    };
+                    let mut rng = Rng(mix(raw.seed, i as u64));
+                    (0..count)
+                        .map(|_| {
+                            let u = rng.uniform();
+                            Value::Float(if log {
+                                (r[0].ln() + (r[1].ln() - r[0].ln()) * u).exp()
+                            } else {
+                                r[0] + (r[1] - r[0]) * u
+                            })
+                        })
+                        .collect()
+                }
+                (None, None, None) => {
+                    return Err(source.error(
+                        &format!("axes[{i}]"),
+                        "missing values (a grid), uniform or log_uniform",
+                    ));
+                }
+                _ => {
+                    return Err(source.error(
+                        &format!("axes[{i}]"),
+                        "give one of values, uniform and log_uniform",
+                    ));
+                }
+            };
+            let axis = Axis {
+                path: a.path,
+                segs,
+                values,
+            };
+            check_axis(&source, i, &axis, &bases)?;
+            axes.push(axis);
+        }
+        let name = raw.name.unwrap_or_else(|| {
+            path.file_stem()
+                .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned())
+        });
+        Ok(Self {
+            name,
+            file: source.path().to_owned(),
+            bases,
+            axes,
+            repeats: raw.repeats,
+            seed: raw.seed,
+            hash: hash.hex(),
+        })
+    }
+
+    /// How many variants: bases × every axis × repeats.
+    pub fn variants(&self) -> u64 {
+        self.axes
+            .iter()
+            .fold(self.bases.len() as u64 * self.repeats, |n, a| {
+                n.saturating_mul(a.values.len() as u64)
+            })
+    }
+
+    /// Variant `index` (below [`Sweep::variants`]): the base outermost, then the axes in
+    /// file order, the repeat innermost.
+    pub fn variant(&self, index: u64) -> Variant<'_> {
+        let mut rest = index;
+        let repeat = rest % self.repeats;
+        rest /= self.repeats;
+        let mut values = Vec::with_capacity(self.axes.len());
+        for a in self.axes.iter().rev() {
+            let n = a.values.len() as u64;
+            values.push(&a.values[(rest % n) as usize]);
+            rest /= n;
+        }
+        values.reverse();
+        Variant {
+            index,
+            base: &self.bases[(rest as usize).min(self.bases.len() - 1)],
+            values,
+            repeat,
+            seed: mix(self.seed, index),
+        }
+    }
+
+    /// The scenario text of a variant: its base with every axis's value set.
+    pub fn text(&self, v: &Variant<'_>) -> Result<String, WriteError> {
+        let mut doc = v.base.doc.clone();
+        for (a, value) in self.axes.iter().zip(&v.values) {
+            // Checked at load on every base.
+            edit::set(&mut doc, &a.segs, value).map_err(|e| WriteError(e.0))?;
+        }
+        toml::to_string(&doc).map_err(|e| WriteError(e.to_string()))
+    }
+}
+
+/// Sets each of the axis's values alone in each base and parses the result: a path the
+/// scenario does not know, or a value of the wrong type, is the sweep file's error (a
+/// value the validation refuses is a result row).
+fn check_axis(source: &Source, i: usize, axis: &Axis, bases: &[Base]) -> Result<(), ScenarioError> {
+    let path_field = format!("axes[{i}].path");
+    let concrete = edit::first(&axis.segs);
+    for base in bases {
+        for (j, value) in axis.values.iter().enumerate() {
+            let mut doc = base.doc.clone();
+            edit::set(&mut doc, &axis.segs, value)
+                .map_err(|e| source.error(&path_field, format!("{}: {}", base.label, e.0)))?;
+            let text = toml::to_string(&doc)
+                .map_err(|e| source.error(&format!("axes[{i}].values[{j}]"), e.to_string()))?;
+            let Err(err) = Scenario::parse(&base.path, text) else {
+                continue;
+            };
+            let f = &err.field;
+            let at_path = f == &concrete
+                || f.starts_with(&format!("{concrete}."))
+                || f.starts_with(&format!("{concrete}["));
+            if !at_path {
+                continue;
+            }
+            if err.reason.starts_with("unknown key") {
+                return Err(source.error(
+                    &path_field,
+                    format!("unknown field path in {}: {f}: {}", base.label, err.reason),
+                ));
+            }
+            if err.reason.starts_with("expected ") || err.reason.starts_with("unknown variant") {
+                let field = format!("axes[{i}].values[{j}]");
+                return Err(source.error(&field, format!("{f}: {}", err.reason)));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// FNV-1a, 64 bits: a stable fingerprint (not a defence against forgery).
+struct Fnv(u64);
+
+impl Fnv {
+    fn new() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
+    }
+    fn add(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0 ^ u64::from(*b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+    fn hex(&self) -> String {
+        format!("{:016x}", self.0)
+    }
+}

@@ -1,0 +1,21 @@
+//! Sweeps: many runs of variants of a scenario, in parallel, into one results table.
+//!
+//! A sweep file ([`file::Sweep`]) names base scenarios and axes — any scenario field by
+//! its path, a grid of values or random draws from the sweep's seed — combined as a
+//! product, times `repeats`. Each variant is its base's TOML document with the axes'
+//! values set ([`edit`]) and parsed again, so it is validated like a file: a refused
+//! combination is a result row ([`row`]), never a failed sweep. [`exec`] runs the variants
+//! in-process on a rayon pool; [`output`] writes the deterministic tables (sorted by
+//! index), resumes, and merges shards into exactly the bytes of a one-machine run.
+#![warn(missing_docs)]
+
+pub mod edit;
+pub mod exec;
+pub mod file;
+pub mod output;
+pub mod row;
+
+pub use exec::{Finished, Options, execute};
+pub use file::{Sweep, Variant};
+pub use output::{Manifest, OutputError, Shard, merge};
+pub use row::{Row, Status};

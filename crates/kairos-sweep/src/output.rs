@@ -1,0 +1,348 @@
+//! A sweep's directory: `sweep.json` (which sweep, which shard), the journal rows are
+//! appended to as they complete (`journal.jsonl`, `journal-wall.csv`), and the finished
+//! tables, each written as `.partial` and renamed: `results.jsonl` and `results.csv`
+//! (sorted by variant index: the same bytes whatever the threads, shards or order) and
+//! `wall.csv` (each variant's wall time: the one figure that is not deterministic, so it
+//! is kept out of the two result files).
+
+use crate::row::{METRICS, Row};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// The sweep's result rows, by index.
+pub const RESULTS: &str = "results.jsonl";
+/// The flat table.
+pub const TABLE: &str = "results.csv";
+/// Wall time per variant.
+pub const WALL: &str = "wall.csv";
+/// Which sweep and shard the directory holds.
+pub const MANIFEST: &str = "sweep.json";
+pub(crate) const JOURNAL: &str = "journal.jsonl";
+pub(crate) const JOURNAL_WALL: &str = "journal-wall.csv";
+
+/// Which part of a sweep a process runs: variant `i` belongs to shard `i mod count`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// This shard (from 0).
+    pub index: u64,
+    /// How many.
+    pub count: u64,
+}
+
+/// `sweep.json`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Manifest {
+    /// The sweep's name.
+    pub name: String,
+    /// Its fingerprint (sweep file and bases).
+    pub hash: String,
+    /// Variants in the whole sweep.
+    pub variants: u64,
+    /// The axes' paths (the table's columns).
+    pub axes: Vec<String>,
+    /// Whether rows name their base.
+    pub bases: usize,
+    /// `None`: the whole sweep.
+    pub shard: Option<Shard>,
+}
+
+/// A failure of a sweep's files.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// Reading or writing a file.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        source: std::io::Error,
+    },
+    /// The directory, or shards given to merge, do not fit (bad input).
+    #[error("{0}")]
+    Refused(String),
+}
+
+pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
+    move |source| OutputError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+impl Manifest {
+    /// Reads `DIR/sweep.json`; `None` if absent.
+    pub fn read(dir: &Path) -> Result<Option<Self>, OutputError> {
+        let p = dir.join(MANIFEST);
+        match std::fs::read_to_string(&p) {
+            Ok(t) => serde_json::from_str(&t).map(Some).map_err(|e| {
+                OutputError::Refused(format!("{}: not a sweep manifest: {e}", p.display()))
+            }),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(io(&p)(e)),
+        }
+    }
+
+    pub(crate) fn write(&self, dir: &Path) -> Result<(), OutputError> {
+        let text = serde_json::to_string_pretty(self).unwrap_or_default() + "\n";
+        write_atomic(&dir.join(MANIFEST), text.as_bytes())
+    }
+}
+
+/// Writes `path.partial`, then renames it to `path`.
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+    let mut partial = path.as_os_str().to_owned();
+    partial.push(".partial");
+    let partial = PathBuf::from(partial);
+    std::fs::write(&partial, bytes).map_err(io(&partial))?;
+    std::fs::rename(&partial, path).map_err(io(path))
+}
+
+/// The complete lines of a file by their leading number (a JSON row's `index`, a CSV
+/// line's first field); a line cut by a kill is dropped, the first of duplicates kept.
+pub(crate) fn lines_by_index(
+    path: &Path,
+    json: bool,
+    into: &mut BTreeMap<u64, String>,
+) -> Result<(), OutputError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io(path)(e)),
+    };
+    for line in text.split_inclusive('\n').filter(|l| l.ends_with('\n')) {
+        let index = if json {
+            serde_json::from_str::<Row>(line).ok().map(|r| r.index)
+        } else {
+            line.split(',').next().and_then(|f| f.parse().ok())
+        };
+        if let Some(i) = index {
+            into.entry(i).or_insert_with(|| line.to_owned());
+        }
+    }
+    Ok(())
+}
+
+/// Appends lines to the journal files.
+#[derive(Debug)]
+pub(crate) struct Journal {
+    rows: std::fs::File,
+    wall: std::fs::File,
+}
+
+impl Journal {
+    /// Opens the journal afresh with the rows already done.
+    pub(crate) fn create(
+        dir: &Path,
+        rows: &BTreeMap<u64, String>,
+        wall: &BTreeMap<u64, String>,
+    ) -> Result<Self, OutputError> {
+        let open =
+            |name: &str, lines: &BTreeMap<u64, String>| -> Result<std::fs::File, OutputError> {
+                let p = dir.join(name);
+                let tmp = dir.join(format!("{name}.new"));
+                std::fs::write(&tmp, lines.values().map(String::as_str).collect::<String>())
+                    .map_err(io(&tmp))?;
+                std::fs::rename(&tmp, &p).map_err(io(&p))?;
+                std::fs::OpenOptions::new()
+                    .append(true)
+                    .open(&p)
+                    .map_err(io(&p))
+            };
+        Ok(Self {
+            rows: open(JOURNAL, rows)?,
+            wall: open(JOURNAL_WALL, wall)?,
+        })
+    }
+
+    /// One finished variant; each line is one write, so a kill cuts at most the last.
+    pub(crate) fn add(&mut self, dir: &Path, row: &Row, wall_s: f64) -> Result<(), OutputError> {
+        let line = serde_json::to_string(row).unwrap_or_default() + "\n";
+        self.rows
+            .write_all(line.as_bytes())
+            .map_err(io(&dir.join(JOURNAL)))?;
+        let w = format!("{},{wall_s}\n", row.index);
+        self.wall
+            .write_all(w.as_bytes())
+            .map_err(io(&dir.join(JOURNAL_WALL)))
+    }
+}
+
+/// Lines of a file by variant index.
+pub(crate) type Lines = BTreeMap<u64, String>;
+
+/// The rows done in a directory: its finished tables and its journal.
+pub(crate) fn done(dir: &Path) -> Result<(Lines, Lines), OutputError> {
+    let (mut rows, mut wall) = (BTreeMap::new(), BTreeMap::new());
+    lines_by_index(&dir.join(RESULTS), true, &mut rows)?;
+    lines_by_index(&dir.join(JOURNAL), true, &mut rows)?;
+    lines_by_index(&dir.join(WALL), false, &mut wall)?;
+    lines_by_index(&dir.join(JOURNAL_WALL), false, &mut wall)?;
+    Ok((rows, wall))
+}
+
+/// Writes the finished tables from sorted rows and removes the journal.
+pub(crate) fn finish(
+    dir: &Path,
+    m: &Manifest,
+    rows: &BTreeMap<u64, String>,
+    wall: &BTreeMap<u64, String>,
+) -> Result<(), OutputError> {
+    let jsonl: String = rows.values().map(String::as_str).collect();
+    write_atomic(&dir.join(RESULTS), jsonl.as_bytes())?;
+    let mut csv = String::from("index");
+    if m.bases > 1 {
+        csv.push_str(",base");
+    }
+    for a in &m.axes {
+        csv.push(',');
+        csv.push_str(&field(a));
+    }
+    csv.push_str(",repeat,status");
+    for k in METRICS {
+        csv.push(',');
+        csv.push_str(k);
+    }
+    csv.push_str(",reason\n");
+    for line in rows.values() {
+        let row: Row = serde_json::from_str(line).map_err(|e| {
+            OutputError::Refused(format!("{}: a row is not a result: {e}", dir.display()))
+        })?;
+        csv.push_str(&row.index.to_string());
+        if m.bases > 1 {
+            csv.push(',');
+            csv.push_str(&field(row.base.as_deref().unwrap_or("")));
+        }
+        for a in &m.axes {
+            csv.push(',');
+            csv.push_str(&field(&match row.params.get(a) {
+                Some(serde_json::Value::String(s)) => s.clone(),
+                Some(v) => v.to_string(),
+                None => String::new(),
+            }));
+        }
+        csv.push_str(&format!(",{},{}", row.repeat, row.status.name()));
+        for v in row.metrics.values() {
+            csv.push(',');
+            if let Some(v) = v {
+                csv.push_str(&v.to_string());
+            }
+        }
+        csv.push(',');
+        csv.push_str(&field(row.reason.as_deref().unwrap_or("")));
+        csv.push('\n');
+    }
+    write_atomic(&dir.join(TABLE), csv.as_bytes())?;
+    let mut w = String::from("index,wall_s\n");
+    w.extend(wall.values().map(String::as_str));
+    write_atomic(&dir.join(WALL), w.as_bytes())?;
+    for name in [JOURNAL, JOURNAL_WALL] {
+        let p = dir.join(name);
+        match std::fs::remove_file(&p) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err(io(&p)(e)),
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
+/// A CSV field, quoted when it must be.
+fn field(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_owned()
+    }
+}
+
+/// `kairos sweep merge`: the shards' outputs combined into `out`, exactly the bytes of a
+/// one-machine run. Refuses shards of different sweeps, a missing, duplicated or
+/// unfinished shard.
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u64, OutputError> {
+    let refuse = |m: String| Err(OutputError::Refused(m));
+    let mut first: Option<Manifest> = None;
+    let mut seen: BTreeMap<u64, PathBuf> = BTreeMap::new();
+    let (mut rows, mut wall) = (BTreeMap::new(), BTreeMap::new());
+    for d in dirs {
+        let Some(m) = Manifest::read(d)? else {
+            return refuse(format!(
+                "{}: no {MANIFEST}: not a sweep's output",
+                d.display()
+            ));
+        };
+        let Some(shard) = m.shard else {
+            return refuse(format!("{}: a whole sweep, not a shard", d.display()));
+        };
+        if let Some(f) = &first {
+            if (f.name.as_str(), f.hash.as_str(), f.variants)
+                != (m.name.as_str(), m.hash.as_str(), m.variants)
+            {
+                return refuse(format!(
+                    "{}: shard of another sweep ({} {}, not {} {})",
+                    d.display(),
+                    m.name,
+                    m.hash,
+                    f.name,
+                    f.hash
+                ));
+            }
+            if f.shard.map(|s| s.count) != Some(shard.count) {
+                return refuse(format!(
+                    "{}: shard {}/{} of a split into {} shards",
+                    d.display(),
+                    shard.index,
+                    shard.count,
+                    f.shard.map_or(0, |s| s.count)
+                ));
+            }
+        }
+        if let Some(p) = seen.insert(shard.index, d.clone()) {
+            return refuse(format!(
+                "{}: duplicate of shard {}/{} ({})",
+                d.display(),
+                shard.index,
+                shard.count,
+                p.display()
+            ));
+        }
+        if d.join(JOURNAL).exists() || !d.join(RESULTS).exists() {
+            return refuse(format!(
+                "{}: shard {}/{} has not finished (run it again with --resume)",
+                d.display(),
+                shard.index,
+                shard.count
+            ));
+        }
+        let (mut r, mut w) = (BTreeMap::new(), BTreeMap::new());
+        lines_by_index(&d.join(RESULTS), true, &mut r)?;
+        lines_by_index(&d.join(WALL), false, &mut w)?;
+        let expected = (shard.index..m.variants)
+            .step_by(shard.count.max(1) as usize)
+            .count();
+        if r.len() != expected || r.keys().any(|i| i % shard.count != shard.index) {
+            return refuse(format!(
+                "{}: shard {}/{} holds {} of its {expected} variants (run it again with --resume)",
+                d.display(),
+                shard.index,
+                shard.count,
+                r.len()
+            ));
+        }
+        rows.append(&mut r);
+        wall.append(&mut w);
+        first.get_or_insert(m);
+    }
+    let Some(mut m) = first else {
+        return refuse("merge: no shard given".into());
+    };
+    let count = m.shard.map_or(0, |s| s.count);
+    if let Some(missing) = (0..count).find(|i| !seen.contains_key(i)) {
+        return refuse(format!("merge: shard {missing}/{count} is missing"));
+    }
+    m.shard = None;
+    std::fs::create_dir_all(out).map_err(io(out))?;
+    m.write(out)?;
+    finish(out, &m, &rows, &wall)?;
+    Ok(rows.len() as u64)
+}

@@ -1,0 +1,232 @@
+//! One variant run in-process, and its result row: status, reason, the scalar metrics and
+//! the summary (without the multi-process `runtime` figures, the only ones that vary).
+
+use crate::file::{Sweep, Variant};
+use kairos_scenario::Scenario;
+use kairos_sim::{Run, Summary};
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::AtomicUsize;
+
+/// How a variant ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// It ran to the end.
+    Ok,
+    /// The scenario's validation refused the combination (e.g. the convergence condition).
+    Refused,
+    /// No timing exists (the scheduler's answer).
+    Infeasible,
+    /// The run failed (a singularity, a plant error).
+    Failed,
+}
+
+impl Status {
+    /// Its name in the tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Ok => "ok",
+            Self::Refused => "refused",
+            Self::Infeasible => "infeasible",
+            Self::Failed => "failed",
+        }
+    }
+}
+
+/// The scalar metrics of a run (absent for a variant that did not run, or where the
+/// cell has nothing to measure).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Largest arrival error over every task [m].
+    pub arrival_error: Option<f64>,
+    /// Largest spread, over the sync groups, of the times their tasks settle within 1 mm [s].
+    pub sync_error: Option<f64>,
+    /// Makespan over its collision-free lower bound.
+    pub makespan_ratio: Option<f64>,
+    /// Smallest measured clearance over every pair [m].
+    pub min_clearance: Option<f64>,
+    /// Ticks in contact, summed over the pairs.
+    pub contacts: Option<u64>,
+    /// Largest |τ_i| / τmax_i over the arms with limits.
+    pub peak_torque_ratio: Option<f64>,
+}
+
+/// The metrics' names, in table order.
+pub const METRICS: [&str; 6] = [
+    "arrival_error",
+    "sync_error",
+    "makespan_ratio",
+    "min_clearance",
+    "contacts",
+    "peak_torque_ratio",
+];
+
+impl Metrics {
+    /// The metric values in [`METRICS`] order.
+    pub fn values(&self) -> [Option<f64>; 6] {
+        [
+            self.arrival_error,
+            self.sync_error,
+            self.makespan_ratio,
+            self.min_clearance,
+            self.contacts.map(|c| c as f64),
+            self.peak_torque_ratio,
+        ]
+    }
+
+    fn of(scenario: &Scenario, s: &Summary) -> Self {
+        let max = |it: &mut dyn Iterator<Item = f64>| {
+            it.fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))))
+        };
+        let arrival_error = max(&mut s
+            .arms
+            .iter()
+            .flat_map(|a| a.tasks.iter().map(|t| t.arrival_error)));
+        let mut groups: std::collections::BTreeMap<&str, Vec<Option<f64>>> = Default::default();
+        for (spec, arm) in scenario.arms.iter().zip(&s.arms) {
+            for (t, ts) in spec.tasks.iter().zip(&arm.tasks) {
+                if let Some(label) = &t.sync {
+                    groups.entry(label).or_default().push(ts.time_within_1mm);
+                }
+            }
+        }
+        let sync_error = groups
+            .values()
+            .map(|g| {
+                let times: Option<Vec<f64>> = g.iter().copied().collect();
+                times.map_or(f64::INFINITY, |t| {
+                    let lo = t.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = t.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    hi - lo
+                })
+            })
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
+        let min_clearance = s
+            .clearance
+            .iter()
+            .map(|p| p.min)
+            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x))));
+        let contacts =
+            (!s.clearance.is_empty()).then(|| s.clearance.iter().map(|p| p.contacts).sum());
+        let peak_torque_ratio = max(&mut scenario.arms.iter().zip(&s.arms).flat_map(
+            |(spec, arm)| {
+                let lim: Vec<f64> = spec
+                    .tau_max
+                    .as_ref()
+                    .map(|l| l.iter().copied().collect())
+                    .unwrap_or_default();
+                arm.max_torque
+                    .iter()
+                    .zip(lim)
+                    .map(|(t, l)| t / l)
+                    .collect::<Vec<_>>()
+            },
+        ));
+        Self {
+            arrival_error,
+            sync_error,
+            makespan_ratio: s
+                .schedule
+                .as_ref()
+                .map(|sch| sch.makespan / sch.lower_bound),
+            min_clearance,
+            contacts,
+            peak_torque_ratio,
+        }
+    }
+}
+
+/// One line of `results.jsonl`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// The variant's index.
+    pub index: u64,
+    /// The base scenario, when the sweep has several.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base: Option<String>,
+    /// The axes' values, by path.
+    pub params: serde_json::Map<String, serde_json::Value>,
+    /// Which repeat.
+    pub repeat: u64,
+    /// The variant's seed.
+    pub seed: u64,
+    /// How it ended.
+    pub status: Status,
+    /// Why it did not run (or failed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
+    /// The scalar metrics.
+    pub metrics: Metrics,
+    /// The run's summary without `runtime`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub summary: Option<serde_json::Value>,
+}
+
+/// Runs a variant; `None` when `stop` interrupted it (it is not done).
+pub fn run(sweep: &Sweep, v: &Variant<'_>, stop: &AtomicUsize) -> Option<Row> {
+    let mut row = Row {
+        index: v.index,
+        base: (sweep.bases.len() > 1).then(|| v.base.label.clone()),
+        params: sweep
+            .axes
+            .iter()
+            .zip(&v.values)
+            .map(|(a, val)| {
+                (
+                    a.path.clone(),
+                    serde_json::to_value(val).unwrap_or(serde_json::Value::Null),
+                )
+            })
+            .collect(),
+        repeat: v.repeat,
+        seed: v.seed,
+        status: Status::Ok,
+        reason: None,
+        metrics: Metrics::default(),
+        summary: None,
+    };
+    let mut fail = |status, reason: String| {
+        row.status = status;
+        row.reason = Some(reason);
+        Some(row.clone())
+    };
+    let text = match sweep.text(v) {
+        Ok(t) => t,
+        Err(e) => return fail(Status::Refused, e.to_string()),
+    };
+    // Positions in the variant's generated text mean nothing to the user: field and reason.
+    let scenario = match Scenario::parse(&v.base.path, text) {
+        Ok(s) => s,
+        Err(e) => return fail(Status::Refused, format!("{}: {}", e.field, e.reason)),
+    };
+    let resolved = match kairos_sim::resolve(&scenario) {
+        Ok(r) => r,
+        Err(e) => return fail(Status::Infeasible, format!("{}: {}", e.field, e.reason)),
+    };
+    let mut plant = match kairos_sim::plant(&scenario, scenario.plant) {
+        Ok(p) => p,
+        Err(e) => return fail(Status::Failed, e.to_string()),
+    };
+    if let Err(e) = scenario.coupling.check(&*plant) {
+        return fail(Status::Refused, e.to_string());
+    }
+    let ended = match Run::new(&scenario, &resolved.timing)
+        .coupling(scenario.coupling)
+        .plant(&mut *plant)
+        .stop_on(stop)
+        .execute()
+    {
+        Ok(e) => e,
+        Err(e) => return fail(Status::Failed, e.to_string()),
+    };
+    if ended.stopped.is_some() {
+        return None;
+    }
+    let mut summary = ended.summary;
+    summary.schedule = resolved.schedule.as_ref().map(Into::into);
+    summary.shortfalls = kairos_sim::certificate::shortfalls(&scenario, &summary);
+    summary.runtime = None;
+    row.metrics = Metrics::of(&scenario, &summary);
+    row.summary = serde_json::to_value(&summary).ok();
+    Some(row)
+}

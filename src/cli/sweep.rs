@@ -1,0 +1,152 @@
+//! `kairos sweep`: load the sweep file, pick the shard, run it on the sweep engine
+//! (`kairos-sweep`), print what was done; `kairos sweep merge`.
+
+use super::Failure;
+use super::args::{SweepArgs, SweepWhat};
+use kairos_sweep::{Options, OutputError, Shard, Sweep};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+
+/// `kairos sweep …`.
+pub fn command(args: &SweepArgs) -> Result<(), Failure> {
+    match (&args.what, &args.sweep) {
+        (Some(SweepWhat::Merge { dirs, out }), _) => merge(dirs, out),
+        (None, Some(file)) => run(args, file),
+        (None, None) => Err(Failure::input("sweep: give a sweep file")),
+    }
+}
+
+fn output_failure(e: OutputError) -> Failure {
+    match e {
+        OutputError::Refused(m) => Failure::input(m),
+        e => Failure::run(e),
+    }
+}
+
+/// The shard from `--shard I/N`, else a Slurm array job, else a Kubernetes Indexed Job;
+/// errors in the sweep file's one-line format (the command line has no line: 1:1).
+fn shard(args: &SweepArgs, file: &Path) -> Result<Option<Shard>, Failure> {
+    let bad = |field: &str, reason: String| {
+        Failure::input(format!("{}:1:1: {field}: {reason}", file.display()))
+    };
+    let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+    let num = |field: &str, v: &str| {
+        v.trim()
+            .parse::<u64>()
+            .map_err(|_| bad(field, format!("{v:?} is not a non-negative integer")))
+    };
+    let (field, index, count) = if let Some(s) = &args.shard {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| bad("--shard", format!("{s:?}: expected I/N")))?;
+        ("--shard", num("--shard", i)?, num("--shard", n)?)
+    } else if let Some(id) = env("SLURM_ARRAY_TASK_ID") {
+        let min = env("SLURM_ARRAY_TASK_MIN").map_or(Ok(0), |m| num("SLURM_ARRAY_TASK_MIN", &m))?;
+        let count = env("SLURM_ARRAY_TASK_COUNT").ok_or_else(|| {
+            bad(
+                "SLURM_ARRAY_TASK_COUNT",
+                "unset while SLURM_ARRAY_TASK_ID is set".into(),
+            )
+        })?;
+        let id = num("SLURM_ARRAY_TASK_ID", &id)?;
+        let index = id.checked_sub(min).ok_or_else(|| {
+            bad(
+                "SLURM_ARRAY_TASK_ID",
+                format!("{id} is below SLURM_ARRAY_TASK_MIN = {min}"),
+            )
+        })?;
+        (
+            "SLURM_ARRAY_TASK_ID",
+            index,
+            num("SLURM_ARRAY_TASK_COUNT", &count)?,
+        )
+    } else if let Some(i) = env("JOB_COMPLETION_INDEX") {
+        let count = args.shard_count.ok_or_else(|| {
+            bad(
+                "--shard-count",
+                "JOB_COMPLETION_INDEX is set: give the number of shards".into(),
+            )
+        })?;
+        (
+            "JOB_COMPLETION_INDEX",
+            num("JOB_COMPLETION_INDEX", &i)?,
+            count,
+        )
+    } else {
+        return Ok(None);
+    };
+    if count == 0 {
+        return Err(bad(field, "the shard count must be at least 1".into()));
+    }
+    if index >= count {
+        return Err(bad(
+            field,
+            format!(
+                "shard {index} out of range: the shards are 0 to {}",
+                count - 1
+            ),
+        ));
+    }
+    Ok(Some(Shard { index, count }))
+}
+
+fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
+    let sweep = Sweep::load(file).map_err(Failure::input)?;
+    let shard = shard(args, file)?.filter(|s| s.count > 1);
+    let threads = match args.threads {
+        Some(0) => return Err(Failure::input("--threads must be at least 1")),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, usize::from),
+    };
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("sweeps").join(kairos_scenario::file_safe(&sweep.name)));
+    let dir = match shard {
+        Some(s) => out.join(format!("shard-{}", s.index)),
+        None => out,
+    };
+    let flag = super::run::stop_flag()?;
+    let opts = Options {
+        threads,
+        shard,
+        resume: args.resume,
+    };
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let ended = kairos_sweep::execute(&sweep, &dir, opts, &flag, &|_| {
+        done.fetch_add(1, Ordering::Relaxed);
+    })
+    .map_err(output_failure)?;
+    let part = shard.map_or_else(String::new, |s| format!(", shard {}/{}", s.index, s.count));
+    println!(
+        "sweep {}: {}/{} variant(s){part} ({} resumed), {} thread(s): {}",
+        sweep.name,
+        ended.done,
+        ended.total,
+        ended.resumed,
+        threads,
+        dir.display()
+    );
+    match ended.stopped {
+        None => Ok(()),
+        Some(sig) => Err(Failure {
+            code: (128 + sig).clamp(1, 255) as u8,
+            message: format!(
+                "{}: interrupted by signal {sig}: {} of {} variant(s) written; --resume runs the rest",
+                file.display(),
+                ended.done,
+                ended.total
+            ),
+        }),
+    }
+}
+
+fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
+    let n = kairos_sweep::merge(dirs, out).map_err(output_failure)?;
+    println!(
+        "merged {} shard(s), {n} variant(s): {}",
+        dirs.len(),
+        out.display()
+    );
+    Ok(())
+}
