@@ -226,7 +226,7 @@ pub(crate) fn finish(
         for v in row.metrics.values() {
             csv.push(',');
             if let Some(v) = v {
-                csv.push_str(&v.to_string());
+                csv.push_str(&number(v));
             }
         }
         csv.push(',');
@@ -245,6 +245,16 @@ pub(crate) fn finish(
         }
     }
     Ok(())
+}
+
+/// A metric in the table: shortest round-trip digits, in exponent form when small or
+/// huge (an arrival error of 1e-15 m is not thirty digits).
+fn number(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e15).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
 }
 
 /// A CSV field, quoted when it must be.
