@@ -34,6 +34,21 @@ fn ok(args: &[&str]) -> String {
     out
 }
 
+/// `kairos ARGS` with environment variables set; it must succeed.
+fn ok_env(args: &[&str], env: &[(&str, &str)]) {
+    let out = cli()
+        .command()
+        .args(args)
+        .envs(env.iter().copied())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "kairos {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -76,30 +91,20 @@ fn one_thread_two_threads_and_three_merged_shards_write_the_same_bytes() {
     // Three shards as a Slurm array 10-12 would run them, the last as a Kubernetes Indexed Job.
     let shards = d.join("shards");
     for i in 0..2 {
-        let out = cli()
-            .command()
-            .args(["sweep", s(&file), "--out", s(&shards), "--threads", "2"])
-            .env("SLURM_ARRAY_TASK_ID", (10 + i).to_string())
-            .env("SLURM_ARRAY_TASK_MIN", "10")
-            .env("SLURM_ARRAY_TASK_COUNT", "3")
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        let id = (10 + i).to_string();
+        let env = [
+            ("SLURM_ARRAY_TASK_ID", id.as_str()),
+            ("SLURM_ARRAY_TASK_MIN", "10"),
+            ("SLURM_ARRAY_TASK_COUNT", "3"),
+        ];
+        ok_env(
+            &["sweep", s(&file), "--out", s(&shards), "--threads", "2"],
+            &env,
         );
     }
-    let out = cli()
-        .command()
-        .args(["sweep", s(&file), "--out", s(&shards), "--shard-count", "3"])
-        .env("JOB_COMPLETION_INDEX", "2")
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    ok_env(
+        &["sweep", s(&file), "--out", s(&shards), "--shard-count", "3"],
+        &[("JOB_COMPLETION_INDEX", "2")],
     );
     let sh: Vec<PathBuf> = (0..3).map(|i| shards.join(format!("shard-{i}"))).collect();
     let merged = d.join("merged");
