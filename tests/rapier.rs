@@ -301,6 +301,9 @@ fn a_real_time_run_steps_rapier_too() {
         "--plant",
         "rapier",
         "--realtime",
+        // A busy test machine must not turn a descheduled arm into a hang.
+        "--hang-timeout-ms",
+        "5000",
         "--no-log",
         "--summary",
         summary.to_str().unwrap(),
