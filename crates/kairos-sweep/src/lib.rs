@@ -6,16 +6,19 @@
 //! values set ([`edit`]) and parsed again, so it is validated like a file: a refused
 //! combination is a result row ([`row`]), never a failed sweep. [`exec`] runs the variants
 //! in-process on a rayon pool; [`output`] writes the deterministic tables (sorted by
-//! index), resumes, and merges shards into exactly the bytes of a one-machine run.
+//! index), resumes, and merges shards into exactly the bytes of a one-machine run; [`report`] reads
+//! the finished files back into statistics per metric and axis value.
 #![warn(missing_docs)]
 
 pub mod edit;
 pub mod exec;
 pub mod file;
 pub mod output;
+pub mod report;
 pub mod row;
 
 pub use exec::{Finished, Options, execute};
 pub use file::{Sweep, Variant};
 pub use output::{Manifest, OutputError, Shard, merge};
+pub use report::{Data, Report, report};
 pub use row::{Row, Status};
