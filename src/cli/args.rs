@@ -368,6 +368,12 @@ pub struct SweepArgs {
     /// Keep the rows DIR holds already and run the rest.
     #[arg(long)]
     pub resume: bool,
+    /// Also write the report's figures (PNG and SVG) into OUTDIR.
+    #[arg(long, value_name = "OUTDIR")]
+    pub plot: Option<PathBuf>,
+    /// Also write the report as JSON to PATH.
+    #[arg(long, value_name = "PATH")]
+    pub json: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -380,5 +386,18 @@ pub enum SweepWhat {
         /// Where the merged sweep goes.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+    },
+    /// Print a finished sweep's report: rows by status, and per metric min / median / p95
+    /// / max, overall and by each axis value (also printed at the end of every sweep).
+    Report {
+        /// The sweep's output directory (a whole sweep, a shard, or a merge).
+        dir: PathBuf,
+        /// Write the figures (PNG and SVG) into OUTDIR: each metric against each axis,
+        /// and a histogram per metric.
+        #[arg(long, value_name = "OUTDIR")]
+        plot: Option<PathBuf>,
+        /// Write the report as JSON to PATH.
+        #[arg(long, value_name = "PATH")]
+        json: Option<PathBuf>,
     },
 }

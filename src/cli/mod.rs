@@ -5,6 +5,7 @@ mod args;
 mod bench;
 mod paths;
 mod print;
+mod report;
 mod run;
 mod sweep;
 mod tools;

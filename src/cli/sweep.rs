@@ -5,18 +5,20 @@ use super::Failure;
 use super::args::{SweepArgs, SweepWhat};
 use kairos_sweep::{Options, OutputError, Shard, Sweep};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::Ordering;
 
 /// `kairos sweep …`.
 pub fn command(args: &SweepArgs) -> Result<(), Failure> {
     match (&args.what, &args.sweep) {
         (Some(SweepWhat::Merge { dirs, out }), _) => merge(dirs, out),
+        (Some(SweepWhat::Report { dir, plot, json }), _) => {
+            super::report::show(dir, plot.as_deref(), json.as_deref())
+        }
         (None, Some(file)) => run(args, file),
         (None, None) => Err(Failure::input("sweep: give a sweep file")),
     }
 }
 
-fn output_failure(e: OutputError) -> Failure {
+pub(super) fn output_failure(e: OutputError) -> Failure {
     match e {
         OutputError::Refused(m) => Failure::input(m),
         e => Failure::run(e),
@@ -112,11 +114,10 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
         shard,
         resume: args.resume,
     };
-    let done = std::sync::atomic::AtomicU64::new(0);
-    let ended = kairos_sweep::execute(&sweep, &dir, opts, &flag, &|_| {
-        done.fetch_add(1, Ordering::Relaxed);
-    })
-    .map_err(output_failure)?;
+    let bar = progress(&sweep, shard);
+    let ended = kairos_sweep::execute(&sweep, &dir, opts, &flag, &|_| bar.inc(1))
+        .map_err(output_failure)?;
+    bar.finish_and_clear();
     let part = shard.map_or_else(String::new, |s| format!(", shard {}/{}", s.index, s.count));
     println!(
         "sweep {}: {}/{} variant(s){part} ({} resumed), {} thread(s): {}",
@@ -127,6 +128,9 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
         threads,
         dir.display()
     );
+    if ended.done > 0 {
+        super::report::show(&dir, args.plot.as_deref(), args.json.as_deref())?;
+    }
     match ended.stopped {
         None => Ok(()),
         Some(sig) => Err(Failure {
@@ -139,6 +143,21 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
             ),
         }),
     }
+}
+
+/// The progress bar: rate and ETA on stderr, drawn only when stderr is a terminal (so
+/// tests, CI logs and redirected output see nothing of it). A resumed sweep's bar counts
+/// the rows run now against every row of the shard.
+fn progress(sweep: &Sweep, shard: Option<Shard>) -> indicatif::ProgressBar {
+    let n = sweep.variants();
+    let total = shard.map_or(n, |s| (s.index..n).step_by(s.count as usize).count() as u64);
+    let bar = indicatif::ProgressBar::new(total);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(
+        "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} {per_sec} ETA {eta}",
+    ) {
+        bar.set_style(style);
+    }
+    bar
 }
 
 fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {

@@ -2,11 +2,14 @@
 //! drawing one figure.
 
 use plotters::drawing::DrawingAreaErrorKind;
-use plotters::prelude::{BitMapBackend, DrawingBackend};
+use plotters::prelude::{BitMapBackend, DrawingBackend, SVGBackend};
 use std::path::PathBuf;
 
 /// An error of the bitmap backend, as plotters reports it.
 pub type BackendError = DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>;
+
+/// An error of the SVG backend (a sweep's figures), as plotters reports it.
+pub type SvgError = DrawingAreaErrorKind<<SVGBackend<'static> as DrawingBackend>::ErrorType>;
 
 /// Why one figure could not be drawn.
 #[derive(Debug, thiserror::Error)]
@@ -15,6 +18,9 @@ pub enum DrawError {
     /// file.
     #[error(transparent)]
     Backend(#[from] BackendError),
+    /// The SVG backend failed: drawing, laying out the chart or writing the file.
+    #[error(transparent)]
+    Svg(SvgError),
     /// The canvas could not be split into the figure's panels.
     #[error("cannot split the figure")]
     Split,

@@ -1,4 +1,5 @@
-//! The paper's figures for one recorded run, as PNG files.
+//! The paper's figures for one recorded run, as PNG files; and a sweep's figures, PNG
+//! and SVG ([`sweep_figures`]: each metric against each axis, a histogram per metric).
 //!
 //! [`figures`] writes
 //!
@@ -26,6 +27,7 @@ mod fig4_subtask;
 mod fig5_motion;
 mod legend;
 mod style;
+mod sweep;
 mod time_panel;
 mod view;
 
@@ -34,9 +36,10 @@ mod view;
 use kairos_sim::trace::{ArmTrace, Sample, Trace};
 
 pub use cell::CELL_SNAPSHOTS;
-pub use error::{BackendError, DrawError, PlotError};
+pub use error::{BackendError, DrawError, PlotError, SvgError};
 pub use fig3_arm::POSTURE_INTERVAL;
 pub use style::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE};
+pub use sweep::{SWEEP_FIG_SIZE, SweepAxis, SweepMetric, sweep_figures};
 
 use kairos_scenario::{ArmSpec, Scenario};
 use plotters::coord::Shift;
