@@ -341,32 +341,20 @@ impl Figure for Histogram<'_> {
         if t.is_empty() {
             return note(root);
         }
-        chart.draw_series(
-            counts
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| **c > 0)
-                .map(|(b, &c)| {
-                    let x = lo + b as f64 * width;
-                    Rectangle::new(
-                        [(x, 0.0), (x + width, c as f64)],
-                        PALETTE[0].mix(0.7).filled(),
-                    )
-                }),
-        )?;
-        chart.draw_series(
-            counts
-                .iter()
-                .enumerate()
-                .filter(|(_, c)| **c > 0)
-                .map(|(b, &c)| {
-                    let x = lo + b as f64 * width;
-                    Rectangle::new(
-                        [(x, 0.0), (x + width, c as f64)],
-                        PALETTE[0].stroke_width(1),
-                    )
-                }),
-        )?;
+        // each bar filled, then outlined so neighbours stay apart
+        let bars = counts
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| **c > 0)
+            .flat_map(|(b, &c)| {
+                let x = lo + b as f64 * width;
+                let corners = [(x, 0.0), (x + width, c as f64)];
+                [
+                    Rectangle::new(corners, PALETTE[0].mix(0.7).filled()),
+                    Rectangle::new(corners, PALETTE[0].stroke_width(1)),
+                ]
+            });
+        chart.draw_series(bars)?;
         Ok(())
     }
 }
