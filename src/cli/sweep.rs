@@ -115,6 +115,10 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
         resume: args.resume,
     };
     let bar = progress(&sweep, shard);
+    if args.resume && !bar.is_hidden() {
+        bar.set_position(kairos_sweep::output::rows_done(&dir, shard).unwrap_or(0));
+        bar.reset_eta();
+    }
     let ended = kairos_sweep::execute(&sweep, &dir, opts, &flag, &|_| bar.inc(1))
         .map_err(output_failure)?;
     bar.finish_and_clear();
@@ -146,8 +150,8 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
 }
 
 /// The progress bar: rate and ETA on stderr, drawn only when stderr is a terminal (so
-/// tests, CI logs and redirected output see nothing of it). A resumed sweep's bar counts
-/// the rows run now against every row of the shard.
+/// tests, CI logs and redirected output see nothing of it); a resumed sweep's bar starts
+/// at the rows already done.
 fn progress(sweep: &Sweep, shard: Option<Shard>) -> indicatif::ProgressBar {
     let n = sweep.variants();
     let total = shard.map_or(n, |s| (s.index..n).step_by(s.count as usize).count() as u64);

@@ -118,7 +118,9 @@ impl Scale {
     fn label(self, t: f64, span: f64) -> String {
         match self {
             Self::Linear => short(t, span),
-            Self::Log => format!("1e{}", style::number(t)),
+            // only whole decades: 1e-8.5 reads as noise
+            Self::Log if (t - t.round()).abs() < 1e-9 => format!("1e{}", t.round() as i64),
+            Self::Log => String::new(),
         }
     }
 }
@@ -369,6 +371,8 @@ mod tests {
         assert_eq!(Scale::of(&[0.0, 1e-10]), Scale::Linear);
         assert_eq!(Scale::of(&[1.0, 2.0]), Scale::Linear);
         assert_eq!(Scale::of(&[]), Scale::Linear);
+        assert_eq!(Scale::Log.label(-9.0, 6.0), "1e-9");
+        assert_eq!(Scale::Log.label(-8.5, 6.0), "");
         assert_eq!(short(1.5, 3.0), "1.5");
         assert_eq!(short(0.0165, 0.006), "0.0165");
         assert_eq!(short(2.0, 10.0), "2");

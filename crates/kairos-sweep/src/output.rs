@@ -182,6 +182,16 @@ pub(crate) fn done(dir: &Path) -> Result<(Lines, Lines), OutputError> {
     Ok((rows, wall))
 }
 
+/// How many of `shard`'s rows `dir` holds done already (what `--resume` keeps): where a
+/// progress bar starts.
+pub fn rows_done(dir: &Path, shard: Option<Shard>) -> Result<u64, OutputError> {
+    let (rows, _) = done(dir)?;
+    Ok(rows
+        .keys()
+        .filter(|i| shard.is_none_or(|s| *i % s.count == s.index))
+        .count() as u64)
+}
+
 /// Writes the finished tables from sorted rows and removes the journal.
 pub(crate) fn finish(
     dir: &Path,
