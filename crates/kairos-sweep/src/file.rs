@@ -12,7 +12,8 @@ use toml::{Table, Value};
 #[serde(deny_unknown_fields)]
 struct RawSweep {
     name: Option<String>,
-    base: Value,
+    base: Option<Value>,
+    cells: Option<crate::cells::RawCells>,
     #[serde(default)]
     seed: u64,
     #[serde(default = "one")]
@@ -104,7 +105,39 @@ impl Sweep {
         let source = Source::read(path)?;
         let raw: RawSweep = source.deserialize()?;
         let dir = path.parent().unwrap_or(Path::new(""));
-        let base_list: Vec<(String, String)> = match &raw.base {
+        let mut hash = Fnv::new();
+        hash.add(source.text().as_bytes());
+        let base = match (raw.base, raw.cells) {
+            (Some(b), None) => b,
+            (None, Some(c)) => {
+                let bases = crate::cells::bases(&source, path, raw.seed, c)?;
+                for b in &bases {
+                    // The generator's text, so a changed generator is another sweep.
+                    hash.add(&[0]);
+                    hash.add(b.text.as_bytes());
+                }
+                return Self::finish(
+                    source,
+                    path,
+                    raw.name,
+                    raw.seed,
+                    raw.repeats,
+                    raw.axes,
+                    bases,
+                    hash,
+                );
+            }
+            (Some(_), Some(_)) => {
+                return Err(source.error("cells", "give base or [cells], not both"));
+            }
+            (None, None) => {
+                return Err(source.error(
+                    "base",
+                    "missing: give base (scenario files) or [cells] (random cells)",
+                ));
+            }
+        };
+        let base_list: Vec<(String, String)> = match &base {
             Value::String(s) => vec![("base".into(), s.clone())],
             Value::Array(a) if !a.is_empty() => a
                 .iter()
@@ -128,8 +161,6 @@ impl Sweep {
                 ));
             }
         };
-        let mut hash = Fnv::new();
-        hash.add(source.text().as_bytes());
         let mut bases = Vec::new();
         for (field, rel) in base_list {
             let bpath = dir.join(&rel);
@@ -150,11 +181,35 @@ impl Sweep {
                 doc,
             });
         }
-        if raw.repeats == 0 {
+        Self::finish(
+            source,
+            path,
+            raw.name,
+            raw.seed,
+            raw.repeats,
+            raw.axes,
+            bases,
+            hash,
+        )
+    }
+
+    /// The checks and draws common to file bases and cells.
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        source: Source,
+        path: &Path,
+        name: Option<String>,
+        seed: u64,
+        repeats: u64,
+        raw_axes: Vec<RawAxis>,
+        bases: Vec<Base>,
+        hash: Fnv,
+    ) -> Result<Self, ScenarioError> {
+        if repeats == 0 {
             return Err(source.error("repeats", "must be at least 1"));
         }
         let mut axes = Vec::new();
-        for (i, a) in raw.axes.into_iter().enumerate() {
+        for (i, a) in raw_axes.into_iter().enumerate() {
             let at = |k: &str| format!("axes[{i}].{k}");
             let segs = edit::parse(&a.path).map_err(|e| source.error(&at("path"), e.0))?;
             let values = match (a.values, a.uniform, a.log_uniform) {
@@ -195,7 +250,7 @@ impl Sweep {
                         Some(c) => c,
                         None => return Err(source.error(&at(key), "a random axis needs a count")),
                     };
-                    let mut rng = Rng(mix(raw.seed, i as u64));
+                    let mut rng = Rng(mix(seed, i as u64));
                     (0..count)
                         .map(|_| {
                             let u = rng.uniform();
@@ -228,7 +283,7 @@ impl Sweep {
             check_axis(&source, i, &axis, &bases)?;
             axes.push(axis);
         }
-        let name = raw.name.unwrap_or_else(|| {
+        let name = name.unwrap_or_else(|| {
             path.file_stem()
                 .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned())
         });
@@ -237,8 +292,8 @@ impl Sweep {
             file: source.path().to_owned(),
             bases,
             axes,
-            repeats: raw.repeats,
-            seed: raw.seed,
+            repeats,
+            seed,
             hash: hash.hex(),
         })
     }

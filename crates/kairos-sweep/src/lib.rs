@@ -3,12 +3,14 @@
 //! A sweep file ([`file::Sweep`]) names base scenarios and axes — any scenario field by
 //! its path, a grid of values or random draws from the sweep's seed — combined as a
 //! product, times `repeats`. Each variant is its base's TOML document with the axes'
-//! values set ([`edit`]) and parsed again, so it is validated like a file: a refused
-//! combination is a result row ([`row`]), never a failed sweep. [`exec`] runs the variants
+//! values set ([`edit`]); `[cells]` instead of bases draws random cells ([`cells`]),
+//! the seeded generator's parameters in the file, and the axes apply on top. Every variant is parsed again, so it is validated
+//! like a file: a refused combination is a result row ([`row`]), never a failed sweep. [`exec`] runs the variants
 //! in-process on a rayon pool; [`output`] writes the deterministic tables (sorted by
 //! index), resumes, and merges shards into exactly the bytes of a one-machine run.
 #![warn(missing_docs)]
 
+pub mod cells;
 pub mod edit;
 pub mod exec;
 pub mod file;

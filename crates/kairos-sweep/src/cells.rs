@@ -1,0 +1,143 @@
+//! The `[cells]` table of a sweep file: random cells from the seeded generator
+//! ([`kairos_random::cells`]) as the sweep's bases, one per cell, each with its own seed
+//! from the sweep's seed and the cell's index.
+
+use crate::file::Base;
+use kairos_random::{CellParams, cells, mix};
+use kairos_scenario::{Scenario, ScenarioError, Source};
+use serde::Deserialize;
+use std::path::Path;
+
+/// The stream of the cells' seeds (the axes' draws use streams 0, 1, … of the same seed).
+const CELL_STREAM: u64 = 0xCE11_5EED;
+
+/// More cells than this is a typo, not a study (and a memory bill: cells are held).
+const MAX_CELLS: u64 = 1_000_000;
+
+/// More arms than this is a typo (the generator puts them on one line).
+const MAX_ARMS: usize = 64;
+
+/// The `[cells]` table as written; absent keys take the generator's defaults.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(crate) struct RawCells {
+    count: u64,
+    arms: Option<[usize; 2]>,
+    tasks: Option<[usize; 2]>,
+    obstacles: Option<[usize; 2]>,
+    dt: Option<f64>,
+    margin: Option<f64>,
+    spacing: Option<[f64; 2]>,
+    obstacle_height: Option<[f64; 2]>,
+    obstacle_radius: Option<[f64; 2]>,
+    reach: Option<[f64; 2]>,
+    tau_max: Option<[f64; 3]>,
+    manipulability: Option<f64>,
+    sync: Option<f64>,
+    hold: Option<f64>,
+}
+
+/// The seed of cell `index` of a sweep seeded by `seed`.
+pub fn cell_seed(seed: u64, index: u64) -> u64 {
+    mix(mix(seed, CELL_STREAM), index)
+}
+
+/// Checks the table and draws its cells, the sweep's bases (`cell-I`, located at the
+/// sweep file).
+pub(crate) fn bases(
+    source: &Source,
+    path: &Path,
+    seed: u64,
+    raw: RawCells,
+) -> Result<Vec<Base>, ScenarioError> {
+    let params = params(source, &raw)?;
+    let mut out = Vec::with_capacity(raw.count as usize);
+    for i in 0..raw.count {
+        let text = cells::cell(cell_seed(seed, i), &params);
+        // The generator writes valid scenarios; a parameter that breaks one is the file's error.
+        Scenario::parse(path, text.clone())
+            .map_err(|e| source.error("cells", format!("cell {i}: {}: {}", e.field, e.reason)))?;
+        let doc =
+            toml::from_str(&text).map_err(|e| source.error("cells", format!("cell {i}: {e}")))?;
+        out.push(Base {
+            label: format!("cell-{i}"),
+            path: path.to_path_buf(),
+            text,
+            doc,
+        });
+    }
+    Ok(out)
+}
+
+fn params(source: &Source, raw: &RawCells) -> Result<CellParams, ScenarioError> {
+    let d = CellParams::default();
+    let err = |k: &str, reason: String| source.error(&format!("cells.{k}"), reason);
+    if raw.count == 0 || raw.count > MAX_CELLS {
+        return Err(err(
+            "count",
+            format!("expected 1 to {MAX_CELLS}, got {}", raw.count),
+        ));
+    }
+    let counts = |k: &str, v: Option<[usize; 2]>, def: [usize; 2], min: usize, max: usize| {
+        let r = v.unwrap_or(def);
+        if !(min <= r[0] && r[0] <= r[1] && r[1] <= max) {
+            return Err(err(
+                k,
+                format!(
+                    "expected [lo, hi] with {min} <= lo <= hi <= {max}, got [{}, {}]",
+                    r[0], r[1]
+                ),
+            ));
+        }
+        Ok(r)
+    };
+    let lengths = |k: &str, v: Option<[f64; 2]>, def: [f64; 2]| {
+        let r = v.unwrap_or(def);
+        if !(r[0].is_finite() && r[1].is_finite() && 0.0 < r[0] && r[0] <= r[1]) {
+            return Err(err(
+                k,
+                format!(
+                    "expected [lo, hi] with 0 < lo <= hi, both finite, got [{}, {}]",
+                    r[0], r[1]
+                ),
+            ));
+        }
+        Ok(r)
+    };
+    let chance = |k: &str, v: Option<f64>, def: f64| {
+        let x = v.unwrap_or(def);
+        if !(0.0..=1.0).contains(&x) {
+            return Err(err(k, format!("expected a probability in [0, 1], got {x}")));
+        }
+        Ok(x)
+    };
+    let positive = |k: &str, v: Option<f64>, def: f64| {
+        let x = v.unwrap_or(def);
+        if !(x.is_finite() && x > 0.0) {
+            return Err(err(k, format!("expected a finite number > 0, got {x}")));
+        }
+        Ok(x)
+    };
+    let tau_max = raw.tau_max.unwrap_or(d.tau_max);
+    if let Some(t) = tau_max.iter().find(|t| !(t.is_finite() && **t > 0.0)) {
+        return Err(err(
+            "tau_max",
+            format!("expected finite limits > 0, got {t}"),
+        ));
+    }
+    Ok(CellParams {
+        arms: counts("arms", raw.arms, [2, 6], 1, MAX_ARMS)?,
+        tasks: counts("tasks", raw.tasks, d.tasks, 1, 100)?,
+        obstacles: counts("obstacles", raw.obstacles, d.obstacles, 0, 100)?,
+        dt: positive("dt", raw.dt, d.dt)?,
+        margin: positive("margin", raw.margin, d.margin)?,
+        spacing: lengths("spacing", raw.spacing, d.spacing)?,
+        obstacle_height: lengths("obstacle_height", raw.obstacle_height, d.obstacle_height)?,
+        obstacle_radius: lengths("obstacle_radius", raw.obstacle_radius, d.obstacle_radius)?,
+        reach: lengths("reach", raw.reach, d.reach)?,
+        tau_max,
+        manipulability: chance("manipulability", raw.manipulability, d.manipulability)?,
+        sync: chance("sync", raw.sync, d.sync)?,
+        hold: chance("hold", raw.hold, d.hold)?,
+    })
+}
