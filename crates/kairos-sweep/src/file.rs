@@ -12,8 +12,22 @@ use toml::{Table, Value};
 #[serde(deny_unknown_fields)]
 struct RawSweep {
     name: Option<String>,
-    base: Option<Value>,
-    cells: Option<crate::cells::RawCells>,
+    base: Value,
+    #[serde(default)]
+    seed: u64,
+    #[serde(default = "one")]
+    repeats: u64,
+    #[serde(default)]
+    axes: Vec<RawAxis>,
+}
+
+/// A sweep of random cells: `[cells]` in place of `base` (a separate shape, so a file with
+/// `base` keeps its messages).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCellSweep {
+    name: Option<String>,
+    cells: crate::cells::RawCells,
     #[serde(default)]
     seed: u64,
     #[serde(default = "one")]
@@ -103,40 +117,34 @@ impl Sweep {
     /// Reads and checks a sweep file; base paths are relative to its directory.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let source = Source::read(path)?;
-        let raw: RawSweep = source.deserialize()?;
-        let dir = path.parent().unwrap_or(Path::new(""));
+        let top: Table = toml::from_str(source.text()).unwrap_or_default();
         let mut hash = Fnv::new();
         hash.add(source.text().as_bytes());
-        let base = match (raw.base, raw.cells) {
-            (Some(b), None) => b,
-            (None, Some(c)) => {
-                let bases = crate::cells::bases(&source, path, raw.seed, c)?;
-                for b in &bases {
-                    // The generator's text, so a changed generator is another sweep.
-                    hash.add(&[0]);
-                    hash.add(b.text.as_bytes());
-                }
-                return Self::finish(
-                    source,
-                    path,
-                    raw.name,
-                    raw.seed,
-                    raw.repeats,
-                    raw.axes,
-                    bases,
-                    hash,
-                );
-            }
-            (Some(_), Some(_)) => {
+        if top.contains_key("cells") {
+            if top.contains_key("base") {
                 return Err(source.error("cells", "give base or [cells], not both"));
             }
-            (None, None) => {
-                return Err(source.error(
-                    "base",
-                    "missing: give base (scenario files) or [cells] (random cells)",
-                ));
+            let raw: RawCellSweep = source.deserialize()?;
+            let bases = crate::cells::bases(&source, path, raw.seed, raw.cells)?;
+            for b in &bases {
+                // The generator's text, so a changed generator is another sweep.
+                hash.add(&[0]);
+                hash.add(b.text.as_bytes());
             }
-        };
+            return Self::finish(
+                source,
+                path,
+                raw.name,
+                raw.seed,
+                raw.repeats,
+                raw.axes,
+                bases,
+                hash,
+            );
+        }
+        let raw: RawSweep = source.deserialize()?;
+        let dir = path.parent().unwrap_or(Path::new(""));
+        let base = raw.base;
         let base_list: Vec<(String, String)> = match &base {
             Value::String(s) => vec![("base".into(), s.clone())],
             Value::Array(a) if !a.is_empty() => a

@@ -113,12 +113,7 @@ fn bad_cells_are_located_one_line_errors() {
             "",
             "give base or [cells], not both",
         ),
-        (
-            "neither",
-            "seed = 1\n",
-            "",
-            "base: missing: give base (scenario files) or [cells] (random cells)",
-        ),
+        ("neither", "seed = 1\n", "", "base: missing required key"),
         (
             "axis",
             "[cells]\ncount = 2\n[[axes]]\npath = \"arms[0].nope\"\nvalues = [1.0]\n",
