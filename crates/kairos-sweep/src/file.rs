@@ -118,29 +118,14 @@ impl Sweep {
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let source = Source::read(path)?;
         let top: Table = toml::from_str(source.text()).unwrap_or_default();
-        let mut hash = Fnv::new();
-        hash.add(source.text().as_bytes());
         if top.contains_key("cells") {
             if top.contains_key("base") {
                 return Err(source.error("cells", "give base or [cells], not both"));
             }
             let raw: RawCellSweep = source.deserialize()?;
             let bases = crate::cells::bases(&source, path, raw.seed, raw.cells)?;
-            for b in &bases {
-                // The generator's text, so a changed generator is another sweep.
-                hash.add(&[0]);
-                hash.add(b.text.as_bytes());
-            }
-            return Self::finish(
-                source,
-                path,
-                raw.name,
-                raw.seed,
-                raw.repeats,
-                raw.axes,
-                bases,
-                hash,
-            );
+            let common = (raw.name, raw.seed, raw.repeats, raw.axes);
+            return Self::finish(source, path, common, bases);
         }
         let raw: RawSweep = source.deserialize()?;
         let dir = path.parent().unwrap_or(Path::new(""));
@@ -180,8 +165,6 @@ impl Sweep {
             Scenario::parse(&bpath, text.clone())?;
             let doc: Table = toml::from_str(&text)
                 .map_err(|e| source.error(&field, format!("{}: {e}", bpath.display())))?;
-            hash.add(&[0]);
-            hash.add(text.as_bytes());
             bases.push(Base {
                 label: rel,
                 path: bpath,
@@ -189,30 +172,26 @@ impl Sweep {
                 doc,
             });
         }
-        Self::finish(
-            source,
-            path,
-            raw.name,
-            raw.seed,
-            raw.repeats,
-            raw.axes,
-            bases,
-            hash,
-        )
+        let common = (raw.name, raw.seed, raw.repeats, raw.axes);
+        Self::finish(source, path, common, bases)
     }
 
-    /// The checks and draws common to file bases and cells.
-    #[allow(clippy::too_many_arguments)]
+    /// The checks and draws common to file bases and cells; `common` is the file's name,
+    /// seed, repeats and axes.
     fn finish(
         source: Source,
         path: &Path,
-        name: Option<String>,
-        seed: u64,
-        repeats: u64,
-        raw_axes: Vec<RawAxis>,
+        (name, seed, repeats, raw_axes): (Option<String>, u64, u64, Vec<RawAxis>),
         bases: Vec<Base>,
-        hash: Fnv,
     ) -> Result<Self, ScenarioError> {
+        // The bases' texts too (a cell's is the generator's: a changed generator is
+        // another sweep).
+        let mut hash = Fnv::new();
+        hash.add(source.text().as_bytes());
+        for b in &bases {
+            hash.add(&[0]);
+            hash.add(b.text.as_bytes());
+        }
         if repeats == 0 {
             return Err(source.error("repeats", "must be at least 1"));
         }
