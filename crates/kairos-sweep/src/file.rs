@@ -21,6 +21,21 @@ struct RawSweep {
     axes: Vec<RawAxis>,
 }
 
+/// A sweep of random cells: `[cells]` in place of `base` (a separate shape, so a file with
+/// `base` keeps its messages).
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCellSweep {
+    name: Option<String>,
+    cells: crate::cells::RawCells,
+    #[serde(default)]
+    seed: u64,
+    #[serde(default = "one")]
+    repeats: u64,
+    #[serde(default)]
+    axes: Vec<RawAxis>,
+}
+
 fn one() -> u64 {
     1
 }
@@ -102,9 +117,20 @@ impl Sweep {
     /// Reads and checks a sweep file; base paths are relative to its directory.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let source = Source::read(path)?;
+        let top: Table = toml::from_str(source.text()).unwrap_or_default();
+        if top.contains_key("cells") {
+            if top.contains_key("base") {
+                return Err(source.error("cells", "give base or [cells], not both"));
+            }
+            let raw: RawCellSweep = source.deserialize()?;
+            let bases = crate::cells::bases(&source, path, raw.seed, raw.cells)?;
+            let common = (raw.name, raw.seed, raw.repeats, raw.axes);
+            return Self::finish(source, path, common, bases);
+        }
         let raw: RawSweep = source.deserialize()?;
         let dir = path.parent().unwrap_or(Path::new(""));
-        let base_list: Vec<(String, String)> = match &raw.base {
+        let base = raw.base;
+        let base_list: Vec<(String, String)> = match &base {
             Value::String(s) => vec![("base".into(), s.clone())],
             Value::Array(a) if !a.is_empty() => a
                 .iter()
@@ -128,8 +154,6 @@ impl Sweep {
                 ));
             }
         };
-        let mut hash = Fnv::new();
-        hash.add(source.text().as_bytes());
         let mut bases = Vec::new();
         for (field, rel) in base_list {
             let bpath = dir.join(&rel);
@@ -141,8 +165,6 @@ impl Sweep {
             Scenario::parse(&bpath, text.clone())?;
             let doc: Table = toml::from_str(&text)
                 .map_err(|e| source.error(&field, format!("{}: {e}", bpath.display())))?;
-            hash.add(&[0]);
-            hash.add(text.as_bytes());
             bases.push(Base {
                 label: rel,
                 path: bpath,
@@ -150,11 +172,31 @@ impl Sweep {
                 doc,
             });
         }
-        if raw.repeats == 0 {
+        let common = (raw.name, raw.seed, raw.repeats, raw.axes);
+        Self::finish(source, path, common, bases)
+    }
+
+    /// The checks and draws common to file bases and cells; `common` is the file's name,
+    /// seed, repeats and axes.
+    fn finish(
+        source: Source,
+        path: &Path,
+        (name, seed, repeats, raw_axes): (Option<String>, u64, u64, Vec<RawAxis>),
+        bases: Vec<Base>,
+    ) -> Result<Self, ScenarioError> {
+        // The bases' texts too (a cell's is the generator's: a changed generator is
+        // another sweep).
+        let mut hash = Fnv::new();
+        hash.add(source.text().as_bytes());
+        for b in &bases {
+            hash.add(&[0]);
+            hash.add(b.text.as_bytes());
+        }
+        if repeats == 0 {
             return Err(source.error("repeats", "must be at least 1"));
         }
         let mut axes = Vec::new();
-        for (i, a) in raw.axes.into_iter().enumerate() {
+        for (i, a) in raw_axes.into_iter().enumerate() {
             let at = |k: &str| format!("axes[{i}].{k}");
             let segs = edit::parse(&a.path).map_err(|e| source.error(&at("path"), e.0))?;
             let values = match (a.values, a.uniform, a.log_uniform) {
@@ -195,7 +237,7 @@ impl Sweep {
                         Some(c) => c,
                         None => return Err(source.error(&at(key), "a random axis needs a count")),
                     };
-                    let mut rng = Rng(mix(raw.seed, i as u64));
+                    let mut rng = Rng(mix(seed, i as u64));
                     (0..count)
                         .map(|_| {
                             let u = rng.uniform();
@@ -228,7 +270,7 @@ impl Sweep {
             check_axis(&source, i, &axis, &bases)?;
             axes.push(axis);
         }
-        let name = raw.name.unwrap_or_else(|| {
+        let name = name.unwrap_or_else(|| {
             path.file_stem()
                 .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned())
         });
@@ -237,8 +279,8 @@ impl Sweep {
             file: source.path().to_owned(),
             bases,
             axes,
-            repeats: raw.repeats,
-            seed: raw.seed,
+            repeats,
+            seed,
             hash: hash.hex(),
         })
     }
