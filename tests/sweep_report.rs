@@ -11,13 +11,14 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-const METRICS: [&str; 7] = [
+const METRICS: [&str; 8] = [
     "arrival_error",
     "sync_error",
     "makespan_ratio",
     "min_clearance",
     "contacts",
     "peak_torque_ratio",
+    "subtask_end",
     "wall_s",
 ];
 const AXES: [&str; 3] = ["coupling", "arms[0].tasks[0].t_f", "arms[0].controller.p"];

@@ -49,21 +49,26 @@ pub struct Metrics {
     pub contacts: Option<u64>,
     /// Largest |τ_i| / τmax_i over the arms with limits.
     pub peak_torque_ratio: Option<f64>,
+    /// The subtask objective `Q` at each arm's last arrival, smallest over the arms (the
+    /// manipulability the motion ends in, for the manipulability subtask).
+    #[serde(default)]
+    pub subtask_end: Option<f64>,
 }
 
 /// The metrics' names, in table order.
-pub const METRICS: [&str; 6] = [
+pub const METRICS: [&str; 7] = [
     "arrival_error",
     "sync_error",
     "makespan_ratio",
     "min_clearance",
     "contacts",
     "peak_torque_ratio",
+    "subtask_end",
 ];
 
 impl Metrics {
     /// The metric values in [`METRICS`] order.
-    pub fn values(&self) -> [Option<f64>; 6] {
+    pub fn values(&self) -> [Option<f64>; 7] {
         [
             self.arrival_error,
             self.sync_error,
@@ -71,6 +76,7 @@ impl Metrics {
             self.min_clearance,
             self.contacts.map(|c| c as f64),
             self.peak_torque_ratio,
+            self.subtask_end,
         ]
     }
 
@@ -132,6 +138,11 @@ impl Metrics {
             min_clearance,
             contacts,
             peak_torque_ratio,
+            subtask_end: s
+                .arms
+                .iter()
+                .filter_map(|a| a.tasks.last().map(|t| t.subtask_end))
+                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x)))),
         }
     }
 }
