@@ -50,7 +50,7 @@ fn sweep(c: &mut Criterion) {
     });
     group.bench_function("one variant's row (no output), paper case 1", |b| {
         let v = sw.variant(0);
-        b.iter(|| black_box(kairos_sweep::row::run(&sw, &v, &stop)))
+        b.iter(|| black_box(kairos_sweep::row::run(&sw, &v, &stop, None)))
     });
     group.throughput(Throughput::Elements(VARIANTS));
     let n = AtomicU64::new(0);
@@ -68,6 +68,7 @@ fn sweep(c: &mut Criterion) {
                         threads,
                         shard: None,
                         resume: false,
+                        logs: false,
                     };
                     let done = execute(&sw, &out, opts, &stop, &|_| {}).expect("sweep");
                     assert_eq!(done.done, VARIANTS);

@@ -360,3 +360,41 @@ fn a_killed_or_interrupted_sweep_resumed_writes_the_same_bytes() {
     ok(&["sweep", s(&file), "--out", s(&stopped), "--resume"]);
     assert_same(&whole, &stopped);
 }
+
+#[test]
+fn logs_on_request_hold_each_variants_run_and_change_no_result() {
+    let dir = scratch("logs");
+    let file = sweep_file(&dir, "logged", 1, "");
+    let (plain, logged) = (dir.join("plain"), dir.join("logged"));
+    ok(&["sweep", s(&file), "--out", s(&plain), "--threads", "2"]);
+    ok(&[
+        "sweep",
+        s(&file),
+        "--out",
+        s(&logged),
+        "--threads",
+        "2",
+        "--logs",
+    ]);
+    assert_same(&plain, &logged);
+    assert!(!plain.join("logs").exists(), "logs written without --logs");
+    let rows = std::fs::read_to_string(logged.join("results.jsonl")).unwrap();
+    let mut ran = 0;
+    for line in rows.lines() {
+        let row: serde_json::Value = serde_json::from_str(line).unwrap();
+        let index = row["index"].as_u64().unwrap();
+        let log = logged.join(format!("logs/variant-{index}.mcap"));
+        if row["status"] != "ok" {
+            // A refused or infeasible variant never ran: nothing to log.
+            assert!(!log.exists(), "variant {index}: a log without a run");
+            continue;
+        }
+        ran += 1;
+        let (code, out, err) = kairos_texts(&["inspect", s(&log), "--json"]);
+        assert_eq!(code, 0, "variant {index}: {err}");
+        let ins: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(ins["matches_run_summary"], true, "variant {index}");
+    }
+    assert!(ran >= 6, "only {ran} variants ran");
+    let _ = std::fs::remove_dir_all(&dir);
+}

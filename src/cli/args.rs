@@ -368,6 +368,9 @@ pub struct SweepArgs {
     /// Keep the rows DIR holds already and run the rest.
     #[arg(long)]
     pub resume: bool,
+    /// Write each variant's MCAP run log to DIR/logs/variant-<index>.mcap.
+    #[arg(long)]
+    pub logs: bool,
     /// Also write the report's figures (PNG and SVG) into OUTDIR.
     #[arg(long, value_name = "OUTDIR")]
     pub plot: Option<PathBuf>,

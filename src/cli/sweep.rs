@@ -113,6 +113,7 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
         threads,
         shard,
         resume: args.resume,
+        logs: args.logs,
     };
     let bar = progress(&sweep, shard);
     if args.resume && !bar.is_hidden() {

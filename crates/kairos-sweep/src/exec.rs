@@ -20,6 +20,8 @@ pub struct Options {
     pub shard: Option<Shard>,
     /// Keep the rows a directory already holds and run the rest.
     pub resume: bool,
+    /// Write each variant's MCAP run log to `DIR/logs/variant-<index>.mcap`.
+    pub logs: bool,
 }
 
 /// What a sweep run did.
@@ -53,6 +55,10 @@ pub fn execute(
         shard,
     };
     std::fs::create_dir_all(dir).map_err(crate::output::io(dir))?;
+    let logs = opts.logs.then(|| dir.join("logs"));
+    if let Some(l) = &logs {
+        std::fs::create_dir_all(l).map_err(crate::output::io(l))?;
+    }
     let existing = Manifest::read(dir)?;
     let (rows, wall) = if opts.resume {
         if let Some(m) = &existing
@@ -112,7 +118,8 @@ pub fn execute(
                     let k = next.fetch_add(1, Ordering::Relaxed) as usize;
                     let Some(&i) = todo.get(k) else { return };
                     let t0 = Instant::now();
-                    let Some(row) = row::run(sweep, &sweep.variant(i), stop) else {
+                    let log = logs.as_ref().map(|l| l.join(format!("variant-{i}.mcap")));
+                    let Some(row) = row::run(sweep, &sweep.variant(i), stop, log.as_deref()) else {
                         return;
                     };
                     let wall_s = t0.elapsed().as_secs_f64();

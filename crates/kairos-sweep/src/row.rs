@@ -2,7 +2,9 @@
 //! the summary (without the multi-process `runtime` figures, the only ones that vary).
 
 use crate::file::{Sweep, Variant};
+use kairos_log::LogOptions;
 use kairos_scenario::Scenario;
+use kairos_sim::runlog::{LogObserver, RunInfo};
 use kairos_sim::{Run, Summary};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicUsize;
@@ -173,8 +175,14 @@ pub struct Row {
     pub summary: Option<serde_json::Value>,
 }
 
-/// Runs a variant; `None` when `stop` interrupted it (it is not done).
-pub fn run(sweep: &Sweep, v: &Variant<'_>, stop: &AtomicUsize) -> Option<Row> {
+/// Runs a variant, logging it to `log` if given (an MCAP run log, as `kairos run` writes);
+/// `None` when `stop` interrupted it (it is not done).
+pub fn run(
+    sweep: &Sweep,
+    v: &Variant<'_>,
+    stop: &AtomicUsize,
+    log: Option<&std::path::Path>,
+) -> Option<Row> {
     let mut row = Row {
         index: v.index,
         base: (sweep.bases.len() > 1).then(|| v.base.label.clone()),
@@ -221,21 +229,52 @@ pub fn run(sweep: &Sweep, v: &Variant<'_>, stop: &AtomicUsize) -> Option<Row> {
     if let Err(e) = scenario.coupling.check(&*plant) {
         return fail(Status::Refused, e.to_string());
     }
-    let ended = match Run::new(&scenario, &resolved.timing)
+    let mut observer = match log {
+        None => None,
+        Some(path) => {
+            // A variant run again (`--resume`) replaces its earlier, unfinished log.
+            let _ = std::fs::remove_file(path);
+            let _ = std::fs::remove_file(path.with_extension("mcap.partial"));
+            let info = RunInfo {
+                mode: "in-process".into(),
+                plant: scenario.plant,
+                wait: "none".into(),
+            };
+            match LogObserver::create(
+                path,
+                &LogOptions::default(),
+                &scenario,
+                &resolved.timing,
+                resolved.schedule.as_ref(),
+                &info,
+            ) {
+                Ok(o) => Some(o),
+                Err(e) => return fail(Status::Failed, format!("log: {e}")),
+            }
+        }
+    };
+    let mut pipeline = Run::new(&scenario, &resolved.timing)
         .coupling(scenario.coupling)
         .plant(&mut *plant)
-        .stop_on(stop)
-        .execute()
-    {
+        .stop_on(stop);
+    if let Some(o) = observer.as_mut() {
+        pipeline = pipeline.observer(o);
+    }
+    let ended = match pipeline.execute() {
         Ok(e) => e,
         Err(e) => return fail(Status::Failed, e.to_string()),
     };
-    if ended.stopped.is_some() {
-        return None;
-    }
     let mut summary = ended.summary;
     summary.schedule = resolved.schedule.as_ref().map(Into::into);
     summary.shortfalls = kairos_sim::certificate::shortfalls(&scenario, &summary);
+    if let Some(o) = observer
+        && let Err(e) = o.finish(&summary, ended.stopped.as_ref())
+    {
+        return fail(Status::Failed, format!("log: {e}"));
+    }
+    if ended.stopped.is_some() {
+        return None;
+    }
     summary.runtime = None;
     row.metrics = Metrics::of(&scenario, &summary);
     row.summary = serde_json::to_value(&summary).ok();
