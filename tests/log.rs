@@ -5,20 +5,12 @@
 
 mod common;
 
-use common::kairos_texts;
+use common::{kairos_texts, shipped};
 use kairos_log::{ArmState, LogFile};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::Duration;
-
-fn shipped(rel: &str) -> String {
-    common::root()
-        .join("scenarios")
-        .join(rel)
-        .to_string_lossy()
-        .into_owned()
-}
 
 /// `kairos log recover INPUT OUTPUT`.
 fn recover_cli(input: &Path, output: &Path) -> (i32, String, String) {

@@ -4,7 +4,7 @@
 
 use kairos_control::{Command, Phase};
 use kairos_model::{JVec, JointState, Vec2, jvec};
-use kairos_plot::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE, figures};
+use kairos_plot::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE, Format, figures};
 use kairos_scenario::Scenario;
 use kairos_sim::trace::{ArmTrace, Sample, Trace};
 use std::path::{Path, PathBuf};
@@ -218,7 +218,7 @@ fn synthetic_run_gives_all_figures() {
     let trace = synthetic_trace(&scenario);
     // A directory that does not exist yet, two levels deep.
     let dir = temp_dir("synthetic").join("figures");
-    let written = match figures(&scenario, &trace, &dir) {
+    let written = match figures(&scenario, &trace, &dir, Format::Png) {
         Ok(w) => w,
         Err(e) => panic!("figures: {e}"),
     };
@@ -237,7 +237,7 @@ fn recorded_run_gives_all_figures() {
         Err(e) => panic!("run: {e}"),
     };
     let dir = temp_dir("recorded");
-    let written = match figures(&scenario, &trace, &dir) {
+    let written = match figures(&scenario, &trace, &dir, Format::Png) {
         Ok(w) => w,
         Err(e) => panic!("figures: {e}"),
     };
@@ -252,7 +252,7 @@ fn survives(tag: &str, edit: impl FnOnce(&mut Trace)) {
     let mut trace = synthetic_trace(&scenario);
     edit(&mut trace);
     let dir = temp_dir(tag);
-    match figures(&scenario, &trace, &dir) {
+    match figures(&scenario, &trace, &dir, Format::Png) {
         Ok(written) => check_files(&dir, &written),
         Err(e) => assert!(!e.to_string().is_empty()),
     }
@@ -329,7 +329,7 @@ fn no_arms_gives_only_fig2() {
     let mut trace = synthetic_trace(&scenario);
     trace.arms.clear();
     let dir = temp_dir("noarms");
-    let written = match figures(&scenario, &trace, &dir) {
+    let written = match figures(&scenario, &trace, &dir, Format::Png) {
         Ok(w) => w,
         Err(e) => panic!("figures: {e}"),
     };
@@ -347,7 +347,7 @@ fn unknown_arm_is_an_error() {
         ..extra
     });
     let dir = temp_dir("ghost");
-    let result = figures(&scenario, &trace, &dir);
+    let result = figures(&scenario, &trace, &dir, Format::Png);
     let _ = std::fs::remove_dir_all(&dir);
     match result {
         Err(e) => assert!(e.to_string().contains("ghost"), "{e}"),
@@ -364,7 +364,7 @@ fn unwritable_output_is_an_error() {
     if let Err(e) = std::fs::write(&dir, b"not a directory") {
         panic!("{}: {e}", dir.display());
     }
-    let result = figures(&scenario, &trace, &dir);
+    let result = figures(&scenario, &trace, &dir, Format::Png);
     let _ = std::fs::remove_file(&dir);
     assert!(result.is_err(), "{result:?}");
 }
@@ -409,7 +409,7 @@ fn cell_with_obstacles_gives_the_cell_figure_first() {
         Err(e) => panic!("run: {e}"),
     };
     let dir = temp_dir("cell");
-    let written = match figures(&scenario, &trace, &dir) {
+    let written = match figures(&scenario, &trace, &dir, Format::Png) {
         Ok(w) => w,
         Err(e) => panic!("figures: {e}"),
     };
@@ -431,7 +431,7 @@ fn one_arm_without_obstacles_gives_no_cell_figure() {
         Err(e) => panic!("run: {e}"),
     };
     let dir = temp_dir("nocell");
-    let written = match figures(&scenario, &trace, &dir) {
+    let written = match figures(&scenario, &trace, &dir, Format::Png) {
         Ok(w) => w,
         Err(e) => panic!("figures: {e}"),
     };
@@ -456,7 +456,7 @@ fn cell_survives(tag: &str, edit: impl FnOnce(&mut Trace)) {
     };
     edit(&mut trace);
     let dir = temp_dir(tag);
-    let written = match figures(&scenario, &trace, &dir) {
+    let written = match figures(&scenario, &trace, &dir, Format::Png) {
         Ok(w) => w,
         Err(e) => panic!("figures: {e}"),
     };

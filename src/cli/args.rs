@@ -62,19 +62,58 @@ pub enum Command {
         /// Write the schedule as JSON.
         #[arg(long, value_name = "PATH")]
         json: Option<PathBuf>,
+        /// Write the schedule's Gantt chart (gantt.png or .svg) into this directory, over
+        /// the smallest clearance the schedule predicts.
+        #[arg(long, value_name = "DIR")]
+        plot: Option<PathBuf>,
+        /// The chart's file format.
+        #[arg(long, value_enum, default_value_t = FormatArg::Png)]
+        format: FormatArg,
     },
     /// Run many variants of scenarios (a grid or random draws over any field, repeats) in
     /// parallel in this process, into one deterministic results table (DIR/results.jsonl,
     /// DIR/results.csv); shards for cluster job arrays, and their merge.
     Sweep(SweepArgs),
-    /// Run a scenario and write the paper's figures (PNG).
+    /// Write the paper's figures and the Gantt chart of a run: of a scenario (run now, in
+    /// this process), or of a run log (.mcap, read back; nothing is re-run).
     Plot {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
+        /// Scenario file (TOML) or run log (MCAP).
+        input: PathBuf,
         /// Output directory.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// The figures' file format.
+        #[arg(long, value_enum, default_value_t = FormatArg::Png)]
+        format: FormatArg,
     },
+    /// Write a Foxglove layout (Layouts → Import from file…) for the logs of a scenario:
+    /// the 3D scene, per-arm plots (error, ξ, a, torques against their limits, joint
+    /// speeds), every pair's clearance against the margin, the event log.
+    FoxgloveLayout {
+        /// Scenario file (TOML), or a run log (MCAP): the scenario it carries.
+        input: PathBuf,
+        /// The layout file to write (JSON).
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
+    },
+}
+
+/// A figure file format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// Bitmap (.png).
+    Png,
+    /// Vector graphics (.svg).
+    Svg,
+}
+
+impl From<FormatArg> for kairos_plot::Format {
+    fn from(f: FormatArg) -> Self {
+        match f {
+            FormatArg::Png => kairos_plot::Format::Png,
+            FormatArg::Svg => kairos_plot::Format::Svg,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -152,9 +191,12 @@ pub struct RunArgs {
     /// Write one CSV per arm into this directory.
     #[arg(long, value_name = "DIR")]
     pub csv: Option<PathBuf>,
-    /// Write the paper's figures into this directory.
+    /// Write the paper's figures and the schedule's Gantt chart into this directory.
     #[arg(long, value_name = "DIR")]
     pub plot: Option<PathBuf>,
+    /// The figures' file format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Png)]
+    pub plot_format: FormatArg,
     /// Override the scenario's controller–plant coupling.
     #[arg(long, value_enum)]
     pub coupling: Option<CouplingArg>,
@@ -217,6 +259,7 @@ impl Default for RunArgs {
             summary: None,
             csv: None,
             plot: None,
+            plot_format: FormatArg::Png,
             coupling: None,
             plant: None,
             as_written: false,

@@ -4,13 +4,14 @@
 mod args;
 mod bench;
 mod paths;
+mod plot;
 mod print;
 mod report;
 mod run;
 mod sweep;
 mod tools;
 
-use args::{Cli, Command, LogWhat, RunArgs};
+use args::{Cli, Command, LogWhat};
 use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -49,14 +50,14 @@ pub fn main() -> ExitCode {
             what: LogWhat::Recover { input, output },
         } => tools::recover(&input, &output),
         Command::Sweep(args) => sweep::command(&args),
-        Command::Schedule { scenario, json } => run::schedule_only(&scenario, json.as_deref()),
-        Command::Plot { scenario, out } => run::run(&RunArgs {
-            scenario: Some(scenario),
-            plot: Some(out),
-            in_process: true,
-            no_log: true,
-            ..RunArgs::default()
-        }),
+        Command::Schedule {
+            scenario,
+            json,
+            plot,
+            format,
+        } => run::schedule_only(&scenario, json.as_deref(), plot.as_deref(), format.into()),
+        Command::Plot { input, out, format } => plot::command(&input, &out, format),
+        Command::FoxgloveLayout { input, out } => plot::layout(&input, &out),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -34,8 +34,13 @@ fn load(path: Option<&Path>) -> Result<(Scenario, PathBuf), Failure> {
     }
 }
 
-/// `kairos schedule`: prints (and writes as JSON) the schedule of a cell.
-pub fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
+/// `kairos schedule`: prints (and writes as JSON, and draws) the schedule of a cell.
+pub fn schedule_only(
+    path: &Path,
+    json: Option<&Path>,
+    plot: Option<&Path>,
+    format: kairos_plot::Format,
+) -> Result<(), Failure> {
     let (scenario, _) = load(Some(path))?;
     let Some(schedule) = kairos_sim::timing::schedule(&scenario).map_err(Failure::input)? else {
         return Err(Failure::input(format!(
@@ -51,6 +56,10 @@ pub fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
         write_file(p, &(text + "\n"))
             .map_err(|e| Failure::run(format!("{}: cannot write schedule: {e}", p.display())))?;
         println!("schedule: {}", p.display());
+    }
+    if let Some(dir) = plot {
+        let file = super::plot::schedule_chart(&scenario, &schedule, dir, format)?;
+        println!("figure: {}", file.display());
     }
     Ok(())
 }
@@ -311,11 +320,18 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         println!("csv: {} file(s) in {}", files.len(), dir.display());
     }
     if let (Some(rec), Some(dir)) = (recorder, args.plot.as_deref()) {
-        let files = kairos_plot::figures(&scenario, &rec.0, dir)
-            .map_err(|e| Failure::run(format!("{}: cannot write figures: {e}", dir.display())))?;
-        for f in files {
-            println!("figure: {}", f.display());
-        }
+        // The schedule as the log records it, so `kairos plot LOG` draws the same chart.
+        let record = schedule.as_ref().map(|sch| {
+            kairos_sim::report::finite(kairos_sim::report::schedule_record(&scenario, sch))
+        });
+        super::plot::write_run_figures(
+            &scenario,
+            &timing,
+            record.as_ref(),
+            &rec.0,
+            dir,
+            args.plot_format.into(),
+        )?;
     }
     // The log last: a log that cannot be written must not cost the other outputs.
     if let Some(l) = log {

@@ -27,6 +27,15 @@ pub fn kairos_texts(args: &[&str]) -> (i32, String, String) {
     texts(&kairos(args))
 }
 
+/// The path of a file shipped in `scenarios/`, as a command-line argument.
+pub fn shipped(rel: &str) -> String {
+    root()
+        .join("scenarios")
+        .join(rel)
+        .to_string_lossy()
+        .into_owned()
+}
+
 /// Loads a scenario shipped in `scenarios/`.
 pub fn scenario(rel: &str) -> Scenario {
     let path = kairos_test_support::scenario_path(rel);

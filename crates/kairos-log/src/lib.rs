@@ -75,6 +75,7 @@
 mod cdr;
 mod decimation;
 mod error;
+mod layout;
 mod options;
 mod reader;
 mod records;
@@ -86,6 +87,7 @@ mod sink;
 mod worker;
 
 pub use error::{CreateError, IoFailure, McapFailure, OpenError, RecoverError, WriteError};
+pub use layout::{LayoutArm, LayoutSpec, foxglove_layout};
 pub use options::LogOptions;
 pub use reader::{AttachmentInfo, ChannelInfo, Info, LogFile, LogMessage, Messages};
 pub use records::{

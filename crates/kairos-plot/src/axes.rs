@@ -1,9 +1,9 @@
 //! Axis ranges that are never empty, equal scale for the world plane, tick labels and the
 //! one mesh style every chart uses.
 
-use super::Area;
 use super::error::DrawError;
 use super::style::{AXIS_DESC, FAMILY, GRID_BOLD, GRID_LIGHT, LABEL};
+use super::{Area, Backend};
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
@@ -14,8 +14,7 @@ pub(super) type Point = (f64, f64);
 pub(super) type Ranges = (f64, f64, f64, f64);
 
 /// A chart with `f64` axes: the world plane in metres, or a time plot.
-pub(super) type Chart<'a, 'b> =
-    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+pub(super) type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
 
 /// Whether both coordinates are finite.
 pub(super) fn finite_point(p: Point) -> bool {
@@ -70,19 +69,34 @@ pub(super) fn segments(points: &[Point]) -> Vec<Vec<Point>> {
 
 /// Draws the mesh: light and bold grid lines, tick labels with as many decimals as the
 /// `ranges` need, and the axis descriptions.
-pub(super) fn mesh(
-    chart: &mut Chart<'_, '_>,
+pub(super) fn mesh<'a, DB: Backend + 'a>(
+    chart: &mut Chart<'a, DB>,
     x_desc: &str,
     y_desc: &str,
     ranges: Ranges,
 ) -> Result<(), DrawError> {
     let (x0, x1, y0, y1) = ranges;
+    mesh_with(
+        chart,
+        (x_desc, y_desc),
+        &|v| tick_label(*v, x1 - x0),
+        &|v| tick_label(*v, y1 - y0),
+    )
+}
+
+/// Draws the mesh in the house style with the tick labels `x_label` and `y_label` give.
+pub(super) fn mesh_with<'a, DB: Backend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    (x_desc, y_desc): (&str, &str),
+    x_label: &dyn Fn(&f64) -> String,
+    y_label: &dyn Fn(&f64) -> String,
+) -> Result<(), DrawError> {
     chart
         .configure_mesh()
         .x_desc(x_desc)
         .y_desc(y_desc)
-        .x_label_formatter(&|v| tick_label(*v, x1 - x0))
-        .y_label_formatter(&|v| tick_label(*v, y1 - y0))
+        .x_label_formatter(x_label)
+        .y_label_formatter(y_label)
         .max_light_lines(4)
         .label_style((FAMILY, LABEL))
         .axis_desc_style((FAMILY, AXIS_DESC))
@@ -94,10 +108,10 @@ pub(super) fn mesh(
 
 /// A chart in world metres at equal scale on both axes (the narrower range widened to the
 /// plotting area's aspect), with its mesh drawn; returns the chart and its final ranges.
-pub(super) fn world_chart<'a, 'b>(
-    root: &'a Area<'b>,
+pub(super) fn world_chart<DB: Backend>(
+    root: &Area<DB>,
     ranges: Ranges,
-) -> Result<(Chart<'a, 'b>, Ranges), DrawError> {
+) -> Result<(Chart<'_, DB>, Ranges), DrawError> {
     let build = |(x0, x1, y0, y1): Ranges| {
         ChartBuilder::on(root)
             .margin(15)

@@ -8,7 +8,7 @@ use super::style::{
     FAMILY, MARK, OBSTACLE_EDGE, OBSTACLE_FILL, PALETTE, TITLE, number, seconds, shade,
 };
 use super::view;
-use super::{Area, ArmTrace, Sample, Trace, legend};
+use super::{Area, ArmTrace, Backend, Figure, Sample, Trace, legend};
 use kairos_scenario::{ArmSpec, Obstacle, Scenario};
 use plotters::prelude::*;
 
@@ -173,9 +173,15 @@ fn obstacle_outline(obstacle: &Obstacle) -> Option<Vec<Point>> {
 /// One drawn posture: fraction of the run (for its shade) and joint points.
 type Snapshot = (f64, Vec<Point>);
 
+impl Figure for CellView<'_> {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Result<(), DrawError> {
+        fig_cell(root, self)
+    }
+}
+
 /// The cell: obstacles, every arm at the snapshot instants, end-effector paths, goals and
 /// bases, at equal scale.
-pub(super) fn fig_cell(root: &Area<'_>, cell: &CellView<'_>) -> Result<(), DrawError> {
+fn fig_cell<DB: Backend>(root: &Area<DB>, cell: &CellView<'_>) -> Result<(), DrawError> {
     let title = if cell.times.is_empty() {
         format!("Cell “{}”: initial postures (no samples)", cell.name)
     } else {

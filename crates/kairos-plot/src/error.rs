@@ -2,28 +2,24 @@
 //! drawing one figure.
 
 use plotters::drawing::DrawingAreaErrorKind;
-use plotters::prelude::{BitMapBackend, DrawingBackend, SVGBackend};
 use std::path::PathBuf;
-
-/// An error of the bitmap backend, as plotters reports it.
-pub type BackendError = DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>;
-
-/// An error of the SVG backend (a sweep's figures), as plotters reports it.
-pub type SvgError = DrawingAreaErrorKind<<SVGBackend<'static> as DrawingBackend>::ErrorType>;
 
 /// Why one figure could not be drawn.
 #[derive(Debug, thiserror::Error)]
 pub enum DrawError {
-    /// The bitmap backend failed: drawing, laying out the chart, encoding or writing the
-    /// file.
+    /// The backend (PNG or SVG) failed: drawing, laying out the chart, encoding or writing
+    /// the file. The source is plotters' error of that backend.
     #[error(transparent)]
-    Backend(#[from] BackendError),
-    /// The SVG backend failed: drawing, laying out the chart or writing the file.
-    #[error(transparent)]
-    Svg(SvgError),
+    Backend(Box<dyn std::error::Error + Send + Sync>),
     /// The canvas could not be split into the figure's panels.
     #[error("cannot split the figure")]
     Split,
+}
+
+impl<E: std::error::Error + Send + Sync + 'static> From<DrawingAreaErrorKind<E>> for DrawError {
+    fn from(e: DrawingAreaErrorKind<E>) -> Self {
+        Self::Backend(Box::new(e))
+    }
 }
 
 /// Why figures could not be written.

@@ -1,9 +1,9 @@
 //! Fig. 2: the time-base generator `ξ(t)` and `ξ̇(t)` for `t_f = 1, 3, 5 s`.
 
-use super::Area;
 use super::error::DrawError;
 use super::style::{FAMILY, PALETTE, seconds};
 use super::time_panel::{Curve, TimePanel, time_panel};
+use super::{Area, Backend, Figure};
 use kairos_control::{Controller, Tbg};
 use kairos_scenario::Scenario;
 
@@ -31,8 +31,17 @@ pub(super) fn beta(scenario: &Scenario) -> f64 {
         .unwrap_or(DEFAULT_BETA)
 }
 
+/// Fig. 2 for a generator of this β.
+pub(super) struct Fig2(pub(super) f64);
+
+impl Figure for Fig2 {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Result<(), DrawError> {
+        fig2(root, self.0)
+    }
+}
+
 /// Fig. 2: the time-base generator for three durations.
-pub(super) fn fig2(root: &Area<'_>, beta: f64) -> Result<(), DrawError> {
+fn fig2<DB: Backend>(root: &Area<DB>, beta: f64) -> Result<(), DrawError> {
     let root = root.titled(
         &format!("Time-base generator ξ(t), β = {beta}"),
         (FAMILY, TITLE),

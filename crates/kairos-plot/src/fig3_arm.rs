@@ -5,14 +5,23 @@ use super::axes::{Point, axis_range, finite_point, segments, world_chart};
 use super::error::DrawError;
 use super::style::{FAMILY, GOAL, MARK, NOTE, PATH, TITLE, seconds, time_colour};
 use super::view::ArmView;
-use super::{Area, Sample, legend};
+use super::{Area, Backend, Figure, Sample, legend};
 use plotters::prelude::*;
 
 /// Interval between the postures drawn in `fig3_<arm>.png` [s].
 pub const POSTURE_INTERVAL: f64 = 0.5;
 
+/// Fig. 3 of one arm.
+pub(super) struct Fig3<'a>(pub(super) &'a ArmView<'a>);
+
+impl Figure for Fig3<'_> {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Result<(), DrawError> {
+        fig3(root, self.0)
+    }
+}
+
 /// Fig. 3: the arm every 0.5 s, the end-effector path and the goals, at equal scale.
-pub(super) fn fig3(root: &Area<'_>, view: &ArmView<'_>) -> Result<(), DrawError> {
+fn fig3<DB: Backend>(root: &Area<DB>, view: &ArmView<'_>) -> Result<(), DrawError> {
     let root = root.titled(
         &format!(
             "Arm “{}”: posture every {}, end-effector path",

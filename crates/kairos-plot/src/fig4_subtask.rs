@@ -1,14 +1,23 @@
 //! Fig. 4: one arm's subtask objective `Q(q)` over time, with its task arrivals.
 
-use super::Area;
 use super::error::DrawError;
 use super::style::{FAMILY, PALETTE, TITLE};
 use super::time_panel::{Curve, arm_panel, time_panel};
 use super::view::ArmView;
+use super::{Area, Backend, Figure};
 use kairos_control::Subtask;
 
+/// Fig. 4 of one arm.
+pub(super) struct Fig4<'a>(pub(super) &'a ArmView<'a>);
+
+impl Figure for Fig4<'_> {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Result<(), DrawError> {
+        fig4(root, self.0)
+    }
+}
+
 /// Fig. 4: the subtask objective over time.
-pub(super) fn fig4(root: &Area<'_>, view: &ArmView<'_>) -> Result<(), DrawError> {
+fn fig4<DB: Backend>(root: &Area<DB>, view: &ArmView<'_>) -> Result<(), DrawError> {
     let (name, label) = subtask_words(&view.spec.subtask);
     let root = root.titled(
         &format!("Arm “{}”: subtask objective ({name})", view.name()),

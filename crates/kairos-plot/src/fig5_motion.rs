@@ -1,14 +1,23 @@
 //! Fig. 5: one arm's end-effector position and velocity, and `Σ q̇ᵢ²`, over time.
 
-use super::Area;
 use super::error::DrawError;
 use super::style::{FAMILY, PALETTE, TITLE};
 use super::time_panel::{Curve, arm_panel, time_panel};
 use super::view::ArmView;
+use super::{Area, Backend, Figure};
 use plotters::style::BLACK;
 
+/// Fig. 5 of one arm.
+pub(super) struct Fig5<'a>(pub(super) &'a ArmView<'a>);
+
+impl Figure for Fig5<'_> {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Result<(), DrawError> {
+        fig5(root, self.0)
+    }
+}
+
 /// Fig. 5: end-effector position and velocity, and the joint-speed measure, over time.
-pub(super) fn fig5(root: &Area<'_>, view: &ArmView<'_>) -> Result<(), DrawError> {
+fn fig5<DB: Backend>(root: &Area<DB>, view: &ArmView<'_>) -> Result<(), DrawError> {
     let root = root.titled(
         &format!("Arm “{}”: end-effector and joint motion", view.name()),
         (FAMILY, TITLE),

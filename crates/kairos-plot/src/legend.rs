@@ -1,6 +1,7 @@
 //! The legend: the corner it goes to, its look, the keys its entries show, and the base
 //! marker that fig. 3 and the cell both draw and explain.
 
+use super::Backend;
 use super::axes::{Chart, Point, Ranges, finite_point};
 use super::error::DrawError;
 use super::style::{FAMILY, GRID_BOLD, LABEL};
@@ -15,8 +16,8 @@ type Pixel = (i32, i32);
 ///
 /// `ranges` are the chart's axis ranges; `labels` are the entries' texts, which size the
 /// legend box for the placement.
-pub(super) fn draw<'a, 'b: 'a>(
-    chart: &mut Chart<'a, 'b>,
+pub(super) fn draw<'a, DB: Backend + 'a>(
+    chart: &mut Chart<'a, DB>,
     occupied: impl Iterator<Item = Point>,
     ranges: Ranges,
     labels: &[&str],
@@ -38,13 +39,14 @@ pub(super) fn draw<'a, 'b: 'a>(
 }
 
 /// Adds a legend entry that belongs to no drawn series: `label` with the key `key` draws.
-pub(super) fn entry<'a, 'b, E, F>(
-    chart: &mut Chart<'a, 'b>,
+pub(super) fn entry<'a, DB, E, F>(
+    chart: &mut Chart<'a, DB>,
     label: &str,
     key: F,
 ) -> Result<(), DrawError>
 where
-    E: IntoDynElement<'a, BitMapBackend<'b>, Pixel>,
+    DB: Backend + 'a,
+    E: IntoDynElement<'a, DB, Pixel>,
     F: Fn(Pixel) -> E + 'a,
 {
     chart
@@ -71,10 +73,10 @@ pub(super) fn base_key((x, y): Pixel) -> Rectangle<Pixel> {
 
 /// Draws a black square at every arm base, as one series (to be labelled with
 /// [`base_key`] where the legend explains it).
-pub(super) fn draw_bases<'c, 'a, 'b>(
-    chart: &'c mut Chart<'a, 'b>,
+pub(super) fn draw_bases<'c, 'a, DB: Backend + 'a>(
+    chart: &'c mut Chart<'a, DB>,
     bases: impl IntoIterator<Item = Point>,
-) -> Result<&'c mut SeriesAnno<'a, BitMapBackend<'b>>, DrawError> {
+) -> Result<&'c mut SeriesAnno<'a, DB>, DrawError> {
     Ok(chart.draw_series(bases.into_iter().map(|b| {
         EmptyElement::at(b) + Rectangle::new([(-7, -7), (7, 7)], ShapeStyle::from(&BLACK).filled())
     }))?)

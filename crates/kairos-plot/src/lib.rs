@@ -1,7 +1,8 @@
-//! The paper's figures for one recorded run, as PNG files; and a sweep's figures, PNG
-//! and SVG ([`sweep_figures`]: each metric against each axis, a histogram per metric).
+//! The paper's figures for one recorded run and the schedule's Gantt chart, as PNG or SVG
+//! files ([`Format`]); and a sweep's figures, PNG and SVG ([`sweep_figures`]: each metric
+//! against each axis, a histogram per metric).
 //!
-//! [`figures`] writes
+//! [`figures`] writes (`.png` or `.svg`)
 //!
 //! - `fig_cell.png`, when the scenario has more than one arm or any obstacle: the whole
 //!   cell at equal scale, with the obstacles, every arm at [`CELL_SNAPSHOTS`] instants
@@ -11,6 +12,9 @@
 //!   end-effector path and goals, at equal scale on both axes;
 //! - per arm, `fig4_<arm>.png`: the subtask objective `Q(q)` over time;
 //! - per arm, `fig5_<arm>.png`: end-effector position, velocity and `Σ q̇ᵢ²` over time.
+//!
+//! [`gantt`] writes `gantt.png` (or `.svg`) from a [`Gantt`]: the schedule, one row per
+//! arm, over the smallest clearance against the margin.
 //!
 //! Text is rendered with the DejaVu Sans font embedded in the binary (registered with
 //! plotters as family `"sans-serif"`), so no system font is needed. Non-finite values are
@@ -25,7 +29,9 @@ mod fig2_tbg;
 mod fig3_arm;
 mod fig4_subtask;
 mod fig5_motion;
+mod gantt;
 mod legend;
+mod render;
 mod style;
 mod sweep;
 mod time_panel;
@@ -36,25 +42,34 @@ mod view;
 use kairos_sim::trace::{ArmTrace, Sample, Trace};
 
 pub use cell::CELL_SNAPSHOTS;
-pub use error::{BackendError, DrawError, PlotError, SvgError};
+pub use error::{DrawError, PlotError};
 pub use fig3_arm::POSTURE_INTERVAL;
+pub use gantt::{
+    ClearanceCurve, Gantt, GanttAfter, GanttRow, GanttSync, GanttTask, gantt, gantt_of_run,
+    gantt_size, smallest_clearance,
+};
+pub use render::Format;
 pub use style::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE};
 pub use sweep::{SWEEP_FIG_SIZE, SweepAxis, SweepMetric, sweep_figures};
 
 use kairos_scenario::{ArmSpec, Scenario};
-use plotters::coord::Shift;
-use plotters::prelude::*;
+use render::{Area, Backend, Figure, render};
 use std::path::{Path, PathBuf};
 
-/// Writes the paper's figures for one run into `out` (created if missing); returns the
-/// files written: `fig_cell.png` (only for a scenario with more than one arm or with
-/// obstacles), `fig2_tbg.png`, then `fig3_`, `fig4_` and `fig5_<arm>.png` for each arm of
-/// the trace in order.
+/// Writes the paper's figures for one run into `out` (created if missing) in `format`;
+/// returns the files written: `fig_cell` (only for a scenario with more than one arm or
+/// with obstacles), `fig2_tbg`, then `fig3_`, `fig4_` and `fig5_<arm>` for each arm of the
+/// trace in order.
 ///
 /// Arms of the trace are matched to the scenario's by name, or by position when no name
 /// matches. Characters of an arm name other than ASCII letters, digits, `-` and `_` are
 /// replaced by `_` in file names.
-pub fn figures(scenario: &Scenario, trace: &Trace, out: &Path) -> Result<Vec<PathBuf>, PlotError> {
+pub fn figures(
+    scenario: &Scenario,
+    trace: &Trace,
+    out: &Path,
+    format: Format,
+) -> Result<Vec<PathBuf>, PlotError> {
     style::register_font()?;
     std::fs::create_dir_all(out).map_err(|source| PlotError::Io {
         path: out.to_path_buf(),
@@ -82,30 +97,40 @@ pub fn figures(scenario: &Scenario, trace: &Trace, out: &Path) -> Result<Vec<Pat
     let mut written = Vec::new();
     if scenario.arms.len() > 1 || !scenario.obstacles.is_empty() {
         let cell = cell::CellView::new(scenario, trace, &specs);
-        let path = out.join("fig_cell.png");
-        render(&path, FIG_CELL_SIZE, |root| cell::fig_cell(root, &cell))?;
-        written.push(path);
+        written.push(render(out, "fig_cell", FIG_CELL_SIZE, format, &cell)?);
     }
-
-    let path = out.join("fig2_tbg.png");
-    render(&path, FIG2_SIZE, |root| fig2_tbg::fig2(root, beta))?;
-    written.push(path);
+    written.push(render(
+        out,
+        "fig2_tbg",
+        FIG2_SIZE,
+        format,
+        &fig2_tbg::Fig2(beta),
+    )?);
 
     for (arm, spec) in trace.arms.iter().zip(specs) {
         let view = view::ArmView::new(spec, arm, trace.dt);
         let stem = file_stem(&arm.name);
-
-        let path = out.join(format!("fig3_{stem}.png"));
-        render(&path, FIG3_SIZE, |root| fig3_arm::fig3(root, &view))?;
-        written.push(path);
-
-        let path = out.join(format!("fig4_{stem}.png"));
-        render(&path, FIG4_SIZE, |root| fig4_subtask::fig4(root, &view))?;
-        written.push(path);
-
-        let path = out.join(format!("fig5_{stem}.png"));
-        render(&path, FIG5_SIZE, |root| fig5_motion::fig5(root, &view))?;
-        written.push(path);
+        written.push(render(
+            out,
+            &format!("fig3_{stem}"),
+            FIG3_SIZE,
+            format,
+            &fig3_arm::Fig3(&view),
+        )?);
+        written.push(render(
+            out,
+            &format!("fig4_{stem}"),
+            FIG4_SIZE,
+            format,
+            &fig4_subtask::Fig4(&view),
+        )?);
+        written.push(render(
+            out,
+            &format!("fig5_{stem}"),
+            FIG5_SIZE,
+            format,
+            &fig5_motion::Fig5(&view),
+        )?);
     }
     Ok(written)
 }
@@ -118,26 +143,6 @@ fn file_stem(name: &str) -> String {
     } else {
         stem
     }
-}
-
-/// The canvas a figure draws on.
-type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
-
-/// Draws one figure on a white canvas and writes it to `path`.
-fn render(
-    path: &Path,
-    size: (u32, u32),
-    draw: impl FnOnce(&Area<'_>) -> Result<(), DrawError>,
-) -> Result<(), PlotError> {
-    let fail = |source: DrawError| PlotError::Draw {
-        path: path.to_path_buf(),
-        source,
-    };
-    let root = BitMapBackend::new(path, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| fail(e.into()))?;
-    draw(&root).map_err(fail)?;
-    root.present().map_err(|e| fail(e.into()))?;
-    Ok(())
 }
 
 #[cfg(test)]

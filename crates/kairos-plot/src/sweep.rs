@@ -9,11 +9,10 @@
 
 use super::axes::axis_range;
 use super::error::{DrawError, PlotError};
+use super::render::{Area, Backend, Figure, Format, render};
 use super::style::{
     self, AXIS_DESC, CAPTION, FAMILY, GRID_BOLD, GRID_LIGHT, LABEL, MARK, NOTE, PALETTE,
 };
-use plotters::coord::Shift;
-use plotters::drawing::DrawingAreaErrorKind;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
@@ -146,40 +145,16 @@ fn short(v: f64, span: f64) -> String {
     }
 }
 
-type Drawn<DB> = Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
-
-/// A figure drawn the same way on any backend.
-trait Figure {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB>;
-}
-
 /// Writes `stem.png` and `stem.svg` in `out`.
 fn both(out: &Path, stem: &str, fig: &impl Figure) -> Result<[PathBuf; 2], PlotError> {
-    let fail = |path: &Path, source: DrawError| PlotError::Draw {
-        path: path.to_path_buf(),
-        source,
-    };
-    let png = out.join(format!("{stem}.png"));
-    {
-        let root = BitMapBackend::new(&png, SWEEP_FIG_SIZE).into_drawing_area();
-        root.fill(&WHITE)
-            .and_then(|()| fig.draw(&root))
-            .and_then(|()| root.present())
-            .map_err(|e| fail(&png, e.into()))?;
-    }
-    let svg = out.join(format!("{stem}.svg"));
-    {
-        let root = SVGBackend::new(&svg, SWEEP_FIG_SIZE).into_drawing_area();
-        root.fill(&WHITE)
-            .and_then(|()| fig.draw(&root))
-            .and_then(|()| root.present())
-            .map_err(|e| fail(&svg, DrawError::Svg(e)))?;
-    }
-    Ok([png, svg])
+    Ok([
+        render(out, stem, SWEEP_FIG_SIZE, Format::Png, fig)?,
+        render(out, stem, SWEEP_FIG_SIZE, Format::Svg, fig)?,
+    ])
 }
 
 /// A note in the middle of an empty chart.
-fn note<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
+fn note<DB: Backend>(root: &Area<DB>) -> Result<(), DrawError> {
     let (w, h) = root.dim_in_pixel();
     let style = TextStyle::from((FAMILY, NOTE).into_font())
         .color(&MARK)
@@ -187,7 +162,8 @@ fn note<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
             plotters::style::text_anchor::HPos::Center,
             plotters::style::text_anchor::VPos::Center,
         ));
-    root.draw_text("no values", &style, (w as i32 / 2, h as i32 / 2))
+    root.draw_text("no values", &style, (w as i32 / 2, h as i32 / 2))?;
+    Ok(())
 }
 
 struct AxisFigure<'a> {
@@ -198,7 +174,7 @@ struct AxisFigure<'a> {
 }
 
 impl Figure for AxisFigure<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Result<(), DrawError> {
         let n = self.axis.labels.len();
         let numbers = self.axis.numbers.as_ref().filter(|x| x.len() == n);
         let x_of = |l: usize| numbers.map_or(l as f64, |x| x[l]);
@@ -306,7 +282,7 @@ struct Histogram<'a> {
 }
 
 impl Figure for Histogram<'_> {
-    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Drawn<DB> {
+    fn draw<DB: Backend>(&self, root: &Area<DB>) -> Result<(), DrawError> {
         let t: Vec<f64> = self
             .values
             .iter()

@@ -1,12 +1,12 @@
 //! A panel with time on the x axis: the curves, dashed vertical marks and a note, used by
 //! figs. 2, 4 and 5.
 
-use super::Area;
 use super::axes::{Point, axis_range, finite_point, mesh, segments};
 use super::error::DrawError;
 use super::legend;
 use super::style::{CAPTION, FAMILY, MARK, NOTE};
 use super::view::ArmView;
+use super::{Area, Backend};
 use plotters::prelude::*;
 
 /// One curve of a time plot.
@@ -44,7 +44,10 @@ pub(super) struct TimePanel<'a> {
 }
 
 /// Draws `panel` on `area`.
-pub(super) fn time_panel(area: &Area<'_>, panel: TimePanel<'_>) -> Result<(), DrawError> {
+pub(super) fn time_panel<DB: Backend>(
+    area: &Area<DB>,
+    panel: TimePanel<'_>,
+) -> Result<(), DrawError> {
     let (x0, x1) = panel.x_range.unwrap_or_else(|| {
         axis_range(
             panel

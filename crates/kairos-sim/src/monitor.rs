@@ -1,8 +1,11 @@
 //! The collision monitor: every tick, the signed clearance of every pair of bodies
 //! (arm–arm, arm–obstacle), with its minimum, when it happened, and the ticks in contact.
 
+use crate::trace::Trace;
 use kairos_geometry::{ArmShape, Obstacle, arm_arm, arm_obstacle};
+use kairos_model::JVec;
 use kairos_scenario::Scenario;
+use kairos_schedule::Schedule;
 use serde::Serialize;
 
 /// One pair's record over a run.
@@ -90,6 +93,15 @@ impl ClearanceMonitor {
         self.pairs.iter().map(|(_, _, r)| r.pair.as_str())
     }
 
+    /// The names of the arm–arm pairs (`true`) or of the arm–obstacle pairs (`false`), in
+    /// record order.
+    pub fn names_of(&self, arm_arm: bool) -> impl Iterator<Item = &str> {
+        self.pairs
+            .iter()
+            .filter(move |(_, o, _)| matches!(o, Other::Arm(_)) == arm_arm)
+            .map(|(_, _, r)| r.pair.as_str())
+    }
+
     /// Every pair's clearance at the last tick observed [m], in record order.
     pub fn last(&self) -> &[f64] {
         &self.last
@@ -99,4 +111,80 @@ impl ClearanceMonitor {
     pub fn finish(self) -> Vec<PairClearance> {
         self.pairs.into_iter().map(|(_, _, r)| r).collect()
     }
+}
+
+/// The smallest clearance over every pair at each instant `(t, postures)` [m]: the
+/// monitor's own distances, so its minimum over a run is the summary's smallest pair
+/// minimum. Empty when the scenario has no pair to watch.
+fn smallest_over(
+    scenario: &Scenario,
+    instants: impl Iterator<Item = (f64, Vec<JVec>)>,
+) -> Vec<(f64, f64)> {
+    let mut monitor = ClearanceMonitor::new(scenario);
+    if monitor.is_empty() {
+        return Vec::new();
+    }
+    let mut shapes = Vec::with_capacity(scenario.arms.len());
+    instants
+        .map(|(t, postures)| {
+            shapes.clear();
+            shapes.extend(
+                scenario
+                    .arms
+                    .iter()
+                    .zip(&postures)
+                    .map(|(a, q)| ArmShape::new(&a.arm, q)),
+            );
+            monitor.observe(t, &shapes);
+            (
+                t,
+                monitor.last().iter().copied().fold(f64::INFINITY, f64::min),
+            )
+        })
+        .collect()
+}
+
+/// The smallest clearance at every tick of a recorded run: `(t, d)` [s, m]; the ticks every
+/// arm of the trace has (scenario order). Empty without a pair to watch.
+pub fn smallest_clearance(scenario: &Scenario, trace: &Trace) -> Vec<(f64, f64)> {
+    let ticks = trace
+        .arms
+        .iter()
+        .map(|a| a.samples.len())
+        .min()
+        .unwrap_or(0);
+    if trace.arms.len() != scenario.arms.len() {
+        return Vec::new();
+    }
+    smallest_over(
+        scenario,
+        (0..ticks).map(|k| {
+            let t = trace.arms[0].samples[k].t;
+            (t, trace.arms.iter().map(|a| a.samples[k].state.q).collect())
+        }),
+    )
+}
+
+/// The smallest clearance the schedule predicts, from its planned postures (the timed
+/// normalised paths) every `step` from 0 to `end` inclusive [s]: `(t, d)` [s, m]. Empty
+/// without a pair to watch, or for a step that is not positive and finite.
+pub fn predicted_clearance(
+    scenario: &Scenario,
+    schedule: &Schedule,
+    end: f64,
+    step: f64,
+) -> Vec<(f64, f64)> {
+    if !(step > 0.0 && step.is_finite() && end.is_finite())
+        || schedule.timelines.len() != scenario.arms.len()
+    {
+        return Vec::new();
+    }
+    let n = (end.max(0.0) / step).round() as usize;
+    smallest_over(
+        scenario,
+        (0..=n).map(|k| {
+            let t = k as f64 * step;
+            (t, schedule.timelines.iter().map(|l| l.posture(t)).collect())
+        }),
+    )
 }

@@ -6,9 +6,9 @@ use crate::metrics::ArmSummary;
 use crate::monitor::PairClearance;
 use crate::tick::Monitors;
 use crate::timing::Timing;
-use crate::trace::Sample;
+use crate::trace::{ArmTrace, Sample, Trace};
 use kairos_control::{Command, TimedTask};
-use kairos_log::{ArmCommand, ArmState, LogFile, OpenError, TbgState};
+use kairos_log::{ArmCommand, ArmState, LogFile, OpenError, ScheduleRecord, TbgState};
 use kairos_model::{JVec, JointState, Vec2};
 use kairos_scenario::Scenario;
 use serde::Serialize;
@@ -47,6 +47,47 @@ pub struct Recomputed {
 /// Recomputes a run's per-task and clearance figures from its log alone: the scenario and
 /// the resolved timing from the attachments, every tick's state, command and TBG records.
 pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
+    let run = load(log)?;
+    let mut monitors = Monitors::new(&run.scenario, &run.timing);
+    let ticks = run.trace.arms.first().map_or(0, |a| a.samples.len());
+    let mut samples = Vec::with_capacity(run.trace.arms.len());
+    for k in 0..ticks {
+        samples.clear();
+        samples.extend(run.trace.arms.iter().map(|a| a.samples[k]));
+        // Every arm's record of a tick carries the same time.
+        let t = samples.last().map_or(0.0, |s| s.t);
+        monitors.observe_tick(t, &samples);
+    }
+    let (arms, clearance) = monitors.finish();
+    Ok(Recomputed {
+        truncated: run.truncated,
+        ticks: ticks.saturating_sub(1) as u64,
+        arms,
+        clearance,
+    })
+}
+
+/// A run read back from its log alone.
+#[derive(Debug, Clone)]
+pub struct LoggedRun {
+    /// The scenario, parsed from the attached file (as written, labelled `LOG#file`).
+    pub scenario: Scenario,
+    /// The timing it ran with (`config.json`).
+    pub timing: Timing,
+    /// The schedule (`/schedule`), when the cell was scheduled.
+    pub schedule: Option<ScheduleRecord>,
+    /// Every arm's samples at every complete tick, as the run's [`Recorder`](crate::Recorder)
+    /// recorded them, except that an infinite virtual time `s` reads back as `±f64::MAX`
+    /// (the log's stand-in).
+    pub trace: Trace,
+    /// Whether the log ended inside a tick (a recovered crash log): only the ticks every
+    /// arm has complete are in the trace.
+    pub truncated: bool,
+}
+
+/// Reads a run back from its log: the scenario and the resolved timing from the
+/// attachments, the schedule, and every tick's state, command and TBG records.
+pub fn load(log: &LogFile) -> Result<LoggedRun, InspectError> {
     let path = log.path().to_owned();
     let bad = |reason: String| InspectError::Content {
         path: path.clone(),
@@ -95,6 +136,16 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
         duration: cfg.duration,
         dt: scenario.dt,
     };
+    let schedule = if log
+        .topics()
+        .iter()
+        .any(|t| t == kairos_log::topics::SCHEDULE)
+    {
+        let mut records: Vec<ScheduleRecord> = log.read_topic(kairos_log::topics::SCHEDULE)?;
+        records.pop()
+    } else {
+        None
+    };
     let mut series = Vec::new();
     for a in &scenario.arms {
         let states: Vec<ArmState> = log.read_topic(&kairos_log::topics::arm_state(&a.name))?;
@@ -119,25 +170,30 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
     let complete = series
         .iter()
         .all(|s| s.0.len() == ticks && s.1.len() == ticks && s.2.len() == ticks);
-    let mut monitors = Monitors::new(&scenario, &timing);
-    let mut samples = Vec::with_capacity(series.len());
-    for k in 0..ticks {
-        samples.clear();
-        samples.extend(
-            series
-                .iter()
-                .map(|(states, cmds, tbgs)| logged_sample(&states[k], &cmds[k], &tbgs[k])),
-        );
-        // Every arm's record of a tick carries the same time.
-        let t = samples.last().map_or(0.0, |s| s.t);
-        monitors.observe_tick(t, &samples);
-    }
-    let (arms, clearance) = monitors.finish();
-    Ok(Recomputed {
+    let trace = Trace {
+        scenario: scenario.name.clone(),
+        dt: scenario.dt,
+        arms: scenario
+            .arms
+            .iter()
+            .zip(&series)
+            .map(|(a, (states, cmds, tbgs))| ArmTrace {
+                name: a.name.clone(),
+                dof: a.arm.dof(),
+                base: a.arm.base(),
+                goals: a.tasks.iter().map(|t| t.goal).collect(),
+                samples: (0..ticks)
+                    .map(|k| logged_sample(&states[k], &cmds[k], &tbgs[k]))
+                    .collect(),
+            })
+            .collect(),
+    };
+    Ok(LoggedRun {
+        scenario,
+        timing,
+        schedule,
+        trace,
         truncated: !complete,
-        ticks: ticks.saturating_sub(1) as u64,
-        arms,
-        clearance,
     })
 }
 

@@ -11,13 +11,13 @@ mod contacts;
 mod inspect;
 mod observer;
 
-pub use inspect::{InspectError, Inspection, Recomputed, inspect, recompute};
+pub use inspect::{InspectError, Inspection, LoggedRun, Recomputed, inspect, load, recompute};
 pub use observer::{LogObserver, StartError};
 
 use crate::timing::Timing;
 use kairos_control::{Phase, TimedTask};
 use kairos_geometry::Obstacle;
-use kairos_log::{ArmGeometry, ObstacleGeometry, SceneInfo};
+use kairos_log::{ArmGeometry, LayoutArm, LayoutSpec, ObstacleGeometry, SceneInfo};
 use kairos_scenario::Scenario;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -138,6 +138,63 @@ pub(crate) fn scene(s: &Scenario) -> SceneInfo {
                 },
             })
             .collect(),
+    }
+}
+
+/// What the Foxglove layout of a scenario's logs needs: arm names, joint counts, torque
+/// limits, the margin, the pairs on `/clearance` (the collision monitor's names), and the
+/// cell's centre and extent (bases with their reach, obstacles) for the 3D view.
+pub fn layout_spec(s: &Scenario) -> LayoutSpec {
+    let monitor = crate::monitor::ClearanceMonitor::new(s);
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    let mut cover = |c: [f64; 2], r: f64| {
+        for k in 0..2 {
+            lo[k] = lo[k].min(c[k] - r);
+            hi[k] = hi[k].max(c[k] + r);
+        }
+    };
+    for a in &s.arms {
+        let reach: f64 = a.arm.links().iter().map(|l| l.length + l.radius).sum();
+        cover([a.arm.base().x, a.arm.base().y], reach);
+    }
+    for o in &s.obstacles {
+        match *o {
+            Obstacle::Circle { center, radius } => cover([center.x, center.y], radius),
+            Obstacle::Box {
+                center,
+                half_extents,
+                ..
+            } => {
+                cover([center.x, center.y], half_extents.norm());
+            }
+        }
+    }
+    let (centre, extent) = if lo[0] <= hi[0] && lo[1] <= hi[1] {
+        (
+            [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1])],
+            (hi[0] - lo[0]).max(hi[1] - lo[1]),
+        )
+    } else {
+        ([0.0, 0.0], 1.0)
+    };
+    LayoutSpec {
+        scenario: s.name.clone(),
+        arms: s
+            .arms
+            .iter()
+            .map(|a| LayoutArm {
+                name: a.name.clone(),
+                dof: a.arm.dof(),
+                tau_max: a
+                    .tau_max
+                    .map(|t| t.iter().take(a.arm.dof()).copied().collect()),
+            })
+            .collect(),
+        margin: s.margin,
+        arm_pairs: monitor.names_of(true).map(String::from).collect(),
+        obstacle_pairs: monitor.names_of(false).map(String::from).collect(),
+        centre,
+        extent,
     }
 }
 

@@ -1,0 +1,125 @@
+//! `kairos plot` and the figures of `kairos run --plot` and `kairos schedule --plot`: one
+//! function writes a run's figures, whether the run happened now or is read back from its
+//! log, so both give the same files; and `kairos foxglove-layout`.
+
+use super::args::{FormatArg, RunArgs};
+use super::paths::write_file;
+use super::{Failure, run};
+use kairos_log::{LogFile, ScheduleRecord};
+use kairos_plot::Format;
+use kairos_scenario::Scenario;
+use kairos_sim::Timing;
+use kairos_sim::trace::Trace;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+/// The first bytes of every MCAP file.
+const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// Whether `path` names a run log: an `.mcap` file, or any file that starts like one.
+fn is_log(path: &Path) -> bool {
+    if path.extension().is_some_and(|e| e == "mcap") {
+        return true;
+    }
+    let mut head = [0_u8; 8];
+    std::fs::File::open(path)
+        .and_then(|mut f| f.read_exact(&mut head))
+        .is_ok_and(|()| head == MCAP_MAGIC)
+}
+
+/// Writes a run's figures into `dir`: the paper's figures and the Gantt chart over the
+/// smallest clearance measured at every tick; prints each file.
+pub fn write_run_figures(
+    scenario: &Scenario,
+    timing: &Timing,
+    schedule: Option<&ScheduleRecord>,
+    trace: &Trace,
+    dir: &Path,
+    format: Format,
+) -> Result<(), Failure> {
+    let fail = |e: kairos_plot::PlotError| {
+        Failure::run(format!("{}: cannot write figures: {e}", dir.display()))
+    };
+    let mut files = kairos_plot::figures(scenario, trace, dir, format).map_err(fail)?;
+    let clearance = kairos_plot::smallest_clearance(scenario, trace);
+    let chart = kairos_plot::gantt_of_run(scenario, timing, schedule, clearance);
+    files.push(kairos_plot::gantt(dir, &chart, format).map_err(fail)?);
+    for f in files {
+        println!("figure: {}", f.display());
+    }
+    Ok(())
+}
+
+/// `kairos plot INPUT --out DIR`: a log's figures from the log alone, or a scenario run now
+/// (in this process, without a log) with `--plot`.
+pub fn command(input: &Path, out: &Path, format: FormatArg) -> Result<(), Failure> {
+    if !is_log(input) {
+        return run::run(&RunArgs {
+            scenario: Some(input.to_owned()),
+            plot: Some(out.to_owned()),
+            plot_format: format,
+            in_process: true,
+            no_log: true,
+            ..RunArgs::default()
+        });
+    }
+    let log = LogFile::open(input).map_err(Failure::input)?;
+    let logged = kairos_sim::runlog::load(&log).map_err(Failure::input)?;
+    if logged.truncated {
+        eprintln!(
+            "kairos: {}: the log ends inside a tick; plotting its {} complete tick(s)",
+            input.display(),
+            logged.trace.arms.first().map_or(0, |a| a.samples.len())
+        );
+    }
+    write_run_figures(
+        &logged.scenario,
+        &logged.timing,
+        logged.schedule.as_ref(),
+        &logged.trace,
+        out,
+        format.into(),
+    )
+}
+
+/// `kairos schedule --plot DIR`: the Gantt chart of a schedule, over the smallest clearance
+/// its planned postures keep (every control period up to the run's end).
+pub fn schedule_chart(
+    scenario: &Scenario,
+    schedule: &kairos_schedule::Schedule,
+    dir: &Path,
+    format: Format,
+) -> Result<PathBuf, Failure> {
+    let timing = Timing::scheduled(scenario, schedule).map_err(Failure::input)?;
+    let points =
+        kairos_sim::monitor::predicted_clearance(scenario, schedule, timing.duration, scenario.dt);
+    let clearance = kairos_plot::ClearanceCurve {
+        label: "smallest clearance the schedule predicts".into(),
+        points,
+    };
+    let record =
+        kairos_sim::report::finite(kairos_sim::report::schedule_record(scenario, schedule));
+    let chart = kairos_plot::gantt_of_run(scenario, &timing, Some(&record), Some(clearance));
+    kairos_plot::gantt(dir, &chart, format)
+        .map_err(|e| Failure::run(format!("{}: cannot write the chart: {e}", dir.display())))
+}
+
+/// `kairos foxglove-layout INPUT --out FILE`: the layout for a scenario's logs (a log's own
+/// scenario when INPUT is a log).
+pub fn layout(input: &Path, out: &Path) -> Result<(), Failure> {
+    let scenario = if is_log(input) {
+        let log = LogFile::open(input).map_err(Failure::input)?;
+        kairos_sim::runlog::load(&log)
+            .map_err(Failure::input)?
+            .scenario
+    } else {
+        Scenario::load(input).map_err(Failure::input)?
+    };
+    let layout = kairos_log::foxglove_layout(&kairos_sim::runlog::layout_spec(&scenario));
+    let text =
+        serde_json::to_string_pretty(&layout).map_err(|e| Failure::run(format!("layout: {e}")))?;
+    write_file(out, &(text + "\n"))
+        .map_err(|e| Failure::run(format!("{}: cannot write the layout: {e}", out.display())))?;
+    println!("layout: {}", out.display());
+    Ok(())
+}
