@@ -231,11 +231,19 @@ pub fn gantt(out: &Path, chart: &Gantt, format: Format) -> Result<PathBuf, PlotE
 
 impl Figure for Gantt {
     fn draw<DB: Backend>(&self, root: &Area<DB>) -> Result<(), DrawError> {
-        let mut title = format!(
-            "Schedule of “{}”: makespan {}",
-            self.scenario,
-            secs3(self.makespan)
-        );
+        let mut title = if self.lower_bound.is_some() {
+            format!(
+                "Schedule of “{}”: makespan {}",
+                self.scenario,
+                secs3(self.makespan)
+            )
+        } else {
+            format!(
+                "Timing of “{}” (not scheduled): last arrival {}",
+                self.scenario,
+                secs3(self.makespan)
+            )
+        };
         if let Some(lb) = self.lower_bound {
             title.push_str(&format!(", lower bound {}", secs3(lb)));
         }
@@ -458,11 +466,14 @@ impl Gantt {
 
     /// The legend: one row of keys between the two panels.
     fn legend_strip<DB: Backend>(&self, area: &Area<DB>) -> Result<(), DrawError> {
-        let mut keys: Vec<(Key, String)> = vec![
-            (Key::Bar, "motion, start → arrival".into()),
-            (Key::MinTf, "torque-limited minimal t_f".into()),
-            (Key::Hold, "hold at the goal".into()),
-        ];
+        let tasks = || self.rows.iter().flat_map(|r| r.tasks.iter());
+        let mut keys: Vec<(Key, String)> = vec![(Key::Bar, "motion, start → arrival".into())];
+        if tasks().any(|t| t.min_t_f.is_some()) {
+            keys.push((Key::MinTf, "torque-limited minimal t_f".into()));
+        }
+        if tasks().any(|t| t.hold > 0.0) {
+            keys.push((Key::Hold, "hold at the goal".into()));
+        }
         if !self.syncs.is_empty() {
             keys.push((Key::Sync, "sync group, common arrival".into()));
         }
@@ -595,12 +606,12 @@ impl Gantt {
             let style = (FAMILY, LABEL)
                 .into_font()
                 .color(&BLACK)
-                .pos(Pos::new(HPos::Left, VPos::Top));
+                .pos(Pos::new(HPos::Left, VPos::Bottom));
             chart.draw_series([EmptyElement::at((t, d))
                 + Circle::new((0, 0), 6, PALETTE[0].filled())
                 + Text::new(
                     format!("smallest {} cm at {}", number(d * 100.0), seconds(t)),
-                    (8, 6),
+                    (9, -9),
                     style,
                 )])?;
         }
