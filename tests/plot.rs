@@ -496,3 +496,66 @@ fn cell_with_one_sample_and_gaps_does_not_panic() {
 fn cell_without_traced_arms_draws_the_scenario() {
     cell_survives("cell-noarms", |t| t.arms.clear());
 }
+
+/// An odd chart: no rows, then a row with non-finite and zero-length bars, a sync group and
+/// a dependency naming missing tasks, no clearance — drawn without a panic, as a PNG of
+/// the chart's size, and as an SVG.
+#[test]
+fn odd_gantt_charts_do_not_panic() {
+    use kairos_plot::{Gantt, GanttAfter, GanttRow, GanttSync, GanttTask, gantt, gantt_size};
+    let empty = Gantt {
+        scenario: "empty".into(),
+        rows: Vec::new(),
+        syncs: Vec::new(),
+        afters: Vec::new(),
+        makespan: 0.0,
+        lower_bound: None,
+        sequential: None,
+        margin: 0.05,
+        end: 0.0,
+        clearance: None,
+    };
+    let task = |start: f64, arrival: f64| GanttTask {
+        start,
+        arrival,
+        min_t_f: Some(0.5),
+        hold: 0.2,
+    };
+    let odd = Gantt {
+        scenario: "odd".into(),
+        rows: vec![GanttRow {
+            arm: "a".into(),
+            tasks: vec![
+                task(f64::NAN, 1.0),
+                task(1.0, 1.0),
+                task(1.0, f64::INFINITY),
+            ],
+        }],
+        syncs: vec![GanttSync {
+            label: "s".into(),
+            arrival: 1.0,
+            members: vec![(0, 7), (3, 0)],
+        }],
+        afters: vec![GanttAfter {
+            from: (0, 9),
+            to: (2, 0),
+        }],
+        makespan: f64::NAN,
+        lower_bound: Some(f64::INFINITY),
+        sequential: Some(1.0),
+        margin: 0.05,
+        end: f64::NAN,
+        clearance: Some(kairos_plot::ClearanceCurve {
+            label: "gaps".into(),
+            points: vec![(0.0, f64::NAN), (1.0, 0.1), (f64::NAN, 0.2)],
+        }),
+    };
+    for chart in [&empty, &odd] {
+        let dir = temp_dir(&format!("gantt-{}", chart.scenario));
+        let png = gantt(&dir, chart, Format::Png).expect("png");
+        check_png(&png, gantt_size(chart.rows.len()));
+        let svg = gantt(&dir, chart, Format::Svg).expect("svg");
+        assert!(std::fs::read(&svg).unwrap().starts_with(b"<svg"));
+        keep_or_remove(&dir);
+    }
+}
