@@ -308,7 +308,9 @@ fn a_real_time_run_steps_rapier_too() {
         "--summary",
         summary.to_str().unwrap(),
     ]);
-    assert_eq!(code, 0, "{err}");
+    // Commands a busy machine missed may leave an arrival outside its tolerance: exit 4,
+    // with every output written.
+    assert!(code == 0 || code == 4, "exit {code}: {err}");
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     assert_eq!(v["runtime"]["mode"], "realtime");
     // Paced by the wall clock on a busy machine, misses may replace commands: only that

@@ -474,7 +474,7 @@ pub fn command(what: BenchWhat) -> Result<(), Failure> {
                 exe: kairos_exe()?,
                 dir,
             };
-            log(&opts, &mut |l| println!("{l}"))
+            log(&opts, &mut |l| outln!("{l}"))
                 .map_err(|e| Failure::run(format!("bench log: {e}")))?;
             Ok(())
         }
@@ -510,7 +510,7 @@ fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
         realtime_wait: realtime_wait.into(),
         exe,
     };
-    let result = ipc(&opts, &mut |line| println!("{line}"))
+    let result = ipc(&opts, &mut |line| outln!("{line}"))
         .map_err(|e| Failure::run(format!("bench ipc: {e}")))?;
     if let Some(p) = json {
         let text = serde_json::to_string_pretty(&result)

@@ -1,6 +1,8 @@
 //! The `kairos` command line: arguments, the subcommands, printing, output paths. Every
 //! run goes through `kairos-sim`'s pipeline; this layer only parses, checks and prints.
 
+#[macro_use]
+mod out;
 mod args;
 mod bench;
 mod paths;
@@ -15,7 +17,8 @@ use clap::Parser;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// A failure and the exit code it maps to: 2 for bad input, 1 for a failed run or output.
+/// A failure and the exit code it maps to: 2 for bad input, 1 for a failed run or output,
+/// 3 for an arm fault, 4 for a task that missed its arrival tolerance.
 struct Failure {
     code: u8,
     message: String,
@@ -58,10 +61,16 @@ pub fn main() -> ExitCode {
             ..RunArgs::default()
         }),
     };
+    // Printed output that could not be written (other than to a reader that has gone)
+    // fails a command that otherwise succeeded.
+    let result = result.and_then(|()| match out::stdout_failure() {
+        Some(e) => Err(Failure::run(format!("cannot write to stdout: {e}"))),
+        None => Ok(()),
+    });
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(f) => {
-            eprintln!("kairos: {}", f.message);
+            errln!("kairos: {}", f.message);
             ExitCode::from(f.code)
         }
     }

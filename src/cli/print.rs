@@ -6,14 +6,21 @@ use kairos_sim::runlog::Inspection;
 use std::path::Path;
 
 pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
-    println!("schedule of {}: margin {} m", s.name, s.margin);
-    println!(
+    outln!("schedule of {}: margin {} m", s.name, s.margin);
+    outln!(
         "  {:<12} {:>4} {:>16} {:>8} {:>8} {:>8} {:>10} {:>12}",
-        "arm", "task", "goal [m]", "start", "t_f", "arrival", "min t_f", "clearance"
+        "arm",
+        "task",
+        "goal [m]",
+        "start",
+        "t_f",
+        "arrival",
+        "min t_f",
+        "clearance"
     );
     for (arm, times) in s.arms.iter().zip(&sch.tasks) {
         for (k, (t, spec)) in times.iter().zip(&arm.tasks).enumerate() {
-            println!(
+            outln!(
                 "  {:<12} {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>10.3} {:>12.4}",
                 arm.name,
                 k + 1,
@@ -26,7 +33,7 @@ pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
             );
         }
     }
-    println!(
+    outln!(
         "  makespan {:.3} s; lower bound (no collisions) {:.3} s ({:.2}x); sequential {:.3} s ({:.2}x); predicted min clearance {:.4} m",
         sch.makespan,
         sch.lower_bound,
@@ -38,13 +45,16 @@ pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
 }
 
 pub fn summary(s: &Summary) {
-    println!(
+    outln!(
         "{}: {} ticks of {} s ({} coupling)",
-        s.scenario, s.ticks, s.dt, s.coupling
+        s.scenario,
+        s.ticks,
+        s.dt,
+        s.coupling
     );
     for arm in &s.arms {
-        println!("arm {}", arm.name);
-        println!(
+        outln!("arm {}", arm.name);
+        outln!(
             "  {:>4} {:>16} {:>8} {:>8} {:>8} {:>12} {:>10} {:>11} {:>12} {:>10} {:>10}",
             "task",
             "goal [m]",
@@ -62,7 +72,7 @@ pub fn summary(s: &Summary) {
             let within = t
                 .time_within_1mm
                 .map_or_else(|| "never".to_owned(), |v| format!("{v:.3}"));
-            println!(
+            outln!(
                 "  {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>12.3e} {:>10} {:>5.3}@{:<5.3} {:>12.3e} {:>10.4} {:>10.4}",
                 k + 1,
                 format!("({:.3}, {:.3})", t.goal[0], t.goal[1]),
@@ -79,15 +89,19 @@ pub fn summary(s: &Summary) {
             );
         }
         let q: Vec<String> = arm.final_q.iter().map(|v| format!("{v:.6}")).collect();
-        println!("  final q = [{}] rad", q.join(", "));
+        outln!("  final q = [{}] rad", q.join(", "));
     }
     if let Some(rt) = &s.runtime {
-        println!(
+        outln!(
             "runtime: {} ({} wait), {:.0} ticks/s; world stalls {}, world wake-up lateness max {:.0} µs",
-            rt.mode, rt.wait, rt.ticks_per_s, rt.world_stalls, rt.world_lateness.max_us
+            rt.mode,
+            rt.wait,
+            rt.ticks_per_s,
+            rt.world_stalls,
+            rt.world_lateness.max_us
         );
         for a in &rt.arms {
-            println!(
+            outln!(
                 "  {:<12} pid {:>7}: {} answered, {} missed ({} in world stalls), {} stale, {} held; latency p50 {:.0} / p99 {:.0} / max {:.0} µs",
                 a.name,
                 a.pid,
@@ -102,8 +116,11 @@ pub fn summary(s: &Summary) {
             );
         }
     }
+    for m in s.misses() {
+        outln!("missed the arrival tolerance: {m}");
+    }
     for f in &s.shortfalls {
-        println!(
+        outln!(
             "certificate not held on this plant: {} {}: measured {:.4}, certified {:.4}{}",
             f.kind,
             f.what,
@@ -114,11 +131,14 @@ pub fn summary(s: &Summary) {
         );
     }
     if !s.clearance.is_empty() {
-        println!("clearance (measured every tick)");
+        outln!("clearance (measured every tick)");
         for c in &s.clearance {
-            println!(
+            outln!(
                 "  {:<28} min {:>9.4} m at {:>7.3} s, {} tick(s) in contact",
-                c.pair, c.min, c.time, c.contacts
+                c.pair,
+                c.min,
+                c.time,
+                c.contacts
             );
         }
     }
@@ -127,38 +147,46 @@ pub fn summary(s: &Summary) {
 /// A log inspection as text.
 pub fn inspection(path: &Path, ins: &Inspection) {
     let i = &ins.info;
-    println!("{}", path.display());
-    println!(
+    outln!("{}", path.display());
+    outln!(
         "  duration {:.3} s, {} messages, {} chunks ({}), {} bytes",
-        i.duration_s, i.messages, i.chunks, i.compression, i.file_bytes
+        i.duration_s,
+        i.messages,
+        i.chunks,
+        i.compression,
+        i.file_bytes
     );
-    println!("  channels:");
+    outln!("  channels:");
     for c in &i.channels {
-        println!(
+        outln!(
             "    {:<28} {:>9} msgs {:>9.1} Hz  {} ({})",
-            c.topic, c.messages, c.rate_hz, c.schema, c.message_encoding
+            c.topic,
+            c.messages,
+            c.rate_hz,
+            c.schema,
+            c.message_encoding
         );
     }
-    println!("  attachments:");
+    outln!("  attachments:");
     for a in &i.attachments {
-        println!("    {:<28} {:>9} bytes  {}", a.name, a.size, a.media_type);
+        outln!("    {:<28} {:>9} bytes  {}", a.name, a.size, a.media_type);
     }
-    println!("  metadata:");
+    outln!("  metadata:");
     for (name, m) in &i.metadata {
         let keys: Vec<String> = m
             .iter()
             .filter(|(k, _)| k.as_str() != "summary")
             .map(|(k, v)| format!("{k}={v}"))
             .collect();
-        println!("    {name}: {}", keys.join(", "));
+        outln!("    {name}: {}", keys.join(", "));
     }
-    println!(
+    outln!(
         "  physics recomputed from the log ({} ticks):",
         ins.physics.ticks
     );
     for arm in &ins.physics.arms {
         for (k, t) in arm.tasks.iter().enumerate() {
-            println!(
+            outln!(
                 "    {:<10} task {:>2}: arrival {:>8.3} s, error {:>10.3e} m, max |qd| after {:>10.3e} rad/s",
                 arm.name,
                 k + 1,
@@ -169,14 +197,17 @@ pub fn inspection(path: &Path, ins: &Inspection) {
         }
     }
     for c in &ins.physics.clearance {
-        println!(
+        outln!(
             "    {:<28} min clearance {:>9.4} m at {:>7.3} s, {} tick(s) in contact",
-            c.pair, c.min, c.time, c.contacts
+            c.pair,
+            c.min,
+            c.time,
+            c.contacts
         );
     }
     match ins.matches_run_summary {
-        Some(true) => println!("  matches the run's own summary: yes"),
-        Some(false) => println!("  matches the run's own summary: NO"),
-        None => println!("  no run summary in the log (crashed run?)"),
+        Some(true) => outln!("  matches the run's own summary: yes"),
+        Some(false) => outln!("  matches the run's own summary: NO"),
+        None => outln!("  no run summary in the log (crashed run?)"),
     }
 }

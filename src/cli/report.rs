@@ -10,16 +10,16 @@ use std::path::Path;
 pub fn show(dir: &Path, plot: Option<&Path>, json: Option<&Path>) -> Result<(), Failure> {
     let data = Data::read(dir).map_err(super::sweep::output_failure)?;
     let report = data.report();
-    print!("{}", text(&report));
+    out!("{}", text(&report));
     if let Some(path) = json {
         report
             .write_json(path)
             .map_err(super::sweep::output_failure)?;
-        println!("report: {}", path.display());
+        outln!("report: {}", path.display());
     }
     if let Some(out) = plot {
         let n = figures(&data, out)?;
-        println!("{n} figure(s): {}", out.display());
+        outln!("{n} figure(s): {}", out.display());
     }
     Ok(())
 }

@@ -50,7 +50,7 @@ pub fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
             .map_err(|e| Failure::run(format!("schedule: {e}")))?;
         write_file(p, &(text + "\n"))
             .map_err(|e| Failure::run(format!("{}: cannot write schedule: {e}", p.display())))?;
-        println!("schedule: {}", p.display());
+        outln!("schedule: {}", p.display());
     }
     Ok(())
 }
@@ -266,7 +266,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
                 .iter()
                 .map(|(n, p)| format!("{n} pid {p}"))
                 .collect();
-            eprintln!(
+            errln!(
                 "kairos: run {}, world pid {}, {} arm process(es): {}",
                 arms.prefix(),
                 std::process::id(),
@@ -302,19 +302,19 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             .map_err(|e| Failure::run(format!("summary: {e}")))?;
         write_file(p, &(json + "\n"))
             .map_err(|e| Failure::run(format!("{}: cannot write summary: {e}", p.display())))?;
-        println!("summary: {}", p.display());
+        outln!("summary: {}", p.display());
     }
     if let (Some(c), Some(dir)) = (csv, args.csv.as_deref()) {
         let files = c
             .finish()
             .map_err(|e| Failure::run(format!("{}: cannot write CSV files: {e}", dir.display())))?;
-        println!("csv: {} file(s) in {}", files.len(), dir.display());
+        outln!("csv: {} file(s) in {}", files.len(), dir.display());
     }
     if let (Some(rec), Some(dir)) = (recorder, args.plot.as_deref()) {
         let files = kairos_plot::figures(&scenario, &rec.0, dir)
             .map_err(|e| Failure::run(format!("{}: cannot write figures: {e}", dir.display())))?;
         for f in files {
-            println!("figure: {}", f.display());
+            outln!("figure: {}", f.display());
         }
     }
     // The log last: a log that cannot be written must not cost the other outputs.
@@ -322,10 +322,24 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         let written = l
             .finish(&summary, ended.stopped.as_ref())
             .map_err(|e| Failure::run(format!("log: {e}")))?;
-        println!("log: {}", written.display());
+        outln!("log: {}", written.display());
     }
+    let misses = summary.misses();
     match ended.stopped {
-        None if summary.faults.is_empty() => Ok(()),
+        None if summary.faults.is_empty() && misses.is_empty() => Ok(()),
+        None if summary.faults.is_empty() => Err(Failure {
+            code: 4,
+            message: format!(
+                "{}: {} task(s) missed the arrival tolerance: {}",
+                path.display(),
+                misses.len(),
+                misses
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        }),
         None => Err(Failure {
             code: 3,
             message: format!(

@@ -124,7 +124,7 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
         .map_err(output_failure)?;
     bar.finish_and_clear();
     let part = shard.map_or_else(String::new, |s| format!(", shard {}/{}", s.index, s.count));
-    println!(
+    outln!(
         "sweep {}: {}/{} variant(s){part} ({} resumed), {} thread(s): {}",
         sweep.name,
         ended.done,
@@ -167,7 +167,7 @@ fn progress(sweep: &Sweep, shard: Option<Shard>) -> indicatif::ProgressBar {
 
 fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
     let n = kairos_sweep::merge(dirs, out).map_err(output_failure)?;
-    println!(
+    outln!(
         "merged {} shard(s), {n} variant(s): {}",
         dirs.len(),
         out.display()

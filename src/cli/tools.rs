@@ -29,7 +29,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
             Failure::run(e)
         }
     })?;
-    println!(
+    outln!(
         "{} -> {}: {} message(s), {} attachment(s), {} metadata record(s){}",
         input.display(),
         output.display(),
@@ -55,7 +55,7 @@ pub fn clean(now: bool) -> Result<(), Failure> {
         Duration::from_secs(10)
     };
     let r = kairos_runtime::clean::clean(min_age);
-    println!(
+    outln!(
         "removed {} file(s) of {} dead run(s); {} run(s) alive, {} too recent to judge",
         r.removed_files,
         r.removed_runs.len(),
@@ -77,7 +77,7 @@ pub fn inspect(path: &Path, json: bool) -> Result<(), Failure> {
     if json {
         let text = serde_json::to_string_pretty(&ins)
             .map_err(|e| Failure::run(format!("inspect: {e}")))?;
-        println!("{text}");
+        outln!("{text}");
         return Ok(());
     }
     print::inspection(path, &ins);

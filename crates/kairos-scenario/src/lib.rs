@@ -7,12 +7,13 @@
 #![warn(missing_docs)]
 
 mod error;
+pub mod limits;
 mod raw;
 mod source;
 mod validate;
 
 pub use error::ScenarioError;
-pub use source::Source;
+pub use source::{Source, read_text};
 
 use kairos_control::{ArmController, ControlError, Controller, Subtask, TimedTask};
 pub use kairos_geometry::Obstacle;
@@ -129,9 +130,49 @@ pub struct TaskSpec {
     pub start: Option<f64>,
     /// Time the arm holds the goal after arrival before its next task may start [s].
     pub hold: f64,
+    /// Largest arrival error the task accepts [m]; `None`: the plant's default
+    /// ([`default_arrival_tolerance`]).
+    pub arrival_tolerance: Option<f64>,
+}
+
+/// Default arrival tolerance on the exact plant [m]: 1 µm. Measured arrival errors: at
+/// most 7.3e-9 m over the 96 feasible cells of `cells-plant` and 6.6e-9 m on the shipped
+/// cells (1.6e-14 m on the paper cases), so more than 100 times the worst.
+pub const EXACT_ARRIVAL_TOLERANCE: f64 = 1e-6;
+
+/// Default arrival tolerance on the rapier plant [m]: 10 µm. Measured: at most 9.9e-9 m
+/// over the same cells (9.1e-9 m on the shipped ones); rapier's joints and contacts are
+/// solved iteratively (a contact impulse, a substep count or solver setting moves the arm
+/// off the exact path), so the margin is ten times the exact plant's.
+pub const RAPIER_ARRIVAL_TOLERANCE: f64 = 1e-5;
+
+/// The arrival tolerance of a task whose file gives none, by plant and controller [m];
+/// `None` for the classic APF controller, which promises no arrival time (it is compared,
+/// not checked, unless the task sets `arrival_tolerance`).
+#[must_use]
+pub fn default_arrival_tolerance(plant: PlantKind, controller: &Controller) -> Option<f64> {
+    if matches!(controller, Controller::Apf(_)) {
+        return None;
+    }
+    Some(match plant {
+        PlantKind::Exact => EXACT_ARRIVAL_TOLERANCE,
+        PlantKind::Rapier => RAPIER_ARRIVAL_TOLERANCE,
+    })
 }
 
 impl ArmSpec {
+    /// Each task's arrival tolerance on `plant` [m]: the file's, else the default
+    /// ([`default_arrival_tolerance`]); `None`: not checked.
+    pub fn arrival_tolerances(&self, plant: PlantKind) -> Vec<Option<f64>> {
+        self.tasks
+            .iter()
+            .map(|t| {
+                t.arrival_tolerance
+                    .or_else(|| default_arrival_tolerance(plant, &self.controller))
+            })
+            .collect()
+    }
+
     /// The tasks with their absolute timing as written in the file: each starts at the
     /// later of its `start` and the previous arrival plus that task's `hold`. `None` while
     /// a `t_f` is unknown (the scheduler chooses it).
@@ -201,6 +242,11 @@ impl Scenario {
         let source = Source::new(path, text)?;
         let raw: raw::Scenario = source.deserialize()?;
         validate::scenario(Arc::new(source), raw)
+    }
+
+    /// The longest run its tick bounds allow ([`limits::max_ticks`] for its arms) [ticks].
+    pub fn max_ticks(&self) -> u64 {
+        limits::max_ticks(self.arms.len())
     }
 
     /// Number of ticks the run takes: `round(duration / dt)`.

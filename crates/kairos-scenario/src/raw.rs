@@ -127,6 +127,7 @@ pub struct Task {
     pub sync: Option<String>,
     pub after: Option<String>,
     pub deadline: Option<f64>,
+    pub arrival_tolerance: Option<f64>,
 }
 
 /// `plant = "rapier"`, or a table: `plant = { kind = "rapier", substeps = 4 }` / `[plant]`.

@@ -1,5 +1,9 @@
 //! Checks every value of a deserialised scenario and resolves defaults.
 
+use crate::limits::{
+    MAX_ANGLE, MAX_ARMS, MAX_GRAVITY, MAX_LENGTH, MAX_MAGNITUDE, MAX_OBSTACLES, MAX_TASKS, MIN_DT,
+    max_ticks, ticks_limit_words,
+};
 use crate::raw::{self, ControllerKind, SubtaskKind};
 use crate::{
     ArmSpec, Coupling, DEFAULT_MARGIN, Obstacle, Origin, PlantKind, PlantSpec, Scenario,
@@ -29,6 +33,10 @@ type Result<T> = std::result::Result<T, ScenarioError>;
 
 struct Check<'a> {
     src: &'a Source,
+    /// The longest run the tick bounds allow [s] (infinite until `dt` is known).
+    max_time: f64,
+    /// That bound in words, for refusals.
+    max_time_words: String,
 }
 
 impl Check<'_> {
@@ -60,6 +68,35 @@ impl Check<'_> {
         }
     }
 
+    /// `v` within `±max` of its `kind` (a bound of [`crate::limits`]).
+    fn within(&self, field: &str, v: f64, kind: Bound) -> Result<f64> {
+        let (max, words) = kind.limit();
+        if self.finite(field, v)?.abs() <= max {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!("must lie within ±{} {words}, got {}", num(max), num(v)),
+            ))
+        }
+    }
+
+    /// A time of the run [s]: no later than the longest run the tick bounds allow.
+    fn time(&self, field: &str, v: f64) -> Result<f64> {
+        if v <= self.max_time {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!(
+                    "{} s is longer than the longest run allowed, {}",
+                    num(v),
+                    self.max_time_words
+                ),
+            ))
+        }
+    }
+
     fn vec2(&self, field: &str, v: &[f64]) -> Result<Vec2> {
         if v.len() != 2 {
             return Err(self.err(field, format!("needs 2 values (x, y), got {}", v.len())));
@@ -68,6 +105,15 @@ impl Check<'_> {
             self.finite(&format!("{field}[{i}]"), *x)?;
         }
         Ok(Vec2::new(v[0], v[1]))
+    }
+
+    /// A position or extent [m], each coordinate within [`MAX_LENGTH`].
+    fn point(&self, field: &str, v: &[f64]) -> Result<Vec2> {
+        let p = self.vec2(field, v)?;
+        for i in 0..2 {
+            self.within(&format!("{field}[{i}]"), p[i], Bound::Length)?;
+        }
+        Ok(p)
     }
 
     fn joints(&self, field: &str, v: &[f64], n: usize) -> Result<JVec> {
@@ -83,6 +129,24 @@ impl Check<'_> {
         Ok(jvec(v))
     }
 
+    /// One value per joint, each within `kind`'s bound.
+    fn joints_within(&self, field: &str, v: &[f64], n: usize, kind: Bound) -> Result<JVec> {
+        let j = self.joints(field, v, n)?;
+        for i in 0..n {
+            self.within(&format!("{field}[{i}]"), j[i], kind)?;
+        }
+        Ok(j)
+    }
+
+    /// At most `max` entries of a list.
+    fn count(&self, field: &str, n: usize, max: usize, what: &str) -> Result<()> {
+        if n <= max {
+            Ok(())
+        } else {
+            Err(self.err(field, format!("at most {max} {what}, got {n}")))
+        }
+    }
+
     fn unused(&self, field: &str, present: bool, why: &str) -> Result<()> {
         if present {
             Err(self.err(field, format!("not used {why}")))
@@ -92,15 +156,81 @@ impl Check<'_> {
     }
 }
 
+/// A number in words: plain where that is short, in exponent form when very large or
+/// small (`1e9`, `1e-12`).
+fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The magnitudes a value may have (see [`crate::limits`]).
+#[derive(Debug, Clone, Copy)]
+enum Bound {
+    /// A joint angle [rad].
+    Angle,
+    /// A coordinate or a length [m].
+    Length,
+    /// Gravity [m/s²].
+    Gravity,
+    /// A mass, inertia, torque or gain.
+    Magnitude,
+}
+
+impl Bound {
+    fn limit(self) -> (f64, &'static str) {
+        match self {
+            Self::Angle => (
+                MAX_ANGLE,
+                "rad (about 16 turns: a joint wound further means nothing, and angles that large lose the precision the controller needs)",
+            ),
+            Self::Length => (MAX_LENGTH, "m (1 km: no arm's workspace is larger)"),
+            Self::Gravity => (MAX_GRAVITY, "m/s^2 (100 g)"),
+            Self::Magnitude => (
+                MAX_MAGNITUDE,
+                "(no arm's masses, inertias, torques or gains are larger, and larger products overflow the dynamics)",
+            ),
+        }
+    }
+}
+
 pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
     let src = &*source;
-    let c = Check { src };
+    let mut c = Check {
+        src,
+        max_time: f64::INFINITY,
+        max_time_words: String::new(),
+    };
     if raw.name.trim().is_empty() {
         return Err(c.err("name", "must not be empty"));
     }
     let dt = c.positive("dt", raw.dt)?;
+    if dt < MIN_DT {
+        return Err(c.err(
+            "dt",
+            format!(
+                "must be at least {} s (no controller runs faster, and a second of it would be over {}), got {}",
+                num(MIN_DT),
+                ticks_limit_words(1),
+                num(dt)
+            ),
+        ));
+    }
+    c.count("arms", raw.arms.len(), MAX_ARMS, "arms")?;
+    c.count("obstacles", raw.obstacles.len(), MAX_OBSTACLES, "obstacles")?;
+    let arm_count = raw.arms.len();
+    let ticks = max_ticks(arm_count);
+    c.max_time = ticks as f64 * dt;
+    c.max_time_words = format!(
+        "{} s ({} at dt = {} s)",
+        num(c.max_time),
+        ticks_limit_words(arm_count),
+        num(dt)
+    );
     let duration = match raw.duration {
-        Some(d) => Some(c.positive("duration", d)?),
+        Some(d) => Some(c.time("duration", c.positive("duration", d)?)?),
         None => None,
     };
     if let Some(duration) = duration
@@ -112,7 +242,11 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
         ));
     }
     let gravity = c.vec2("gravity", raw.gravity.as_deref().unwrap_or(&[0.0, -9.81]))?;
+    for i in 0..2 {
+        c.within(&format!("gravity[{i}]"), gravity[i], Bound::Gravity)?;
+    }
     let margin = c.positive("margin", raw.margin.unwrap_or(DEFAULT_MARGIN))?;
+    c.within("margin", margin, Bound::Length)?;
     if margin < MIN_MARGIN {
         return Err(c.err(
             "margin",
@@ -184,6 +318,35 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
                 .unwrap_or(0.0)
         })
         .fold(0.0_f64, f64::max);
+    // A run without a duration lasts until its last arrival and settles: it may not
+    // outlast the tick bounds, even one the scheduler times. Its tasks arrive no earlier
+    // than their starts, fixed durations and holds allow (a task the scheduler times
+    // takes at least one tick). A given duration is bounded itself.
+    if duration.is_none() {
+        let end_allowed = c.max_time - crate::SETTLE_TIME;
+        for (i, a) in arms.iter().enumerate() {
+            let times: Vec<(Option<f64>, f64)> = a
+                .tasks
+                .iter()
+                .map(|t| (t.start, t.t_f.unwrap_or(dt)))
+                .collect();
+            if let Some(k) = a
+                .sequence(&times)
+                .iter()
+                .position(|t| t.arrival() > end_allowed)
+            {
+                return Err(c.err(
+                    &format!("arms[{i}].tasks[{k}]"),
+                    format!(
+                        "arrives at {} s at the earliest (its start, and the durations and holds before it), so the run, which settles for {} s after the last arrival, would be longer than the longest run allowed, {}",
+                        num(a.sequence(&times)[k].arrival()),
+                        crate::SETTLE_TIME,
+                        c.max_time_words
+                    ),
+                ));
+            }
+        }
+    }
     let all_fixed = arms.iter().all(|a| a.timed_tasks().is_some());
     if let Some(d) = duration
         && all_fixed
@@ -250,7 +413,7 @@ fn plant(c: &Check<'_>, raw: Option<&raw::Plant>, coupling: Coupling) -> Result<
 }
 
 fn obstacle(c: &Check<'_>, p: &str, o: &raw::Obstacle) -> Result<Obstacle> {
-    let center = c.vec2(&format!("{p}.center"), &o.center)?;
+    let center = c.point(&format!("{p}.center"), &o.center)?;
     match o.shape {
         raw::Shape::Circle => {
             let why = "by a circle (it has radius only)";
@@ -258,7 +421,7 @@ fn obstacle(c: &Check<'_>, p: &str, o: &raw::Obstacle) -> Result<Obstacle> {
             c.unused(&format!("{p}.angle"), o.angle.is_some(), why)?;
             let rf = format!("{p}.radius");
             let radius = match o.radius {
-                Some(r) => c.positive(&rf, r)?,
+                Some(r) => c.within(&rf, c.positive(&rf, r)?, Bound::Length)?,
                 None => return Err(c.err(&rf, "a circle needs its radius [m]")),
             };
             Ok(Obstacle::Circle { center, radius })
@@ -271,13 +434,13 @@ fn obstacle(c: &Check<'_>, p: &str, o: &raw::Obstacle) -> Result<Obstacle> {
             )?;
             let hf = format!("{p}.half_extents");
             let half = match &o.half_extents {
-                Some(h) => c.vec2(&hf, h)?,
+                Some(h) => c.point(&hf, h)?,
                 None => return Err(c.err(&hf, "a box needs half_extents = [hx, hy] [m]")),
             };
             for i in 0..2 {
                 c.positive(&format!("{hf}[{i}]"), half[i])?;
             }
-            let angle = c.finite(&format!("{p}.angle"), o.angle.unwrap_or(0.0))?;
+            let angle = c.within(&format!("{p}.angle"), o.angle.unwrap_or(0.0), Bound::Angle)?;
             Ok(Obstacle::Box {
                 center,
                 half_extents: half,
@@ -304,6 +467,12 @@ fn arm(
             "must be a non-empty name without slashes (it names files and channels)",
         ));
     }
+    c.count(
+        &format!("{p}.tasks"),
+        a.tasks.len(),
+        MAX_TASKS,
+        "tasks per arm",
+    )?;
     let n = a.links.len();
     if !(MIN_JOINTS..=MAX_JOINTS).contains(&n) {
         return Err(c.err(
@@ -314,9 +483,12 @@ fn arm(
     let mut links = Vec::with_capacity(n);
     for (k, l) in a.links.iter().enumerate() {
         let lp = format!("{p}.links[{k}]");
-        let length = c.positive(&format!("{lp}.length"), l.length)?;
-        let mass = c.positive(&format!("{lp}.mass"), l.mass)?;
-        let inertia = c.positive(&format!("{lp}.inertia"), l.inertia)?;
+        let lf = format!("{lp}.length");
+        let length = c.within(&lf, c.positive(&lf, l.length)?, Bound::Length)?;
+        let mf = format!("{lp}.mass");
+        let mass = c.within(&mf, c.positive(&mf, l.mass)?, Bound::Magnitude)?;
+        let jf = format!("{lp}.inertia");
+        let inertia = c.within(&jf, c.positive(&jf, l.inertia)?, Bound::Magnitude)?;
         let com = c.non_negative(&format!("{lp}.com"), l.com)?;
         if com > length {
             return Err(c.err(
@@ -326,7 +498,9 @@ fn arm(
                 ),
             ));
         }
-        let radius = c.non_negative(&format!("{lp}.radius"), l.radius.unwrap_or(DEFAULT_RADIUS))?;
+        let rf = format!("{lp}.radius");
+        let radius = c.non_negative(&rf, l.radius.unwrap_or(DEFAULT_RADIUS))?;
+        c.within(&rf, radius, Bound::Length)?;
         links.push(Link {
             length,
             mass,
@@ -335,12 +509,12 @@ fn arm(
             radius,
         });
     }
-    let base = c.vec2(
+    let base = c.point(
         &format!("{p}.base"),
         a.base.as_deref().unwrap_or(&[0.0, 0.0]),
     )?;
     let model = Arm::new(base, &links, gravity).map_err(|e| c.err(p, e.to_string()))?;
-    let q0 = c.joints(&format!("{p}.q0"), &a.q0, n)?;
+    let q0 = c.joints_within(&format!("{p}.q0"), &a.q0, n, Bound::Angle)?;
     let w0 = model.kinematics(&q0).manipulability().value;
     let reach = model.reach();
     if w0 < 1e-6 * reach * reach {
@@ -359,7 +533,7 @@ fn arm(
     let tau_max = match &a.tau_max {
         Some(v) => {
             let f = format!("{p}.tau_max");
-            let t = c.joints(&f, v, n)?;
+            let t = c.joints_within(&f, v, n, Bound::Magnitude)?;
             for i in 0..n {
                 c.positive(&format!("{f}[{i}]"), t[i])?;
             }
@@ -416,15 +590,27 @@ fn controller(
     let k1 = c.vec2(&format!("{p}.k1"), &r.k1)?;
     let k2 = c.vec2(&format!("{p}.k2"), &r.k2)?;
     for i in 0..2 {
-        c.positive(&format!("{p}.k1[{i}]"), k1[i])?;
-        c.positive(&format!("{p}.k2[{i}]"), k2[i])?;
+        for (k, v) in [("k1", k1[i]), ("k2", k2[i])] {
+            let f = format!("{p}.{k}[{i}]");
+            c.within(&f, c.positive(&f, v)?, Bound::Magnitude)?;
+        }
     }
-    let k3 = c.joints(&format!("{p}.k3"), &r.k3, n)?;
+    let k3 = c.joints_within(&format!("{p}.k3"), &r.k3, n, Bound::Magnitude)?;
     for i in 0..n {
         c.positive(&format!("{p}.k3[{i}]"), k3[i])?;
     }
-    let alpha = c.non_negative(&format!("{p}.alpha"), r.alpha.unwrap_or(1.0))?;
-    let zeta_rate = c.positive(&format!("{p}.zeta_rate"), r.zeta_rate.unwrap_or(1.0))?;
+    let af = format!("{p}.alpha");
+    let alpha = c.within(
+        &af,
+        c.non_negative(&af, r.alpha.unwrap_or(1.0))?,
+        Bound::Magnitude,
+    )?;
+    let zf = format!("{p}.zeta_rate");
+    let zeta_rate = c.within(
+        &zf,
+        c.positive(&zf, r.zeta_rate.unwrap_or(1.0))?,
+        Bound::Magnitude,
+    )?;
     let gains = Gains {
         k1,
         k2,
@@ -443,7 +629,7 @@ fn controller(
         ControllerKind::Tbg => {
             let pf = format!("{p}.p");
             let gain = match r.p {
-                Some(v) => c.positive(&pf, v)?,
+                Some(v) => c.within(&pf, c.positive(&pf, v)?, Bound::Magnitude)?,
                 None => return Err(c.err(&pf, "the tbg controller needs p (e.g. p = 8.0)")),
             };
             let bf = format!("{p}.beta");
@@ -452,7 +638,11 @@ fn controller(
                 return Err(c.err(&bf, format!("must lie in (0, 1), got {beta}")));
             }
             let af = format!("{p}.a_max");
-            let a_max = c.positive(&af, r.a_max.unwrap_or(DEFAULT_A_MAX))?;
+            let a_max = c.within(
+                &af,
+                c.positive(&af, r.a_max.unwrap_or(DEFAULT_A_MAX))?,
+                Bound::Magnitude,
+            )?;
             let k3max = (0..n).fold(0.0_f64, |m, i| m.max(k3[i]));
             let rate = a_max * dt * k3max.max(1.0 / k2[0]).max(1.0 / k2[1]);
             if rate > MAX_SAMPLED_RATE {
@@ -519,7 +709,7 @@ fn subtask(
             let need = |f: &str, v: &Option<Vec<f64>>| -> Result<JVec> {
                 let field = format!("{p}.{f}");
                 match v {
-                    Some(v) => c.joints(&field, v, n),
+                    Some(v) => c.joints_within(&field, v, n, Bound::Angle),
                     None => Err(c.err(&field, "joint_limits needs lower and upper, one per joint")),
                 }
             };
@@ -546,13 +736,17 @@ fn subtask(
                     "the clearance subtask needs [[obstacles]] in the scenario",
                 ));
             }
-            let gain = c.positive(
-                &format!("{p}.gain"),
-                s.gain.unwrap_or(DEFAULT_CLEARANCE_GAIN),
+            let gf = format!("{p}.gain");
+            let gain = c.within(
+                &gf,
+                c.positive(&gf, s.gain.unwrap_or(DEFAULT_CLEARANCE_GAIN))?,
+                Bound::Magnitude,
             )?;
-            let influence = c.positive(
-                &format!("{p}.influence"),
-                s.influence.unwrap_or(DEFAULT_INFLUENCE),
+            let inf = format!("{p}.influence");
+            let influence = c.within(
+                &inf,
+                c.positive(&inf, s.influence.unwrap_or(DEFAULT_INFLUENCE))?,
+                Bound::Length,
             )?;
             let radii = jvec(&model.links().iter().map(|l| l.radius).collect::<Vec<_>>());
             Ok(Subtask::Clearance(Clearance {
@@ -631,8 +825,9 @@ fn subtask(
                 } else {
                     tf.clone()
                 };
-                target[j - 1] = c.finite(&tfield, t)?;
-                weight[j - 1] = c.positive(&format!("{p}.weights[{k}]"), w)?;
+                target[j - 1] = c.within(&tfield, t, Bound::Angle)?;
+                let wf = format!("{p}.weights[{k}]");
+                weight[j - 1] = c.within(&wf, c.positive(&wf, w)?, Bound::Magnitude)?;
             }
             Ok(Subtask::JointTarget { target, weight })
         }
@@ -670,7 +865,7 @@ fn task(
     let tf_field = format!("{p}.t_f");
     let t_f = match t.t_f {
         Some(v) => {
-            let v = c.positive(&tf_field, v)?;
+            let v = c.time(&tf_field, c.positive(&tf_field, v)?)?;
             if dt > v {
                 return Err(c.err(
                     &tf_field,
@@ -681,13 +876,16 @@ fn task(
         }
         None => None,
     };
+    let sf = format!("{p}.start");
     let start = match t.start {
-        Some(v) => Some(c.non_negative(&format!("{p}.start"), v)?),
+        Some(v) => Some(c.time(&sf, c.non_negative(&sf, v)?)?),
         None => None,
     };
-    let hold = c.non_negative(&format!("{p}.hold"), t.hold.unwrap_or(0.0))?;
+    let hf = format!("{p}.hold");
+    let hold = c.time(&hf, c.non_negative(&hf, t.hold.unwrap_or(0.0))?)?;
+    let df = format!("{p}.deadline");
     let deadline = match t.deadline {
-        Some(v) => Some(c.positive(&format!("{p}.deadline"), v)?),
+        Some(v) => Some(c.time(&df, c.positive(&df, v)?)?),
         None => None,
     };
     let sync = match &t.sync {
@@ -701,6 +899,11 @@ fn task(
         Some(text) => Some(after(c, &format!("{p}.after"), text, own, names)?),
         None => None,
     };
+    let af = format!("{p}.arrival_tolerance");
+    let arrival_tolerance = match t.arrival_tolerance {
+        Some(v) => Some(c.within(&af, c.positive(&af, v)?, Bound::Length)?),
+        None => None,
+    };
     Ok(TaskSpec {
         goal,
         t_f,
@@ -709,6 +912,7 @@ fn task(
         deadline,
         start,
         hold,
+        arrival_tolerance,
     })
 }
 

@@ -28,6 +28,10 @@ pub struct Problem {
     pub obstacles: Vec<Obstacle>,
     /// The arms.
     pub arms: Vec<ArmProblem>,
+    /// The latest tick any task may arrive at: the longest run the caller can execute
+    /// (its tick and memory bounds). Every task's duration and the search for a timing
+    /// stop there, so the certification's simulation never runs longer.
+    pub max_ticks: i64,
 }
 
 /// One arm.

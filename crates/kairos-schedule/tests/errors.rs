@@ -140,3 +140,35 @@ fn a_deadline_that_only_a_collision_meets_is_refused() {
         "no collision-free timing arrives by the deadline 1.907 s; the last candidate collides: arm left task 1 with arm right at t = 0.854 s",
     );
 }
+
+#[test]
+fn no_task_may_arrive_after_the_longest_run_allowed() {
+    // A motion that needs more ticks than the run may have.
+    let mut p = single(&[Vec2::new(0.5, 1.0)]);
+    p.max_ticks = 10;
+    let Err(e) = schedule(&p) else {
+        panic!("scheduled beyond the tick bound")
+    };
+    assert_eq!(e.field, "arms[0].tasks[0].goal");
+    assert!(
+        e.reason.starts_with("this motion needs t_f >= ")
+            && e.reason
+                .ends_with("longer than the longest run allowed (10 ticks)"),
+        "{e}"
+    );
+    // A task that could move in time but cannot start before the bound.
+    let mut p = single(&[Vec2::new(0.5, 1.0), Vec2::new(0.8, 0.8)]);
+    p.arms[0].tasks[0].hold = 20.0;
+    p.max_ticks = 20_000;
+    let Err(e) = schedule(&p) else {
+        panic!("scheduled beyond the tick bound")
+    };
+    assert_eq!(e.field, "arms[0].tasks[1]");
+    assert!(
+        e.reason.starts_with("cannot arrive before ")
+            && e.reason.ends_with(
+                "after the end of the longest run allowed (20000 ticks of dt = 0.001 s)"
+            ),
+        "{e}"
+    );
+}

@@ -38,6 +38,51 @@ pub struct Summary {
     pub shortfalls: Vec<crate::certificate::Shortfall>,
 }
 
+/// A task that missed its arrival tolerance.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Miss {
+    /// The arm's name.
+    pub arm: String,
+    /// The task, from 1.
+    pub task: usize,
+    /// Its arrival error [m] (NaN: the arrival was never sampled).
+    pub error: f64,
+    /// Its tolerance [m].
+    pub tolerance: f64,
+}
+
+impl std::fmt::Display for Miss {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "arm {} task {}: arrival error {:.3e} m over its tolerance {:e} m",
+            self.arm, self.task, self.error, self.tolerance
+        )
+    }
+}
+
+impl Summary {
+    /// Every task whose arrival error is over its tolerance (or was never sampled), in
+    /// arm and task order.
+    pub fn misses(&self) -> Vec<Miss> {
+        self.arms
+            .iter()
+            .flat_map(|a| {
+                a.tasks
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, t)| t.arrived == Some(false))
+                    .map(|(k, t)| Miss {
+                        arm: a.name.clone(),
+                        task: k + 1,
+                        error: t.arrival_error,
+                        tolerance: t.arrival_tolerance.unwrap_or(f64::NAN),
+                    })
+            })
+            .collect()
+    }
+}
+
 /// The schedule's figures in a run summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ScheduleSummary {
@@ -90,6 +135,12 @@ pub struct TaskSummary {
     pub arrival: f64,
     /// `|x(start + t_f) − goal|` [m] (at the first tick at or after the arrival).
     pub arrival_error: f64,
+    /// The largest arrival error the task accepts [m] (the file's `arrival_tolerance` or
+    /// the plant's default); `null`: not checked (the classic APF controller).
+    pub arrival_tolerance: Option<f64>,
+    /// Whether `arrival_error ≤ arrival_tolerance` (false when the arrival was never
+    /// sampled); `null` when not checked.
+    pub arrived: Option<bool>,
     /// First time after which `|x − goal|` stays below 1 mm until the task's hold ends [s];
     /// `null` if it never does.
     pub time_within_1mm: Option<f64>,
@@ -109,6 +160,7 @@ pub struct TaskSummary {
 #[derive(Debug, Clone)]
 struct TaskAcc {
     task: TimedTask,
+    tolerance: Option<f64>,
     /// The task's window ends here (the next task's start; infinity for the last).
     until: f64,
     arrival_error: Option<f64>,
@@ -134,13 +186,22 @@ pub struct ArmMonitor {
 }
 
 impl ArmMonitor {
-    /// A monitor for an arm with `dof` joints and the given timed tasks, sampled every `dt`.
-    pub fn new(name: &str, dof: usize, dt: f64, tasks: &[TimedTask]) -> Self {
+    /// A monitor for an arm with `dof` joints and the given timed tasks, sampled every `dt`;
+    /// `tolerances` are the tasks' arrival tolerances (`None`: not checked; missing
+    /// entries are `None`).
+    pub fn new(
+        name: &str,
+        dof: usize,
+        dt: f64,
+        tasks: &[TimedTask],
+        tolerances: &[Option<f64>],
+    ) -> Self {
         let accs = tasks
             .iter()
             .enumerate()
             .map(|(k, t)| TaskAcc {
                 task: *t,
+                tolerance: tolerances.get(k).copied().flatten(),
                 until: tasks.get(k + 1).map_or(f64::INFINITY, |n| n.start),
                 arrival_error: None,
                 last_outside: None,
@@ -231,6 +292,11 @@ impl ArmMonitor {
                     t_f: a.task.t_f,
                     arrival: a.task.arrival(),
                     arrival_error: a.arrival_error.unwrap_or(f64::NAN),
+                    arrival_tolerance: a.tolerance,
+                    // NaN (never sampled) compares false: a miss.
+                    arrived: a
+                        .tolerance
+                        .map(|tol| a.arrival_error.is_some_and(|e| e <= tol)),
                     time_within_1mm: within,
                     peak_speed: a.peak_speed,
                     peak_speed_time: a.peak_speed_time,

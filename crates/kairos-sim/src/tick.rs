@@ -26,7 +26,10 @@ impl Monitors {
             .arms
             .iter()
             .zip(&timing.arms)
-            .map(|(a, tasks)| ArmMonitor::new(&a.name, a.arm.dof(), timing.dt, tasks))
+            .map(|(a, tasks)| {
+                let tolerances = a.arrival_tolerances(scenario.plant.kind);
+                ArmMonitor::new(&a.name, a.arm.dof(), timing.dt, tasks, &tolerances)
+            })
             .collect();
         Self {
             models: scenario.arms.iter().map(|a| a.arm.clone()).collect(),

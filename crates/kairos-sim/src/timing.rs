@@ -71,6 +71,17 @@ impl Timing {
         } else {
             ((end + SETTLE_TIME) / s.dt).ceil() * s.dt
         };
+        // The scheduler keeps every arrival within the bound; a schedule given from
+        // elsewhere is checked here.
+        if (duration / s.dt).round() as u64 > s.max_ticks() {
+            return Err(s.origin.error(
+                "duration",
+                format!(
+                    "the schedule runs until {duration} s, longer than the longest run allowed, {}",
+                    kairos_scenario::limits::ticks_limit_words(s.arms.len())
+                ),
+            ));
+        }
         Ok(Self {
             arms,
             duration,
@@ -124,12 +135,21 @@ pub fn problem(s: &Scenario) -> Option<Problem> {
             })
         })
         .collect::<Option<Vec<_>>>()?;
+    // The run ends at the file's duration, or settles for SETTLE_TIME after the last
+    // arrival (rounded up to a tick): the arrivals leave room for that within the bound.
+    let max = s.max_ticks() as i64;
+    let max_ticks = if s.duration_given {
+        max
+    } else {
+        max - (SETTLE_TIME / s.dt).ceil() as i64 - 1
+    };
     Some(Problem {
         continuous: s.coupling == kairos_scenario::Coupling::Continuous,
         dt: s.dt,
         margin: s.margin,
         obstacles: s.obstacles.clone(),
         arms,
+        max_ticks,
     })
 }
 

@@ -11,8 +11,9 @@ use std::path::Path;
 /// The stream of the cells' seeds (the axes' draws use streams 0, 1, … of the same seed).
 const CELL_STREAM: u64 = 0xCE11_5EED;
 
-/// More cells than this is a typo, not a study (and a memory bill: cells are held).
-const MAX_CELLS: u64 = 1_000_000;
+/// More cells than this is a typo, not a study (and a memory bill: cells are held, and
+/// each is a variant at least).
+const MAX_CELLS: u64 = crate::file::MAX_VARIANTS;
 
 /// More arms than this is a typo (the generator puts them on one line).
 const MAX_ARMS: usize = 64;

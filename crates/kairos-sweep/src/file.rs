@@ -40,6 +40,12 @@ fn one() -> u64 {
     1
 }
 
+/// Most variants in a sweep, bases × axis values × repeats (100 000: ten times the
+/// 10 000-cell soak). Every row is held when the tables are written (about 4.5 KB a row
+/// in `results.jsonl`, so 450 MB at the bound), and the draws of a random axis are made
+/// at load.
+pub const MAX_VARIANTS: u64 = 100_000;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawAxis {
@@ -157,10 +163,8 @@ impl Sweep {
         let mut bases = Vec::new();
         for (field, rel) in base_list {
             let bpath = dir.join(&rel);
-            let text = std::fs::read_to_string(&bpath).map_err(|e| {
-                let e = ScenarioError::io(&bpath, &e);
-                source.error(&field, format!("{}: {}", bpath.display(), e.reason))
-            })?;
+            let text = kairos_scenario::read_text(&bpath)
+                .map_err(|e| source.error(&field, format!("{}: {}", bpath.display(), e.reason)))?;
             // The base must be a valid scenario itself; its errors point into its own file.
             Scenario::parse(&bpath, text.clone())?;
             let doc: Table = toml::from_str(&text)
@@ -194,6 +198,18 @@ impl Sweep {
         }
         if repeats == 0 {
             return Err(source.error("repeats", "must be at least 1"));
+        }
+        let too_many = |field: &str, n: u64| {
+            source.error(
+                field,
+                format!(
+                    "makes {n} variants or more, over the limit of {MAX_VARIANTS} per sweep (split it into several sweeps)"
+                ),
+            )
+        };
+        let mut variants = (bases.len() as u64).saturating_mul(repeats);
+        if variants > MAX_VARIANTS {
+            return Err(too_many("repeats", variants));
         }
         let mut axes = Vec::new();
         for (i, a) in raw_axes.into_iter().enumerate() {
@@ -234,6 +250,9 @@ impl Sweep {
                                 source.error(&at("count"), "empty axis: count must be at least 1")
                             );
                         }
+                        Some(c) if c.saturating_mul(variants) > MAX_VARIANTS => {
+                            return Err(too_many(&at("count"), c.saturating_mul(variants)));
+                        }
                         Some(c) => c,
                         None => return Err(source.error(&at(key), "a random axis needs a count")),
                     };
@@ -262,6 +281,15 @@ impl Sweep {
                     ));
                 }
             };
+            variants = variants.saturating_mul(values.len() as u64);
+            if variants > MAX_VARIANTS {
+                let field = if a.uniform.is_some() || a.log_uniform.is_some() {
+                    at("count")
+                } else {
+                    at("values")
+                };
+                return Err(too_many(&field, variants));
+            }
             let axis = Axis {
                 path: a.path,
                 segs,

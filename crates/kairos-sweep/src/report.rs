@@ -15,8 +15,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The report's metrics: the table's, then the wall time per run [s].
-pub const REPORT_METRICS: [&str; 8] = [
-    METRICS[0], METRICS[1], METRICS[2], METRICS[3], METRICS[4], METRICS[5], METRICS[6], "wall_s",
+pub const REPORT_METRICS: [&str; 9] = [
+    METRICS[0], METRICS[1], METRICS[2], METRICS[3], METRICS[4], METRICS[5], METRICS[6], METRICS[7],
+    "wall_s",
 ];
 
 /// The statuses, in report order.
@@ -49,7 +50,7 @@ pub struct Entry {
     /// For each axis, the position of this row's value in [`Axis::values`].
     pub levels: Vec<usize>,
     /// The values of [`REPORT_METRICS`].
-    pub metrics: [Option<f64>; 8],
+    pub metrics: [Option<f64>; 9],
 }
 
 /// A sweep directory's rows, read from `sweep.json`, `results.jsonl` and `wall.csv`.
@@ -288,6 +289,7 @@ impl Data {
                         m[4],
                         m[5],
                         m[6],
+                        m[7],
                         wall.get(&r.index).copied(),
                     ],
                 }

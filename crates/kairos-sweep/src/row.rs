@@ -55,10 +55,14 @@ pub struct Metrics {
     /// manipulability the motion ends in, for the manipulability subtask).
     #[serde(default)]
     pub subtask_end: Option<f64>,
+    /// Tasks whose arrival error is over their arrival tolerance (a run that misses its
+    /// goal is a row like any other: the sweep goes on).
+    #[serde(default)]
+    pub goal_misses: Option<u64>,
 }
 
 /// The metrics' names, in table order.
-pub const METRICS: [&str; 7] = [
+pub const METRICS: [&str; 8] = [
     "arrival_error",
     "sync_error",
     "makespan_ratio",
@@ -66,11 +70,12 @@ pub const METRICS: [&str; 7] = [
     "contacts",
     "peak_torque_ratio",
     "subtask_end",
+    "goal_misses",
 ];
 
 impl Metrics {
     /// The metric values in [`METRICS`] order.
-    pub fn values(&self) -> [Option<f64>; 7] {
+    pub fn values(&self) -> [Option<f64>; 8] {
         [
             self.arrival_error,
             self.sync_error,
@@ -79,6 +84,7 @@ impl Metrics {
             self.contacts.map(|c| c as f64),
             self.peak_torque_ratio,
             self.subtask_end,
+            self.goal_misses.map(|c| c as f64),
         ]
     }
 
@@ -145,6 +151,7 @@ impl Metrics {
                 .iter()
                 .filter_map(|a| a.tasks.last().map(|t| t.subtask_end))
                 .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x)))),
+            goal_misses: Some(s.misses().len() as u64),
         }
     }
 }

@@ -15,15 +15,84 @@ mod path;
 mod spans;
 
 use std::fmt;
+use std::io::{self, Read};
 use std::path::Path;
 
 use serde::de::DeserializeOwned;
 use toml::de::DeTable;
 
 use crate::error::{ScenarioError, one_line};
+use crate::limits::MAX_FILE_BYTES;
 use messages::*;
 use path::*;
 use spans::*;
+
+/// Reads a scenario or sweep file as text: a regular file (a FIFO or a device would block
+/// or never end) of at most [`MAX_FILE_BYTES`], read through a bounded reader so a file
+/// that grows meanwhile cannot make it allocate more.
+///
+/// # Errors
+///
+/// [`ScenarioError::io`] (at `(file)`, 1:1) when it is missing, not a regular file, too
+/// large, unreadable or not UTF-8.
+pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
+    let fail = |e: io::Error| ScenarioError::io(path, &e);
+    let not_regular = |m: &std::fs::Metadata| -> Option<io::Error> {
+        let kind = m.file_type();
+        if kind.is_file() {
+            return None;
+        }
+        if kind.is_dir() {
+            return Some(io::ErrorKind::IsADirectory.into());
+        }
+        Some(io::Error::other(format!(
+            "not a regular file ({})",
+            special_kind(&kind)
+        )))
+    };
+    let meta = std::fs::metadata(path).map_err(fail)?;
+    if let Some(e) = not_regular(&meta) {
+        return Err(fail(e));
+    }
+    let file = std::fs::File::open(path).map_err(fail)?;
+    // The file opened may not be the one checked (a rename in between): check it again.
+    let meta = file.metadata().map_err(fail)?;
+    if let Some(e) = not_regular(&meta) {
+        return Err(fail(e));
+    }
+    let too_large = || {
+        io::Error::other(format!(
+            "larger than {MAX_FILE_BYTES} bytes, the limit for scenario and sweep files"
+        ))
+    };
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(fail(too_large()));
+    }
+    let mut bytes = Vec::with_capacity(meta.len() as usize);
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(fail)?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(fail(too_large()));
+    }
+    String::from_utf8(bytes).map_err(|e| fail(io::Error::new(io::ErrorKind::InvalidData, e)))
+}
+
+/// What kind of special file it is, in words.
+fn special_kind(kind: &std::fs::FileType) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    if kind.is_fifo() {
+        "a FIFO"
+    } else if kind.is_char_device() {
+        "a character device"
+    } else if kind.is_block_device() {
+        "a block device"
+    } else if kind.is_socket() {
+        "a socket"
+    } else {
+        "a special file"
+    }
+}
 
 /// A scenario file's text, parsed once for span lookups.
 #[derive(Clone)]
@@ -55,8 +124,7 @@ impl Source {
     ///
     /// The file cannot be read, or is not valid TOML.
     pub fn read(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::io(path, &e))?;
-        Self::new(path, text)
+        Self::new(path, read_text(path)?)
     }
 
     /// Parses TOML syntax; a syntax error becomes a [`ScenarioError`] located at the

@@ -137,6 +137,19 @@ pub(super) fn prepare(p: &Problem) -> Result<Vec<Vec<Prepared>>, ScheduleError> 
                     None => 0.0,
                 };
                 let mut min_ticks = ticks(torque_min.max(cap_limited(&arm.controller)), p.dt).max(1);
+                if min_ticks > p.max_ticks {
+                    return Err(ScheduleError::at(
+                        r,
+                        "goal",
+                        format!(
+                            "this motion needs t_f >= {:.6e} s (its torque limits and the rate cap), {} ticks of dt = {} s, longer than the longest run allowed ({} ticks)",
+                            min_ticks as f64 * p.dt,
+                            min_ticks,
+                            p.dt,
+                            p.max_ticks
+                        ),
+                    ));
+                }
                 let fixed = task.t_f.is_some();
                 if let Some(t_f) = task.t_f {
                     let fixed_ticks = (t_f / p.dt).round() as i64;

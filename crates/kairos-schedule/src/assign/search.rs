@@ -59,6 +59,17 @@ pub(super) fn greedy(
             let mut first_err = None;
             for (pos, Readiness { bound, earliest }) in &ready {
                 let members = &units[remaining[*pos]];
+                if *bound > p.max_ticks {
+                    return Err(ScheduleError::at(
+                        members[0],
+                        "",
+                        format!(
+                            "cannot arrive before {:.3} s (its start, the tasks before it and their holds), after the end of the longest run allowed ({} ticks of dt = {dt} s)",
+                            *bound as f64 * dt,
+                            p.max_ticks
+                        ),
+                    ));
+                }
                 if !collisions {
                     let c = members
                         .iter()
@@ -116,8 +127,8 @@ fn search(
         .filter_map(|r| p.arms[r.arm].tasks[r.task].deadline)
         .map(|d| (d / dt + 1e-9).floor() as i64)
         .min();
-    let reach = bound + (window / dt) as i64;
-    let limit = deadline.map_or(reach, |d| d.min(reach));
+    let reach = bound.saturating_add((window / dt) as i64);
+    let limit = deadline.map_or(reach, |d| d.min(reach)).min(p.max_ticks);
     let mut a = bound;
     let mut last_conflict = None;
     while a <= limit {
@@ -149,8 +160,13 @@ fn search(
         None => String::new(),
     };
     let until = limit as f64 * dt;
-    let why = if deadline.is_some_and(|d| d <= reach) {
+    let why = if deadline.is_some_and(|d| d <= reach.min(p.max_ticks)) {
         format!("no collision-free timing arrives by the deadline {until:.3} s{detail}")
+    } else if p.max_ticks <= reach {
+        format!(
+            "no collision-free timing arrives before {until:.3} s, the end of the longest run allowed ({} ticks){detail}",
+            p.max_ticks
+        )
     } else {
         format!("no collision-free timing arrives before {until:.3} s{detail}")
     };

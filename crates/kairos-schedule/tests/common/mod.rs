@@ -73,6 +73,7 @@ pub fn cell(continuous: bool, arms: Vec<ArmProblem>) -> Problem {
         margin: 0.05,
         obstacles: Vec::new(),
         arms,
+        max_ticks: 1_000_000,
     }
 }
 

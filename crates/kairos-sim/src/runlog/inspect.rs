@@ -10,7 +10,7 @@ use crate::trace::Sample;
 use kairos_control::{Command, TimedTask};
 use kairos_log::{ArmCommand, ArmState, LogFile, OpenError, TbgState};
 use kairos_model::{JVec, JointState, Vec2};
-use kairos_scenario::Scenario;
+use kairos_scenario::{PlantKind, Scenario};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -65,7 +65,20 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
     let text =
         String::from_utf8(text).map_err(|e| bad(format!("{}: {e}", cfg.scenario_attachment)))?;
     let label = PathBuf::from(format!("{}#{}", path.display(), cfg.scenario_attachment));
-    let scenario = Scenario::parse(&label, text).map_err(|e| bad(e.to_string()))?;
+    let mut scenario = Scenario::parse(&label, text).map_err(|e| bad(e.to_string()))?;
+    // The run's plant (a command-line flag may have replaced the file's): the arrival
+    // tolerances' defaults depend on it.
+    if let Some(kind) = log
+        .metadata(kairos_log::RUN_METADATA)
+        .and_then(|m| m.get("plant").cloned())
+        .and_then(|name| {
+            [PlantKind::Exact, PlantKind::Rapier]
+                .into_iter()
+                .find(|k| k.name() == name)
+        })
+    {
+        scenario.plant.kind = kind;
+    }
     if scenario.arms.len() != cfg.arms.len() {
         return Err(bad(
             "config.json and the scenario disagree on the arms".into()
