@@ -45,7 +45,7 @@ pub fn write_run_figures(
     let chart = kairos_plot::gantt_of_run(scenario, timing, schedule, clearance);
     files.push(kairos_plot::gantt(dir, &chart, format).map_err(fail)?);
     for f in files {
-        println!("figure: {}", f.display());
+        outln!("figure: {}", f.display());
     }
     Ok(())
 }
@@ -66,7 +66,7 @@ pub fn command(input: &Path, out: &Path, format: FormatArg) -> Result<(), Failur
     let log = LogFile::open(input).map_err(Failure::input)?;
     let logged = kairos_sim::runlog::load(&log).map_err(Failure::input)?;
     if logged.truncated {
-        eprintln!(
+        errln!(
             "kairos: {}: the log ends inside a tick; plotting its {} complete tick(s)",
             input.display(),
             logged.trace.arms.first().map_or(0, |a| a.samples.len())
@@ -120,6 +120,6 @@ pub fn layout(input: &Path, out: &Path) -> Result<(), Failure> {
         serde_json::to_string_pretty(&layout).map_err(|e| Failure::run(format!("layout: {e}")))?;
     write_file(out, &(text + "\n"))
         .map_err(|e| Failure::run(format!("{}: cannot write the layout: {e}", out.display())))?;
-    println!("layout: {}", out.display());
+    outln!("layout: {}", out.display());
     Ok(())
 }
