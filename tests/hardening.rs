@@ -139,15 +139,12 @@ fn counts_that_would_exhaust_memory_or_time_are_refused_at_load_naming_the_bound
             "arms[0].tasks[0]",
             vec!["arrives at 1001 s", "longest run allowed, 1000 s"],
         ),
-        // A scheduled cell: four arms share two million arm-ticks, 500 s at 1 ms.
+        // A scheduled cell (four arms keep the whole tick bound).
         (
             "hold-1e9",
             sub(&cell, "hold = 0.3", "hold = 1e9"),
             "arms[0].tasks[1].hold",
-            vec![
-                "1e9 s is longer than the longest run allowed, 500 s",
-                "4 arms",
-            ],
+            vec!["1e9 s is longer than the longest run allowed, 1000 s"],
         ),
         (
             "start-1e7",
@@ -336,9 +333,9 @@ fn a_posture_of_1e308_is_refused_at_once_not_after_a_search() {
 fn a_schedule_longer_than_the_tick_bound_is_refused() {
     let dir = scratch("hard-schedule");
     let cell = shipped("cell/four-arms.toml");
-    // The hold below the bound (500 s for 4 arms, 499 s before the run settles), the
-    // task after it beyond: only the scheduler knows its duration.
-    let text = sub(&cell, "hold = 0.3", "hold = 498.5");
+    // The hold below the bound (1000 s, 999 s before the run settles), the task after it
+    // beyond: only the scheduler knows its duration.
+    let text = sub(&cell, "hold = 0.3", "hold = 998.5");
     let path = write(&dir, "late.toml", &text);
     let (code, _, err) = kairos_texts(&["schedule", &path]);
     assert_eq!(code, 2, "{err}");

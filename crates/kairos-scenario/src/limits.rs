@@ -13,11 +13,13 @@ pub const MAX_FILE_BYTES: u64 = 4 << 20;
 /// scheduler's certification and the `--plot` recorder iterate or store per tick.
 pub const MAX_TICKS: u64 = 1_000_000;
 
-/// Most arm-ticks in one run, ticks × arms (two million). The scheduler's certification
-/// holds each arm's executed state and torque per tick (192 bytes an arm-tick, so
-/// 0.4 GB at the bound) and `--plot`'s recorder a sample (about 300 bytes, 0.6 GB); the
-/// largest shipped cell needs 25 000 (four arms for 6.2 s at 1 ms).
-pub const MAX_ARM_TICKS: u64 = 2_000_000;
+/// Most arm-ticks in one run, ticks × arms (five million: four arms for the whole
+/// [`MAX_TICKS`], 64 arms for 78 s at 1 ms). The scheduler's certification holds each
+/// arm's executed state and torque per tick (192 bytes an arm-tick, so 1 GB at the bound)
+/// and `--plot`'s recorder a sample (about 300 bytes, 1.5 GB); the largest shipped cell
+/// needs 25 000 (four arms for 6.2 s at 1 ms), the longest test run 2.4 million (four arms
+/// for 600 s).
+pub const MAX_ARM_TICKS: u64 = 5_000_000;
 
 /// Most arms in a scenario (the sweep generator's bound; the benchmarks schedule 16).
 pub const MAX_ARMS: usize = 64;
@@ -60,7 +62,7 @@ pub fn max_ticks(arms: usize) -> u64 {
 }
 
 /// The tick bound of [`max_ticks`] in words, for refusals: "the limit of 1000000 ticks
-/// per run" or "the limit of 500000 ticks for 4 arms (2000000 arm-ticks)".
+/// per run" or "the limit of 625000 ticks for 8 arms (5000000 arm-ticks per run)".
 #[must_use]
 pub fn ticks_limit_words(arms: usize) -> String {
     let n = max_ticks(arms);
@@ -79,9 +81,10 @@ mod tests {
     fn the_tick_bound_is_the_arm_tick_bound_shared_over_the_arms() {
         assert_eq!(max_ticks(1), MAX_TICKS);
         assert_eq!(max_ticks(2), MAX_TICKS);
-        assert_eq!(max_ticks(4), 500_000);
-        assert_eq!(max_ticks(MAX_ARMS), 31_250);
+        assert_eq!(max_ticks(5), MAX_TICKS);
+        assert_eq!(max_ticks(8), 625_000);
+        assert_eq!(max_ticks(MAX_ARMS), 78_125);
         assert!(ticks_limit_words(1).contains("1000000 ticks per run"));
-        assert!(ticks_limit_words(4).contains("500000 ticks for 4 arms"));
+        assert!(ticks_limit_words(8).contains("625000 ticks for 8 arms"));
     }
 }
