@@ -190,6 +190,10 @@ pub struct RunArgs {
     /// What an arm fault does: stop the run, or hold that arm and go on.
     #[arg(long, value_enum, default_value_t = OnFaultArg::Stop)]
     pub on_fault: OnFaultArg,
+    /// Online re-timing: at a disturbance (`[[disturbances]]`) re-time the affected tasks
+    /// of every arm (`on`), or move only the disturbed arm's own tasks (`off`).
+    #[arg(long, value_enum, default_value_t = OnOff::On)]
+    pub retime: OnOff,
     /// Write the run's MCAP log here (default: runs/<scenario>-<UTC time>.mcap).
     #[arg(long, value_name = "PATH", conflicts_with = "no_log")]
     pub log: Option<PathBuf>,
@@ -227,6 +231,7 @@ impl Default for RunArgs {
             hang_timeout_ms: 100,
             hold_last: 3,
             on_fault: OnFaultArg::Stop,
+            retime: OnOff::On,
             inject_hang: Vec::new(),
             log: None,
             no_log: false,
@@ -306,6 +311,15 @@ impl From<CouplingArg> for Coupling {
             CouplingArg::Continuous => Coupling::Continuous,
         }
     }
+}
+
+/// A switch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OnOff {
+    /// On.
+    On,
+    /// Off.
+    Off,
 }
 
 /// What an arm fault does.

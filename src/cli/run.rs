@@ -285,6 +285,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         }
     };
     let ended = Run::new(&scenario, &timing)
+        .schedule(schedule.as_ref())
+        .retime(args.retime == super::args::OnOff::On)
         .coupling(scenario.coupling)
         .plant(&mut *plant)
         .source(source)

@@ -13,10 +13,11 @@ mod error;
 mod sequencer;
 mod subtask;
 mod tbg;
+pub mod warp;
 
 pub use controller::{Command, Controller, Gains, Phase, apf::ApfController, tbg::TbgController};
 pub use convergence::{ConvergenceError, check_convergence};
 pub use error::ControlError;
-pub use sequencer::{ArmController, TimedTask};
+pub use sequencer::{ArmController, Retime, RetimeError, TimedTask};
 pub use subtask::{Clearance, Direction, JointLimits, Subtask, SubtaskValue};
 pub use tbg::{DEFAULT_A_MAX, Tbg, TbgPoint, TimeScale, Warp};

@@ -3,8 +3,9 @@
 //! stage may evaluate it at any instant.
 
 use crate::controller::{Motion, apf::ApfController, tbg::TbgController};
+use crate::warp::{TimeMap, WarpError};
 use crate::{Command, ControlError, Controller, Phase, Subtask, Tbg, TimeScale};
-use kairos_model::{Arm, JVec, JointState, Vec2};
+use kairos_model::{Arm, JVec, JointState, MAX_JOINTS, Vec2};
 
 /// One motion with its timing: the resolved timing of a task, as the scheduler returns it,
 /// the controllers run it and a run log's `config.json` records it (`goal` as `[x, y]`).
@@ -26,10 +27,98 @@ impl TimedTask {
     }
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 struct Prepared {
     task: TimedTask,
     scale: Option<TimeScale>,
+    /// Actual time → the task's planned time (the identity unless re-timed).
+    map: TimeMap,
+    /// The actual arrival: `task.arrival()` unless warped.
+    arrival: f64,
+    /// A resumed motion's joint rates at its start and their decay rate (see
+    /// [`Retime::Resume`]).
+    residual: Option<(JVec, f64)>,
+}
+
+/// A change to the timing of one task, applied at a tick boundary (`crate::warp`). The same
+/// change gives bit-identical controllers wherever it is applied (in-process, in an arm
+/// process), since each applies it with the same arithmetic to the same state.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Retime {
+    /// Task `task`, under way at `t0`, keeps its path and arrives at `arrival` instead: its
+    /// time map blends to a new rate from `t0` over `window` seconds.
+    Warp {
+        /// Task index (from 0).
+        task: usize,
+        /// Start of the blend, a tick time [s].
+        t0: f64,
+        /// Blend window [s].
+        window: f64,
+        /// New arrival [s].
+        arrival: f64,
+    },
+    /// Task `task` runs as a new motion from `start` for `t_f` (a task not yet started, or
+    /// the rest of an interrupted one, from wherever the arm then is).
+    Restart {
+        /// Task index (from 0).
+        task: usize,
+        /// New start [s].
+        start: f64,
+        /// New duration [s].
+        t_f: f64,
+    },
+    /// Like `Restart`, for an arm that is not quite at rest: a TBG motion starts from rest
+    /// (its `ȧ/a ≈ 1/t` would amplify any initial rate), so the law runs on the rates
+    /// relative to `r(t) = residual · e^(−rate (t − start))` and adds the torque that makes
+    /// `r` decay: `τ = τ_TBG(q, q̇ − r) + h(q, q̇) − h(q, q̇ − r) − rate · M r`. The relative
+    /// rates then start at zero and follow the TBG motion; `r` is the decay the hold law
+    /// had begun.
+    Resume {
+        /// Task index (from 0).
+        task: usize,
+        /// New start [s].
+        start: f64,
+        /// New duration [s].
+        t_f: f64,
+        /// Joint rates at `start` [rad/s] (unused joints 0).
+        residual: [f64; MAX_JOINTS],
+        /// Their decay rate [1/s].
+        rate: f64,
+    },
+}
+
+impl Retime {
+    /// The task it changes.
+    pub fn task(&self) -> usize {
+        match *self {
+            Retime::Warp { task, .. }
+            | Retime::Restart { task, .. }
+            | Retime::Resume { task, .. } => task,
+        }
+    }
+}
+
+/// Why a re-timing cannot be applied (the controller is left as it was).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RetimeError {
+    /// No such task.
+    #[error("task {task} does not exist (the arm has {count})")]
+    NoTask {
+        /// Index.
+        task: usize,
+        /// Tasks of the arm.
+        count: usize,
+    },
+    /// The classic APF controller has no time map to warp.
+    #[error("the apf controller cannot be re-timed")]
+    Apf,
+    /// The warp is impossible.
+    #[error(transparent)]
+    Warp(#[from] WarpError),
+    /// The new timing is invalid.
+    #[error(transparent)]
+    Control(#[from] ControlError),
 }
 
 /// The controller of one arm for a sequence of timed tasks.
@@ -81,7 +170,13 @@ impl ArmController {
                 }
             };
             free_at = task.arrival();
-            prepared.push(Prepared { task: *task, scale });
+            prepared.push(Prepared {
+                task: *task,
+                scale,
+                map: TimeMap::identity(),
+                arrival: task.arrival(),
+                residual: None,
+            });
         }
         let rest_goal = arm.end_effector(q0);
         Ok(Self {
@@ -113,6 +208,83 @@ impl ArmController {
         self.tasks.iter().map(|p| &p.task)
     }
 
+    /// Task `k`'s actual arrival [s] (its planned `start + t_f` unless re-timed).
+    pub fn arrival(&self, k: usize) -> Option<f64> {
+        self.tasks.get(k).map(|p| p.arrival)
+    }
+
+    /// Task `k`'s time map (actual → planned time).
+    pub fn time_map(&self, k: usize) -> Option<&TimeMap> {
+        self.tasks.get(k).map(|p| &p.map)
+    }
+
+    /// Applies re-timings in order, all or none: on error the controller is unchanged.
+    /// Tasks must stay in order (each starting at or after the previous actual arrival).
+    pub fn retime(&mut self, changes: &[Retime]) -> Result<(), RetimeError> {
+        let mut tasks = self.tasks.clone();
+        let count = tasks.len();
+        for change in changes {
+            let p = tasks.get_mut(change.task()).ok_or(RetimeError::NoTask {
+                task: change.task(),
+                count,
+            })?;
+            match (*change, &self.controller) {
+                (_, Controller::Apf(_)) => return Err(RetimeError::Apf),
+                (
+                    Retime::Warp {
+                        t0,
+                        window,
+                        arrival,
+                        ..
+                    },
+                    Controller::Tbg(_),
+                ) => {
+                    p.map.warp(t0, window, p.task.arrival(), arrival)?;
+                    p.arrival = arrival;
+                }
+                (Retime::Restart { start, t_f, .. }, Controller::Tbg(c)) => {
+                    p.scale = Some(TimeScale::new(Tbg::new(c.beta, t_f)?, c.p, c.a_max)?);
+                    p.task.start = start;
+                    p.task.t_f = t_f;
+                    p.map = TimeMap::identity();
+                    p.arrival = p.task.arrival();
+                    p.residual = None;
+                }
+                (
+                    Retime::Resume {
+                        start,
+                        t_f,
+                        residual,
+                        rate,
+                        ..
+                    },
+                    Controller::Tbg(c),
+                ) => {
+                    p.scale = Some(TimeScale::new(Tbg::new(c.beta, t_f)?, c.p, c.a_max)?);
+                    p.task.start = start;
+                    p.task.t_f = t_f;
+                    p.map = TimeMap::identity();
+                    p.arrival = p.task.arrival();
+                    p.residual = Some((JVec::from(residual), rate));
+                }
+            }
+        }
+        let mut free_at = f64::NEG_INFINITY;
+        for p in &tasks {
+            if !(p.task.start.is_finite() && p.task.start >= free_at) {
+                return Err(ControlError::Parameter {
+                    field: "start",
+                    value: p.task.start,
+                    reason: "a re-timed task must start at or after the previous task's arrival",
+                }
+                .into());
+            }
+            free_at = p.arrival;
+        }
+        self.tasks = tasks;
+        Ok(())
+    }
+
     /// The active task at `t`: the last one that has started.
     pub fn active(&self, t: f64) -> Option<usize> {
         self.tasks.iter().rposition(|p| p.task.start <= t)
@@ -126,7 +298,12 @@ impl ArmController {
             Some(k) => {
                 let task = &self.tasks[k].task;
                 let local = t - task.start;
-                let phase = if local < task.t_f {
+                let moving = if self.tasks[k].map.is_identity() {
+                    local < task.t_f
+                } else {
+                    t < self.tasks[k].arrival
+                };
+                let phase = if moving {
                     Phase::Moving
                 } else {
                     Phase::Holding
@@ -142,12 +319,31 @@ impl ArmController {
             Controller::Tbg(c) => {
                 let warp = match (active, phase) {
                     (Some(k), Phase::Moving) => match &self.tasks[k].scale {
-                        Some(scale) => scale.eval(local),
+                        Some(scale) if self.tasks[k].map.is_identity() => scale.eval(local),
+                        Some(scale) => {
+                            let (phi, rate, accel) = self.tasks[k].map.eval(t);
+                            scale.eval_warped(phi - self.tasks[k].task.start, rate, accel)
+                        }
                         None => c.hold_warp(),
                     },
                     _ => c.hold_warp(),
                 };
-                TbgController::command(c, &self.arm, motion, &warp, t, state)?
+                match active.and_then(|k| self.tasks[k].residual) {
+                    Some((r0, rate)) if phase == Phase::Moving => {
+                        let local = t - self.tasks[active.unwrap_or(0)].task.start;
+                        let r = r0 * (-rate * local).exp();
+                        let rel = JointState {
+                            q: state.q,
+                            qd: state.qd - r,
+                        };
+                        let mut cmd = TbgController::command(c, &self.arm, motion, &warp, t, &rel)?;
+                        let actual = self.arm.dynamics(&state.q, &state.qd);
+                        let relative = self.arm.dynamics(&state.q, &rel.qd);
+                        cmd.tau += actual.bias - relative.bias - rate * (actual.mass * r);
+                        cmd
+                    }
+                    _ => TbgController::command(c, &self.arm, motion, &warp, t, state)?,
+                }
             }
             Controller::Apf(c) => {
                 let since = if active.is_some() { local } else { 0.0 };

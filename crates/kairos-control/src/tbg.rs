@@ -243,4 +243,34 @@ impl TimeScale {
             capped: false,
         }
     }
+
+    /// The scaling of a warped motion (`crate::warp`): at planned local time `t`, with the
+    /// warp's rate `φ' > 0` and `φ''`, `a = a_old(t) φ'` and
+    /// `ȧ/a = (ȧ/a)_old(t) φ' + φ''/φ'`, the cap applied to the warped `a` (`ȧ/a = 0`
+    /// while capped, as unwarped).
+    #[inline]
+    pub fn eval_warped(&self, t: f64, rate: f64, accel: f64) -> Warp {
+        let unwarped = TimeScale {
+            a_max: f64::INFINITY,
+            ..*self
+        }
+        .eval(t);
+        if t <= 0.0 || unwarped.tbg.xi <= 0.0 {
+            return self.eval(t);
+        }
+        let a = unwarped.a * rate;
+        if a >= self.a_max {
+            return Warp {
+                a: self.a_max,
+                adot_over_a: 0.0,
+                capped: true,
+                ..unwarped
+            };
+        }
+        Warp {
+            a,
+            adot_over_a: unwarped.adot_over_a * rate + accel / rate,
+            ..unwarped
+        }
+    }
 }

@@ -77,7 +77,7 @@ fn world_alive(link: &RunLink) -> Result<(), ServeError> {
 
 /// Serves the world until it says stop. `ctrl` is this arm's controller, built from the
 /// same scenario and schedule as the world's, so its commands are the in-process ones.
-pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, ServeError> {
+pub fn serve(link: &RunLink, ctrl: &mut ArmController) -> Result<Exit, ServeError> {
     world_alive(link)?;
     let cfg = RunId { token: link.token }.config()?;
     let node = ipc::node(&cfg, &format!("kairos-arm-{}", link.arm))?;
@@ -90,7 +90,10 @@ pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, ServeError> {
         wake: listener,
         commands: publisher,
         notifier,
+        retime,
     } = ports;
+    let rname = ipc::retime_service(link.arm);
+    let mut applied = 0_u32;
     let arm = link.arm as u32;
     let send = |m: CommandMsg| -> Result<(), IpcError> {
         publisher
@@ -124,6 +127,13 @@ pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, ServeError> {
             }
         }
         let h = m.header;
+        if let Err(why) = catch_up(link, &retime, &rname, ctrl, &mut applied, h.timing)? {
+            send(CommandMsg::with_message(
+                Header::new(link.token, Kind::Error, arm, h.tick, h.seq, h.t),
+                &why,
+            ))?;
+            continue;
+        }
         let reply = match ctrl.command(h.t, &m.state()) {
             Ok(c) => CommandMsg::new(
                 Header::new(link.token, Kind::Tick, arm, h.tick, h.seq, h.t),
@@ -136,6 +146,55 @@ pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, ServeError> {
         };
         send(reply)?;
     }
+}
+
+/// How long an arm waits for a re-timing message its state announces (it is published
+/// before the state, so it is normally there at once).
+const RETIME_PATIENCE: Duration = Duration::from_secs(1);
+
+/// Applies the world's re-timing messages until `applied` reaches `wanted` (the state's
+/// timing version). `Ok(Err(reason))`: the timing cannot be applied (a missing or malformed
+/// message, or the controller refused it) — the arm answers with an error.
+fn catch_up(
+    link: &RunLink,
+    sub: &iceoryx2::port::subscriber::Subscriber<Ipc, crate::msg::RetimeMsg, ()>,
+    what: &str,
+    ctrl: &mut ArmController,
+    applied: &mut u32,
+    wanted: u32,
+) -> Result<Result<(), String>, ServeError> {
+    let deadline = Instant::now() + RETIME_PATIENCE;
+    while *applied < wanted {
+        let Some(sample) = sub.receive().map_err(|e| IpcError::new(what, e))? else {
+            if Instant::now() >= deadline {
+                return Ok(Err(format!(
+                    "re-timing message {} announced but not received",
+                    *applied + 1
+                )));
+            }
+            std::thread::yield_now();
+            continue;
+        };
+        let m = *sample;
+        if m.header.check(link.token) != Some(Kind::Retime) || m.version <= *applied {
+            continue;
+        }
+        if m.version != *applied + 1 {
+            return Ok(Err(format!(
+                "re-timing message {} lost (received {})",
+                *applied + 1,
+                m.version
+            )));
+        }
+        let Some(changes) = m.changes() else {
+            return Ok(Err(format!("re-timing message {} is malformed", m.version)));
+        };
+        if let Err(e) = ctrl.retime(&changes) {
+            return Ok(Err(format!("re-timing refused: {e}")));
+        }
+        *applied = m.version;
+    }
+    Ok(Ok(()))
 }
 
 /// Waits for the next state sample, checking the world's liveness every [`PARENT_CHECK`].

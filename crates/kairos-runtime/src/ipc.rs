@@ -5,7 +5,7 @@
 //! so concurrent runs never see each other; the token also stamps every sample.
 
 use crate::error::{Iceoryx2Error, IpcError};
-use crate::msg::{CommandMsg, StateMsg};
+use crate::msg::{CommandMsg, RetimeMsg, StateMsg};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
@@ -75,6 +75,15 @@ pub fn command_service(arm: usize) -> String {
     format!("kairos/arm/{arm}/command")
 }
 
+/// Per-arm re-timing service (pub-sub world → arm).
+pub fn retime_service(arm: usize) -> String {
+    format!("kairos/arm/{arm}/retime")
+}
+
+/// Re-timing messages an arm keeps unread: the world sends at most one per arm and tick,
+/// and the arm reads them before answering that tick.
+pub const RETIME_BUFFER: usize = 8;
+
 /// The event every arm notifies after publishing a command.
 pub const COMMAND_EVENT: &str = "kairos/commands";
 
@@ -130,6 +139,8 @@ pub(crate) struct WorldPorts {
     pub notifier: Notifier<Ipc>,
     /// Commands from the arm.
     pub commands: CommandSub,
+    /// Re-timings to the arm.
+    pub retime_pub: Publisher<Ipc, RetimeMsg, ()>,
 }
 
 impl WorldPorts {
@@ -181,10 +192,27 @@ impl WorldPorts {
             .buffer_size(COMMAND_BUFFER)
             .create()
             .map_err(|e| IpcError::new(&cname, e))?;
+        let rname = retime_service(arm);
+        let retime_pub = node
+            .service_builder(&service_name(&rname)?)
+            .publish_subscribe::<RetimeMsg>()
+            .max_publishers(1)
+            .max_subscribers(1)
+            .max_nodes(2)
+            .history_size(0)
+            .subscriber_max_buffer_size(RETIME_BUFFER)
+            .subscriber_max_borrowed_samples(1)
+            .create()
+            .map_err(|e| IpcError::new(&rname, e))?
+            .publisher_builder()
+            .max_loaned_samples(1)
+            .create()
+            .map_err(|e| IpcError::new(&rname, e))?;
         Ok(Self {
             state_pub,
             notifier,
             commands,
+            retime_pub,
         })
     }
 }
@@ -199,6 +227,8 @@ pub(crate) struct ArmPorts {
     pub commands: Publisher<Ipc, CommandMsg, ()>,
     /// Wakes the world after a command.
     pub notifier: Notifier<Ipc>,
+    /// Re-timings from the world.
+    pub retime: Subscriber<Ipc, RetimeMsg, ()>,
 }
 
 impl ArmPorts {
@@ -245,11 +275,23 @@ impl ArmPorts {
         .notifier_builder()
         .create()
         .map_err(|e| IpcError::new(COMMAND_EVENT, e))?;
+        let rname = retime_service(arm);
+        let retime_name = service_name(&rname)?;
+        let retime = until_open(patience, &mut between, &rname, || {
+            node.service_builder(&retime_name)
+                .publish_subscribe::<RetimeMsg>()
+                .open()
+        })?
+        .subscriber_builder()
+        .buffer_size(RETIME_BUFFER)
+        .create()
+        .map_err(|e| IpcError::new(&rname, e))?;
         Ok(Self {
             states,
             wake,
             commands,
             notifier,
+            retime,
         })
     }
 }

@@ -59,6 +59,14 @@ pub enum SourceError {
     /// The runtime failed: iceoryx2 refused to pass a state or a command.
     #[error("{0}")]
     Runtime(#[from] IpcError),
+    /// A re-timing could not be applied to an arm's controller.
+    #[error("arm {arm}: re-timing refused: {message}")]
+    Retime {
+        /// Arm index (scenario order).
+        arm: usize,
+        /// Why.
+        message: String,
+    },
 }
 
 /// Gives every arm's command, tick by tick: the in-process controllers or the arm processes.
@@ -71,6 +79,22 @@ pub trait CommandSource: TorqueLaw {
         states: &[JointState],
         out: &mut [Command],
     ) -> Result<(), SourceError>;
+
+    /// Applies new timing (`version`, counted from 1) before `tick`'s commands: per arm its
+    /// changes, in order. The in-process controllers apply them directly; the arm processes
+    /// get them as a versioned message that takes effect at that tick.
+    fn retime(
+        &mut self,
+        tick: u64,
+        version: u32,
+        changes: &[(usize, kairos_control::Retime)],
+    ) -> Result<(), SourceError> {
+        let _ = (tick, version);
+        Err(SourceError::Retime {
+            arm: changes.first().map_or(0, |c| c.0),
+            message: "this command source cannot be re-timed".into(),
+        })
+    }
 
     /// Per arm: whether its command of the last tick missed the deadline (real time; the
     /// world applied a substitute). Empty when nothing can miss.

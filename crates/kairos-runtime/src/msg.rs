@@ -4,11 +4,12 @@
 //! so a stale or foreign sample is rejected, never applied.
 
 use iceoryx2::prelude::ZeroCopySend;
-use kairos_control::{Command, Phase};
+use kairos_control::{Command, Phase, Retime};
 use kairos_model::{JVec, JointState, MAX_JOINTS};
 
 /// Version of every payload layout; bump it with any change to this file.
-pub const SCHEMA_VERSION: u32 = 1;
+/// 2: the header's `timing` (was padding) and the re-timing message.
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// What a sample is.
 #[repr(u32)]
@@ -22,6 +23,8 @@ pub enum Kind {
     Stop = 3,
     /// Arm → world: the controller failed on this state (the reason in `message`).
     Error = 4,
+    /// World → arm: new timing ([`RetimeMsg`]).
+    Retime = 5,
 }
 
 impl Kind {
@@ -31,6 +34,7 @@ impl Kind {
             2 => Some(Self::Tick),
             3 => Some(Self::Stop),
             4 => Some(Self::Error),
+            5 => Some(Self::Retime),
             _ => None,
         }
     }
@@ -39,7 +43,7 @@ impl Kind {
 /// Leads every sample.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
-#[type_name("kairos::Header.v1")]
+#[type_name("kairos::Header.v2")]
 pub struct Header {
     /// Random per run: a sample of another run (a stale process, a foreign prefix) differs.
     pub token: u64,
@@ -55,8 +59,9 @@ pub struct Header {
     pub kind: u32,
     /// Arm index (scenario order).
     pub arm: u32,
-    /// Padding, zero.
-    pub reserved: u32,
+    /// World → arm states: how many re-timing messages this arm must have applied before
+    /// it answers (they take effect at this tick); otherwise 0.
+    pub timing: u32,
 }
 
 impl Header {
@@ -70,7 +75,7 @@ impl Header {
             version: SCHEMA_VERSION,
             kind: kind as u32,
             arm,
-            reserved: 0,
+            timing: 0,
         }
     }
 
@@ -224,6 +229,150 @@ impl Default for CommandMsg {
     }
 }
 
+/// Most timing changes one [`RetimeMsg`] carries (for one arm, one tick).
+pub const MAX_CHANGES: usize = 16;
+
+/// One timing change ([`Retime`]) as plain numbers, bit for bit.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("kairos::RetimeChange.v1")]
+pub struct ChangeMsg {
+    /// 1 warp (`a` = t0, `b` = window, `c` = arrival), 2 restart (`a` = start, `b` = t_f),
+    /// 3 resume (restart with `c` = rate and `residual`).
+    pub kind: u32,
+    /// Task index.
+    pub task: u32,
+    /// First number.
+    pub a: f64,
+    /// Second number.
+    pub b: f64,
+    /// Third number.
+    pub c: f64,
+    /// Joint rates of a resume [rad/s].
+    pub residual: [f64; MAX_JOINTS],
+}
+
+impl ChangeMsg {
+    /// The change as numbers.
+    pub fn new(r: &Retime) -> Self {
+        let (kind, task, a, b, c, residual) = match *r {
+            Retime::Warp {
+                task,
+                t0,
+                window,
+                arrival,
+            } => (1, task, t0, window, arrival, [0.0; MAX_JOINTS]),
+            Retime::Restart { task, start, t_f } => (2, task, start, t_f, 0.0, [0.0; MAX_JOINTS]),
+            Retime::Resume {
+                task,
+                start,
+                t_f,
+                residual,
+                rate,
+            } => (3, task, start, t_f, rate, residual),
+        };
+        Self {
+            kind,
+            task: task as u32,
+            a,
+            b,
+            c,
+            residual,
+        }
+    }
+
+    /// The change back (`None` for an unknown kind).
+    pub fn retime(&self) -> Option<Retime> {
+        let task = self.task as usize;
+        match self.kind {
+            1 => Some(Retime::Warp {
+                task,
+                t0: self.a,
+                window: self.b,
+                arrival: self.c,
+            }),
+            2 => Some(Retime::Restart {
+                task,
+                start: self.a,
+                t_f: self.b,
+            }),
+            3 => Some(Retime::Resume {
+                task,
+                start: self.a,
+                t_f: self.b,
+                residual: self.residual,
+                rate: self.c,
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// World → arm: new timing, taking effect at the tick of its header. `version` counts this
+/// arm's re-timing messages from 1; a state whose header's `timing` is `v` is answered only
+/// after messages 1 … `v` are applied.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("kairos::Retime.v1")]
+pub struct RetimeMsg {
+    /// Header (kind [`Kind::Retime`]).
+    pub header: Header,
+    /// This arm's message number, from 1.
+    pub version: u32,
+    /// Changes used.
+    pub count: u32,
+    /// The changes, in order.
+    pub changes: [ChangeMsg; MAX_CHANGES],
+}
+
+impl RetimeMsg {
+    /// A message of up to [`MAX_CHANGES`] changes (`None` if there are more).
+    pub fn new(header: Header, version: u32, changes: &[Retime]) -> Option<Self> {
+        if changes.len() > MAX_CHANGES {
+            return None;
+        }
+        let blank = ChangeMsg::new(&Retime::Restart {
+            task: 0,
+            start: 0.0,
+            t_f: 0.0,
+        });
+        let mut m = Self {
+            header,
+            version,
+            count: changes.len() as u32,
+            changes: [ChangeMsg { kind: 0, ..blank }; MAX_CHANGES],
+        };
+        for (slot, c) in m.changes.iter_mut().zip(changes) {
+            *slot = ChangeMsg::new(c);
+        }
+        Some(m)
+    }
+
+    /// The changes (`None` if one is malformed).
+    pub fn changes(&self) -> Option<Vec<Retime>> {
+        let n = (self.count as usize).min(MAX_CHANGES);
+        self.changes[..n].iter().map(ChangeMsg::retime).collect()
+    }
+}
+
+impl Default for RetimeMsg {
+    fn default() -> Self {
+        Self {
+            header: Header::new(0, Kind::Retime, 0, 0, 0, 0.0),
+            version: 0,
+            count: 0,
+            changes: [ChangeMsg {
+                kind: 0,
+                task: 0,
+                a: 0.0,
+                b: 0.0,
+                c: 0.0,
+                residual: [0.0; MAX_JOINTS],
+            }; MAX_CHANGES],
+        }
+    }
+}
+
 /// A zero command (no task, waiting).
 pub fn idle_command() -> Command {
     Command {
@@ -258,6 +407,35 @@ mod tests {
         assert_eq!(m.command(), c);
         assert_eq!(m.header.check(9), Some(Kind::Tick));
         assert_eq!(m.header.check(8), None, "foreign token rejected");
+    }
+
+    #[test]
+    fn retime_changes_round_trip_bit_exactly() {
+        let mut residual = [0.0; MAX_JOINTS];
+        residual[1] = -1e-3 / 3.0;
+        let changes = [
+            Retime::Warp {
+                task: 2,
+                t0: 1.0 / 3.0,
+                window: 0.25,
+                arrival: 5.1,
+            },
+            Retime::Restart {
+                task: 3,
+                start: 5.2,
+                t_f: 1.7,
+            },
+            Retime::Resume {
+                task: 0,
+                start: 1.6,
+                t_f: 2.0,
+                residual,
+                rate: 10.0,
+            },
+        ];
+        let m = RetimeMsg::new(Header::new(1, Kind::Retime, 0, 7, 0, 0.007), 1, &changes).unwrap();
+        assert_eq!(m.changes().unwrap(), changes);
+        assert!(RetimeMsg::new(m.header, 1, &[changes[0]; MAX_CHANGES + 1]).is_none());
     }
 
     #[test]

@@ -13,6 +13,7 @@ mod validate;
 
 pub use error::ScenarioError;
 pub use source::Source;
+pub use validate::check_disturbances_within;
 
 use kairos_control::{ArmController, ControlError, Controller, Subtask, TimedTask};
 pub use kairos_geometry::Obstacle;
@@ -63,8 +64,51 @@ pub struct Scenario {
     pub plant: PlantSpec,
     /// The arms.
     pub arms: Vec<ArmSpec>,
+    /// What goes wrong during the run (`[[disturbances]]`), in file order.
+    pub disturbances: Vec<Disturbance>,
     /// The file it came from, for locating later errors (scheduling) in it.
     pub origin: Origin,
+}
+
+/// Something that goes wrong during a run (`[[disturbances]]`): for tests and what-if
+/// studies of online re-timing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Disturbance {
+    /// Task `task` of arm `arm` (both from 0) may start only `delay` seconds after its
+    /// scheduled start (a precondition arrives late).
+    LateStart {
+        /// Arm index.
+        arm: usize,
+        /// Task index within the arm.
+        task: usize,
+        /// Delay [s], ≥ 0.
+        delay: f64,
+    },
+    /// Arm `arm` is held by the hold law from `at` for `duration` seconds, then resumes its
+    /// remaining motion from where it stopped, as a new motion.
+    Pause {
+        /// Arm index.
+        arm: usize,
+        /// Start of the pause, absolute [s].
+        at: f64,
+        /// Length [s], > 0.
+        duration: f64,
+    },
+}
+
+impl Disturbance {
+    /// The field path of entry `i` (`disturbances[i]`), for located errors.
+    pub fn field(i: usize) -> String {
+        format!("disturbances[{i}]")
+    }
+
+    /// Simulated time the disturbance can add to the run [s] (its delay or duration).
+    pub fn extra_time(&self) -> f64 {
+        match *self {
+            Disturbance::LateStart { delay, .. } => delay,
+            Disturbance::Pause { duration, .. } => duration,
+        }
+    }
 }
 
 /// Simulated time after the last arrival when the file gives no `duration` [s].

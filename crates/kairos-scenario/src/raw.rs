@@ -19,6 +19,31 @@ pub struct Scenario {
     #[serde(default)]
     pub obstacles: Vec<Obstacle>,
     pub arms: Vec<Arm>,
+    #[serde(default)]
+    pub disturbances: Vec<Disturbance>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DisturbanceKind {
+    LateStart,
+    Pause,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Disturbance {
+    pub kind: DisturbanceKind,
+    /// `late_start`: "arm/k".
+    pub task: Option<String>,
+    /// `late_start`: [s].
+    pub delay: Option<f64>,
+    /// `pause`: arm name.
+    pub arm: Option<String>,
+    /// `pause`: absolute time [s].
+    pub at: Option<f64>,
+    /// `pause`: [s].
+    pub duration: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]

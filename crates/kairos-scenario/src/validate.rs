@@ -2,8 +2,8 @@
 
 use crate::raw::{self, ControllerKind, SubtaskKind};
 use crate::{
-    ArmSpec, Coupling, DEFAULT_MARGIN, Obstacle, Origin, PlantKind, PlantSpec, Scenario,
-    ScenarioError, Source, TaskSpec,
+    ArmSpec, Coupling, DEFAULT_MARGIN, Disturbance, Obstacle, Origin, PlantKind, PlantSpec,
+    Scenario, ScenarioError, Source, TaskSpec,
 };
 use kairos_control::{
     ApfController, Clearance, Controller, DEFAULT_A_MAX, Gains, JointLimits, Subtask,
@@ -195,10 +195,19 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
         ));
     }
     let plant = plant(&c, raw.plant.as_ref(), raw.coupling)?;
+    let disturbances = raw
+        .disturbances
+        .iter()
+        .enumerate()
+        .map(|(i, d)| disturbance(&c, &Disturbance::field(i), d, &names))
+        .collect::<Result<Vec<_>>>()?;
+    if let Some(d) = duration {
+        check_disturbances_within(src, &disturbances, d)?;
+    }
     Ok(Scenario {
         name: raw.name,
         dt,
-        duration: duration.unwrap_or(fixed_end + crate::SETTLE_TIME),
+        duration: duration.unwrap_or(fixed_end + extra_time(&disturbances) + crate::SETTLE_TIME),
         duration_given: duration.is_some(),
         margin,
         obstacles,
@@ -206,6 +215,7 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
         coupling: raw.coupling,
         plant,
         arms,
+        disturbances,
         origin: Origin(source.clone()),
     })
 }
@@ -719,19 +729,40 @@ fn after(
     own: usize,
     names: &[(String, usize)],
 ) -> Result<(usize, usize)> {
+    let (arm, task) = task_ref(c, field, text, names)?;
+    if arm == own {
+        return Err(c.err(
+            field,
+            "refers to its own arm: an arm's tasks already run in order",
+        ));
+    }
+    Ok((arm, task))
+}
+
+fn arm_ref(c: &Check<'_>, field: &str, name: &str, names: &[(String, usize)]) -> Result<usize> {
+    names.iter().position(|(n, _)| n == name).ok_or_else(|| {
+        let known: Vec<&str> = names.iter().map(|(n, _)| n.as_str()).collect();
+        c.err(
+            field,
+            format!("unknown arm {name:?}; the arms are: {}", known.join(", ")),
+        )
+    })
+}
+
+/// `"arm/k"`: task k (from 1) of arm "arm", as (arm, task) from 0.
+fn task_ref(
+    c: &Check<'_>,
+    field: &str,
+    text: &str,
+    names: &[(String, usize)],
+) -> Result<(usize, usize)> {
     let Some((name, k)) = text.rsplit_once('/') else {
         return Err(c.err(
             field,
             format!("{text:?}: write \"arm/k\", task k (from 1) of arm \"arm\""),
         ));
     };
-    let Some(arm) = names.iter().position(|(n, _)| n == name) else {
-        let known: Vec<&str> = names.iter().map(|(n, _)| n.as_str()).collect();
-        return Err(c.err(
-            field,
-            format!("unknown arm {name:?}; the arms are: {}", known.join(", ")),
-        ));
-    };
+    let arm = arm_ref(c, field, name, names)?;
     let count = names[arm].1;
     let task = match k.parse::<usize>() {
         Ok(k) if (1..=count).contains(&k) => k - 1,
@@ -742,11 +773,81 @@ fn after(
             ));
         }
     };
-    if arm == own {
-        return Err(c.err(
-            field,
-            "refers to its own arm: an arm's tasks already run in order",
-        ));
-    }
     Ok((arm, task))
+}
+
+fn disturbance(
+    c: &Check<'_>,
+    p: &str,
+    d: &raw::Disturbance,
+    names: &[(String, usize)],
+) -> Result<Disturbance> {
+    let need = |key: &str, present: bool| -> Result<()> {
+        if present {
+            Ok(())
+        } else {
+            Err(c.err(
+                &format!("{p}.kind"),
+                format!("this kind of disturbance needs `{key}`"),
+            ))
+        }
+    };
+    match d.kind {
+        raw::DisturbanceKind::LateStart => {
+            let why = "by a late_start (it names its task and delay)";
+            c.unused(&format!("{p}.arm"), d.arm.is_some(), why)?;
+            c.unused(&format!("{p}.at"), d.at.is_some(), why)?;
+            c.unused(&format!("{p}.duration"), d.duration.is_some(), why)?;
+            need("task", d.task.is_some())?;
+            need("delay", d.delay.is_some())?;
+            let (arm, task) = task_ref(
+                c,
+                &format!("{p}.task"),
+                d.task.as_deref().unwrap_or(""),
+                names,
+            )?;
+            let delay = c.non_negative(&format!("{p}.delay"), d.delay.unwrap_or(0.0))?;
+            Ok(Disturbance::LateStart { arm, task, delay })
+        }
+        raw::DisturbanceKind::Pause => {
+            let why = "by a pause (it names its arm, at and duration)";
+            c.unused(&format!("{p}.task"), d.task.is_some(), why)?;
+            c.unused(&format!("{p}.delay"), d.delay.is_some(), why)?;
+            need("arm", d.arm.is_some())?;
+            need("at", d.at.is_some())?;
+            need("duration", d.duration.is_some())?;
+            let arm = arm_ref(
+                c,
+                &format!("{p}.arm"),
+                d.arm.as_deref().unwrap_or(""),
+                names,
+            )?;
+            let at = c.non_negative(&format!("{p}.at"), d.at.unwrap_or(0.0))?;
+            let duration = c.positive(&format!("{p}.duration"), d.duration.unwrap_or(0.0))?;
+            Ok(Disturbance::Pause { arm, at, duration })
+        }
+    }
+}
+
+/// Simulated time the disturbances can add to a run [s].
+pub fn extra_time(list: &[Disturbance]) -> f64 {
+    list.iter().map(Disturbance::extra_time).sum()
+}
+
+/// A pause must end within the run (`run` seconds): one that ends after it would never resume.
+pub fn check_disturbances_within(src: &Source, list: &[Disturbance], run: f64) -> Result<()> {
+    for (i, d) in list.iter().enumerate() {
+        if let Disturbance::Pause { at, duration, .. } = *d
+            && at + duration > run
+        {
+            return Err(src.error(
+                &format!("{}.duration", Disturbance::field(i)),
+                format!(
+                    "the pause from {at} s for {duration} s ends at {} s, after the run (duration = {run} s)",
+                    at + duration
+                ),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -13,6 +13,7 @@
 mod assign;
 pub mod check;
 mod law;
+pub mod online;
 mod path;
 mod problem;
 mod retime;

@@ -2,6 +2,7 @@
 //! holding each arrival posture until its next motion (for ever after the last one).
 
 use crate::Path;
+use kairos_control::warp::TimeMap;
 use kairos_model::JVec;
 use std::sync::Arc;
 
@@ -14,17 +15,42 @@ pub struct Motion {
     pub t_f: f64,
     /// The normalised path.
     pub path: Arc<Path>,
+    /// A re-timed motion's time map and actual arrival (`None`: as planned). The path is
+    /// the same (`kairos_control::warp`), only the time it is walked at changes.
+    pub warp: Option<Arc<(TimeMap, f64)>>,
 }
 
 impl Motion {
+    /// A motion as planned.
+    pub fn new(start: f64, t_f: f64, path: Arc<Path>) -> Self {
+        Self {
+            start,
+            t_f,
+            path,
+            warp: None,
+        }
+    }
+
     /// Arrival [s].
     pub fn arrival(&self) -> f64 {
-        self.start + self.t_f
+        self.warp.as_ref().map_or(self.start + self.t_f, |w| w.1)
+    }
+
+    /// Where along its path the motion is at `t`, `u ∈ [0, 1]`.
+    pub fn u(&self, t: f64) -> f64 {
+        match &self.warp {
+            None => (t - self.start) / self.t_f,
+            Some(w) => (w.0.eval(t).0 - self.start) / self.t_f,
+        }
     }
 
     /// Bound on the speed of any link point during the motion [m/s].
     pub fn point_speed(&self) -> f64 {
-        self.path.point_speed() / self.t_f
+        let rate = self
+            .warp
+            .as_ref()
+            .map_or(1.0, |w| w.0.max_rate_from(f64::NEG_INFINITY));
+        self.path.point_speed() * rate / self.t_f
     }
 }
 
@@ -72,7 +98,7 @@ impl Timeline {
                 break;
             }
             if t < m.arrival() {
-                return m.path.posture((t - m.start) / m.t_f);
+                return m.path.posture(m.u(t));
             }
             q = m.path.end();
         }

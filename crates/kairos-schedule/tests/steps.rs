@@ -110,6 +110,7 @@ fn a_timeline_waits_moves_and_holds() {
         start: 1.0,
         t_f: 2.0,
         path: path.clone(),
+        warp: None,
     });
     assert_eq!(tl.motions().len(), 1);
     assert_eq!(tl.motions()[0].arrival(), 3.0);
@@ -148,6 +149,7 @@ fn the_pair_check_reports_every_sample() {
         start: 0.0,
         t_f: 2.0,
         path: Arc::new(path),
+        warp: None,
     });
     let lb = Timeline::new(b.q0);
     let mut samples = Vec::new();

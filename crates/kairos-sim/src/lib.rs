@@ -22,6 +22,7 @@ pub mod multi;
 pub mod observer;
 pub mod plant;
 pub mod report;
+pub mod retimer;
 pub mod run;
 pub mod runlog;
 pub mod tick;

@@ -58,4 +58,31 @@ impl CommandSource for Local {
         }
         Ok(())
     }
+
+    fn retime(
+        &mut self,
+        _tick: u64,
+        _version: u32,
+        changes: &[(usize, kairos_control::Retime)],
+    ) -> Result<(), SourceError> {
+        apply_retime(&mut self.0, changes)
+    }
+}
+
+/// Applies each arm's changes to its controller (all of an arm's at once).
+pub fn apply_retime(
+    ctrls: &mut [ArmController],
+    changes: &[(usize, kairos_control::Retime)],
+) -> Result<(), SourceError> {
+    for (arm, ctrl) in ctrls.iter_mut().enumerate() {
+        let mine: Vec<_> = changes.iter().filter(|c| c.0 == arm).map(|c| c.1).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        ctrl.retime(&mine).map_err(|e| SourceError::Retime {
+            arm,
+            message: e.to_string(),
+        })?;
+    }
+    Ok(())
 }

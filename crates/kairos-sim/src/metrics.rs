@@ -36,6 +36,64 @@ pub struct Summary {
     /// scheduler's model; absent when none).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub shortfalls: Vec<crate::certificate::Shortfall>,
+    /// Per sync group, how far apart its tasks arrived (absent for cells without sync).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub sync: Vec<SyncSummary>,
+    /// Every online re-timing: its cause, the tasks it moved, what it could not keep
+    /// (absent for runs without disturbances).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub retimes: Vec<crate::retimer::RetimeRecord>,
+}
+
+/// One sync group of a run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SyncSummary {
+    /// The label.
+    pub group: String,
+    /// Its tasks, `arm/k`.
+    pub tasks: Vec<String>,
+    /// Their arrivals, in that order [s].
+    pub arrivals: Vec<f64>,
+    /// Latest minus earliest arrival [s] (0: together).
+    pub sync_error: f64,
+}
+
+impl SyncSummary {
+    /// The sync groups of `scenario` from a run's arm summaries.
+    pub fn of(scenario: &kairos_scenario::Scenario, arms: &[ArmSummary]) -> Vec<Self> {
+        let mut groups: Vec<Self> = Vec::new();
+        for (i, a) in scenario.arms.iter().enumerate() {
+            for (k, t) in a.tasks.iter().enumerate() {
+                let (Some(label), Some(done)) = (&t.sync, arms.get(i).and_then(|s| s.tasks.get(k)))
+                else {
+                    continue;
+                };
+                let name = format!("{}/{}", a.name, k + 1);
+                match groups.iter_mut().find(|g| &g.group == label) {
+                    Some(g) => {
+                        g.tasks.push(name);
+                        g.arrivals.push(done.arrival);
+                    }
+                    None => groups.push(Self {
+                        group: label.clone(),
+                        tasks: vec![name],
+                        arrivals: vec![done.arrival],
+                        sync_error: 0.0,
+                    }),
+                }
+            }
+        }
+        for g in &mut groups {
+            let (lo, hi) = g
+                .arrivals
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
+            g.sync_error = hi - lo;
+        }
+        groups
+    }
 }
 
 /// The schedule's figures in a run summary.
@@ -86,9 +144,11 @@ pub struct TaskSummary {
     pub start: f64,
     /// Motion duration [s].
     pub t_f: f64,
-    /// Arrival time `start + t_f` [s], absolute.
+    /// The arrival the task ran to [s], absolute: `start + t_f`, or its re-timed arrival.
     pub arrival: f64,
-    /// `|x(start + t_f) − goal|` [m] (at the first tick at or after the arrival).
+    /// The arrival the schedule planned before any re-timing [s].
+    pub planned_arrival: f64,
+    /// `|x − goal|` at the first tick at or after the arrival [m].
     pub arrival_error: f64,
     /// First time after which `|x − goal|` stays below 1 mm until the task's hold ends [s];
     /// `null` if it never does.
@@ -109,6 +169,8 @@ pub struct TaskSummary {
 #[derive(Debug, Clone)]
 struct TaskAcc {
     task: TimedTask,
+    arrival: f64,
+    planned_arrival: f64,
     /// The task's window ends here (the next task's start; infinity for the last).
     until: f64,
     arrival_error: Option<f64>,
@@ -141,6 +203,8 @@ impl ArmMonitor {
             .enumerate()
             .map(|(k, t)| TaskAcc {
                 task: *t,
+                arrival: t.arrival(),
+                planned_arrival: t.arrival(),
                 until: tasks.get(k + 1).map_or(f64::INFINITY, |n| n.start),
                 arrival_error: None,
                 last_outside: None,
@@ -163,6 +227,20 @@ impl ArmMonitor {
         }
     }
 
+    /// Task `k` now runs from `start` for `t_f` and arrives at `arrival` (re-timed).
+    pub fn retime(&mut self, k: usize, start: f64, t_f: f64, arrival: f64) {
+        if let Some(acc) = self.tasks.get_mut(k) {
+            acc.task.start = start;
+            acc.task.t_f = t_f;
+            acc.arrival = arrival;
+        }
+        if k > 0
+            && let Some(prev) = self.tasks.get_mut(k - 1)
+        {
+            prev.until = start;
+        }
+    }
+
     /// Takes one tick's sample.
     pub fn observe(&mut self, s: &Sample) {
         // Tolerance for comparing tick times with task boundaries.
@@ -179,7 +257,7 @@ impl ArmMonitor {
             .fold(0.0_f64, |m, v| m.max(v.abs()));
         for acc in &mut self.tasks {
             let t0 = acc.task.start;
-            let arrival = acc.task.arrival();
+            let arrival = acc.arrival;
             if s.t < t0 - eps || s.t > acc.until + eps {
                 continue;
             }
@@ -229,7 +307,8 @@ impl ArmMonitor {
                     goal: [a.task.goal.x, a.task.goal.y],
                     start: a.task.start,
                     t_f: a.task.t_f,
-                    arrival: a.task.arrival(),
+                    arrival: a.arrival,
+                    planned_arrival: a.planned_arrival,
                     arrival_error: a.arrival_error.unwrap_or(f64::NAN),
                     time_within_1mm: within,
                     peak_speed: a.peak_speed,

@@ -86,10 +86,10 @@ pub fn serve_arm(input: impl std::io::Read) -> Result<(), ArmError> {
             t_f: f64::from_bits(*t_f),
         })
         .collect();
-    let ctrl = arm
+    let mut ctrl = arm
         .controller_for(&tasks)
         .map_err(|e| ArmError::Setup(format!("arm {}: {e}", arm.name)))?;
-    kairos_runtime::arm::serve(&setup.link, &ctrl)?;
+    kairos_runtime::arm::serve(&setup.link, &mut ctrl)?;
     Ok(())
 }
 

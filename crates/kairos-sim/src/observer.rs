@@ -35,6 +35,8 @@ pub struct TickView<'a> {
     pub missed: &'a [bool],
     /// Every fault so far.
     pub faults: &'a [Fault],
+    /// The re-timings fired at this tick (before its commands).
+    pub retimes: &'a [crate::retimer::RetimeRecord],
 }
 
 impl Observer for () {

@@ -10,14 +10,15 @@
 //! samples per arm.
 
 use crate::local::Local;
-use crate::metrics::Summary;
+use crate::metrics::{Summary, SyncSummary};
 use crate::observer::{Observer, TickView};
+use crate::retimer::Retimer;
 use crate::tick::Monitors;
 use crate::timing::Timing;
 use crate::trace::Sample;
 use kairos_control::{Command, ControlError};
 use kairos_model::{JVec, JointState};
-use kairos_plant::{Coupling, CouplingError, Held, Plant, PlantError, RapierError};
+use kairos_plant::{Coupling, CouplingError, Held, Plant, PlantError, RapierError, TorqueLaw};
 use kairos_runtime::{CommandSource, Fault, SourceError};
 use kairos_scenario::Scenario;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -46,6 +47,14 @@ pub enum RunError {
         arm: String,
         /// Tick.
         tick: u64,
+        /// The controller's reason.
+        message: String,
+    },
+    /// An arm's controller refused a re-timing.
+    #[error("arm {arm}: re-timing refused: {message}")]
+    Retime {
+        /// Arm name.
+        arm: String,
         /// The controller's reason.
         message: String,
     },
@@ -116,6 +125,8 @@ pub struct Run<'a> {
     source: Option<&'a mut dyn CommandSource>,
     observer: Option<&'a mut dyn Observer>,
     signal: Option<&'a AtomicUsize>,
+    schedule: Option<&'a kairos_schedule::Schedule>,
+    retime: bool,
 }
 
 impl std::fmt::Debug for Run<'_> {
@@ -139,7 +150,23 @@ impl<'a> Run<'a> {
             source: None,
             observer: None,
             signal: None,
+            schedule: None,
+            retime: true,
         }
+    }
+
+    /// The schedule the timing came from: with it the scenario's disturbances re-time the
+    /// cell online (its paths certify the new timing); without it only the disturbed arm's
+    /// own tasks move.
+    pub fn schedule(mut self, schedule: Option<&'a kairos_schedule::Schedule>) -> Self {
+        self.schedule = schedule;
+        self
+    }
+
+    /// Whether a disturbance re-times the other arms (default on; `kairos run --retime`).
+    pub fn retime(mut self, on: bool) -> Self {
+        self.retime = on;
+        self
     }
 
     /// Runs with this coupling instead of the scenario's.
@@ -209,6 +236,7 @@ impl<'a> Run<'a> {
                     timing: self.timing,
                     coupling: self.coupling,
                     signal: self.signal,
+                    retimer: Retimer::new(self.scenario, self.timing, self.schedule, self.retime),
                 }
                 .run(plant, source, observer)
             });
@@ -226,6 +254,37 @@ struct Loop<'a> {
     timing: &'a Timing,
     coupling: Coupling,
     signal: Option<&'a AtomicUsize>,
+    retimer: Retimer,
+}
+
+/// A paused arm's torque: the hold law, saturated at the arm's torque limits (a drive
+/// cannot give more; the stop then takes a little longer).
+fn pause_torque(scenario: &Scenario, arm: usize, state: &JointState) -> JVec {
+    let a = &scenario.arms[arm];
+    let mut tau = kairos_runtime::hold::hold_torque(&a.arm, state, scenario.dt);
+    if let Some(lim) = a.tau_max {
+        for j in 0..a.arm.dof() {
+            tau[j] = tau[j].clamp(-lim[j], lim[j]);
+        }
+    }
+    tau
+}
+
+/// The source's law, with paused arms on the hold law (continuous coupling).
+struct Paused<'a> {
+    source: &'a mut dyn CommandSource,
+    paused: &'a [bool],
+    scenario: &'a Scenario,
+}
+
+impl TorqueLaw for Paused<'_> {
+    fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
+        if self.paused.get(arm).copied().unwrap_or(false) {
+            Ok(pause_torque(self.scenario, arm, state))
+        } else {
+            self.source.torque(arm, t, state)
+        }
+    }
 }
 
 impl Loop<'_> {
@@ -243,13 +302,17 @@ impl Loop<'_> {
                 tick,
                 message,
             },
+            SourceError::Retime { arm, message } => RunError::Retime {
+                arm: self.arm_name(arm),
+                message,
+            },
             SourceError::Fault(f) => RunError::Fault(f),
             SourceError::Runtime(e) => RunError::Runtime(e),
         }
     }
 
     fn run(
-        &self,
+        &mut self,
         plant: &mut dyn Plant,
         source: &mut dyn CommandSource,
         observer: &mut dyn Observer,
@@ -281,6 +344,24 @@ impl Loop<'_> {
             for (i, s) in states.iter_mut().enumerate() {
                 *s = *plant.state(i);
             }
+            let step = if self.retimer.is_idle() {
+                Default::default()
+            } else {
+                self.retimer.tick(scenario, tick, t, &states)
+            };
+            if !step.changes.is_empty() {
+                source
+                    .retime(tick, self.retimer.version(), &step.changes)
+                    .map_err(|e| self.source_error(e))?;
+                for (arm, change) in &step.changes {
+                    let k = change.task();
+                    if let (Some((start, t_f)), Some(arrival)) =
+                        (self.retimer.motion(*arm, k), self.retimer.arrival(*arm, k))
+                    {
+                        monitors.retime(*arm, k, start, t_f, arrival);
+                    }
+                }
+            }
             match source.commands(tick, t, &states, &mut commands) {
                 Ok(()) => {}
                 Err(SourceError::Fault(f)) => {
@@ -288,6 +369,11 @@ impl Loop<'_> {
                     break;
                 }
                 Err(e) => return Err(self.source_error(e)),
+            }
+            for (i, &held) in self.retimer.paused().iter().enumerate() {
+                if held {
+                    commands[i].tau = pause_torque(scenario, i, &states[i]);
+                }
             }
             samples.clear();
             for i in 0..n {
@@ -317,12 +403,20 @@ impl Loop<'_> {
                 contacts: plant.contacts(),
                 missed: source.missed(),
                 faults: source.faults(),
+                retimes: &step.records,
             });
             if tick == ticks {
                 break;
             }
             let stepped = match self.coupling {
                 Coupling::Sampled => plant.step(&mut Held(&taus)),
+                Coupling::Continuous if self.retimer.paused().iter().any(|&p| p) => {
+                    plant.step(&mut Paused {
+                        source: &mut *source,
+                        paused: self.retimer.paused(),
+                        scenario,
+                    })
+                }
                 Coupling::Continuous => plant.step(source),
             };
             if let Err(error) = stepped {
@@ -338,6 +432,8 @@ impl Loop<'_> {
         }
         let (arms, clearance) = monitors.finish();
         let summary = Summary {
+            sync: SyncSummary::of(scenario, &arms),
+            retimes: self.retimer.records().to_vec(),
             scenario: scenario.name.clone(),
             dt,
             ticks: last_tick,

@@ -51,6 +51,13 @@ impl Monitors {
         self.clearance.observe(t, &self.shapes);
     }
 
+    /// Arm `arm`'s task `task` now runs from `start` for `t_f` to `arrival` (re-timed).
+    pub fn retime(&mut self, arm: usize, task: usize, start: f64, t_f: f64, arrival: f64) {
+        if let Some(m) = self.arms.get_mut(arm) {
+            m.retime(task, start, t_f, arrival);
+        }
+    }
+
     /// The collision monitor, with the last tick's clearances.
     pub fn clearance(&self) -> &ClearanceMonitor {
         &self.clearance

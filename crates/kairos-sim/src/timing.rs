@@ -69,8 +69,10 @@ impl Timing {
             }
             s.duration
         } else {
-            ((end + SETTLE_TIME) / s.dt).ceil() * s.dt
+            let extra: f64 = s.disturbances.iter().map(|d| d.extra_time()).sum();
+            ((end + extra + SETTLE_TIME) / s.dt).ceil() * s.dt
         };
+        kairos_scenario::check_disturbances_within(&s.origin.0, &s.disturbances, duration)?;
         Ok(Self {
             arms,
             duration,

@@ -75,6 +75,9 @@ struct RemoteArm {
     state_pub: StatePub,
     notifier: Notifier<Ipc>,
     commands: CommandSub,
+    retime_pub: iceoryx2::port::publisher::Publisher<Ipc, crate::msg::RetimeMsg, ()>,
+    /// Re-timing messages sent to this arm (its timing version).
+    timing: u32,
     child: Option<Child>,
     pid: u32,
     /// The last command received.
@@ -181,6 +184,8 @@ impl<C: Clock> Remote<C> {
                 state_pub: p.state_pub,
                 notifier: p.notifier,
                 commands: p.commands,
+                retime_pub: p.retime_pub,
+                timing: 0,
                 child,
                 last: None,
                 held: false,
@@ -245,7 +250,8 @@ impl<C: Clock> Remote<C> {
     /// Sends request `seq` for `tick` to arm `i`.
     fn send(&mut self, i: usize, tick: u64, t: f64, state: &JointState) -> Result<(), IpcError> {
         let arm = &mut self.arms[i];
-        let h = Header::new(self.token, Kind::Tick, i as u32, tick, self.seq, t);
+        let mut h = Header::new(self.token, Kind::Tick, i as u32, tick, self.seq, t);
+        h.timing = arm.timing;
         // A dead subscriber only means zero receivers: the deadline catches that arm.
         arm.state_pub
             .send_copy(StateMsg::new(h, state))
@@ -626,6 +632,36 @@ impl<C: Clock> CommandSource for Remote<C> {
         };
         self.ticks = tick + 1;
         r
+    }
+
+    fn retime(
+        &mut self,
+        tick: u64,
+        _version: u32,
+        changes: &[(usize, kairos_control::Retime)],
+    ) -> Result<(), SourceError> {
+        for (i, arm) in self.arms.iter_mut().enumerate() {
+            let mine: Vec<_> = changes.iter().filter(|c| c.0 == i).map(|c| c.1).collect();
+            if mine.is_empty() || arm.held {
+                continue;
+            }
+            let h = Header::new(self.token, Kind::Retime, i as u32, tick, self.seq, 0.0);
+            let msg = crate::msg::RetimeMsg::new(h, arm.timing + 1, &mine).ok_or_else(|| {
+                SourceError::Retime {
+                    arm: i,
+                    message: format!(
+                        "{} changes at once, a message carries at most {}",
+                        mine.len(),
+                        crate::msg::MAX_CHANGES
+                    ),
+                }
+            })?;
+            arm.retime_pub
+                .send_copy(msg)
+                .map_err(|e| IpcError::new(ipc::retime_service(i), e))?;
+            arm.timing += 1;
+        }
+        Ok(())
     }
 
     fn faults(&self) -> &[Fault] {

@@ -24,13 +24,13 @@ pub const TORQUE_RESERVE: f64 = 0.1;
 
 /// Where a path comes closer to an obstacle than the margin allows.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct ObstacleHit {
+pub(crate) struct ObstacleHit {
     /// Obstacle index.
-    pub(super) obstacle: usize,
+    pub(crate) obstacle: usize,
     /// Where along the path, `u ∈ [0, 1]`.
-    pub(super) u: f64,
+    pub(crate) u: f64,
     /// Sampled clearance there [m].
-    pub(super) distance: f64,
+    pub(crate) distance: f64,
 }
 
 /// The start postures keep the margin to the obstacles and to each other, and no goal lies
@@ -199,7 +199,7 @@ pub const CAP_FROM: f64 = 0.9;
 
 /// Certified clearance of a path to every obstacle: sampled clearance minus the largest
 /// link-point travel between samples (half a sample either side).
-pub(super) fn path_obstacles(p: &Problem, a: usize, path: &Path) -> Result<f64, ObstacleHit> {
+pub(crate) fn path_obstacles(p: &Problem, a: usize, path: &Path) -> Result<f64, ObstacleHit> {
     let arm = &p.arms[a].arm;
     let travel = 0.5 * path.point_speed() / path.intervals() as f64;
     let mut best = f64::INFINITY;

@@ -25,6 +25,7 @@ mod feasible;
 mod search;
 mod units;
 
+pub(crate) use feasible::path_obstacles;
 pub use feasible::{CAP_FROM, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited};
 
 use crate::Path;
@@ -191,6 +192,7 @@ fn timelines(
                         start: c.start as f64 * p.dt,
                         t_f: c.ticks() as f64 * p.dt,
                         path: path(a, k),
+                        warp: None,
                     });
                 }
             }

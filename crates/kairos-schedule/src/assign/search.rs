@@ -92,6 +92,7 @@ pub(super) fn greedy(
                 start: c.start as f64 * dt,
                 t_f: c.ticks() as f64 * dt,
                 path: prep[r.arm][r.task].path.clone(),
+                warp: None,
             });
         }
     }
@@ -208,6 +209,7 @@ fn try_arrival(
                 start: start as f64 * dt,
                 t_f: d as f64 * dt,
                 path: pr.path.clone(),
+                warp: None,
             });
             match clear(p, r.arm, &tl, &local, start as f64 * dt) {
                 Ok(()) => {

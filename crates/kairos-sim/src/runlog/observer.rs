@@ -54,6 +54,8 @@ pub struct LogObserver {
     physics_contacts: bool,
     episodes: Episodes,
     faults_seen: usize,
+    /// The `/schedule` record, republished after each re-timing.
+    published: Option<kairos_log::ScheduleRecord>,
     /// The first write error; logging stops there, the run goes on.
     error: Option<WriteError>,
     pairs: Vec<PairDistance>,
@@ -121,8 +123,9 @@ impl LogObserver {
         ];
         let names: Vec<String> = scenario.arms.iter().map(|a| a.name.clone()).collect();
         let mut log = RunLog::create(path, options, &meta, &attachments, scene(scenario), &names)?;
-        if let Some(sch) = schedule {
-            log.schedule(&report::finite(report::schedule_record(scenario, sch)))?;
+        let published = schedule.map(|sch| report::finite(report::schedule_record(scenario, sch)));
+        if let Some(rec) = &published {
+            log.schedule(rec)?;
         }
         let n = names.len();
         Ok(Self {
@@ -138,6 +141,7 @@ impl LogObserver {
             physics_contacts: info.plant.kind == PlantKind::Rapier && info.plant.contacts,
             episodes: Episodes::default(),
             faults_seen: 0,
+            published,
             error: None,
             pairs: Vec::new(),
             points: vec![Vec::new(); n],
@@ -173,6 +177,54 @@ impl LogObserver {
         };
         let r = self.log.event(&rec);
         self.record(r);
+    }
+
+    /// A re-timing: one `retime` event (the cause and every moved task's old and new
+    /// arrival), one per shortfall, and `/schedule` again with the new timing.
+    fn retime(&mut self, r: &crate::retimer::RetimeRecord) {
+        let moved: Vec<String> = r
+            .moved
+            .iter()
+            .map(|m| {
+                format!(
+                    "{}/{} {} {:.3} -> {:.3} s",
+                    m.arm, m.task, m.how, m.old_arrival, m.new_arrival
+                )
+            })
+            .collect();
+        let extra = if r.extra > 0.0 {
+            format!(" (+{:.3} s to certify)", r.extra)
+        } else {
+            String::new()
+        };
+        let text = format!(
+            "retime v{}: {}{extra}: {}",
+            r.version,
+            r.cause,
+            moved.join(", ")
+        );
+        self.event(r.time, "retime", None, None, Level::Warning, text);
+        for n in &r.notes {
+            let text = format!("retime: {} {}: {}", n.kind, n.task, n.reason);
+            self.event(r.time, "retime", None, None, Level::Error, text);
+        }
+        if let Some(mut rec) = self.published.take() {
+            for m in &r.moved {
+                if let Some(e) = rec
+                    .tasks
+                    .iter_mut()
+                    .find(|e| e.arm == m.arm && e.task == m.task)
+                {
+                    e.start = m.start;
+                    e.t_f = m.new_arrival - m.start;
+                    e.arrival = m.new_arrival;
+                }
+            }
+            rec.makespan = rec.tasks.iter().fold(rec.makespan, |a, e| a.max(e.arrival));
+            let written = self.log.schedule(&rec);
+            self.record(written);
+            self.published = Some(rec);
+        }
     }
 
     fn body(&self, b: ContactBody) -> String {
@@ -351,6 +403,9 @@ impl Observer for LogObserver {
                     format!("{}: no command by the tick's deadline", self.names[i]),
                 );
             }
+        }
+        for r in v.retimes {
+            self.retime(r);
         }
         for f in v.faults.iter().skip(self.faults_seen) {
             let msg = f.to_string();

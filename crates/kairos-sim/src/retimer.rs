@@ -1,0 +1,459 @@
+//! The re-timer of a run: it fires the scenario's disturbances at their ticks, holds a
+//! paused arm with the hold law, and — with re-timing on — computes the new timing of the
+//! affected tasks (`kairos_schedule::online`), which the run loop hands to the command
+//! source (the in-process controllers, or the arm processes as a versioned message) before
+//! that tick's commands. With re-timing off only the disturbed arm's own tasks move (a late
+//! task starts late, a paused arm's motion restarts after the pause): what happens without
+//! re-timing.
+
+use crate::timing::Timing;
+use kairos_control::{Controller, Retime, TbgController};
+use kairos_model::{JVec, JointState};
+use kairos_runtime::hold::hold_rate;
+use kairos_scenario::{Disturbance, Scenario};
+use kairos_schedule::online::{self, Cause, Note, NoteKind, Plan};
+use kairos_schedule::{Path, Problem, Schedule, TORQUE_RESERVE, cap_limited, min_duration};
+use serde::Serialize;
+use std::sync::Arc;
+
+/// One task's timing change in a re-timing.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Moved {
+    /// Arm name.
+    pub arm: String,
+    /// Task (from 1, as in `arm/k`).
+    pub task: usize,
+    /// How: `warp` (the same path, a new rate), `shift` (starts later), `restart` (a new motion).
+    pub how: &'static str,
+    /// Start of its motion now [s].
+    pub start: f64,
+    /// Arrival before [s].
+    pub old_arrival: f64,
+    /// Arrival now [s].
+    pub new_arrival: f64,
+}
+
+/// What a re-timing could not keep (a deadline, a sync, a certificate).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RetimeNote {
+    /// When [s].
+    pub time: f64,
+    /// `deadline`, `sync` or `uncertified`.
+    pub kind: &'static str,
+    /// `arm/k`.
+    pub task: String,
+    /// Why.
+    pub reason: String,
+}
+
+/// One re-timing, as logged (`retime` event) and summarised.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RetimeRecord {
+    /// Tick.
+    pub tick: u64,
+    /// Time [s].
+    pub time: f64,
+    /// The disturbance, in words.
+    pub cause: String,
+    /// Timing version after it (the arm processes' message version).
+    pub version: u32,
+    /// Delay added beyond the disturbance's own to certify the new timing [s].
+    pub extra: f64,
+    /// The tasks that moved.
+    pub moved: Vec<Moved>,
+    /// What could not be kept.
+    pub notes: Vec<RetimeNote>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Trigger {
+    LateStart { arm: usize, task: usize, delay: f64 },
+    PauseAt { arm: usize, at: f64, duration: f64 },
+    Resume { arm: usize, at: f64 },
+}
+
+/// A run's re-timer.
+#[derive(Debug, Clone)]
+pub struct Retimer {
+    names: Vec<String>,
+    problem: Option<Problem>,
+    plan: Option<Plan>,
+    /// Per arm, per task: `(start, t_f, arrival)` as the controllers run them now.
+    timing: Vec<Vec<(f64, f64, f64)>>,
+    holds: Vec<Vec<f64>>,
+    triggers: Vec<Trigger>,
+    paused: Vec<bool>,
+    interrupted: Vec<Option<usize>>,
+    on: bool,
+    dt: f64,
+    version: u32,
+    records: Vec<RetimeRecord>,
+}
+
+/// What a tick of the re-timer asks of the run loop.
+#[derive(Debug, Clone, Default)]
+pub struct Step {
+    /// Changes to hand to the command source before this tick's commands.
+    pub changes: Vec<(usize, Retime)>,
+    /// The re-timings fired at this tick.
+    pub records: Vec<RetimeRecord>,
+}
+
+impl Retimer {
+    /// The re-timer of `scenario` run with `timing` (from `schedule`, if it is one);
+    /// `on`: re-time the other arms (else only the disturbed arm's own tasks move).
+    pub fn new(
+        scenario: &Scenario,
+        timing: &Timing,
+        schedule: Option<&Schedule>,
+        on: bool,
+    ) -> Self {
+        let problem = if scenario.disturbances.is_empty() {
+            None
+        } else {
+            crate::timing::problem(scenario)
+        };
+        let plan = match (&problem, schedule) {
+            (Some(p), Some(s)) => Some(Plan::new(p, &timing.arms, s)),
+            _ => None,
+        };
+        let mut triggers = Vec::new();
+        for d in &scenario.disturbances {
+            match *d {
+                Disturbance::LateStart { arm, task, delay } => {
+                    triggers.push(Trigger::LateStart { arm, task, delay })
+                }
+                Disturbance::Pause { arm, at, duration } => {
+                    triggers.push(Trigger::PauseAt { arm, at, duration })
+                }
+            }
+        }
+        Self {
+            names: scenario.arms.iter().map(|a| a.name.clone()).collect(),
+            problem,
+            plan,
+            timing: timing
+                .arms
+                .iter()
+                .map(|a| a.iter().map(|t| (t.start, t.t_f, t.arrival())).collect())
+                .collect(),
+            holds: scenario
+                .arms
+                .iter()
+                .map(|a| a.tasks.iter().map(|t| t.hold).collect())
+                .collect(),
+            triggers,
+            paused: vec![false; scenario.arms.len()],
+            interrupted: vec![None; scenario.arms.len()],
+            on,
+            dt: scenario.dt,
+            version: 0,
+            records: Vec::new(),
+        }
+    }
+
+    /// Whether there is nothing to do (no disturbance).
+    pub fn is_idle(&self) -> bool {
+        self.triggers.is_empty() && self.records.is_empty()
+    }
+
+    /// Per arm: held by the hold law at this tick (paused).
+    pub fn paused(&self) -> &[bool] {
+        &self.paused
+    }
+
+    /// Every re-timing so far.
+    pub fn records(&self) -> &[RetimeRecord] {
+        &self.records
+    }
+
+    /// Per arm, per task, the arrival the controllers now run to [s].
+    pub fn arrival(&self, arm: usize, task: usize) -> Option<f64> {
+        self.timing.get(arm)?.get(task).map(|t| t.2)
+    }
+
+    /// Per arm, per task, `(start, t_f)` of the motion as it now runs.
+    pub fn motion(&self, arm: usize, task: usize) -> Option<(f64, f64)> {
+        self.timing.get(arm)?.get(task).map(|t| (t.0, t.1))
+    }
+
+    /// The timing version (0 until the first re-timing).
+    pub fn version(&self) -> u32 {
+        self.version
+    }
+
+    /// Fires what is due at `tick` (time `t`), given every arm's sampled state.
+    pub fn tick(&mut self, scenario: &Scenario, tick: u64, t: f64, states: &[JointState]) -> Step {
+        let eps = 1e-9 * self.dt;
+        let mut step = Step::default();
+        let mut k = 0;
+        while k < self.triggers.len() {
+            let due = match self.triggers[k] {
+                Trigger::LateStart { arm, task, .. } => self
+                    .timing
+                    .get(arm)
+                    .and_then(|a| a.get(task))
+                    .is_none_or(|m| m.0 <= t + eps),
+                Trigger::PauseAt { at, .. } | Trigger::Resume { at, .. } => at <= t + eps,
+            };
+            if !due {
+                k += 1;
+                continue;
+            }
+            let trigger = self.triggers.remove(k);
+            if let Some(record) = self.fire(scenario, tick, t, trigger, states) {
+                step.changes.extend(record.1);
+                step.records.push(record.0);
+            }
+        }
+        self.records.extend(step.records.iter().cloned());
+        step
+    }
+
+    fn fire(
+        &mut self,
+        scenario: &Scenario,
+        tick: u64,
+        t: f64,
+        trigger: Trigger,
+        states: &[JointState],
+    ) -> Option<(RetimeRecord, Vec<(usize, Retime)>)> {
+        let (cause, text) = match trigger {
+            Trigger::LateStart { arm, task, delay } => {
+                let (start, ..) = *self.timing.get(arm)?.get(task)?;
+                if start < t - 0.5 * self.dt {
+                    return None;
+                }
+                (
+                    Cause::LateStart {
+                        arm,
+                        task,
+                        earliest: start + delay,
+                    },
+                    format!(
+                        "late start: {}/{} may start only {delay} s after {start:.3} s",
+                        self.names[arm],
+                        task + 1
+                    ),
+                )
+            }
+            Trigger::PauseAt { arm, at, duration } => {
+                self.paused[arm] = true;
+                let resume = at + duration;
+                self.interrupted[arm] = self.timing[arm]
+                    .iter()
+                    .position(|m| m.0 <= t + 1e-9 * self.dt && t < m.2);
+                self.triggers.push(Trigger::Resume { arm, at: resume });
+                (
+                    Cause::Pause { arm, resume },
+                    format!(
+                        "pause: {} held from {at} s for {duration} s",
+                        self.names[arm]
+                    ),
+                )
+            }
+            Trigger::Resume { arm, .. } => {
+                self.paused[arm] = false;
+                let task = self.interrupted[arm].take()?;
+                let a = &scenario.arms[arm];
+                let Controller::Tbg(c) = a.controller else {
+                    return None;
+                };
+                let state = states.get(arm)?;
+                let (path, min_t_f) = resume_path(scenario, arm, task, &c, state);
+                (
+                    Cause::Resume {
+                        arm,
+                        task,
+                        path,
+                        min_t_f,
+                        residual: state.qd,
+                        rate: hold_rate(self.dt),
+                    },
+                    format!(
+                        "resume: {} restarts task {} from where it stopped",
+                        self.names[arm],
+                        task + 1
+                    ),
+                )
+            }
+        };
+        let outcome = match (&self.problem, &self.plan, self.on) {
+            (Some(problem), Some(plan), true) => online::retime(problem, plan, t, &cause),
+            _ => self.own_arm(t, &cause),
+        };
+        if let Some(plan) = self.plan.as_mut() {
+            for (arm, change) in &outcome.changes {
+                let path = outcome
+                    .paths
+                    .iter()
+                    .find(|(a, k, _)| a == arm && *k == change.task())
+                    .map(|(_, _, p)| p);
+                plan.apply(*arm, change, path);
+            }
+        }
+        let mut moved = Vec::new();
+        for (arm, change) in &outcome.changes {
+            let k = change.task();
+            let Some(slot) = self.timing.get_mut(*arm).and_then(|a| a.get_mut(k)) else {
+                continue;
+            };
+            let old = slot.2;
+            let how = match *change {
+                Retime::Warp { arrival, .. } => {
+                    slot.2 = arrival;
+                    "warp"
+                }
+                Retime::Restart { start, t_f, .. } => {
+                    let how = if t_f == slot.1 { "shift" } else { "restart" };
+                    *slot = (start, t_f, start + t_f);
+                    how
+                }
+                Retime::Resume { start, t_f, .. } => {
+                    *slot = (start, t_f, start + t_f);
+                    "restart"
+                }
+            };
+            moved.push(Moved {
+                arm: self.names[*arm].clone(),
+                task: k + 1,
+                how,
+                start: slot.0,
+                old_arrival: old,
+                new_arrival: slot.2,
+            });
+        }
+        if !outcome.changes.is_empty() {
+            self.version += 1;
+        }
+        let notes = outcome
+            .notes
+            .iter()
+            .map(|n: &Note| RetimeNote {
+                time: t,
+                kind: match n.kind {
+                    NoteKind::Deadline => "deadline",
+                    NoteKind::Sync => "sync",
+                    NoteKind::Uncertified => "uncertified",
+                },
+                task: format!("{}/{}", self.names[n.arm], n.task + 1),
+                reason: n.reason.clone(),
+            })
+            .collect();
+        Some((
+            RetimeRecord {
+                tick,
+                time: t,
+                cause: text,
+                version: self.version,
+                extra: outcome.extra,
+                moved,
+                notes,
+            },
+            outcome.changes,
+        ))
+    }
+
+    /// Re-timing off (or no schedule to re-time): only the disturbed arm's own tasks move,
+    /// each no earlier than the previous arrival plus its hold.
+    fn own_arm(&self, now: f64, cause: &Cause) -> online::Outcome {
+        let dt = self.dt;
+        let snap = |t: f64| (t / dt - 1e-9).ceil() * dt;
+        let (arm, first, start0, tf0, resume) = match cause {
+            Cause::LateStart {
+                arm,
+                task,
+                earliest,
+            } => (*arm, *task, snap(*earliest), None, None),
+            Cause::Pause { arm, resume } => {
+                let line = &self.timing[*arm];
+                match line
+                    .iter()
+                    .position(|m| m.0 <= now + 1e-9 * dt && now < m.2)
+                {
+                    Some(k) => (*arm, k, snap(*resume), Some(snap(line[k].2 - now)), None),
+                    None => match line.iter().position(|m| m.0 > now) {
+                        Some(k) => (*arm, k, snap(*resume).max(line[k].0), None, None),
+                        None => return online::Outcome::default(),
+                    },
+                }
+            }
+            Cause::Resume {
+                arm,
+                task,
+                min_t_f,
+                residual,
+                rate,
+                ..
+            } => {
+                let tf = snap(min_t_f.max(self.timing[*arm][*task].2 - now));
+                (*arm, *task, now, Some(tf), Some((*residual, *rate)))
+            }
+        };
+        let mut out = online::Outcome::default();
+        let mut free = f64::NEG_INFINITY;
+        for (k, &(start, t_f, arrival)) in self.timing[arm].iter().enumerate() {
+            if k < first {
+                free = arrival;
+                continue;
+            }
+            let (s, tf) = if k == first {
+                (start0, tf0.unwrap_or(t_f))
+            } else {
+                (start.max(snap(free + self.holds[arm][k])), t_f)
+            };
+            free = s + tf;
+            let change = match (k == first, resume) {
+                (true, Some((r, rate))) => Retime::Resume {
+                    task: k,
+                    start: s,
+                    t_f: tf,
+                    residual: r.into(),
+                    rate,
+                },
+                _ if s == start && tf == t_f => continue,
+                _ => Retime::Restart {
+                    task: k,
+                    start: s,
+                    t_f: tf,
+                },
+            };
+            out.changes.push((arm, change));
+        }
+        out
+    }
+}
+
+/// The rest of an interrupted task: a new path from the arm's posture now (at rest up to
+/// the hold law's residual) and its minimal duration — torque-limited with the scheduler's
+/// reserve, and no shorter than the rate cap allows.
+fn resume_path(
+    scenario: &Scenario,
+    arm: usize,
+    task: usize,
+    c: &TbgController,
+    state: &JointState,
+) -> (Arc<Path>, f64) {
+    let a = &scenario.arms[arm];
+    let goal = a.tasks[task].goal;
+    let path = Path::compute(&a.arm, c, &a.subtask, &state.q, goal);
+    let cap = cap_limited(c);
+    match path {
+        Ok(path) => {
+            let torque = a
+                .tau_max
+                .and_then(|lim| min_duration(&path, &(lim * (1.0 - TORQUE_RESERVE))).ok())
+                .unwrap_or(0.0);
+            (Arc::new(path), torque.max(cap))
+        }
+        // a path that cannot be computed: the straight hold of the posture, its
+        // certification then fails loudly in the clearance check's speed bound
+        Err(_) => (Arc::new(hold_path(a, state)), cap),
+    }
+}
+
+fn hold_path(a: &kairos_scenario::ArmSpec, state: &JointState) -> Path {
+    let states = [JointState::at_rest(state.q), JointState::at_rest(state.q)];
+    let g = a.arm.dynamics(&state.q, &JVec::zeros()).gravity;
+    Path::from_execution(&a.arm, &states, &[g, g], 1.0)
+}

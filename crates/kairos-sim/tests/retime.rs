@@ -1,0 +1,343 @@
+//! Online re-timing (issue 13): disturbances in scenarios, the time warp keeping its path,
+//! the re-timer keeping sync groups together and clearances certified.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+mod common;
+
+use kairos_control::Retime;
+use kairos_model::JVec;
+use kairos_scenario::Scenario;
+use kairos_sim::metrics::Summary;
+use kairos_sim::observer::Recorder;
+use kairos_sim::trace::Trace;
+use kairos_sim::{Local, Run, Timing};
+use kairos_test_support::scenario_path;
+use std::path::Path;
+
+fn with(rel: &str, extra: &str) -> Scenario {
+    let path = scenario_path(rel);
+    let text = std::fs::read_to_string(&path).unwrap() + extra;
+    Scenario::parse(&path, text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Runs a scheduled scenario in-process with re-timing on or off.
+fn run(s: &Scenario, retime: bool) -> (Summary, Trace) {
+    let resolved = kairos_sim::resolve(s).unwrap_or_else(|e| panic!("{e}"));
+    let mut rec = Recorder::new(s, &resolved.timing);
+    let ended = Run::new(s, &resolved.timing)
+        .schedule(resolved.schedule.as_ref())
+        .retime(retime)
+        .observer(&mut rec)
+        .execute()
+        .unwrap_or_else(|e| panic!("{e}"));
+    let mut summary = ended.summary;
+    summary.schedule = resolved.schedule.as_ref().map(Into::into);
+    (summary, rec.0)
+}
+
+const LATE: &str = "\n[[disturbances]]\nkind = \"late_start\"\ntask = \"right/1\"\ndelay = 0.3\n";
+
+fn assert_safe(s: &Scenario, summary: &Summary) {
+    for p in &summary.clearance {
+        assert_eq!(p.contacts, 0, "{}: contacts", p.pair);
+        assert!(
+            p.min >= s.margin - 1e-9,
+            "{}: clearance {} < margin",
+            p.pair,
+            p.min
+        );
+    }
+    for (a, spec) in summary.arms.iter().zip(&s.arms) {
+        if let Some(lim) = spec.tau_max {
+            for (j, m) in a.max_torque.iter().enumerate() {
+                assert!(
+                    *m <= lim[j] + 1e-9,
+                    "{} joint {}: {m} > {}",
+                    a.name,
+                    j + 1,
+                    lim[j]
+                );
+            }
+        }
+        for (k, t) in a.tasks.iter().enumerate() {
+            // the TBG arrival: exact to far below a micrometre at the (new) arrival
+            assert!(
+                t.arrival_error < 1e-6,
+                "{}/{}: arrival error {}",
+                a.name,
+                k + 1,
+                t.arrival_error
+            );
+        }
+    }
+}
+
+#[test]
+fn handover_with_a_late_start_arrives_together_with_re_timing_and_the_delay_apart_without() {
+    let s = with("cell/handover.toml", LATE);
+    let (on, _) = run(&s, true);
+    let (off, _) = run(&s, false);
+    let sync_on = &on.sync[0];
+    let sync_off = &off.sync[0];
+    println!(
+        "sync error: re-timed {} s, not re-timed {} s",
+        sync_on.sync_error, sync_off.sync_error
+    );
+    assert!(sync_on.sync_error <= s.dt + 1e-12, "{sync_on:?}");
+    assert!((sync_off.sync_error - 0.3).abs() < 1e-9, "{sync_off:?}");
+    assert_safe(&s, &on);
+    // the late task's planned arrival stays in the summary beside the actual one
+    let right = &on.arms[1].tasks[0];
+    assert!((right.arrival - right.planned_arrival - 0.3).abs() < 1e-9);
+    let left = &on.arms[0].tasks[0];
+    assert!((left.arrival - right.arrival).abs() <= s.dt + 1e-12);
+    assert_eq!(on.retimes.len(), 1);
+    assert!(
+        on.retimes[0]
+            .moved
+            .iter()
+            .any(|m| m.arm == "left" && m.how == "warp")
+    );
+    assert!(on.retimes[0].notes.is_empty(), "{:?}", on.retimes[0].notes);
+}
+
+/// Cubic Hermite interpolation of a trace's joint angles at time `t`.
+fn q_at(trace: &kairos_sim::trace::ArmTrace, dt: f64, t: f64) -> JVec {
+    let x = t / dt;
+    let k = (x.floor() as usize).min(trace.samples.len() - 2);
+    let s = x - k as f64;
+    let (a, b) = (&trace.samples[k].state, &trace.samples[k + 1].state);
+    let (s2, s3) = (s * s, s * s * s);
+    a.q * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + a.qd * ((s3 - 2.0 * s2 + s) * dt)
+        + b.q * (-2.0 * s3 + 3.0 * s2)
+        + b.qd * ((s3 - s2) * dt)
+}
+
+/// The paper arm (case 3) warped from 1.5 s to arrive at 5.6 s instead of 5 s: the largest
+/// joint and end-effector distance from the unwarped run at equal planned time, over the
+/// warped motion.
+fn warped_path_deviation(coupling: &str, dt: f64) -> (f64, f64) {
+    let path = scenario_path("paper/case3.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("dt = 0.001", &format!("dt = {dt}"))
+        .replace("coupling = \"sampled\"", "")
+        .replacen("name = ", &format!("coupling = \"{coupling}\"\nname = "), 1);
+    let s = Scenario::parse(&path, text).unwrap_or_else(|e| panic!("{e}"));
+    let mut timing = Timing::as_written(&s).unwrap();
+    timing.duration = 6.6;
+    let record = |local: &mut Local| {
+        let mut rec = Recorder::new(&s, &timing);
+        Run::new(&s, &timing)
+            .source(local)
+            .observer(&mut rec)
+            .execute()
+            .unwrap_or_else(|e| panic!("{e}"));
+        rec.0
+    };
+    let plain = record(&mut Local::new(&s, &timing).unwrap());
+    let mut warped = Local::new(&s, &timing).unwrap();
+    let warp = Retime::Warp {
+        task: 0,
+        t0: 1.5,
+        window: 0.25,
+        arrival: 5.6,
+    };
+    warped.0[0].retime(&[warp]).unwrap();
+    let map = warped.0[0].time_map(0).unwrap().clone();
+    let b = record(&mut warped);
+    let arm = &s.arms[0].arm;
+    let (mut dq, mut dx) = (0.0_f64, 0.0_f64);
+    for sample in &b.arms[0].samples {
+        if sample.t > 5.6 {
+            break;
+        }
+        let (phi, ..) = map.eval(sample.t);
+        let qa = q_at(&plain.arms[0], dt, phi);
+        dq = dq.max((sample.state.q - qa).amax());
+        dx = dx.max((arm.end_effector(&sample.state.q) - arm.end_effector(&qa)).norm());
+    }
+    (dq, dx)
+}
+
+#[test]
+fn a_warped_motion_keeps_its_path_with_continuous_coupling() {
+    let (dq, dx) = warped_path_deviation("continuous", 1e-3);
+    println!("continuous: joint path {dq:.2e} rad, end effector {dx:.2e} m");
+    assert!(dq < 1e-8 && dx < 1e-8, "{dq} rad, {dx} m");
+}
+
+#[test]
+fn a_warped_motion_leaves_its_path_by_order_dt_with_sampled_coupling() {
+    let (q1, x1) = warped_path_deviation("sampled", 1e-3);
+    let (q2, x2) = warped_path_deviation("sampled", 5e-4);
+    println!("sampled: dt 1 ms {q1:.2e} rad {x1:.2e} m; 0.5 ms {q2:.2e} rad {x2:.2e} m");
+    // first order: halving dt halves the deviation (0.4–0.6 allows for the higher orders)
+    assert!(q1 < 1e-2 && x1 < 1e-2);
+    assert!(q2 / q1 > 0.35 && q2 / q1 < 0.65, "{q1} -> {q2}");
+}
+
+/// Largest tick-to-tick change of any joint torque of arm `i`.
+fn max_torque_step(trace: &Trace, i: usize) -> f64 {
+    trace.arms[i]
+        .samples
+        .windows(2)
+        .map(|w| (w[1].command.tau - w[0].command.tau).amax())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn re_timing_adds_no_torque_jump_beyond_the_warp_bound() {
+    let s = with("cell/handover.toml", LATE);
+    let plain = Scenario::parse(
+        &scenario_path("cell/handover.toml"),
+        std::fs::read_to_string(scenario_path("cell/handover.toml")).unwrap(),
+    )
+    .unwrap();
+    let (_, undisturbed) = run(&plain, true);
+    let (summary, retimed) = run(&s, true);
+    let warp = summary.retimes[0]
+        .moved
+        .iter()
+        .find(|m| m.how == "warp")
+        .expect("the partner is warped")
+        .clone();
+    // φ' ends at r; the extra torque (φ''/φ') M q̇ changes per tick by at most
+    // dt · (max|φ'''| |M q̇| + max|φ''| |d(M q̇)/dt|) / φ'_min, with max|σ''| = 10/√3 ≈ 5.77
+    // and max|σ'| = 1.875 for the quintic step (`kairos_control::warp`).
+    let planned = warp.old_arrival;
+    let w = kairos_control::warp::WINDOW;
+    let r = (planned - 0.5 * w) / (warp.new_arrival - 0.5 * w);
+    let arm = &s.arms[0].arm;
+    let mq: Vec<JVec> = undisturbed.arms[0]
+        .samples
+        .iter()
+        .map(|x| arm.dynamics(&x.state.q, &x.state.qd).mass * x.state.qd)
+        .collect();
+    let mq_max = mq.iter().map(|v| v.amax()).fold(0.0, f64::max);
+    let dmq_max = mq
+        .windows(2)
+        .map(|p| (p[1] - p[0]).amax())
+        .fold(0.0, f64::max);
+    let dt = s.dt;
+    let bound = ((10.0 / 3f64.sqrt()) * (1.0 - r).abs() * dt / (w * w) * mq_max
+        + 1.875 * (1.0 - r).abs() / w * dmq_max)
+        / r;
+    for i in 0..2 {
+        let (before, after) = (
+            max_torque_step(&undisturbed, i),
+            max_torque_step(&retimed, i),
+        );
+        println!("arm {i}: largest torque step {before:.4} -> {after:.4} N m (bound +{bound:.4})");
+        assert!(
+            after <= before + bound,
+            "arm {i}: {after} > {before} + {bound}"
+        );
+    }
+    assert_safe(&s, &summary);
+}
+
+#[test]
+fn a_pause_in_the_four_arm_cell_keeps_every_task_group_and_margin() {
+    let pause = "\n[[disturbances]]\nkind = \"pause\"\narm = \"a1\"\nat = 1.2\nduration = 0.4\n";
+    let s = with("cell/four-arms.toml", pause);
+    let (summary, trace) = run(&s, true);
+    let (mut peak, mut when) = (0.0_f64, 0.0);
+    for x in &trace.arms[0].samples {
+        if x.command.tau[1].abs() > peak {
+            peak = x.command.tau[1].abs();
+            when = x.t;
+        }
+    }
+    println!("a1 joint 2 peak {peak:.3} N m at {when:.3} s");
+    let planned = summary.schedule.as_ref().unwrap().makespan;
+    let actual = summary
+        .arms
+        .iter()
+        .flat_map(|a| a.tasks.iter().map(|t| t.arrival))
+        .fold(0.0, f64::max);
+    let slack = actual - planned - 0.4;
+    let extra: f64 = summary.retimes.iter().map(|r| r.extra).sum();
+    println!(
+        "makespan {planned:.3} -> {actual:.3} s: pause 0.4 s + slack {slack:.3} s (certifying {extra:.3} s)"
+    );
+    for r in &summary.retimes {
+        println!("{}: {:?} {:?}", r.cause, r.moved, r.notes);
+        assert!(r.notes.is_empty(), "{:?}", r.notes);
+    }
+    assert_safe(&s, &summary);
+    for g in &summary.sync {
+        assert!(g.sync_error <= s.dt + 1e-12, "{g:?}");
+    }
+    // the resumed motion starts from rest at the minimal duration of its new path; its
+    // partners and successors follow it: growth is the pause plus that path's difference
+    assert!(slack <= 1.0, "slack {slack}");
+}
+
+#[test]
+fn bad_disturbances_are_located_one_line_errors() {
+    let cases = [
+        (
+            "kind = \"late_start\"\ntask = \"nobody/1\"\ndelay = 0.3",
+            "disturbances[0].task",
+            "unknown arm",
+        ),
+        (
+            "kind = \"late_start\"\ntask = \"left/7\"\ndelay = 0.3",
+            "disturbances[0].task",
+            "has tasks 1 to 2",
+        ),
+        (
+            "kind = \"late_start\"\ntask = \"left/1\"\ndelay = -0.3",
+            "disturbances[0].delay",
+            "must not be negative",
+        ),
+        (
+            "kind = \"pause\"\narm = \"nobody\"\nat = 1.0\nduration = 0.4",
+            "disturbances[0].arm",
+            "unknown arm",
+        ),
+        (
+            "kind = \"pause\"\narm = \"left\"\nat = 1.0\nduration = 0.0",
+            "disturbances[0].duration",
+            "must be positive",
+        ),
+        (
+            "kind = \"pause\"\narm = \"left\"\nat = 1.0",
+            "disturbances[0].kind",
+            "needs `duration`",
+        ),
+        (
+            "kind = \"pause\"\narm = \"left\"\nat = 1.0\nduration = 1.0\ndelay = 2.0",
+            "disturbances[0].delay",
+            "not used",
+        ),
+        ("kind = \"stop\"", "disturbances[0].kind", ""),
+    ];
+    for (entry, field, reason) in cases {
+        let path = scenario_path("cell/handover.toml");
+        let text = std::fs::read_to_string(&path).unwrap() + "\n[[disturbances]]\n" + entry + "\n";
+        let err = Scenario::parse(Path::new("x.toml"), text)
+            .expect_err(entry)
+            .to_string();
+        assert!(err.starts_with("x.toml:"), "{err}");
+        assert!(
+            err.contains(field) && err.contains(reason),
+            "{entry}: {err}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    // a pause beyond the run: the run's duration comes from the schedule
+    let path = scenario_path("cell/handover.toml");
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "\n[[disturbances]]\nkind = \"pause\"\narm = \"left\"\nat = 100.0\nduration = 0.4\n";
+    let s = Scenario::parse(Path::new("x.toml"), text).unwrap();
+    let err = kairos_sim::resolve(&s)
+        .expect_err("beyond the run")
+        .to_string();
+    assert!(
+        err.contains("disturbances[0].duration") && err.contains("after the run"),
+        "{err}"
+    );
+}
