@@ -318,6 +318,22 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         for f in files {
             println!("figure: {}", f.display());
         }
+        if !scenario.disturbances.is_empty() {
+            let on = args.retime == super::args::OnOff::On;
+            let other = retime_counterpart(&scenario, &timing, schedule.as_ref(), !on)
+                .map_err(|e| run_failure(path, e))?;
+            let mine: Vec<Vec<f64>> = arrivals(&summary);
+            let theirs: Vec<Vec<f64>> = arrivals(&other.0);
+            let (with, without) = if on {
+                ((&rec.0, &mine[..]), (&other.1, &theirs[..]))
+            } else {
+                ((&other.1, &theirs[..]), (&rec.0, &mine[..]))
+            };
+            let f = kairos_plot::retime_figure(&scenario, with, without, dir).map_err(|e| {
+                Failure::run(format!("{}: cannot write figures: {e}", dir.display()))
+            })?;
+            println!("figure: {}", f.display());
+        }
     }
     // The log last: a log that cannot be written must not cost the other outputs.
     if let Some(l) = log {
@@ -359,4 +375,30 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
 
 fn run_failure(path: &Path, e: RunError) -> Failure {
     Failure::run(format!("{}: run failed: {e}", path.display()))
+}
+
+/// The same disturbed run in-process with re-timing `on` (the other half of the re-timing
+/// figure).
+fn retime_counterpart(
+    scenario: &Scenario,
+    timing: &kairos_sim::Timing,
+    schedule: Option<&kairos_schedule::Schedule>,
+    on: bool,
+) -> Result<(kairos_sim::Summary, kairos_sim::trace::Trace), kairos_sim::RunError> {
+    let mut rec = Recorder::new(scenario, timing);
+    let ended = Run::new(scenario, timing)
+        .schedule(schedule)
+        .retime(on)
+        .observer(&mut rec)
+        .execute()?;
+    Ok((ended.summary, rec.0))
+}
+
+/// Per arm, the arrival each task ran to.
+fn arrivals(summary: &kairos_sim::Summary) -> Vec<Vec<f64>> {
+    summary
+        .arms
+        .iter()
+        .map(|a| a.tasks.iter().map(|t| t.arrival).collect())
+        .collect()
 }

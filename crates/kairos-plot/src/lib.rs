@@ -25,6 +25,7 @@ mod fig2_tbg;
 mod fig3_arm;
 mod fig4_subtask;
 mod fig5_motion;
+mod fig_retime;
 mod legend;
 mod style;
 mod sweep;
@@ -37,6 +38,7 @@ use kairos_sim::trace::{ArmTrace, Sample, Trace};
 
 pub use cell::CELL_SNAPSHOTS;
 pub use error::{BackendError, DrawError, PlotError, SvgError};
+pub use fig_retime::FIG_RETIME_SIZE;
 pub use fig3_arm::POSTURE_INTERVAL;
 pub use style::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE};
 pub use sweep::{SWEEP_FIG_SIZE, SweepAxis, SweepMetric, sweep_figures};
@@ -108,6 +110,31 @@ pub fn figures(scenario: &Scenario, trace: &Trace, out: &Path) -> Result<Vec<Pat
         written.push(path);
     }
     Ok(written)
+}
+
+/// Writes `fig_retime.png` into `out`: every arm's end-effector speed over a disturbed
+/// run with online re-timing (`on`) and without (`off`), dashed marks at the arrivals each
+/// ran to (per arm, per task). Returns the file.
+pub fn retime_figure(
+    scenario: &Scenario,
+    on: (&Trace, &[Vec<f64>]),
+    off: (&Trace, &[Vec<f64>]),
+    out: &Path,
+) -> Result<PathBuf, PlotError> {
+    style::register_font()?;
+    std::fs::create_dir_all(out).map_err(|source| PlotError::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let path = out.join("fig_retime.png");
+    let title = format!(
+        "“{}”: end-effector speeds with and without re-timing",
+        scenario.name
+    );
+    render(&path, FIG_RETIME_SIZE, |root| {
+        fig_retime::fig_retime(root, &title, on, off)
+    })?;
+    Ok(path)
 }
 
 /// A file-name-safe form of an arm name.

@@ -364,7 +364,7 @@ fn propagate(problem: &Problem, plan: &Plan, now: f64, cause: &Cause, extra: f64
                 }
                 let mut lb = st[i][k];
                 if k > 0 {
-                    lb = lb.max(ar[i][k - 1] + t.hold);
+                    lb = lb.max(ar[i][k - 1] + a.tasks[k - 1].hold);
                 }
                 for r in &t.after {
                     lb = lb.max(ar[r.arm][r.task]);

@@ -400,7 +400,7 @@ impl Retimer {
             let (s, tf) = if k == first {
                 (start0, tf0.unwrap_or(t_f))
             } else {
-                (start.max(snap(free + self.holds[arm][k])), t_f)
+                (start.max(snap(free + self.holds[arm][k - 1])), t_f)
             };
             free = s + tf;
             let change = match (k == first, resume) {

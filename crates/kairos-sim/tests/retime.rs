@@ -59,6 +59,20 @@ fn assert_safe(s: &Scenario, summary: &Summary) {
                 );
             }
         }
+        for (k, t) in a.tasks.iter().enumerate().skip(1) {
+            let before = &a.tasks[k - 1];
+            let hold = spec.tasks[k - 1].hold;
+            assert!(
+                t.start >= before.arrival + hold - 1e-9,
+                "{}/{} starts at {} before {}/{}'s arrival {} + hold {hold}",
+                a.name,
+                k + 1,
+                t.start,
+                a.name,
+                k,
+                before.arrival
+            );
+        }
         for (k, t) in a.tasks.iter().enumerate() {
             // the TBG arrival: exact to far below a micrometre at the (new) arrival
             assert!(

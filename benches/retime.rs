@@ -1,0 +1,133 @@
+//! Online re-timing latency (issue 13): a warp-only re-time of the four-arm cell (a late
+//! start of one member of the "pass" sync group: its partner is warped mid-motion, the
+//! tasks after them shift, every pair re-certified) and a re-plan after a pause (a new
+//! path from the stopped arm's posture, its minimal duration, the same propagation and
+//! certification). Targets: warp-only p99 ≤ 1 ms (one control period at 1 kHz), re-plan
+//! ≤ 10 ms.
+//!
+//! `cargo bench --bench retime` (criterion, then p50 / p99 / max of 300 timed calls each)
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+use criterion::{Criterion, criterion_group};
+use kairos_control::Controller;
+use kairos_scenario::Scenario;
+use kairos_schedule::online::{self, Cause, Plan};
+use kairos_schedule::{Path, Problem, TORQUE_RESERVE, cap_limited, min_duration};
+use std::hint::black_box;
+use std::sync::Arc;
+use std::time::Instant;
+
+struct Cell {
+    s: Scenario,
+    problem: Problem,
+    plan: Plan,
+}
+
+fn cell() -> Cell {
+    let path = kairos_test_support::scenario_path("cell/four-arms.toml");
+    let s = Scenario::load(&path).expect("four-arms");
+    let resolved = kairos_sim::resolve(&s).expect("schedule");
+    let problem = kairos_sim::timing::problem(&s).expect("tbg cell");
+    let schedule = resolved.schedule.expect("scheduled");
+    let plan = Plan::new(&problem, &resolved.timing.arms, &schedule);
+    Cell { s, problem, plan }
+}
+
+/// a1's task 2 (the "pass" sync) 0.3 s late, at its scheduled start: a2, already moving,
+/// is warped.
+fn late(c: &Cell) -> (f64, Cause) {
+    let now = c.plan.arms[0][1].start;
+    let cause = Cause::LateStart {
+        arm: 0,
+        task: 1,
+        earliest: now + 0.3,
+    };
+    (now, cause)
+}
+
+/// a1 stopped mid-motion in its task 2 resumes at 1.6 s: its new path from where it is.
+fn resume(c: &Cell) -> (f64, Cause) {
+    let now = 1.6;
+    let a = &c.s.arms[0];
+    let Controller::Tbg(ctrl) = a.controller else {
+        unreachable!("a tbg cell")
+    };
+    let line = c.plan.timeline(0);
+    let q = line.posture(1.2);
+    let path = Path::compute(&a.arm, &ctrl, &a.subtask, &q, a.tasks[1].goal).expect("path");
+    let lim = a.tau_max.expect("limits") * (1.0 - TORQUE_RESERVE);
+    let min_t_f = min_duration(&path, &lim)
+        .expect("torque")
+        .max(cap_limited(&ctrl));
+    let cause = Cause::Resume {
+        arm: 0,
+        task: 1,
+        path: Arc::new(path),
+        min_t_f,
+        residual: kairos_model::JVec::zeros(),
+        rate: 10.0,
+    };
+    (now, cause)
+}
+
+fn replan(c: &Cell) -> online::Outcome {
+    let (now, cause) = resume(c);
+    online::retime(&c.problem, &c.plan, now, &cause)
+}
+
+fn benches(cr: &mut Criterion) {
+    let c = cell();
+    let (now, cause) = late(&c);
+    let out = online::retime(&c.problem, &c.plan, now, &cause);
+    assert!(
+        out.changes
+            .iter()
+            .any(|(_, r)| matches!(r, kairos_control::Retime::Warp { .. }))
+    );
+    assert!(out.notes.is_empty(), "{:?}", out.notes);
+    let mut g = cr.benchmark_group("retime");
+    g.sample_size(30);
+    g.bench_function("warp-only, 4-arm cell", |b| {
+        b.iter(|| black_box(online::retime(&c.problem, &c.plan, now, &cause)))
+    });
+    g.bench_function("re-plan after a pause (new path), 4-arm cell", |b| {
+        b.iter(|| black_box(replan(&c)))
+    });
+    g.finish();
+}
+
+fn percentiles() {
+    let c = cell();
+    let (now, cause) = late(&c);
+    let time = |f: &dyn Fn()| {
+        let mut v: Vec<f64> = (0..300)
+            .map(|_| {
+                let t = Instant::now();
+                f();
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect();
+        v.sort_by(f64::total_cmp);
+        (v[150], v[296], v[299])
+    };
+    let (p50, p99, max) = time(&|| {
+        black_box(online::retime(&c.problem, &c.plan, now, &cause));
+    });
+    println!(
+        "warp-only re-time, 4-arm cell: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms (target p99 <= 1 ms)"
+    );
+    let (p50, p99, max) = time(&|| {
+        black_box(replan(&c));
+    });
+    println!(
+        "re-plan after a pause, 4-arm cell: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms (target <= 10 ms)"
+    );
+}
+
+criterion_group!(group, benches);
+
+fn main() {
+    group();
+    Criterion::default().configure_from_args().final_summary();
+    percentiles();
+}

@@ -1,0 +1,71 @@
+//! The re-timing figure: every arm's end-effector speed over time in a disturbed run, with
+//! online re-timing (top) and without (bottom); dashed marks at each task's arrival.
+
+use super::Area;
+use super::Trace;
+use super::error::DrawError;
+use super::style::{FAMILY, PALETTE, TITLE};
+use super::time_panel::{Curve, TimePanel, time_panel};
+
+/// Size of `fig_retime.png` [px].
+pub const FIG_RETIME_SIZE: (u32, u32) = (1200, 800);
+
+fn panel<'a>(caption: &'a str, trace: &Trace, arrivals: &[Vec<f64>], t_end: f64) -> TimePanel<'a> {
+    let curves = trace
+        .arms
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            Curve::new(
+                format!("{} |v|", a.name),
+                PALETTE[i % PALETTE.len()],
+                a.samples.iter().map(|s| (s.t, s.v.norm())).collect(),
+            )
+        })
+        .collect();
+    let marks = arrivals
+        .iter()
+        .enumerate()
+        .flat_map(|(i, ts)| {
+            ts.iter()
+                .map(move |&t| (t, PALETTE[i % PALETTE.len()], String::new()))
+        })
+        .collect();
+    TimePanel {
+        caption,
+        x_desc: "t [s]",
+        y_desc: "end-effector speed [m/s]",
+        x_range: Some((0.0, t_end)),
+        y_range: None,
+        curves,
+        marks,
+        note: None,
+    }
+}
+
+/// Draws the figure: `on` / `off` are the traces with and without re-timing, `*_arrivals`
+/// per arm the arrivals each ran to.
+pub(super) fn fig_retime(
+    root: &Area<'_>,
+    title: &str,
+    on: (&Trace, &[Vec<f64>]),
+    off: (&Trace, &[Vec<f64>]),
+) -> Result<(), DrawError> {
+    let root = root.titled(title, (FAMILY, TITLE))?;
+    let panels = root.split_evenly((2, 1));
+    let (Some(a), Some(b)) = (panels.first(), panels.get(1)) else {
+        return Err(DrawError::Split);
+    };
+    let end = |t: &Trace| {
+        t.arms
+            .first()
+            .and_then(|a| a.samples.last())
+            .map_or(1.0, |s| s.t)
+    };
+    let t_end = end(on.0).max(end(off.0));
+    time_panel(
+        a,
+        panel("(a) with online re-timing (--retime on)", on.0, on.1, t_end),
+    )?;
+    time_panel(b, panel("(b) without (--retime off)", off.0, off.1, t_end))
+}
