@@ -65,6 +65,23 @@ fn cases() -> Vec<Case> {
             flags: vec![],
         });
     }
+    // Disturbed cells (online re-timing): the re-timed and the not re-timed handover, a
+    // pause in the four-arm cell — multi-process must apply the re-timings bit for bit too.
+    for (name, cell, flags) in [
+        ("cell-handover-late", "handover-late", vec![]),
+        (
+            "cell-handover-late-off",
+            "handover-late",
+            vec!["--retime", "off"],
+        ),
+        ("cell-four-arms-pause", "four-arms-pause", vec![]),
+    ] {
+        out.push(Case {
+            name: name.into(),
+            scenario: root().join(format!("scenarios/cell/{cell}.toml")),
+            flags,
+        });
+    }
     for seed in 0..20 {
         out.push(Case {
             name: format!("random-{seed}"),
@@ -353,5 +370,5 @@ fn every_golden_case_has_a_manifest_and_every_manifest_a_case() {
     let mut expected = names.clone();
     expected.sort();
     assert_eq!(files, expected);
-    assert_eq!(names.len(), 30);
+    assert_eq!(names.len(), 33);
 }
