@@ -33,12 +33,17 @@ fn cell() -> Cell {
     Cell { s, problem, plan }
 }
 
-/// a1's task 2 (the "pass" sync) 0.3 s late, at its scheduled start: a2, already moving,
-/// is warped.
+/// The later-starting member of the "pass" sync (task 2 of a1 and a2) 0.3 s late, at its
+/// scheduled start: its partner, already moving, is warped.
 fn late(c: &Cell) -> (f64, Cause) {
-    let now = c.plan.arms[0][1].start;
+    let arm = if c.plan.arms[0][1].start >= c.plan.arms[1][1].start {
+        0
+    } else {
+        1
+    };
+    let now = c.plan.arms[arm][1].start;
     let cause = Cause::LateStart {
-        arm: 0,
+        arm,
         task: 1,
         earliest: now + 0.3,
     };

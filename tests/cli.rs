@@ -87,7 +87,7 @@ fn bad_input_is_refused_with_file_line_column_field_and_reason() {
         assert!(BASE.contains(from), "{from}");
         BASE.replacen(from, to, 1)
     };
-    let cases: Vec<(&str, String, &str, &str)> = vec![
+    let mut cases: Vec<(&str, String, &str, &str)> = vec![
         (
             "unknown_key",
             sub("duration = 1.0", "duration = 1.0\ndurashun = 2.0"),
@@ -283,6 +283,33 @@ fn bad_input_is_refused_with_file_line_column_field_and_reason() {
             "after the run ends",
         ),
     ];
+    let disturbed = |entry: &str| format!("{BASE}\n[[disturbances]]\n{entry}\n");
+    cases.extend([
+        (
+            "disturbance_unknown_arm",
+            disturbed("kind = \"pause\"\narm = \"nobody\"\nat = 0.2\nduration = 0.1"),
+            "disturbances[0].arm",
+            "unknown arm",
+        ),
+        (
+            "disturbance_unknown_task",
+            disturbed("kind = \"late_start\"\ntask = \"arm/2\"\ndelay = 0.1"),
+            "disturbances[0].task",
+            "has tasks 1 to 1",
+        ),
+        (
+            "disturbance_negative_delay",
+            disturbed("kind = \"late_start\"\ntask = \"arm/1\"\ndelay = -0.1"),
+            "disturbances[0].delay",
+            "must not be negative",
+        ),
+        (
+            "disturbance_pause_beyond_the_run",
+            disturbed("kind = \"pause\"\narm = \"arm\"\nat = 0.9\nduration = 0.5"),
+            "disturbances[0].duration",
+            "after the run",
+        ),
+    ]);
     for (name, text, field, reason) in &cases {
         refused(&dir, &format!("{name}.toml"), text, field, reason);
     }
