@@ -124,6 +124,32 @@ fn a_log_read_back_recomputes_the_runs_own_summary() {
 }
 
 #[test]
+fn a_disturbed_runs_log_recomputes_its_re_timed_summary_and_logs_each_re_timing() {
+    let dir = common::scratch("log-retime");
+    for rel in ["cell/handover-late.toml", "cell/four-arms-pause.toml"] {
+        let (log, summary) = run_logged(&dir, &shipped(rel), &["--in-process"]);
+        let run = json(&summary);
+        let file = LogFile::open(&log).unwrap();
+        let ours = serde_json::to_value(kairos_sim::runlog::recompute(&file).unwrap()).unwrap();
+        assert_eq!(
+            ours["arms"], run["arms"],
+            "{rel}: per-task figures at the new timing"
+        );
+        // one retime event per re-timing, and /schedule once more after each
+        let events = file.json_messages("/events").unwrap();
+        let retimes = events.iter().filter(|e| e["kind"] == "retime").count();
+        let count = run["retimes"].as_array().unwrap().len();
+        assert_eq!(retimes, count, "{rel}");
+        assert_eq!(
+            file.json_messages("/schedule").unwrap().len(),
+            1 + count,
+            "{rel}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn the_python_reader_validates_every_message_and_reads_the_records() {
     let dir = common::scratch("log-python");
     let (log, _) = run_logged(&dir, &shipped("cell/handover.toml"), &[]);

@@ -204,6 +204,19 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
     if let Some(d) = duration {
         check_disturbances_within(src, &disturbances, d)?;
     }
+    if let Some(apf) = arms
+        .iter()
+        .find(|a| matches!(a.controller, Controller::Apf(_)))
+        && !disturbances.is_empty()
+    {
+        return Err(c.err(
+            &format!("{}.kind", Disturbance::field(0)),
+            format!(
+                "cannot be honoured: arm {:?} uses the apf controller, which cannot be retimed",
+                apf.name
+            ),
+        ));
+    }
     Ok(Scenario {
         name: raw.name,
         dt,

@@ -27,6 +27,8 @@ pub struct Moved {
     pub how: &'static str,
     /// Start of its motion now [s].
     pub start: f64,
+    /// Planned duration of its motion now [s] (a warp keeps it: only the rate changes).
+    pub t_f: f64,
     /// Arrival before [s].
     pub old_arrival: f64,
     /// Arrival now [s].
@@ -319,6 +321,7 @@ impl Retimer {
                 task: k + 1,
                 how,
                 start: slot.0,
+                t_f: slot.1,
                 old_arrival: old,
                 new_arrival: slot.2,
             });

@@ -120,8 +120,12 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
         .iter()
         .all(|s| s.0.len() == ticks && s.1.len() == ticks && s.2.len() == ticks);
     let mut monitors = Monitors::new(&scenario, &timing);
+    let retimes = retimes(log, &scenario);
     let mut samples = Vec::with_capacity(series.len());
     for k in 0..ticks {
+        for m in retimes.iter().filter(|m| m.0 == k as u64) {
+            monitors.retime(m.1, m.2, m.3, m.4, m.5);
+        }
         samples.clear();
         samples.extend(
             series
@@ -139,6 +143,51 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
         arms,
         clearance,
     })
+}
+
+/// The run's re-timings as the monitors took them — `(tick, arm, task, start, t_f,
+/// arrival)` — from the summary in metadata `results` (the timing in `config.json` is the
+/// planned one); none when the log has no summary.
+fn retimes(log: &LogFile, scenario: &Scenario) -> Vec<(u64, usize, usize, f64, f64, f64)> {
+    let Some(run) = log
+        .metadata(kairos_log::RESULTS_METADATA)
+        .and_then(|m| m.get("summary").cloned())
+        .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
+    else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    for r in run
+        .get("retimes")
+        .and_then(|v| v.as_array())
+        .into_iter()
+        .flatten()
+    {
+        let tick = r
+            .get("tick")
+            .and_then(serde_json::Value::as_u64)
+            .unwrap_or(0);
+        for m in r
+            .get("moved")
+            .and_then(|v| v.as_array())
+            .into_iter()
+            .flatten()
+        {
+            let num = |key: &str| m.get(key).and_then(serde_json::Value::as_f64);
+            let arm = m
+                .get("arm")
+                .and_then(|v| v.as_str())
+                .and_then(|name| scenario.arms.iter().position(|a| a.name == name));
+            let task = m.get("task").and_then(serde_json::Value::as_u64);
+            if let (Some(arm), Some(task), Some(start), Some(t_f), Some(arrival)) =
+                (arm, task, num("start"), num("t_f"), num("new_arrival"))
+                && task >= 1
+            {
+                out.push((tick, arm, task as usize - 1, start, t_f, arrival));
+            }
+        }
+    }
+    out
 }
 
 /// One arm's sample of one tick, rebuilt from its state, command and TBG records.
