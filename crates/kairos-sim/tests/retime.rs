@@ -342,6 +342,19 @@ fn bad_disturbances_are_located_one_line_errors() {
         );
         assert_eq!(err.lines().count(), 1, "{err}");
     }
+    // the classic APF controller cannot be re-timed
+    let path = scenario_path("paper/case1.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("kind = \"tbg\", p = 8.0, beta = 0.5,", "kind = \"apf\",")
+        + "\n[[disturbances]]\nkind = \"pause\"\narm = \"arm\"\nat = 1.0\nduration = 0.4\n";
+    let err = Scenario::parse(Path::new("x.toml"), text)
+        .expect_err("apf")
+        .to_string();
+    assert!(
+        err.contains("disturbances[0].kind") && err.contains("apf"),
+        "{err}"
+    );
     // a pause beyond the run: the run's duration comes from the schedule
     let path = scenario_path("cell/handover.toml");
     let text = std::fs::read_to_string(&path).unwrap()
