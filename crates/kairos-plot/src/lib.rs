@@ -30,6 +30,7 @@ mod fig3_arm;
 mod fig4_subtask;
 mod fig5_motion;
 mod gantt;
+mod fig_retime;
 mod legend;
 mod render;
 mod style;
@@ -43,6 +44,7 @@ use kairos_sim::trace::{ArmTrace, Sample, Trace};
 
 pub use cell::CELL_SNAPSHOTS;
 pub use error::{DrawError, PlotError};
+pub use fig_retime::FIG_RETIME_SIZE;
 pub use fig3_arm::POSTURE_INTERVAL;
 pub use gantt::{
     ClearanceCurve, Gantt, GanttAfter, GanttRow, GanttSync, GanttTask, gantt, gantt_of_run,
@@ -133,6 +135,29 @@ pub fn figures(
         )?);
     }
     Ok(written)
+}
+
+/// Writes `fig_retime.<format>` into `out`: every arm's end-effector speed over a disturbed
+/// run with online re-timing (`on`) and without (`off`), dashed marks at the arrivals each
+/// ran to (per arm, per task). Returns the file.
+pub fn retime_figure(
+    scenario: &Scenario,
+    on: (&Trace, &[Vec<f64>]),
+    off: (&Trace, &[Vec<f64>]),
+    out: &Path,
+    format: Format,
+) -> Result<PathBuf, PlotError> {
+    style::register_font()?;
+    std::fs::create_dir_all(out).map_err(|source| PlotError::Io {
+        path: out.to_path_buf(),
+        source,
+    })?;
+    let title = format!(
+        "“{}”: end-effector speeds with and without re-timing",
+        scenario.name
+    );
+    let fig = fig_retime::FigRetime { title, on, off };
+    render(out, "fig_retime", FIG_RETIME_SIZE, format, &fig)
 }
 
 /// A file-name-safe form of an arm name.

@@ -69,7 +69,8 @@ impl Timing {
             }
             s.duration
         } else {
-            ((end + SETTLE_TIME) / s.dt).ceil() * s.dt
+            let extra: f64 = s.disturbances.iter().map(|d| d.extra_time()).sum();
+            ((end + extra + SETTLE_TIME) / s.dt).ceil() * s.dt
         };
         // The scheduler keeps every arrival within the bound; a schedule given from
         // elsewhere is checked here.
@@ -82,6 +83,7 @@ impl Timing {
                 ),
             ));
         }
+        kairos_scenario::check_disturbances_within(&s.origin.0, &s.disturbances, duration)?;
         Ok(Self {
             arms,
             duration,
