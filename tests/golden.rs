@@ -1,8 +1,8 @@
 //! Golden outputs: what `kairos run` wrote before the architecture change, byte for byte.
 //!
 //! Every case under `tests/golden/` is a scenario (the three paper cases in both couplings,
-//! the four shipped cells, twenty seeded random cells) and a manifest of what a run of it
-//! produced: the exit code, stdout and stderr, the summary file's bytes, and the SHA-256
+//! the four shipped cells, twenty seeded random cells; the files as recorded, under
+//! `tests/golden/inputs/`) and a manifest of what a run of it produced: the exit code, stdout and stderr, the summary file's bytes, and the SHA-256
 //! of every CSV trajectory, of every log topic's messages (sequence, times and payload, in
 //! file order), of the log's attachments and its deterministic metadata, and of
 //! `kairos schedule --json`. The in-process run must reproduce the manifest exactly; the
@@ -47,18 +47,16 @@ fn cases() -> Vec<Case> {
         for coupling in ["sampled", "continuous"] {
             out.push(Case {
                 name: format!("paper-case{n}-{coupling}"),
-                scenario: root().join(format!("scenarios/paper/case{n}.toml")),
+                scenario: golden_dir().join(format!("inputs/paper/case{n}.toml")),
                 flags: vec!["--coupling", coupling],
             });
         }
     }
     for cell in ["crossing", "handover", "four-arms", "infeasible"] {
-        // crossing.toml has since gained its own timing (for `--as-written`): the golden
-        // case keeps the file as it was recorded.
-        let scenario = match cell {
-            "crossing" => golden_dir().join("inputs/cells/crossing.toml"),
-            _ => root().join(format!("scenarios/cell/{cell}.toml")),
-        };
+        // The golden cases keep the files as they were recorded (crossing.toml has since
+        // gained its own timing for `--as-written`, every shipped file a `#:schema` line),
+        // since the scenario file is attached to the log byte for byte.
+        let scenario = golden_dir().join(format!("inputs/cells/{cell}.toml"));
         out.push(Case {
             name: format!("cell-{cell}"),
             scenario,

@@ -55,6 +55,24 @@ pub enum Command {
         #[arg(long)]
         now: bool,
     },
+    /// Validate scenario and sweep files without running them: every key and value, and a
+    /// scenario's schedule (a sweep file: every base and every axis value). Exit 0 when all
+    /// are fine (one summary line each), 2 with each error located otherwise.
+    Check {
+        /// Scenario or sweep files (a sweep file has `base` or `[cells]`).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Print the JSON Schema of scenario or sweep files, or write both (schemas/*.schema.json
+    /// are generated this way: `kairos schema --write schemas`).
+    Schema {
+        /// Which schema to print.
+        #[arg(value_enum, conflicts_with = "write")]
+        which: Option<SchemaWhich>,
+        /// Write scenario.schema.json and sweep.schema.json into this directory.
+        #[arg(long, value_name = "DIR")]
+        write: Option<PathBuf>,
+    },
     /// Schedule a scenario and print the schedule.
     Schedule {
         /// Scenario file (TOML).
@@ -115,6 +133,15 @@ pub enum BenchWhat {
     },
     /// Lock-step ticks/s and round trips per wait strategy; real-time misses and latency.
     Ipc(IpcArgs),
+}
+
+/// Which file format's schema.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum SchemaWhich {
+    /// Scenario files.
+    Scenario,
+    /// Sweep files.
+    Sweep,
 }
 
 #[derive(clap::Args)]

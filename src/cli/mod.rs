@@ -3,6 +3,7 @@
 
 mod args;
 mod bench;
+mod check;
 mod paths;
 mod print;
 mod report;
@@ -49,6 +50,8 @@ pub fn main() -> ExitCode {
             what: LogWhat::Recover { input, output },
         } => tools::recover(&input, &output),
         Command::Sweep(args) => sweep::command(&args),
+        Command::Check { files } => check::check(&files),
+        Command::Schema { which, write } => check::schema(which, write.as_deref()),
         Command::Schedule { scenario, json } => run::schedule_only(&scenario, json.as_deref()),
         Command::Plot { scenario, out } => run::run(&RunArgs {
             scenario: Some(scenario),

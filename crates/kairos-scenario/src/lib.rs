@@ -8,6 +8,7 @@
 
 mod error;
 mod raw;
+pub mod schema;
 mod source;
 mod validate;
 

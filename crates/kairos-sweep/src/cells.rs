@@ -5,6 +5,7 @@
 use crate::file::Base;
 use kairos_random::{CellParams, cells, mix};
 use kairos_scenario::{Scenario, ScenarioError, Source};
+use schemars::JsonSchema;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -17,23 +18,45 @@ const MAX_CELLS: u64 = 1_000_000;
 /// More arms than this is a typo (the generator puts them on one line).
 const MAX_ARMS: usize = 64;
 
-/// The `[cells]` table as written; absent keys take the generator's defaults.
-#[derive(Debug, Deserialize)]
+/// The `[cells]` table as written; absent keys take the generator's defaults. Ranges are
+/// `[lo, hi]`, inclusive, drawn per cell.
+#[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "Cells")]
 pub(crate) struct RawCells {
+    /// Number of cells, 1 to 1 000 000.
+    #[schemars(range(min = 1, max = MAX_CELLS))]
     count: u64,
+    /// Arms per cell [lo, hi] (default [2, 6]; at most 64).
     arms: Option<[usize; 2]>,
+    /// Tasks per arm [lo, hi] (default [1, 3]; 1 to 100).
     tasks: Option<[usize; 2]>,
+    /// Obstacles per cell [lo, hi] (default [0, 2]; at most 100).
     obstacles: Option<[usize; 2]>,
+    /// Control period of every cell [s] (default 0.001).
+    #[schemars(extend("exclusiveMinimum" = 0.0))]
     dt: Option<f64>,
+    /// Clearance margin of every cell [m] (default 0.04).
+    #[schemars(extend("exclusiveMinimum" = 0.0))]
     margin: Option<f64>,
+    /// Distance between neighbouring bases [lo, hi] [m] (default [1.9, 2.5]).
     spacing: Option<[f64; 2]>,
+    /// Obstacle centre height [lo, hi] [m] (default [1.9, 2.3]).
     obstacle_height: Option<[f64; 2]>,
+    /// Obstacle radius [lo, hi] [m] (default [0.05, 0.15]).
     obstacle_radius: Option<[f64; 2]>,
+    /// Goal distance from its base [lo, hi] [m] (default [0.85, 1.35]).
     reach: Option<[f64; 2]>,
+    /// Every arm's torque limits, joints 1 to 3 [N m] (default [25, 8, 1.5]).
     tau_max: Option<[f64; 3]>,
+    /// Chance that an arm runs the manipulability subtask, in [0, 1] (default 0.7).
+    #[schemars(range(min = 0.0, max = 1.0))]
     manipulability: Option<f64>,
+    /// Chance of a sync pair with the right neighbour, in [0, 1] (default 0.3).
+    #[schemars(range(min = 0.0, max = 1.0))]
     sync: Option<f64>,
+    /// Chance that a task holds its goal, in [0, 1] (default 0.3).
+    #[schemars(range(min = 0.0, max = 1.0))]
     hold: Option<f64>,
 }
 

@@ -4,34 +4,56 @@
 use crate::edit::{self, Seg};
 use kairos_random::{Rng, mix};
 use kairos_scenario::{Scenario, ScenarioError, Source};
+use schemars::JsonSchema;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
-#[derive(Deserialize)]
+/// A kairos sweep: variants of base scenarios over axes of field values, each run and
+/// tabulated. Times in s, lengths in m (as in scenarios).
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "Sweep")]
 struct RawSweep {
+    /// The sweep's name (default: the file's stem; the output directory defaults to
+    /// sweeps/NAME).
+    #[schemars(length(min = 1))]
     name: Option<String>,
+    /// The base scenario file, relative to the sweep file, or a list of them (then a
+    /// `base` column tells them apart).
+    #[schemars(schema_with = "base_schema")]
     base: Value,
+    /// Seed of the random draws and of every variant's seed.
     #[serde(default)]
     seed: u64,
+    /// Runs of each combination (the innermost index).
     #[serde(default = "one")]
+    #[schemars(range(min = 1))]
     repeats: u64,
+    /// The axes, combined as a product (the last varies fastest).
     #[serde(default)]
     axes: Vec<RawAxis>,
 }
 
 /// A sweep of random cells: `[cells]` in place of `base` (a separate shape, so a file with
 /// `base` keeps its messages).
-#[derive(Deserialize)]
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "CellSweep")]
 struct RawCellSweep {
+    /// The sweep's name (default: the file's stem).
+    #[schemars(length(min = 1))]
     name: Option<String>,
+    /// Random cells from the seeded generator instead of base files.
     cells: crate::cells::RawCells,
+    /// Seed of the cells, the random draws and every variant's seed.
     #[serde(default)]
     seed: u64,
+    /// Runs of each combination (the innermost index).
     #[serde(default = "one")]
+    #[schemars(range(min = 1))]
     repeats: u64,
+    /// The axes, applied on top of every cell.
     #[serde(default)]
     axes: Vec<RawAxis>,
 }
@@ -40,13 +62,72 @@ fn one() -> u64 {
     1
 }
 
-#[derive(Deserialize)]
+/// The committed sweep schema's file name (under `schemas/`).
+pub const SWEEP_SCHEMA_FILE: &str = "sweep.schema.json";
+
+/// A sweep file is one of two shapes (for the schema only: [`Sweep::load`] picks the shape
+/// by the `cells` key, so each keeps its own located messages).
+#[derive(JsonSchema)]
+#[serde(untagged)]
+#[allow(dead_code, clippy::large_enum_variant)]
+enum SweepFile {
+    Bases(RawSweep),
+    Cells(RawCellSweep),
+}
+
+/// The JSON Schema of sweep files (draft 2020-12), from the types serde reads them into.
+/// Like [`Sweep::load`], it tells the two shapes apart by the `cells` key (`if`/`then`/
+/// `else`), so a validator reports the errors of the shape the file has.
+pub fn schema() -> schemars::Schema {
+    let mut s = kairos_scenario::schema::root_schema::<SweepFile>(
+        "kairos sweep",
+        "A kairos sweep: variants of base scenarios (or of random cells) over axes of scenario field values, each run once per repeat into one results table. kairos check FILE validates a file completely, bases and axis values included.",
+    );
+    s.remove("anyOf");
+    s.insert("if".into(), serde_json::json!({ "required": ["cells"] }));
+    s.insert(
+        "then".into(),
+        serde_json::json!({ "$ref": "#/$defs/CellSweep" }),
+    );
+    s.insert(
+        "else".into(),
+        serde_json::json!({ "$ref": "#/$defs/Sweep" }),
+    );
+    s
+}
+
+/// `base`: a path or a non-empty list of paths.
+fn base_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({
+        "oneOf": [
+            { "type": "string", "minLength": 1 },
+            { "type": "array", "items": { "type": "string", "minLength": 1 }, "minItems": 1 }
+        ]
+    })
+}
+
+/// `values`: any TOML values (each must fit the field at the axis's path).
+fn values_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+    schemars::json_schema!({ "type": "array", "minItems": 1 })
+}
+
+/// One axis: a scenario field path and its values (a grid, or `count` random draws).
+#[derive(Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(rename = "Axis")]
 struct RawAxis {
+    /// A scenario field by its path, e.g. "arms[0].tasks[0].t_f"; `[*]` sets every element.
+    #[schemars(length(min = 1))]
     path: String,
+    /// The grid: values set at the path, in order.
+    #[schemars(schema_with = "values_schema")]
     values: Option<Vec<Value>>,
+    /// `count` draws uniform in [lo, hi] (lo < hi).
     uniform: Option<[f64; 2]>,
+    /// `count` draws log-uniform in [lo, hi] (0 < lo < hi).
     log_uniform: Option<[f64; 2]>,
+    /// Number of random draws (uniform, log_uniform).
+    #[schemars(range(min = 1))]
     count: Option<u64>,
 }
 
