@@ -183,6 +183,43 @@ fn multi_process_and_in_process_logs_hold_identical_messages() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn every_log_compression_is_read_by_inspect_recover_and_python() {
+    let dir = common::scratch("log-compression");
+    let s = shipped("cell/handover.toml");
+    let mut all = Vec::new();
+    for c in ["zstd", "lz4", "none"] {
+        let sub = dir.join(c);
+        let (log, _) = run_logged(&sub, &s, &["--in-process", "--log-compression", c]);
+        // `inspect` recomputes the run's own figures from the log.
+        let (code, out, err) = kairos_texts(&["inspect", log.to_str().unwrap(), "--json"]);
+        assert_eq!(code, 0, "{c}: {err}");
+        let ins: Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(ins["matches_run_summary"], true, "{c}: {out}");
+        // `log recover` reads it (a finished file: everything kept).
+        let copy = sub.join("recovered.mcap");
+        let (code, out, err) = recover_cli(&log, &copy);
+        assert_eq!(code, 0, "{c}: {out}{err}");
+        let file = LogFile::open(&log).unwrap();
+        let n = file.info().messages;
+        assert!(out.contains(&format!(": {n} message(s)")), "{c}: {out}");
+        // The reference reader decodes and validates every message.
+        let report = python_check(&log, &[]);
+        assert_eq!(report["messages"].as_u64(), Some(n), "{c}: {report}");
+        all.push(
+            file.messages()
+                .map(|m| m.unwrap())
+                .map(|m| (m.topic, m.log_time, m.data))
+                .collect::<Vec<_>>(),
+        );
+    }
+    assert!(
+        all.windows(2).all(|w| w[0] == w[1]),
+        "messages depend on the compression"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 /// A long real-time run: (child, log path).
 fn start_long(dir: &Path) -> (std::process::Child, PathBuf) {
     let text = std::fs::read_to_string(shipped("cell/handover.toml")).unwrap();

@@ -2,6 +2,7 @@
 //! of `--wait`, `--coupling` and `--on-fault` as value enums.
 
 use clap::{Parser, Subcommand, ValueEnum};
+use kairos_log::LogCompression;
 use kairos_runtime::{OnFault, WaitStrategy};
 use kairos_scenario::{Coupling, PlantKind};
 use std::path::PathBuf;
@@ -130,6 +131,14 @@ pub enum BenchWhat {
         /// Where the temporary log goes.
         #[arg(long, value_name = "DIR", default_value = "runs")]
         dir: PathBuf,
+        /// The compressions to measure (one row each).
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "zstd,lz4,none"
+        )]
+        compression: Vec<CompressionArg>,
     },
     /// Lock-step ticks/s and round trips per wait strategy; real-time misses and latency.
     Ipc(IpcArgs),
@@ -232,6 +241,10 @@ pub struct RunArgs {
     /// Rate of the log's /clearance channel [Hz of simulated time].
     #[arg(long, value_name = "HZ", default_value_t = 50.0)]
     pub clearance_rate: f64,
+    /// The log's chunk compression (Foxglove, `kairos inspect` and `kairos log recover` read
+    /// all three).
+    #[arg(long, value_enum, default_value_t = CompressionArg::Zstd)]
+    pub log_compression: CompressionArg,
     /// Tests: make arm NAME stop answering at tick TICK (NAME@TICK).
     #[arg(long, hide = true, value_name = "NAME@TICK")]
     pub inject_hang: Vec<String>,
@@ -260,6 +273,28 @@ impl Default for RunArgs {
             log_flush: 0.5,
             scene_rate: 50.0,
             clearance_rate: 50.0,
+            log_compression: CompressionArg::Zstd,
+        }
+    }
+}
+
+/// A log's chunk compression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CompressionArg {
+    /// zstd level 1: the smallest files.
+    Zstd,
+    /// lz4: cheaper to write, larger files.
+    Lz4,
+    /// Uncompressed.
+    None,
+}
+
+impl From<CompressionArg> for LogCompression {
+    fn from(c: CompressionArg) -> Self {
+        match c {
+            CompressionArg::Zstd => LogCompression::Zstd,
+            CompressionArg::Lz4 => LogCompression::Lz4,
+            CompressionArg::None => LogCompression::None,
         }
     }
 }

@@ -1,4 +1,5 @@
-//! `kairos bench ipc`: the multi-process runtime's throughput and latency on this machine.
+//! `kairos bench ipc` / `kairos bench log`: the multi-process runtime's throughput and
+//! latency, and the run log's cost, on this machine.
 //!
 //! A bench cell has `n` copies of the paper's arm, 5 m apart (no contention: the figures
 //! measure the runtime, not the scheduler), each moving to its goal in 5 s. Lock-step runs
@@ -9,6 +10,7 @@ use super::args::{BenchWhat, IpcArgs};
 use super::paths::write_file;
 use super::{Failure, kairos_exe};
 use anyhow::{anyhow, bail};
+use kairos_log::LogCompression;
 use kairos_runtime::{Mode, OnFault, RuntimeStats, WaitStrategy, WorldOptions};
 use kairos_scenario::Scenario;
 use kairos_sim::Run;
@@ -137,23 +139,27 @@ fn run_cell(
     run_logged(arms, duration, wait, mode, exe, None).map(|(rt, _)| rt)
 }
 
-/// A bench-cell run, logged to `log` if given: the runtime figures and the log's size.
+/// A bench-cell run, logged to the path given with that compression: the runtime figures
+/// and the log's size.
 fn run_logged(
     arms: usize,
     duration: f64,
     wait: WaitStrategy,
     mode: Mode,
     exe: &Path,
-    log: Option<&Path>,
+    log: Option<(&Path, LogCompression)>,
 ) -> anyhow::Result<(RuntimeStats, Option<LogFigures>)> {
     let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
     let s = Scenario::parse(&label, cell(arms, duration))?;
     let kairos_sim::Resolved { timing, schedule } = kairos_sim::resolve(&s)?;
     let mut plant = kairos_sim::exact_plant(&s);
     let mut observer = match log {
-        Some(p) => Some(kairos_sim::runlog::LogObserver::create(
+        Some((p, compression)) => Some(kairos_sim::runlog::LogObserver::create(
             p,
-            &kairos_log::LogOptions::default(),
+            &kairos_log::LogOptions {
+                compression,
+                ..kairos_log::LogOptions::default()
+            },
             &s,
             &timing,
             schedule.as_ref(),
@@ -194,6 +200,7 @@ fn run_logged(
             let bytes = std::fs::metadata(&path).map_or(0, |m| m.len());
             let file = kairos_log::LogFile::open(&path)?;
             let info = file.info();
+            std::fs::remove_file(&path)?;
             Some(LogFigures {
                 bytes,
                 messages: info.messages,
@@ -223,6 +230,8 @@ pub struct LogFigures {
 /// One logging-overhead measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct LogRow {
+    /// Chunk compression.
+    pub compression: String,
     /// Arms.
     pub arms: usize,
     /// `lock-step` or `realtime`.
@@ -256,14 +265,18 @@ pub struct LogBenchOptions {
     pub realtime_arms: usize,
     /// Seconds per real-time run.
     pub realtime_secs: f64,
+    /// The compressions measured, one row each.
+    pub compressions: Vec<LogCompression>,
     /// The `kairos` executable.
     pub exe: PathBuf,
     /// Where the temporary log goes.
     pub dir: PathBuf,
 }
 
-/// `kairos bench log`: lock-step runs of `arms` arms with and without the log (best of
-/// `repeats` each, interleaved), and real-time runs of `realtime_arms` for `realtime_secs`.
+/// `kairos bench log`: per compression, lock-step runs of `arms` arms with and without the
+/// log (best of `repeats` each; the runs without the log are shared, all interleaved so a
+/// change in the machine's load hits every row alike), and real-time runs of
+/// `realtime_arms` for `realtime_secs` (one without the log, one per compression).
 pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> anyhow::Result<Vec<LogRow>> {
     let LogBenchOptions {
         arms,
@@ -271,105 +284,149 @@ pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> anyhow::Resul
         repeats,
         realtime_arms,
         realtime_secs,
+        ref compressions,
         ref exe,
         ref dir,
     } = *o;
-    let mut rows = Vec::new();
     let lock = Mode::LockStep {
         timeout: Duration::from_secs(10),
     };
     let path = dir.join("bench-log.mcap");
-    let (mut best, mut best_logged) = (0.0_f64, 0.0_f64);
-    let mut fig = None;
+    let run = |log: Option<LogCompression>| {
+        run_logged(
+            arms,
+            ticks as f64 * 1e-3,
+            WaitStrategy::Hybrid,
+            lock,
+            exe,
+            log.map(|c| (path.as_path(), c)),
+        )
+    };
+    let mut best = 0.0_f64;
+    let mut best_logged = vec![(0.0_f64, None); compressions.len()];
     for _ in 0..repeats.max(1) {
-        let run = |log| {
-            run_logged(
-                arms,
-                ticks as f64 * 1e-3,
-                WaitStrategy::Hybrid,
-                lock,
-                exe,
-                log,
-            )
-        };
-        let (rt, _) = run(None)?;
-        best = best.max(rt.ticks_per_s);
-        let (rt, f) = run(Some(&path))?;
-        if rt.ticks_per_s > best_logged {
-            best_logged = rt.ticks_per_s;
-            fig = f;
+        best = best.max(run(None)?.0.ticks_per_s);
+        for (c, slot) in compressions.iter().zip(&mut best_logged) {
+            let (rt, f) = run(Some(*c))?;
+            if rt.ticks_per_s > slot.0 {
+                *slot = (rt.ticks_per_s, f);
+            }
         }
     }
-    let f = fig.ok_or_else(|| anyhow!("no log written"))?;
-    let wall = f.arm_ticks as f64 / arms as f64 / best_logged;
-    let row = LogRow {
-        arms,
-        mode: "lock-step".into(),
-        ticks_per_s: [best, best_logged],
-        overhead_pct: (best / best_logged - 1.0) * 100.0,
-        misses: [0, 0],
-        misses_in_world_stalls: [0, 0],
-        bytes_per_arm_tick: f.bytes as f64 / f.arm_ticks as f64,
-        messages_per_s: f.messages as f64 / wall,
-        messages: f.messages,
-    };
-    progress(&format!(
-        "lock-step {arms} arms: {:.0} ticks/s without the log, {:.0} with ({:+.1} %); {:.0} B per arm-tick; {:.0} messages/s",
-        row.ticks_per_s[0],
-        row.ticks_per_s[1],
-        row.overhead_pct,
-        row.bytes_per_arm_tick,
-        row.messages_per_s
-    ));
-    rows.push(row);
+    let mut rows = Vec::new();
+    for (c, (logged, fig)) in compressions.iter().zip(best_logged) {
+        let f = fig.ok_or_else(|| anyhow!("no log written"))?;
+        let wall = f.arm_ticks as f64 / arms as f64 / logged;
+        let row = LogRow {
+            compression: c.name().into(),
+            arms,
+            mode: "lock-step".into(),
+            ticks_per_s: [best, logged],
+            overhead_pct: (best / logged - 1.0) * 100.0,
+            misses: [0, 0],
+            misses_in_world_stalls: [0, 0],
+            bytes_per_arm_tick: f.bytes as f64 / f.arm_ticks as f64,
+            messages_per_s: f.messages as f64 / wall,
+            messages: f.messages,
+        };
+        progress(&format!(
+            "lock-step {arms} arms, {}: {:.0} ticks/s without the log, {:.0} with ({:+.1} %); {:.0} B per arm-tick; {:.0} messages/s",
+            row.compression,
+            row.ticks_per_s[0],
+            row.ticks_per_s[1],
+            row.overhead_pct,
+            row.bytes_per_arm_tick,
+            row.messages_per_s
+        ));
+        rows.push(row);
+    }
     if realtime_secs > 0.0 {
         let rt_mode = Mode::RealTime {
             rate_hz: 1000.0,
             hold_last: 3,
             hang_timeout: Duration::from_millis(500),
         };
-        let (plain, _) = run_logged(
-            realtime_arms,
-            realtime_secs,
-            WaitStrategy::Yield,
-            rt_mode,
-            exe,
-            None,
-        )?;
-        let (logged, f) = run_logged(
-            realtime_arms,
-            realtime_secs,
-            WaitStrategy::Yield,
-            rt_mode,
-            exe,
-            Some(&path),
-        )?;
-        let f = f.ok_or_else(|| anyhow!("no log written"))?;
+        let run = |log: Option<LogCompression>| {
+            run_logged(
+                realtime_arms,
+                realtime_secs,
+                WaitStrategy::Yield,
+                rt_mode,
+                exe,
+                log.map(|c| (path.as_path(), c)),
+            )
+        };
         let misses = |r: &RuntimeStats| r.arms.iter().map(|a| a.misses).sum::<u64>();
         let stalls =
             |r: &RuntimeStats| r.arms.iter().map(|a| a.misses_in_world_stalls).sum::<u64>();
-        let row = LogRow {
-            arms: realtime_arms,
-            mode: "realtime".into(),
-            ticks_per_s: [plain.ticks_per_s, logged.ticks_per_s],
-            overhead_pct: 0.0,
-            misses: [misses(&plain), misses(&logged)],
-            misses_in_world_stalls: [stalls(&plain), stalls(&logged)],
-            bytes_per_arm_tick: f.bytes as f64 / f.arm_ticks as f64,
-            messages_per_s: f.messages as f64 / logged.wall_s,
-            messages: f.messages,
-        };
-        progress(&format!(
-            "realtime 1 kHz {realtime_arms} arms, {realtime_secs} s: misses {} without the log ({} in world stalls), {} with ({} in world stalls)",
-            row.misses[0],
-            row.misses_in_world_stalls[0],
-            row.misses[1],
-            row.misses_in_world_stalls[1]
-        ));
-        rows.push(row);
+        let (plain, _) = run(None)?;
+        for c in compressions {
+            let (logged, f) = run(Some(*c))?;
+            let f = f.ok_or_else(|| anyhow!("no log written"))?;
+            let row = LogRow {
+                compression: c.name().into(),
+                arms: realtime_arms,
+                mode: "realtime".into(),
+                ticks_per_s: [plain.ticks_per_s, logged.ticks_per_s],
+                overhead_pct: 0.0,
+                misses: [misses(&plain), misses(&logged)],
+                misses_in_world_stalls: [stalls(&plain), stalls(&logged)],
+                bytes_per_arm_tick: f.bytes as f64 / f.arm_ticks as f64,
+                messages_per_s: f.messages as f64 / logged.wall_s,
+                messages: f.messages,
+            };
+            progress(&format!(
+                "realtime 1 kHz {realtime_arms} arms, {realtime_secs} s, {}: misses {} without the log ({} in world stalls), {} with ({} in world stalls)",
+                row.compression,
+                row.misses[0],
+                row.misses_in_world_stalls[0],
+                row.misses[1],
+                row.misses_in_world_stalls[1]
+            ));
+            rows.push(row);
+        }
     }
-    let _ = std::fs::remove_file(&path);
     Ok(rows)
+}
+
+/// The machine's load when the bench ended (figures from a loaded machine are upper bounds).
+fn load_note() -> String {
+    let cores = std::thread::available_parallelism().map_or(0, usize::from);
+    match std::fs::read_to_string("/proc/loadavg") {
+        Ok(l) => format!(
+            "{cores} cores, load average {} at the end",
+            l.split_whitespace().take(3).collect::<Vec<_>>().join(" ")
+        ),
+        Err(_) => format!("{cores} cores"),
+    }
+}
+
+/// The rows as the README's log-cost table (Markdown): one line per compression.
+pub fn log_table(rows: &[LogRow], o: &LogBenchOptions) -> String {
+    let mut t = format!(
+        "| compression | bytes per arm-tick | messages/s | lock-step {} arms, ticks/s without / with the log | overhead (target ≤ 25 %) | real time 1 kHz, {} arms, {} s: misses without / with |\n| --- | --- | --- | --- | --- | --- |\n",
+        o.arms, o.realtime_arms, o.realtime_secs
+    );
+    for r in rows.iter().filter(|r| r.mode == "lock-step") {
+        let rt = rows
+            .iter()
+            .find(|x| x.mode == "realtime" && x.compression == r.compression)
+            .map_or_else(
+                || "not measured".to_owned(),
+                |x| format!("{} / {}", x.misses[0], x.misses[1]),
+            );
+        let _ = writeln!(
+            t,
+            "| {} | {:.0} B | {:.0} k | {:.1} k / {:.1} k | {:+.0} % | {rt} |",
+            r.compression,
+            r.bytes_per_arm_tick,
+            r.messages_per_s / 1e3,
+            r.ticks_per_s[0] / 1e3,
+            r.ticks_per_s[1] / 1e3,
+            r.overhead_pct
+        );
+    }
+    t
 }
 
 /// Runs the measurements; `progress` is told each finished row.
@@ -461,9 +518,13 @@ pub fn command(what: BenchWhat) -> Result<(), Failure> {
             realtime_arms,
             realtime_secs,
             dir,
+            compression,
         } => {
             if arms == 0 || arms > 16 || realtime_arms == 0 || realtime_arms > 16 || ticks < 1000 {
                 return Err(Failure::input("--arms 1 to 16, --ticks at least 1000"));
+            }
+            if compression.is_empty() {
+                return Err(Failure::input("--compression: give at least one"));
             }
             let opts = LogBenchOptions {
                 arms,
@@ -471,11 +532,17 @@ pub fn command(what: BenchWhat) -> Result<(), Failure> {
                 repeats,
                 realtime_arms,
                 realtime_secs,
+                compressions: compression.into_iter().map(Into::into).collect(),
                 exe: kairos_exe()?,
                 dir,
             };
-            log(&opts, &mut |l| println!("{l}"))
+            let rows = log(&opts, &mut |l| println!("{l}"))
                 .map_err(|e| Failure::run(format!("bench log: {e}")))?;
+            println!(
+                "\n(best of {repeats} lock-step runs of {ticks} ticks each; {})\n",
+                load_note()
+            );
+            print!("{}", log_table(&rows, &opts));
             Ok(())
         }
     }

@@ -215,6 +215,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             flush_interval: args.log_flush,
             scene_rate: args.scene_rate,
             clearance_rate: args.clearance_rate,
+            compression: args.log_compression.into(),
             ..LogOptions::default()
         };
         let log_path = args

@@ -64,8 +64,10 @@
 //! thread is returned by the next call (and [`RunLog::finish`]).
 //!
 //! **Crash safety.** [`RunLog`] writes `<path>.partial`: metadata `run` and the attachments
-//! first, then zstd chunks; at every [`LogOptions::flush_interval`] of simulated time the
+//! first, then the chunks; at every [`LogOptions::flush_interval`] of simulated time the
 //! writer thread closes a chunk and flushes it to the OS when it reaches that point.
+//! Chunks are zstd by default, or lz4 or uncompressed ([`LogCompression`]); the reader and
+//! [`recover`] read all three.
 //! [`RunLog::finish`] (or `Drop`, e.g. while a panic unwinds) waits for the thread, writes
 //! metadata `results`, the summary and footer, syncs and renames to `<path>`. A killed run
 //! leaves the `.partial` file, which [`recover`] turns into a valid indexed file holding
@@ -86,7 +88,7 @@ mod sink;
 mod worker;
 
 pub use error::{CreateError, IoFailure, McapFailure, OpenError, RecoverError, WriteError};
-pub use options::LogOptions;
+pub use options::{LogCompression, LogOptions};
 pub use reader::{AttachmentInfo, ChannelInfo, Info, LogFile, LogMessage, Messages};
 pub use records::{
     ArmCommand, ArmState, ClearanceRecord, EventRecord, Level, PairDistance, ScheduleEntry,

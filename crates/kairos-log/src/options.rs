@@ -6,6 +6,33 @@ use std::path::Path;
 use crate::error::CreateError;
 use crate::scene::SceneInfo;
 
+/// The compression of a log's chunks. Every MCAP reader kairos ships or tests (its own
+/// reader and recovery, Python `mcap`, Foxglove) reads all three.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LogCompression {
+    /// zstd at [`LogOptions::compression_level`]: the smallest files.
+    #[default]
+    Zstd,
+    /// lz4 (frame format, the library's fast level): cheaper to write, larger files.
+    Lz4,
+    /// Uncompressed chunks.
+    None,
+}
+
+impl LogCompression {
+    /// Every choice, in the order of the command line's help.
+    pub const ALL: [LogCompression; 3] = [Self::Zstd, Self::Lz4, Self::None];
+
+    /// The name on the command line and in MCAP's chunk records (`""` for none there).
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Zstd => "zstd",
+            Self::Lz4 => "lz4",
+            Self::None => "none",
+        }
+    }
+}
+
 /// Tuning of a [`RunLog`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LogOptions {
@@ -17,9 +44,10 @@ pub struct LogOptions {
     pub scene_rate: f64,
     /// Rate of `/clearance`, Hz (simulated time).
     pub clearance_rate: f64,
-    /// zstd level, 0..=22; 0 = the library's default (3). Default 1: at the control rate the
-    /// writer thread's zstd is the log's whole cost, and level 1 is the fastest zstd level
-    /// (measured 15–25 % faster than 3 here, for ~7 % more bytes).
+    /// Chunk compression.
+    pub compression: LogCompression,
+    /// zstd level, 0..=22 (zstd only); 0 = the library's default (3). Default 1: the fastest
+    /// zstd level (measured 15–25 % faster than 3 here, for ~7 % more bytes).
     pub compression_level: i32,
 }
 
@@ -29,6 +57,7 @@ impl Default for LogOptions {
             flush_interval: 0.5,
             scene_rate: 50.0,
             clearance_rate: 50.0,
+            compression: LogCompression::Zstd,
             compression_level: 1,
         }
     }

@@ -7,7 +7,7 @@
 use serde::{Deserialize, Serialize};
 
 /// State of one arm at one control tick (`/arm/<name>/state`, `kairos/msg/ArmState`, CDR).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ArmState {
     /// Simulated time, s.
     pub t: f64,
@@ -31,7 +31,7 @@ pub struct ArmState {
 
 /// The torque command of one arm at one tick (`/arm/<name>/command`, `kairos/msg/ArmCommand`,
 /// CDR).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct ArmCommand {
     /// Simulated time, s.
     pub t: f64,
@@ -43,7 +43,7 @@ pub struct ArmCommand {
 
 /// Internals of an arm's time-base generator and subtask (`/arm/<name>/tbg`,
 /// `kairos/msg/TbgState`, CDR).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct TbgState {
     /// Simulated time, s.
     pub t: f64,

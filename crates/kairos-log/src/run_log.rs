@@ -149,7 +149,7 @@ impl RunLog {
             .map_err(|e| IoFailure::new(&partial, "create (it must not exist yet)", e))?;
         // From here on an error removes the partial file again.
         let guard = RemoveOnError(Some(partial.clone()));
-        let mut w = open_writer(file, &partial, options.compression_level)?;
+        let mut w = open_writer(file, &partial, options)?;
         let Channels {
             arms,
             schedule,

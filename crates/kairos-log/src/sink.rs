@@ -17,6 +17,7 @@ use crate::RESULTS_METADATA;
 use crate::cdr::CdrRecord;
 use crate::decimation::FlushSchedule;
 use crate::error::{CreateError, IoFailure, McapFailure, WriteError};
+use crate::options::{LogCompression, LogOptions};
 use crate::records::CheckFinite;
 use crate::worker::{Batch, Entry, McapWriter, Worker};
 
@@ -73,16 +74,24 @@ enum State {
     Finished,
 }
 
-/// Opens the MCAP writer on the `.partial` file: zstd at `compression_level`, compressed in
-/// the writer thread itself (one zstd pool per run would oversubscribe a sweep).
+/// Opens the MCAP writer on the `.partial` file with the options' compression, compressed
+/// in the writer thread itself (one zstd pool per run would oversubscribe a sweep).
 pub(crate) fn open_writer(
     file: File,
     partial: &Path,
-    compression_level: i32,
+    options: &LogOptions,
 ) -> Result<McapWriter, CreateError> {
-    let level = u32::try_from(compression_level).unwrap_or(0);
+    let (compression, level) = match options.compression {
+        LogCompression::Zstd => (
+            Some(Compression::Zstd),
+            u32::try_from(options.compression_level).unwrap_or(0),
+        ),
+        // 0: lz4's own default, its fast mode.
+        LogCompression::Lz4 => (Some(Compression::Lz4), 0),
+        LogCompression::None => (None, 0),
+    };
     WriteOptions::new()
-        .compression(Some(Compression::Zstd))
+        .compression(compression)
         .compression_level(level)
         .compression_threads(0)
         .chunk_size(Some(WriteOptions::DEFAULT_CHUNK_SIZE))

@@ -298,3 +298,86 @@ fn child_writes_until_the_file_size_limit() {
     assert!(e.contains("stopped at an earlier write error"), "{e}");
     println!("child: done");
 }
+
+/// The compressions of every complete chunk of a file (`""`: none), from its records (a
+/// `.partial` file too: the walk stops at the first incomplete record).
+fn chunk_compressions(path: &std::path::Path) -> Vec<String> {
+    let buf = std::fs::read(path).unwrap();
+    let mut out = Vec::new();
+    let mut at = 8; // the magic
+    while at + 9 <= buf.len() {
+        let opcode = buf[at];
+        let len = u64::from_le_bytes(buf[at + 1..at + 9].try_into().unwrap()) as usize;
+        let Some(body) = buf.get(at + 9..(at + 9).saturating_add(len)) else {
+            break;
+        };
+        if opcode == mcap::records::op::CHUNK
+            && let Ok(mcap::records::Record::Chunk { header, .. }) =
+                mcap::parse_record(opcode, body)
+        {
+            out.push(header.compression);
+        }
+        at += 9 + len;
+    }
+    out
+}
+
+/// zstd, lz4 and none: each writes the same messages, which the reader reads back and
+/// recovery keeps after a kill; the chunks say their compression.
+#[test]
+fn every_compression_reads_back_and_recovers_the_same_messages() {
+    use kairos_log::LogCompression;
+    let dir = tmp_dir("compressions");
+    let mut payloads = Vec::new();
+    for c in LogCompression::ALL {
+        let options = LogOptions {
+            compression: c,
+            ..LogOptions::default()
+        };
+        let path = dir.join(format!("{}.mcap", c.name()));
+        let w = write_finished(&path, &options, 700);
+        let expected = match c {
+            LogCompression::None => "",
+            c => c.name(),
+        };
+        let chunks = chunk_compressions(&path);
+        assert!(chunks.len() >= 3, "{chunks:?}");
+        assert!(
+            chunks.iter().all(|x| x == expected),
+            "{}: {chunks:?}",
+            c.name()
+        );
+        let log = LogFile::open(&path).unwrap();
+        for (arm, name) in ARMS.iter().enumerate() {
+            let states: Vec<ArmState> = log.read_topic(&topics::arm_state(name)).unwrap();
+            assert_eq!(states, w.states[arm], "{}", c.name());
+        }
+        payloads.push(
+            log.messages()
+                .map(|m| m.unwrap())
+                .map(|m| (m.topic, m.sequence, m.log_time, m.data))
+                .collect::<Vec<_>>(),
+        );
+
+        // Killed mid-run: recovery keeps everything up to the last flush.
+        let killed = dir.join(format!("killed-{}.mcap", c.name()));
+        let mut log = create(&killed, &options);
+        let mut w = Written::new();
+        for k in 0..=600 {
+            tick(&mut log, k, &mut w);
+        }
+        log.wait_written().unwrap();
+        let stats = log.stats();
+        let partial = log.partial_path().to_path_buf();
+        std::mem::forget(log);
+        assert!(chunk_compressions(&partial).iter().all(|x| x == expected));
+        let out = dir.join(format!("recovered-{}.mcap", c.name()));
+        let report = recover(&partial, &out).unwrap();
+        assert_eq!(report.messages, stats.flushed_messages, "{}", c.name());
+        let rec = LogFile::open(&out).unwrap();
+        let order: Vec<String> = rec.messages().map(|m| m.unwrap().topic).collect();
+        assert_eq!(order, w.order[..stats.flushed_messages as usize]);
+    }
+    // The messages do not depend on the compression.
+    assert!(payloads.windows(2).all(|p| p[0] == p[1]));
+}

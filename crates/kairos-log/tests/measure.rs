@@ -8,7 +8,8 @@ use std::time::Instant;
 
 use common::{ARMS, Written, arm_records, create, tick, tmp_dir};
 use kairos_log::{
-    ArmCommand, ArmState, LogFile, LogOptions, RunLog, SceneInfo, TbgState, WriterStats,
+    ArmCommand, ArmState, LogCompression, LogFile, LogOptions, RunLog, SceneInfo, TbgState,
+    WriterStats,
 };
 
 /// Ticks of the 4-arm runs (5 s at 1 kHz).
@@ -82,19 +83,26 @@ fn print_caller_cost_end_to_end_rate_and_bytes_per_arm_tick() {
         json_bytes as f64 / recs.len() as f64
     );
 
-    for level in [0, 1] {
+    let choices = [
+        ("zstd-1", LogCompression::Zstd, 1),
+        ("zstd-3", LogCompression::Zstd, 0),
+        ("lz4", LogCompression::Lz4, 0),
+        ("none", LogCompression::None, 0),
+    ];
+    for (label, compression, compression_level) in choices {
         let options = LogOptions {
-            compression_level: level,
+            compression,
+            compression_level,
             ..LogOptions::default()
         };
-        let empty = dir.join(format!("empty4-{level}.mcap"));
+        let empty = dir.join(format!("empty4-{label}.mcap"));
         four_arm_log(&empty, &options)
             .finish(&common::results())
             .unwrap();
         let empty_bytes = std::fs::metadata(&empty).unwrap().len();
 
         // Caller's cost: a run that fits the queue.
-        let path = dir.join(format!("queued-{level}.mcap"));
+        let path = dir.join(format!("queued-{label}.mcap"));
         let mut log = four_arm_log(&path, &options);
         let start = Instant::now();
         let (caller, stats) = write_arms(&mut log, &queued);
@@ -103,7 +111,7 @@ fn print_caller_cost_end_to_end_rate_and_bytes_per_arm_tick() {
         log.finish(&common::results()).unwrap();
         let n = queued.len() as f64;
         println!(
-            "zstd level {level}, {N_ARMS} arms, {QUEUED_TICKS} ticks (fits the queue): caller {:.2} µs/arm-tick \
+            "{label}, {N_ARMS} arms, {QUEUED_TICKS} ticks (fits the queue): caller {:.2} µs/arm-tick \
              ({:.2} µs/msg, {:.0} msgs/s); all written after {:.2} µs/arm-tick; {:.0} B CDR payload/arm-tick",
             caller * us / n,
             caller * us / stats.messages as f64,
@@ -113,7 +121,7 @@ fn print_caller_cost_end_to_end_rate_and_bytes_per_arm_tick() {
         );
 
         // End to end: a longer run, the caller waiting whenever the queue is full.
-        let path = dir.join(format!("arms4-{level}.mcap"));
+        let path = dir.join(format!("arms4-{label}.mcap"));
         let mut log = four_arm_log(&path, &options);
         let start = Instant::now();
         let (caller, stats) = write_arms(&mut log, &recs);
@@ -134,7 +142,7 @@ fn print_caller_cost_end_to_end_rate_and_bytes_per_arm_tick() {
         );
 
         // The full synthetic 2-arm run: + clearance and scene at 50 Hz, events.
-        let path = dir.join(format!("run-{level}.mcap"));
+        let path = dir.join(format!("run-{label}.mcap"));
         let mut log = create(&path, &options);
         let mut w = Written::new();
         let start = Instant::now();
@@ -160,7 +168,7 @@ fn print_caller_cost_end_to_end_rate_and_bytes_per_arm_tick() {
             info.compressed_bytes as f64 / info.uncompressed_bytes as f64,
         );
     }
-    let log = LogFile::open(&dir.join("run-0.mcap")).unwrap();
+    let log = LogFile::open(&dir.join("run-none.mcap")).unwrap();
     let size = |topic: &str| log.topic_messages(topic).unwrap()[0].data.len();
     println!(
         "  message sizes: /arm/left/state {} B, /command {} B, /tbg {} B (CDR, 3 joints); /scene {} B (JSON)",

@@ -59,8 +59,18 @@ pub struct LogObserver {
     pairs: Vec<PairDistance>,
     points: Vec<Vec<[f64; 2]>>,
     dofs: Vec<usize>,
+    /// Per arm, its records, refilled every tick.
+    scratch: Vec<Scratch>,
     /// The tick being observed.
     tick: u64,
+}
+
+/// One arm's records, kept between ticks so their buffers are reused.
+#[derive(Default)]
+struct Scratch {
+    state: ArmState,
+    cmd: ArmCommand,
+    tbg: TbgState,
 }
 
 impl std::fmt::Debug for LogObserver {
@@ -142,6 +152,7 @@ impl LogObserver {
             pairs: Vec::new(),
             points: vec![Vec::new(); n],
             dofs: scenario.arms.iter().map(|a| a.arm.dof()).collect(),
+            scratch: (0..n).map(|_| Scratch::default()).collect(),
             tick: 0,
         })
     }
@@ -263,45 +274,45 @@ impl Observer for LogObserver {
         let n = self.dofs[arm];
         let goal = s.command.task.and_then(|k| self.goals[arm].get(k)).copied();
         let tick = self.tick;
-        let state = ArmState {
-            t: s.t,
-            tick,
-            q: s.state.q.iter().take(n).copied().collect(),
-            qd: s.state.qd.iter().take(n).copied().collect(),
-            x: [s.x.x, s.x.y],
-            xd: [s.v.x, s.v.y],
-            goal: goal.map(|g| [g.x, g.y]),
-            error: goal.map(|g| (s.x - g).norm()),
-        };
-        let r = self.log.arm_state(arm, &state);
-        self.record(r);
-        let cmd = ArmCommand {
-            t: s.t,
-            tick,
-            tau: s.command.tau.iter().take(n).copied().collect(),
-        };
-        let r = self.log.arm_command(arm, &cmd);
-        self.record(r);
+        // The arm's records are refilled in place: no allocation per arm-tick.
+        let Scratch { state, cmd, tbg } = &mut self.scratch[arm];
+        state.t = s.t;
+        state.tick = tick;
+        state.q.clear();
+        state.q.extend(s.state.q.iter().take(n));
+        state.qd.clear();
+        state.qd.extend(s.state.qd.iter().take(n));
+        state.x = [s.x.x, s.x.y];
+        state.xd = [s.v.x, s.v.y];
+        state.goal = goal.map(|g| [g.x, g.y]);
+        state.error = goal.map(|g| (s.x - g).norm());
+        let r1 = self.log.arm_state(arm, state);
+        cmd.t = s.t;
+        cmd.tick = tick;
+        cmd.tau.clear();
+        cmd.tau.extend(s.command.tau.iter().take(n));
+        let r2 = self.log.arm_command(arm, cmd);
         let c = &s.command;
-        let tbg = TbgState {
-            t: s.t,
-            tick,
-            task: c.task.map(|k| k as u64),
-            phase: phase_name(c.phase).into(),
-            xi: c.xi,
-            // After the motion the hold law's virtual time is s = ∞; JSON has no infinity,
-            // so the log writes the largest finite f64 (plots stay continuous).
-            s: if c.s.is_finite() {
-                c.s
-            } else {
-                f64::MAX.copysign(c.s)
-            },
-            a: c.a,
-            zeta: c.zeta,
-            q_subtask: c.subtask,
+        tbg.t = s.t;
+        tbg.tick = tick;
+        tbg.task = c.task.map(|k| k as u64);
+        tbg.phase.clear();
+        tbg.phase.push_str(phase_name(c.phase));
+        tbg.xi = c.xi;
+        // After the motion the hold law's virtual time is s = ∞; JSON has no infinity,
+        // so the log writes the largest finite f64 (plots stay continuous).
+        tbg.s = if c.s.is_finite() {
+            c.s
+        } else {
+            f64::MAX.copysign(c.s)
         };
-        let r = self.log.tbg(arm, &tbg);
-        self.record(r);
+        tbg.a = c.a;
+        tbg.zeta = c.zeta;
+        tbg.q_subtask = c.subtask;
+        let r3 = self.log.tbg(arm, tbg);
+        for r in [r1, r2, r3] {
+            self.record(r);
+        }
     }
 
     fn end_tick(&mut self, v: &TickView<'_>) {
