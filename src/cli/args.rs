@@ -2,6 +2,7 @@
 //! of `--wait`, `--coupling` and `--on-fault` as value enums.
 
 use clap::{Parser, Subcommand, ValueEnum};
+use kairos_log::LogCompression;
 use kairos_runtime::{OnFault, WaitStrategy};
 use kairos_scenario::{Coupling, PlantKind};
 use std::path::PathBuf;
@@ -54,6 +55,24 @@ pub enum Command {
         /// Also remove runs whose files changed in the last 10 s (none may be starting).
         #[arg(long)]
         now: bool,
+    },
+    /// Validate scenario and sweep files without running them: every key and value, and a
+    /// scenario's schedule (a sweep file: every base and every axis value). Exit 0 when all
+    /// are fine (one summary line each), 2 with each error located otherwise.
+    Check {
+        /// Scenario or sweep files (a sweep file has `base` or `[cells]`).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+    },
+    /// Print the JSON Schema of scenario or sweep files, or write both (schemas/*.schema.json
+    /// are generated this way: `kairos schema --write schemas`).
+    Schema {
+        /// Which schema to print.
+        #[arg(value_enum, conflicts_with = "write")]
+        which: Option<SchemaWhich>,
+        /// Write scenario.schema.json and sweep.schema.json into this directory.
+        #[arg(long, value_name = "DIR")]
+        write: Option<PathBuf>,
     },
     /// Schedule a scenario and print the schedule.
     Schedule {
@@ -151,9 +170,26 @@ pub enum BenchWhat {
         /// Where the temporary log goes.
         #[arg(long, value_name = "DIR", default_value = "runs")]
         dir: PathBuf,
+        /// The compressions to measure (one row each).
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "zstd,lz4,none"
+        )]
+        compression: Vec<CompressionArg>,
     },
     /// Lock-step ticks/s and round trips per wait strategy; real-time misses and latency.
     Ipc(IpcArgs),
+}
+
+/// Which file format's schema.
+#[derive(Clone, Copy, ValueEnum)]
+pub enum SchemaWhich {
+    /// Scenario files.
+    Scenario,
+    /// Sweep files.
+    Sweep,
 }
 
 #[derive(clap::Args)]
@@ -251,6 +287,10 @@ pub struct RunArgs {
     /// Rate of the log's /clearance channel [Hz of simulated time].
     #[arg(long, value_name = "HZ", default_value_t = 50.0)]
     pub clearance_rate: f64,
+    /// The log's chunk compression (Foxglove, `kairos inspect` and `kairos log recover` read
+    /// all three).
+    #[arg(long, value_enum, default_value_t = CompressionArg::Zstd)]
+    pub log_compression: CompressionArg,
     /// Tests: make arm NAME stop answering at tick TICK (NAME@TICK).
     #[arg(long, hide = true, value_name = "NAME@TICK")]
     pub inject_hang: Vec<String>,
@@ -281,6 +321,28 @@ impl Default for RunArgs {
             log_flush: 0.5,
             scene_rate: 50.0,
             clearance_rate: 50.0,
+            log_compression: CompressionArg::Zstd,
+        }
+    }
+}
+
+/// A log's chunk compression.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum CompressionArg {
+    /// zstd level 1: the smallest files.
+    Zstd,
+    /// lz4: cheaper to write, larger files.
+    Lz4,
+    /// Uncompressed.
+    None,
+}
+
+impl From<CompressionArg> for LogCompression {
+    fn from(c: CompressionArg) -> Self {
+        match c {
+            CompressionArg::Zstd => LogCompression::Zstd,
+            CompressionArg::Lz4 => LogCompression::Lz4,
+            CompressionArg::None => LogCompression::None,
         }
     }
 }

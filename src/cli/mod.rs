@@ -5,6 +5,7 @@
 mod out;
 mod args;
 mod bench;
+mod check;
 mod paths;
 mod plot;
 mod print;
@@ -53,6 +54,8 @@ pub fn main() -> ExitCode {
             what: LogWhat::Recover { input, output },
         } => tools::recover(&input, &output),
         Command::Sweep(args) => sweep::command(&args),
+        Command::Check { files } => check::check(&files),
+        Command::Schema { which, write } => check::schema(which, write.as_deref()),
         Command::Schedule {
             scenario,
             json,

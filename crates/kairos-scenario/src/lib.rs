@@ -9,6 +9,7 @@
 mod error;
 pub mod limits;
 mod raw;
+pub mod schema;
 mod source;
 mod validate;
 
