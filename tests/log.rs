@@ -339,16 +339,26 @@ fn bad_logs_are_refused_with_exit_2_and_nothing_written() {
     let directory = dir.join("a-directory");
     std::fs::create_dir_all(&directory).unwrap();
     let missing = dir.join("missing.mcap");
-    for bad in [&text, &empty, &header, &directory, &missing] {
+    let fifo = dir.join("fifo.mcap");
+    let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success());
+    let zero = PathBuf::from("/dev/zero");
+    for bad in [&text, &empty, &header, &directory, &missing, &fifo, &zero] {
         let (code, _, err) = kairos_texts(&["inspect", bad.to_str().unwrap()]);
         assert_eq!(code, 2, "inspect {}: {err}", bad.display());
         assert!(
             err.contains(bad.to_str().unwrap()),
             "the error names the file: {err}"
         );
+        if bad == &fifo || bad == &zero {
+            assert!(err.contains("not a regular file"), "{err}");
+        }
         let out = dir.join("out.mcap");
         let (code, _, err) = recover_cli(bad, &out);
         assert_eq!(code, 2, "recover {}: {err}", bad.display());
+        if bad == &fifo || bad == &zero {
+            assert!(err.contains("not a regular file"), "{err}");
+        }
         assert!(
             !out.exists(),
             "recover wrote {} from {}",
@@ -377,5 +387,80 @@ fn recover_exits_1_when_its_output_cannot_be_written() {
         err.contains(file.to_str().unwrap()),
         "names the path: {err}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A flipped byte in a chunk in the middle of a finished log: `log recover` keeps every other
+/// chunk and names the one it dropped (offset, log-time range, message count); `inspect`
+/// summarises the recovered log, naming the gap in simulated time.
+#[test]
+fn a_log_with_a_damaged_middle_chunk_recovers_naming_the_gap() {
+    let dir = common::scratch("log-mid-chunk");
+    let (log, _) = run_logged(&dir, &shipped("paper/case1.toml"), &[]);
+    let file = LogFile::open(&log).unwrap();
+    let mut chunks = file.summary().chunk_indexes.clone();
+    chunks.sort_by_key(|c| c.chunk_start_offset);
+    assert!(chunks.len() >= 5, "{} chunks", chunks.len());
+    let mid = chunks[chunks.len() / 2].clone();
+    let held = file
+        .summary()
+        .stream_chunk(file.data(), &mid)
+        .unwrap()
+        .count() as u64;
+    let total = file.info().messages;
+    let mut bytes = file.data().to_vec();
+    let at = (mid.chunk_start_offset + mid.chunk_length / 2) as usize;
+    bytes[at] ^= 0x5a;
+    let damaged = dir.join("damaged.mcap");
+    std::fs::write(&damaged, &bytes).unwrap();
+    // The reader refuses it, locating the damaged chunk.
+    let (code, _, err) = kairos_texts(&["inspect", damaged.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    let here = format!("corrupt MCAP at byte {}", mid.chunk_start_offset);
+    assert!(err.contains(&here), "{err}");
+
+    let fixed = dir.join("fixed.mcap");
+    let (code, out, err) = recover_cli(&damaged, &fixed);
+    assert_eq!(code, 0, "{err}");
+    let ns = |t: u64| t as f64 * 1e-9;
+    let named = format!(
+        "dropped chunk at byte {}, log time {:.3}..{:.3} s, {held} message(s)",
+        mid.chunk_start_offset,
+        ns(mid.message_start_time),
+        ns(mid.message_end_time)
+    );
+    assert!(out.contains("lossy"), "{out}");
+    assert!(out.contains(&named), "{out}\nexpected: {named}");
+    assert_eq!(out.matches("dropped chunk").count(), 1, "{out}");
+    assert!(!out.contains("unfinished tail"), "{out}");
+    let recovered = LogFile::open(&fixed).unwrap();
+    assert_eq!(recovered.info().messages, total - held);
+    let note = recovered.metadata(kairos_log::RECOVERY_METADATA).unwrap();
+    assert_eq!(note["dropped_chunks"], "1");
+    assert!(
+        note["dropped"].contains(&named["dropped ".len()..]),
+        "{note:?}"
+    );
+
+    let (code, out, err) = kairos_texts(&["inspect", fixed.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let ins: Value = serde_json::from_str(&out).unwrap();
+    let gaps = ins["physics"]["gaps"].as_array().unwrap();
+    assert_eq!(gaps.len(), 1, "{gaps:?}");
+    // The missing ticks lie inside the dropped chunk's time range (dt = 1 ms, ticks at k dt;
+    // a tick's records may straddle a chunk boundary, so allow one tick either side).
+    let dt = 1e-3;
+    let (from, to) = (
+        gaps[0]["from_s"].as_f64().unwrap(),
+        gaps[0]["to_s"].as_f64().unwrap(),
+    );
+    assert!(from >= ns(mid.message_start_time) - dt - 1e-9, "{from}");
+    assert!(to <= ns(mid.message_end_time) + dt + 1e-9, "{to}");
+    assert!(to > from, "{from}..{to}");
+    assert_eq!(ins["physics"]["truncated"], false);
+    let (code, out, err) = kairos_texts(&["inspect", fixed.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("GAPS"), "{out}");
+    assert!(out.contains(&format!("({from:.3}..{to:.3} s)")), "{out}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -156,6 +156,23 @@ pub fn inspection(path: &Path, ins: &Inspection) {
         "  physics recomputed from the log ({} ticks):",
         ins.physics.ticks
     );
+    if !ins.physics.gaps.is_empty() {
+        let gaps: Vec<String> = ins
+            .physics
+            .gaps
+            .iter()
+            .map(|g| {
+                format!(
+                    "ticks {}..={} ({:.3}..{:.3} s)",
+                    g.first_tick, g.last_tick, g.from_s, g.to_s
+                )
+            })
+            .collect();
+        println!(
+            "    GAPS (records missing, e.g. chunks dropped by recovery; figures from the ticks present): {}",
+            gaps.join(", ")
+        );
+    }
     for arm in &ins.physics.arms {
         for (k, t) in arm.tasks.iter().enumerate() {
             println!(

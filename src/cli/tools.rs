@@ -36,15 +36,25 @@ pub fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
         r.messages,
         r.attachments,
         r.metadata,
-        if r.lossy {
-            format!(
-                "; lossy: dropped an unfinished tail of {} byte(s)",
-                r.dropped_bytes
-            )
-        } else {
-            String::new()
-        }
+        if r.lossy { "; lossy:" } else { "" }
     );
+    for d in &r.dropped {
+        println!("  dropped {d}");
+    }
+    if r.dropped_records > 0 {
+        println!(
+            "  dropped {} unreadable record(s) outside chunks",
+            r.dropped_records
+        );
+    }
+    if r.dropped_bytes > 0 {
+        println!(
+            "  dropped an unfinished tail of {} byte(s) (the writer never finished the file)",
+            r.dropped_bytes
+        );
+    } else if !r.finished {
+        println!("  the input has no data-end record: its writer never finished it");
+    }
     Ok(())
 }
 

@@ -314,6 +314,14 @@ pub enum OpenError {
         /// The path.
         path: PathBuf,
     },
+    /// The path is a FIFO, a device or a socket: reading it could block forever or never end.
+    #[error("{}: not a regular file ({kind}), not an MCAP file", path.display())]
+    NotRegularFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is instead.
+        kind: &'static str,
+    },
     /// The file is empty.
     #[error("{}: empty file (0 bytes), not an MCAP file", path.display())]
     Empty {
@@ -349,10 +357,12 @@ pub enum OpenError {
         path: PathBuf,
     },
     /// The file is damaged.
-    #[error("{}: corrupt MCAP: {reason}", path.display())]
+    #[error("{}: corrupt MCAP at byte {offset}: {reason}", path.display())]
     Corrupt {
         /// The file.
         path: PathBuf,
+        /// Where: the offset of the damaged record (or of the record holding it).
+        offset: u64,
         /// What is damaged.
         reason: String,
     },
@@ -399,6 +409,7 @@ impl OpenError {
         match self {
             Self::Io(e) => &e.path,
             Self::IsDirectory { path }
+            | Self::NotRegularFile { path, .. }
             | Self::Empty { path }
             | Self::NotMcap { path, .. }
             | Self::TruncatedHeader { path, .. }
@@ -411,9 +422,10 @@ impl OpenError {
         }
     }
 
-    pub(crate) fn corrupt(path: &Path, reason: impl Into<String>) -> Self {
+    pub(crate) fn corrupt(path: &Path, offset: usize, reason: impl Into<String>) -> Self {
         Self::Corrupt {
             path: path.to_path_buf(),
+            offset: offset as u64,
             reason: reason.into(),
         }
     }

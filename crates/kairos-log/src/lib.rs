@@ -83,6 +83,7 @@ mod run_log;
 mod scene;
 pub mod schemas;
 mod sink;
+mod walk;
 mod worker;
 
 pub use error::{CreateError, IoFailure, McapFailure, OpenError, RecoverError, WriteError};
@@ -92,7 +93,7 @@ pub use records::{
     ArmCommand, ArmState, ClearanceRecord, EventRecord, Level, PairDistance, ScheduleEntry,
     ScheduleRecord, TbgState,
 };
-pub use recover::{RecoverReport, recover};
+pub use recover::{DroppedChunk, RecoverReport, recover, recover_bytes};
 pub use run_log::{AttachmentSpec, RunLog};
 pub use scene::{ArmGeometry, ObstacleGeometry, SceneInfo};
 pub use sink::WriterStats;
@@ -130,3 +131,8 @@ pub mod topics {
 pub const RUN_METADATA: &str = "run";
 /// Name of the metadata record written last, by [`RunLog::finish`] (or `Drop`).
 pub const RESULTS_METADATA: &str = "results";
+/// Name of the metadata record [`recover`] writes when it lost something: whether the input
+/// was finished, the chunks, records and bytes it dropped, and each dropped chunk's offset,
+/// log-time range and message count (keys `finished`, `dropped_chunks`, `dropped_records`,
+/// `dropped_bytes`, `dropped`).
+pub const RECOVERY_METADATA: &str = "recovery";

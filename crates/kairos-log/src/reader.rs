@@ -1,11 +1,12 @@
 //! [`LogFile`]: reading a finished, indexed run log.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::fs;
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use mcap::records::{self, Metadata, op};
-use mcap::{MAGIC, MessageStream, Summary};
+use mcap::records::{self, Metadata, Record, op};
+use mcap::{MAGIC, Summary};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
@@ -13,6 +14,7 @@ use crate::cdr::{CdrError, CdrRecord};
 use crate::error::{IoFailure, OpenError};
 use crate::records::{ArmCommand, ArmState, TbgState};
 use crate::schemas;
+use crate::walk::{self, FRAMING, Framed, Walk};
 
 /// How a channel's messages are decoded.
 #[derive(Debug, Clone, Copy)]
@@ -31,7 +33,8 @@ fn json_form(rec: &impl Serialize) -> serde_json::Result<serde_json::Value> {
 /// Bytes of the magic plus a header record's opcode and length.
 const HEADER_PREFIX: usize = 8 + 1 + 8;
 
-/// Reads the whole file, refusing a directory and an empty file.
+/// Reads the whole file, refusing a directory, a FIFO, a device or a socket (which could block
+/// or never end), and an empty file. Reads no more bytes than the size it had when opened.
 pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>, OpenError> {
     let meta = fs::metadata(path).map_err(|e| IoFailure::new(path, "open", e))?;
     if meta.is_dir() {
@@ -39,13 +42,46 @@ pub(crate) fn read_input(path: &Path) -> Result<Vec<u8>, OpenError> {
             path: path.to_path_buf(),
         });
     }
-    let data = fs::read(path).map_err(|e| IoFailure::new(path, "read", e))?;
+    if !meta.is_file() {
+        return Err(OpenError::NotRegularFile {
+            path: path.to_path_buf(),
+            kind: file_kind(&meta),
+        });
+    }
+    let file = fs::File::open(path).map_err(|e| IoFailure::new(path, "open", e))?;
+    let mut data = Vec::new();
+    file.take(meta.len())
+        .read_to_end(&mut data)
+        .map_err(|e| IoFailure::new(path, "read", e))?;
     if data.is_empty() {
         return Err(OpenError::Empty {
             path: path.to_path_buf(),
         });
     }
     Ok(data)
+}
+
+/// What a path that is not a regular file is, in words.
+fn file_kind(meta: &fs::Metadata) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        let t = meta.file_type();
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    let _ = meta;
+    "a special file"
 }
 
 /// Checks the magic and the header record; returns the header and the offset just past it.
@@ -71,6 +107,7 @@ pub(crate) fn check_header(
     if data[8] != op::HEADER {
         return Err(OpenError::corrupt(
             path,
+            MAGIC.len(),
             format!(
                 "the magic is followed by a record of opcode {:#04x}, not a header",
                 data[8]
@@ -87,9 +124,71 @@ pub(crate) fn check_header(
         .ok_or_else(truncated)?;
     match mcap::parse_record(op::HEADER, &data[HEADER_PREFIX..end]) {
         Ok(records::Record::Header(h)) => Ok((h, end)),
-        Ok(_) => Err(OpenError::corrupt(path, "unreadable header record")),
-        Err(e) => Err(OpenError::corrupt(path, format!("header record: {e}"))),
+        Ok(_) => Err(OpenError::corrupt(
+            path,
+            MAGIC.len(),
+            "unreadable header record",
+        )),
+        Err(e) => Err(OpenError::corrupt(
+            path,
+            MAGIC.len(),
+            format!("header record: {}", walk::describe(&e)),
+        )),
     }
+}
+
+/// Bytes of a footer record with its framing: summary start, summary offset start, CRC.
+const FOOTER_RECORD: usize = FRAMING + 8 + 8 + 4;
+
+/// Checks the footer record before the end magic; returns the offset of the summary section
+/// (the footer's own offset when the file has none).
+fn check_footer(path: &Path, data: &[u8], data_start: usize) -> Result<usize, OpenError> {
+    let Some(at) = data
+        .len()
+        .checked_sub(MAGIC.len() + FOOTER_RECORD)
+        .filter(|&at| at >= data_start)
+    else {
+        return Err(OpenError::corrupt(
+            path,
+            data_start,
+            "the file is too short for a footer record before its end magic",
+        ));
+    };
+    let word = |from: usize| {
+        let mut b = [0u8; 8];
+        b.copy_from_slice(&data[from..from + 8]);
+        u64::from_le_bytes(b)
+    };
+    if data[at] != op::FOOTER || word(at + 1) != (FOOTER_RECORD - FRAMING) as u64 {
+        return Err(OpenError::corrupt(
+            path,
+            at,
+            "no footer record before the end magic",
+        ));
+    }
+    let (summary, offsets) = (word(at + FRAMING), word(at + FRAMING + 8));
+    if summary == 0 {
+        return Ok(at);
+    }
+    let inside = |x: u64, from: usize| usize::try_from(x).is_ok_and(|x| x >= from && x <= at);
+    if !inside(summary, data_start) {
+        return Err(OpenError::corrupt(
+            path,
+            at,
+            format!("footer: the summary start {summary} lies outside bytes {data_start}..{at}"),
+        ));
+    }
+    let summary = summary as usize;
+    if offsets != 0 && !inside(offsets, summary) {
+        return Err(OpenError::corrupt(
+            path,
+            at,
+            format!(
+                "footer: the summary offset start {offsets} lies outside bytes {summary}..{at}"
+            ),
+        ));
+    }
+    Ok(summary)
 }
 
 /// One message as stored.
@@ -186,6 +285,8 @@ struct StoredAttachment {
 pub struct LogFile {
     path: PathBuf,
     data: Vec<u8>,
+    /// Offset of the first record after the header.
+    data_start: usize,
     header: records::Header,
     summary: Summary,
     metadata: Vec<Metadata>,
@@ -207,15 +308,30 @@ impl std::fmt::Debug for LogFile {
 impl LogFile {
     /// Opens and checks a finished log: its summary, metadata and attachments are read now,
     /// so the accessors below cannot fail. A crashed run's `.partial` file is refused with
-    /// [`OpenError::NotFinished`]: [`recover`](crate::recover) it first.
+    /// [`OpenError::NotFinished`]: [`recover`](crate::recover) it first. A FIFO, a device or
+    /// a socket is refused unread ([`OpenError::NotRegularFile`]).
     pub fn open(path: &Path) -> Result<LogFile, OpenError> {
         let data = read_input(path)?;
-        let (header, _) = check_header(path, &data)?;
+        Self::from_bytes(path, data)
+    }
+
+    /// [`open`](Self::open) for a file already in memory; `path` only names it in errors.
+    /// Every length and offset the file holds is checked against its size before it sizes a
+    /// read or an allocation: a damaged file gives [`OpenError::Corrupt`] with the byte
+    /// offset of the damage, never a panic.
+    pub fn from_bytes(path: &Path, data: Vec<u8>) -> Result<LogFile, OpenError> {
+        if data.is_empty() {
+            return Err(OpenError::Empty {
+                path: path.to_path_buf(),
+            });
+        }
+        let (header, data_start) = check_header(path, &data)?;
         if data.len() < 2 * MAGIC.len() + HEADER_PREFIX || !data.ends_with(MAGIC) {
             return Err(OpenError::NotFinished {
                 path: path.to_path_buf(),
             });
         }
+        let summary_start = check_footer(path, &data, data_start)?;
         let summary = match Summary::read(&data) {
             Ok(Some(s)) => s,
             Ok(None) => {
@@ -223,32 +339,67 @@ impl LogFile {
                     path: path.to_path_buf(),
                 });
             }
-            Err(e) => return Err(OpenError::corrupt(path, format!("summary: {e}"))),
+            Err(e) => {
+                return Err(OpenError::corrupt(
+                    path,
+                    summary_start,
+                    format!("summary: {}", walk::describe(&e)),
+                ));
+            }
+        };
+        let bad_index = |what: String| OpenError::corrupt(path, summary_start, what);
+        for (k, c) in summary.chunk_indexes.iter().enumerate() {
+            let fits = walk::index_range(summary_start, c.chunk_start_offset, c.chunk_length)
+                .filter(|&(s, e)| s >= data_start && e - s >= FRAMING);
+            if fits.is_none() {
+                return Err(bad_index(format!(
+                    "chunk index {k}: a chunk at byte {} of {} bytes lies outside the data section (bytes {data_start}..{summary_start})",
+                    c.chunk_start_offset, c.chunk_length
+                )));
+            }
+        }
+        let record_at = |offset: u64, length: u64, what: &str| {
+            walk::index_range(summary_start, offset, length)
+                .filter(|&(s, _)| s >= data_start)
+                .map(|(s, _)| s)
+                .ok_or_else(|| {
+                    bad_index(format!(
+                        "{what}: a record at byte {offset} of {length} bytes lies outside the data section (bytes {data_start}..{summary_start})"
+                    ))
+                })
         };
         let metadata = summary
             .metadata_indexes
             .iter()
             .map(|i| {
-                mcap::read::metadata(&data, i)
-                    .map_err(|e| OpenError::corrupt(path, format!("metadata `{}`: {e}", i.name)))
+                let what = format!("metadata `{}`", i.name);
+                let at = record_at(i.offset, i.length, &what)?;
+                mcap::read::metadata(&data, i).map_err(|e| {
+                    OpenError::corrupt(path, at, format!("{what}: {}", walk::describe(&e)))
+                })
             })
             .collect::<Result<Vec<_>, _>>()?;
         let attachments = summary
             .attachment_indexes
             .iter()
             .map(|i| {
+                let what = format!("attachment `{}`", i.name);
+                let at = record_at(i.offset, i.length, &what)?;
                 mcap::read::attachment(&data, i)
                     .map(|a| StoredAttachment {
                         name: a.name,
                         media_type: a.media_type,
                         data: a.data.into_owned(),
                     })
-                    .map_err(|e| OpenError::corrupt(path, format!("attachment `{}`: {e}", i.name)))
+                    .map_err(|e| {
+                        OpenError::corrupt(path, at, format!("{what}: {}", walk::describe(&e)))
+                    })
             })
             .collect::<Result<Vec<_>, _>>()?;
         let mut log = LogFile {
             path: path.to_path_buf(),
             data,
+            data_start,
             header,
             summary,
             metadata,
@@ -293,7 +444,8 @@ impl LogFile {
                 .values()
                 .find(|c| c.topic == m.topic)
                 .map_or(0, |c| c.id);
-            *counts.entry(id).or_insert(0) += 1;
+            let n: &mut u64 = counts.entry(id).or_insert(0);
+            *n = n.saturating_add(1);
             start = start.min(m.log_time);
             end = end.max(m.log_time);
         }
@@ -351,7 +503,7 @@ impl LogFile {
             start_time_ns: start,
             end_time_ns: end,
             duration_s,
-            messages: counts.values().sum(),
+            messages: counts.values().fold(0u64, |a, &n| a.saturating_add(n)),
             channels,
             attachments: self
                 .attachments
@@ -369,8 +521,12 @@ impl LogFile {
                 .collect(),
             chunks: chunks.len(),
             compression: compression.into_iter().collect::<Vec<_>>().join(","),
-            compressed_bytes: chunks.iter().map(|c| c.compressed_size).sum(),
-            uncompressed_bytes: chunks.iter().map(|c| c.uncompressed_size).sum(),
+            compressed_bytes: chunks
+                .iter()
+                .fold(0u64, |a, c| a.saturating_add(c.compressed_size)),
+            uncompressed_bytes: chunks
+                .iter()
+                .fold(0u64, |a, c| a.saturating_add(c.uncompressed_size)),
         }
     }
 
@@ -379,9 +535,72 @@ impl LogFile {
     /// [`messages_by_log_time`](Self::messages_by_log_time).
     pub fn messages(&self) -> Messages<'_> {
         Messages {
-            path: &self.path,
-            inner: MessageStream::new(&self.data).map_err(Some),
+            log: self,
+            walk: Walk::new(&self.data, self.data_start),
+            pending: VecDeque::new(),
+            failed: false,
         }
+    }
+
+    /// The messages of the chunk at `offset` (from a chunk index checked at open), with their
+    /// channel ids.
+    fn chunk_at(&self, offset: usize) -> Result<Vec<(u16, LogMessage)>, OpenError> {
+        let corrupt = |reason: String| OpenError::corrupt(&self.path, offset, reason);
+        let rec = match Walk::new(&self.data, offset).next() {
+            Some(Ok(rec)) => rec,
+            Some(Err(past)) => return Err(corrupt(past.describe(self.data.len()))),
+            None => {
+                return Err(corrupt(
+                    "a chunk index points past the end of the file".into(),
+                ));
+            }
+        };
+        if rec.opcode != op::CHUNK {
+            return Err(corrupt(format!(
+                "a chunk index points at a record of opcode {:#04x}, not a chunk",
+                rec.opcode
+            )));
+        }
+        self.decoded(&rec)
+    }
+
+    /// The messages a top-level record holds: itself if a message, its records if a chunk.
+    fn decoded(&self, rec: &Framed<'_>) -> Result<Vec<(u16, LogMessage)>, OpenError> {
+        let corrupt = |reason: String| OpenError::corrupt(&self.path, rec.offset, reason);
+        let records = match walk::parse(rec).map_err(corrupt)? {
+            Record::Chunk { header, data } => walk::chunk_records(header, &data)
+                .map_err(|(e, _)| corrupt(format!("chunk: {e}")))?,
+            Record::Message { header, data } => vec![Record::Message {
+                header,
+                data: std::borrow::Cow::Owned(data.into_owned()),
+            }],
+            _ => Vec::new(),
+        };
+        records
+            .into_iter()
+            .filter_map(|r| match r {
+                Record::Message { header, data } => Some((header, data)),
+                _ => None,
+            })
+            .map(|(h, data)| {
+                let Some(c) = self.summary.channels.get(&h.channel_id) else {
+                    return Err(corrupt(format!(
+                        "a message of channel {}, which the summary does not list",
+                        h.channel_id
+                    )));
+                };
+                Ok((
+                    h.channel_id,
+                    LogMessage {
+                        topic: c.topic.clone(),
+                        sequence: h.sequence,
+                        log_time: h.log_time,
+                        publish_time: h.publish_time,
+                        data: data.into_owned(),
+                    },
+                ))
+            })
+            .collect()
     }
 
     /// Every message, sorted by log time (stable: ties keep file order).
@@ -408,12 +627,13 @@ impl LogFile {
         Ok(self
             .channel_messages(topic)?
             .into_iter()
-            .map(|(_, m)| m)
+            .map(|(_, _, m)| m)
             .collect())
     }
 
-    /// [`topic_messages`](Self::topic_messages) with each message's channel id.
-    fn channel_messages(&self, topic: &str) -> Result<Vec<(u16, LogMessage)>, OpenError> {
+    /// [`topic_messages`](Self::topic_messages) with each message's channel id and the
+    /// offset of the chunk holding it.
+    fn channel_messages(&self, topic: &str) -> Result<Vec<(u16, usize, LogMessage)>, OpenError> {
         let ids = self.topic_channels(topic)?;
         let mut chunks: Vec<&records::ChunkIndex> = self
             .summary
@@ -427,27 +647,15 @@ impl LogFile {
         chunks.sort_by_key(|c| c.chunk_start_offset);
         let mut out = Vec::new();
         for c in chunks {
-            let stream = self
-                .summary
-                .stream_chunk(&self.data, c)
-                .map_err(|e| OpenError::corrupt(&self.path, format!("chunk: {e}")))?;
-            for m in stream {
-                let m = m.map_err(|e| OpenError::corrupt(&self.path, format!("chunk: {e}")))?;
-                if ids.contains(&m.channel.id) {
-                    out.push((
-                        m.channel.id,
-                        LogMessage {
-                            topic: m.channel.topic.clone(),
-                            sequence: m.sequence,
-                            log_time: m.log_time,
-                            publish_time: m.publish_time,
-                            data: m.data.into_owned(),
-                        },
-                    ));
+            // Checked at open: the chunk lies inside the data section.
+            let offset = usize::try_from(c.chunk_start_offset).unwrap_or(usize::MAX);
+            for (id, m) in self.chunk_at(offset)? {
+                if ids.contains(&id) {
+                    out.push((id, offset, m));
                 }
             }
         }
-        out.sort_by_key(|(_, m)| m.log_time);
+        out.sort_by_key(|(_, _, m)| m.log_time);
         Ok(out)
     }
 
@@ -473,7 +681,10 @@ impl LogFile {
     /// How the messages of channel `id` are decoded.
     fn payload(&self, id: u16) -> Result<Payload, OpenError> {
         let Some(c) = self.summary.channels.get(&id) else {
-            return Err(OpenError::corrupt(&self.path, format!("no channel {id}")));
+            return Err(OpenError::Unsupported {
+                path: self.path.clone(),
+                reason: format!("no channel {id}"),
+            });
         };
         let schema = c
             .schema
@@ -517,7 +728,7 @@ impl LogFile {
         }
         msgs.iter()
             .enumerate()
-            .map(|(index, (id, m))| {
+            .map(|(index, (id, offset, m))| {
                 let decode_err = |source| OpenError::Decode {
                     path: self.path.clone(),
                     topic: topic.to_string(),
@@ -525,7 +736,11 @@ impl LogFile {
                     source,
                 };
                 let cdr_err = |e: CdrError| {
-                    OpenError::corrupt(&self.path, format!("{topic} message {index}: CDR: {e}"))
+                    OpenError::corrupt(
+                        &self.path,
+                        *offset,
+                        format!("{topic} message {index} (in this chunk): CDR: {e}"),
+                    )
                 };
                 let value = match payloads.get(id).copied().unwrap_or(Payload::Json) {
                     Payload::Json => return serde_json::from_slice(&m.data).map_err(decode_err),
@@ -568,15 +783,18 @@ impl LogFile {
 /// Iterator over a log's messages in file order; see [`LogFile::messages`]. Stops after the
 /// first error.
 pub struct Messages<'a> {
-    path: &'a Path,
-    /// The stream, or the error starting it (yielded once).
-    inner: Result<MessageStream<'a>, Option<mcap::McapError>>,
+    log: &'a LogFile,
+    walk: Walk<'a>,
+    /// Decoded messages of the current chunk not yet yielded.
+    pending: VecDeque<LogMessage>,
+    failed: bool,
 }
 
 impl std::fmt::Debug for Messages<'_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Messages")
-            .field("path", &self.path)
+            .field("path", &self.log.path)
+            .field("offset", &self.walk.pos())
             .finish_non_exhaustive()
     }
 }
@@ -585,22 +803,33 @@ impl Iterator for Messages<'_> {
     type Item = Result<LogMessage, OpenError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        let stream = match &mut self.inner {
-            Ok(s) => s,
-            Err(e) => {
-                let e = e.take()?;
-                return Some(Err(OpenError::corrupt(self.path, format!("messages: {e}"))));
+        loop {
+            if let Some(m) = self.pending.pop_front() {
+                return Some(Ok(m));
             }
-        };
-        Some(match stream.next()? {
-            Ok(m) => Ok(LogMessage {
-                topic: m.channel.topic.clone(),
-                sequence: m.sequence,
-                log_time: m.log_time,
-                publish_time: m.publish_time,
-                data: m.data.into_owned(),
-            }),
-            Err(e) => Err(OpenError::corrupt(self.path, format!("messages: {e}"))),
-        })
+            if self.failed {
+                return None;
+            }
+            let rec = match self.walk.next() {
+                None => return None,
+                Some(Ok(rec)) => rec,
+                Some(Err(past)) => {
+                    self.failed = true;
+                    let reason = past.describe(self.log.data.len());
+                    return Some(Err(OpenError::corrupt(&self.log.path, past.offset, reason)));
+                }
+            };
+            match rec.opcode {
+                op::DATA_END | op::FOOTER => return None,
+                op::CHUNK | op::MESSAGE => match self.log.decoded(&rec) {
+                    Ok(ms) => self.pending.extend(ms.into_iter().map(|(_, m)| m)),
+                    Err(e) => {
+                        self.failed = true;
+                        return Some(Err(e));
+                    }
+                },
+                _ => {}
+            }
+        }
     }
 }

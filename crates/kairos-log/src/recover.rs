@@ -1,19 +1,54 @@
 //! [`recover`]: a crashed run's `.partial` file → a valid, indexed MCAP.
 
 use std::borrow::Cow;
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fs::{self, File};
-use std::io::BufWriter;
+use std::io::{BufWriter, Cursor, Seek, Write};
 use std::path::{Path, PathBuf};
 
-use mcap::records::{self, Record, op};
-use mcap::{Attachment, Compression, McapError, WriteOptions};
+use mcap::records::{self, Metadata, Record, op};
+use mcap::{Attachment, Compression, McapError, WriteOptions, Writer};
 use serde::Serialize;
 
+use crate::RECOVERY_METADATA;
 use crate::error::{IoFailure, McapFailure, RecoverError};
 use crate::reader::{check_header, read_input};
 use crate::sink::finish_synced;
-use crate::worker::McapWriter;
+use crate::walk::{self, Framed, Walk};
+
+/// A chunk [`recover`] could not decode, and so left out: a gap in the recovered log.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct DroppedChunk {
+    /// Offset of the chunk record in the input.
+    pub offset: u64,
+    /// Log time of its first and last message, ns, from its header (`None` when the record
+    /// is too short to hold them).
+    pub log_time_ns: Option<[u64; 2]>,
+    /// Messages it held, from the message index records its writer put after it (`None`
+    /// when there are none).
+    pub messages: Option<u64>,
+    /// Why it could not be decoded.
+    pub reason: String,
+}
+
+impl std::fmt::Display for DroppedChunk {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "chunk at byte {}", self.offset)?;
+        if let Some([a, b]) = self.log_time_ns {
+            write!(
+                f,
+                ", log time {:.3}..{:.3} s",
+                a as f64 * 1e-9,
+                b as f64 * 1e-9
+            )?;
+        }
+        match self.messages {
+            Some(n) => write!(f, ", {n} message(s)")?,
+            None => write!(f, ", an unknown number of messages")?,
+        }
+        write!(f, " ({})", self.reason)
+    }
+}
 
 /// What [`recover`] kept and dropped.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
@@ -34,8 +69,10 @@ pub struct RecoverReport {
     pub channels: u64,
     /// Complete chunks copied.
     pub chunks: u64,
-    /// Chunks skipped as unreadable (bad CRC, bad compression).
+    /// Chunks skipped as unreadable (bad CRC, bad compression): `dropped.len()`.
     pub dropped_chunks: u64,
+    /// Each chunk skipped, in file order.
+    pub dropped: Vec<DroppedChunk>,
     /// Records skipped (unreadable, or a message of an unknown channel, ...).
     pub dropped_records: u64,
     /// Bytes after the last complete record: the truncated tail (e.g. the open chunk).
@@ -71,7 +108,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, RecoverErro
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = dir.join(format!(".{name}.recover-{}.tmp", std::process::id()));
-    let result = copy_records(&data, start, &header, &tmp, output).and_then(|mut report| {
+    let result = recover_to_file(&data, start, &header, &tmp, output).and_then(|mut report| {
         fs::rename(&tmp, output)
             .map_err(|e| IoFailure::new(output, "rename the recovered file to", e))?;
         report.input = input.to_path_buf();
@@ -82,6 +119,52 @@ pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, RecoverErro
         let _ = fs::remove_file(&tmp);
     }
     result
+}
+
+/// [`recover`] in memory: `data` is the input file's bytes (`input` only names it in errors
+/// and the report), the result is the recovered file's bytes. Writes no file.
+pub fn recover_bytes(input: &Path, data: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverError> {
+    if data.is_empty() {
+        return Err(crate::OpenError::Empty {
+            path: input.to_path_buf(),
+        }
+        .into());
+    }
+    let (header, start) = check_header(input, data)?;
+    let w = writer(&header, Cursor::new(Vec::new()), input)?;
+    let (mut report, mut w) = copy_records(data, start, w, input)?;
+    w.finish()
+        .map_err(|e| McapFailure::new(input, "finish the recovered MCAP", e))?;
+    report.input = input.to_path_buf();
+    Ok((w.into_inner().into_inner(), report))
+}
+
+fn recover_to_file(
+    data: &[u8],
+    start: usize,
+    header: &records::Header,
+    tmp: &Path,
+    output: &Path,
+) -> Result<RecoverReport, RecoverError> {
+    let file = File::create(tmp).map_err(|e| IoFailure::new(tmp, "create", e))?;
+    let w = writer(header, BufWriter::with_capacity(1 << 20, file), tmp)?;
+    let (report, w) = copy_records(data, start, w, output)?;
+    finish_synced::<RecoverError>(w, output, "finish the recovered MCAP", tmp)?;
+    Ok(report)
+}
+
+fn writer<W: Write + Seek>(
+    header: &records::Header,
+    sink: W,
+    path: &Path,
+) -> Result<Writer<W>, RecoverError> {
+    Ok(WriteOptions::new()
+        .compression(Some(Compression::Zstd))
+        .compression_threads(0)
+        .profile(header.profile.clone())
+        .library(header.library.clone())
+        .create(sink)
+        .map_err(|e| McapFailure::new(path, "start MCAP", e))?)
 }
 
 fn check_output(input: &Path, output: &Path) -> Result<(), RecoverError> {
@@ -125,15 +208,15 @@ fn is_content_error(e: &McapError) -> bool {
     )
 }
 
-struct Copier {
-    w: McapWriter,
+struct Copier<W: Write + Seek> {
+    w: Writer<W>,
     report: RecoverReport,
     schemas: BTreeSet<u16>,
     channels: BTreeSet<u16>,
     output: PathBuf,
 }
 
-impl Copier {
+impl<W: Write + Seek> Copier<W> {
     fn check(&mut self, r: Result<(), McapError>, op: &'static str) -> Result<(), RecoverError> {
         match r {
             Ok(()) => Ok(()),
@@ -210,38 +293,68 @@ impl Copier {
         }
     }
 
-    fn chunk(&mut self, header: records::ChunkHeader, data: &[u8]) -> Result<(), RecoverError> {
+    /// Copies a chunk's records if the whole chunk decodes; else records it as dropped.
+    fn chunk(
+        &mut self,
+        rec: &Framed<'_>,
+        parsed: Option<(records::ChunkHeader, &[u8])>,
+    ) -> Result<(), RecoverError> {
         // Decode the whole chunk before copying any of it: a chunk counts only when complete.
-        let records = mcap::read::ChunkReader::new(header, data)
-            .and_then(|r| r.collect::<Result<Vec<_>, _>>());
-        match records {
-            Ok(records) => {
-                for rec in records {
-                    self.record(rec)?;
+        let failure = match parsed {
+            None => walk::parse(rec).err().unwrap_or_default(),
+            Some((header, data)) => match walk::chunk_records(header, data) {
+                Ok(records) => {
+                    for r in records {
+                        self.record(r)?;
+                    }
+                    self.report.chunks += 1;
+                    return Ok(());
                 }
-                self.report.chunks += 1;
-            }
-            Err(_) => self.report.dropped_chunks += 1,
-        }
+                Err((reason, _)) => reason,
+            },
+        };
+        let time = |at: usize| {
+            rec.body.get(at..at + 8).map(|b| {
+                let mut w = [0u8; 8];
+                w.copy_from_slice(b);
+                u64::from_le_bytes(w)
+            })
+        };
+        self.report.dropped.push(DroppedChunk {
+            offset: rec.offset as u64,
+            log_time_ns: time(0).zip(time(8)).map(|(a, b)| [a, b]),
+            messages: None,
+            reason: failure,
+        });
+        self.report.dropped_chunks += 1;
         Ok(())
+    }
+
+    /// Writes metadata `recovery`, naming what was dropped.
+    fn note_losses(&mut self) -> Result<(), RecoverError> {
+        let r = &self.report;
+        let mut m = BTreeMap::new();
+        m.insert("finished".to_string(), r.finished.to_string());
+        m.insert("dropped_chunks".to_string(), r.dropped_chunks.to_string());
+        m.insert("dropped_records".to_string(), r.dropped_records.to_string());
+        m.insert("dropped_bytes".to_string(), r.dropped_bytes.to_string());
+        let gaps: Vec<String> = r.dropped.iter().map(ToString::to_string).collect();
+        m.insert("dropped".to_string(), gaps.join("; "));
+        self.w
+            .write_metadata(&Metadata {
+                name: RECOVERY_METADATA.to_string(),
+                metadata: m,
+            })
+            .map_err(|e| McapFailure::new(&self.output, "write metadata `recovery`", e).into())
     }
 }
 
-fn copy_records(
+fn copy_records<W: Write + Seek>(
     data: &[u8],
     start: usize,
-    header: &records::Header,
-    tmp: &Path,
+    w: Writer<W>,
     output: &Path,
-) -> Result<RecoverReport, RecoverError> {
-    let file = File::create(tmp).map_err(|e| IoFailure::new(tmp, "create", e))?;
-    let w = WriteOptions::new()
-        .compression(Some(Compression::Zstd))
-        .compression_threads(0)
-        .profile(header.profile.clone())
-        .library(header.library.clone())
-        .create(BufWriter::with_capacity(1 << 20, file))
-        .map_err(|e| McapFailure::new(tmp, "start MCAP", e))?;
+) -> Result<(RecoverReport, Writer<W>), RecoverError> {
     let mut c = Copier {
         w,
         report: RecoverReport {
@@ -254,6 +367,7 @@ fn copy_records(
             channels: 0,
             chunks: 0,
             dropped_chunks: 0,
+            dropped: Vec::new(),
             dropped_records: 0,
             dropped_bytes: 0,
             finished: false,
@@ -266,48 +380,50 @@ fn copy_records(
 
     // Walk the top-level records by their framing (opcode, u64 length, body): a record
     // whose length runs past the end (e.g. an open chunk's placeholder length) ends the walk.
-    let mut pos = start;
-    while data.len() - pos >= 9 {
-        let opcode = data[pos];
-        let mut len = [0u8; 8];
-        len.copy_from_slice(&data[pos + 1..pos + 9]);
-        let Some(end) = usize::try_from(u64::from_le_bytes(len))
-            .ok()
-            .and_then(|l| l.checked_add(pos + 9))
-            .filter(|&end| end <= data.len())
-        else {
-            break;
-        };
-        let body = &data[pos + 9..end];
-        pos = end;
-        let rec = match mcap::parse_record(opcode, body) {
-            Ok(rec) => rec,
-            Err(_) => {
-                if opcode == op::CHUNK {
-                    c.report.dropped_chunks += 1;
-                } else {
-                    c.report.dropped_records += 1;
-                }
+    // The message indexes right after a dropped chunk count its messages.
+    let mut walker = Walk::new(data, start);
+    let mut counting: Option<usize> = None;
+    for rec in walker.by_ref() {
+        let Ok(rec) = rec else { break };
+        if let Some(k) = counting {
+            if let Some(n) = walk::index_entries(&rec) {
+                let m = &mut c.report.dropped[k].messages;
+                *m = Some(m.unwrap_or(0).saturating_add(n));
                 continue;
             }
+            counting = None;
+        }
+        if rec.opcode == op::CHUNK {
+            let before = c.report.dropped.len();
+            match walk::parse(&rec) {
+                Ok(Record::Chunk { header, data }) => c.chunk(&rec, Some((header, &data)))?,
+                _ => c.chunk(&rec, None)?,
+            }
+            if c.report.dropped.len() > before {
+                counting = Some(before);
+            }
+            continue;
+        }
+        let Ok(parsed) = walk::parse(&rec) else {
+            c.report.dropped_records += 1;
+            continue;
         };
-        match rec {
+        match parsed {
             Record::DataEnd(_) => {
                 c.report.finished = true;
                 break;
             }
             Record::Footer(_) => break,
-            Record::Chunk { header, data } => c.chunk(header, &data)?,
             other => c.record(other)?,
         }
     }
     if !c.report.finished {
-        c.report.dropped_bytes = (data.len() - pos) as u64;
+        c.report.dropped_bytes = (data.len() - walker.pos()) as u64;
     }
     let r = &mut c.report;
     r.lossy = !r.finished || r.dropped_chunks > 0 || r.dropped_records > 0 || r.dropped_bytes > 0;
-
-    let report = c.report.clone();
-    finish_synced::<RecoverError>(c.w, output, "finish the recovered MCAP", tmp)?;
-    Ok(report)
+    if r.lossy {
+        c.note_losses()?;
+    }
+    Ok((c.report, c.w))
 }

@@ -12,6 +12,7 @@ use kairos_log::{ArmCommand, ArmState, LogFile, OpenError, TbgState};
 use kairos_model::{JVec, JointState, Vec2};
 use kairos_scenario::Scenario;
 use serde::Serialize;
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 /// Why a log could not be inspected.
@@ -30,6 +31,19 @@ pub enum InspectError {
     },
 }
 
+/// Ticks missing from a log (a recovered log whose damaged chunks were dropped).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Gap {
+    /// First missing tick.
+    pub first_tick: u64,
+    /// Last missing tick.
+    pub last_tick: u64,
+    /// Simulated time of the first missing tick, s (`first_tick · dt`).
+    pub from_s: f64,
+    /// Simulated time of the last missing tick, s.
+    pub to_s: f64,
+}
+
 /// The physics of a run recomputed from its log.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Recomputed {
@@ -38,6 +52,9 @@ pub struct Recomputed {
     pub truncated: bool,
     /// Last complete tick.
     pub ticks: u64,
+    /// Runs of ticks missing before the last complete one, in order (empty for an intact
+    /// log). The figures then come from the ticks present: the monitors never saw the gaps.
+    pub gaps: Vec<Gap>,
     /// Per arm, as in the run summary.
     pub arms: Vec<ArmSummary>,
     /// Per pair, as in the run summary (recomputed from the logged joint angles).
@@ -100,34 +117,83 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
         let states: Vec<ArmState> = log.read_topic(&kairos_log::topics::arm_state(&a.name))?;
         let cmds: Vec<ArmCommand> = log.read_topic(&kairos_log::topics::arm_command(&a.name))?;
         let tbgs: Vec<TbgState> = log.read_topic(&kairos_log::topics::arm_tbg(&a.name))?;
-        // A recovered crash log may end inside a tick: keep the complete ticks only.
-        for (k, ((st, c), g)) in states.iter().zip(&cmds).zip(&tbgs).enumerate() {
-            if st.tick != k as u64 || c.tick != k as u64 || g.tick != k as u64 {
-                return Err(bad(format!(
-                    "arm {}: the records of tick {k} are missing or out of order",
-                    a.name
-                )));
+        let ordered = [
+            states.windows(2).all(|w| w[0].tick < w[1].tick),
+            cmds.windows(2).all(|w| w[0].tick < w[1].tick),
+            tbgs.windows(2).all(|w| w[0].tick < w[1].tick),
+        ];
+        if ordered.contains(&false) {
+            return Err(bad(format!(
+                "arm {}: its records are out of order or repeated",
+                a.name
+            )));
+        }
+        let last = (states.last().map(|s| s.tick))
+            .max(cmds.last().map(|c| c.tick))
+            .max(tbgs.last().map(|g| g.tick));
+        // A recovered log may miss chunks (gaps) and end inside a tick: keep the ticks whose
+        // three records are all there.
+        let mut ticks = BTreeMap::new();
+        let (mut st_k, mut c_k, mut g_k) = (states.into_iter(), cmds.into_iter(), tbgs.into_iter());
+        let (mut st, mut c, mut g) = (st_k.next(), c_k.next(), g_k.next());
+        while let (Some(s), Some(cm), Some(tb)) = (&st, &c, &g) {
+            let (ks, kc, kg) = (s.tick, cm.tick, tb.tick);
+            let k = ks.max(kc).max(kg);
+            if ks == k && kc == k && kg == k {
+                let next = (st_k.next(), c_k.next(), g_k.next());
+                if let (Some(s), Some(cm), Some(tb)) = (st, c, g) {
+                    ticks.insert(k, (s, cm, tb));
+                }
+                (st, c, g) = next;
+                continue;
+            }
+            // Skip the records of a tick another topic lacks.
+            if ks < k {
+                st = st_k.next();
+            }
+            if kc < k {
+                c = c_k.next();
+            }
+            if kg < k {
+                g = g_k.next();
             }
         }
-        series.push((states, cmds, tbgs));
+        series.push((ticks, last));
     }
-    let ticks = series
-        .iter()
-        .map(|s| s.0.len().min(s.1.len()).min(s.2.len()))
-        .min()
-        .unwrap_or(0);
-    let complete = series
-        .iter()
-        .all(|s| s.0.len() == ticks && s.1.len() == ticks && s.2.len() == ticks);
+    // The ticks every arm has complete, up to the last one all arms reached.
+    let common: Vec<u64> = match series.split_first() {
+        Some((first, rest)) => first
+            .0
+            .keys()
+            .copied()
+            .filter(|k| rest.iter().all(|s| s.0.contains_key(k)))
+            .collect(),
+        None => Vec::new(),
+    };
+    let last_common = common.last().copied();
+    let complete = series.iter().all(|s| s.1 == last_common);
+    let mut gaps = Vec::new();
+    let mut expect = 0u64;
+    for &k in &common {
+        if k > expect {
+            gaps.push(Gap {
+                first_tick: expect,
+                last_tick: k - 1,
+                from_s: expect as f64 * scenario.dt,
+                to_s: (k - 1) as f64 * scenario.dt,
+            });
+        }
+        expect = k + 1;
+    }
     let mut monitors = Monitors::new(&scenario, &timing);
     let mut samples = Vec::with_capacity(series.len());
-    for k in 0..ticks {
+    for k in &common {
         samples.clear();
-        samples.extend(
-            series
-                .iter()
-                .map(|(states, cmds, tbgs)| logged_sample(&states[k], &cmds[k], &tbgs[k])),
-        );
+        for (ticks, _) in &series {
+            if let Some((st, c, g)) = ticks.get(k) {
+                samples.push(logged_sample(st, c, g));
+            }
+        }
         // Every arm's record of a tick carries the same time.
         let t = samples.last().map_or(0.0, |s| s.t);
         monitors.observe_tick(t, &samples);
@@ -135,7 +201,8 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
     let (arms, clearance) = monitors.finish();
     Ok(Recomputed {
         truncated: !complete,
-        ticks: ticks.saturating_sub(1) as u64,
+        ticks: last_common.unwrap_or(0),
+        gaps,
         arms,
         clearance,
     })

@@ -11,7 +11,7 @@ mod contacts;
 mod inspect;
 mod observer;
 
-pub use inspect::{InspectError, Inspection, Recomputed, inspect, recompute};
+pub use inspect::{Gap, InspectError, Inspection, Recomputed, inspect, recompute};
 pub use observer::{LogObserver, StartError};
 
 use crate::timing::Timing;
