@@ -63,7 +63,9 @@ fn sweep_dir() -> &'static Path {
         } else {
             std::env::temp_dir()
         };
-        let dir = root.join(format!("kairos-fuzz-sweep-{}", std::process::id()));
+        // One tree for every fuzzer process (fork mode starts many): files are written only
+        // when missing or different, so concurrent processes never see a half-written base.
+        let dir = root.join("kairos-fuzz-sweep");
         let files: [(&str, &str); 5] = [
             (
                 "paper/case1.toml",
@@ -91,7 +93,11 @@ fn sweep_dir() -> &'static Path {
             if let Some(parent) = path.parent() {
                 let _ = std::fs::create_dir_all(parent);
             }
-            let _ = std::fs::write(&path, text);
+            if std::fs::read_to_string(&path).ok().as_deref() != Some(text) {
+                let tmp = path.with_extension(format!("{}.tmp", std::process::id()));
+                let _ = std::fs::write(&tmp, text);
+                let _ = std::fs::rename(&tmp, &path);
+            }
         }
         let _ = std::fs::create_dir_all(dir.join("sweeps"));
         dir
@@ -126,9 +132,10 @@ pub fn sweep_parse(data: &[u8]) {
     if skip_sweep(text) {
         return;
     }
+    let thread = format!("{:?}", std::thread::current().id()).replace(['(', ')'], "");
     let path = sweep_dir()
         .join("sweeps")
-        .join(format!("fuzz-{:?}.toml", std::thread::current().id()).replace(['(', ')'], ""));
+        .join(format!("fuzz-{}-{thread}.toml", std::process::id()));
     if std::fs::write(&path, text).is_err() {
         return;
     }
