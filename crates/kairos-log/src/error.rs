@@ -389,7 +389,7 @@ pub enum OpenError {
     /// into it, CDR ones first decoded into their record, see [`LogFile::read_topic`]).
     ///
     /// [`LogFile::read_topic`]: crate::LogFile::read_topic
-    #[error("{}: {topic} message {index}: cannot decode as the requested type: {source}", path.display())]
+    #[error("{}: {topic} message {index}: cannot decode as the requested type: {}", path.display(), crate::walk::one_line(&source.to_string()))]
     Decode {
         /// The log file.
         path: PathBuf,
@@ -422,11 +422,22 @@ impl OpenError {
         }
     }
 
+    /// Names from the file in `reason` keep the error on one line (see [`unsupported`]).
+    ///
+    /// [`unsupported`]: Self::unsupported
     pub(crate) fn corrupt(path: &Path, offset: usize, reason: impl Into<String>) -> Self {
         Self::Corrupt {
             path: path.to_path_buf(),
             offset: offset as u64,
-            reason: reason.into(),
+            reason: crate::walk::one_line(&reason.into()),
+        }
+    }
+
+    /// A reason that quotes names from the file: their control characters are escaped.
+    pub(crate) fn unsupported(path: &Path, reason: &str) -> Self {
+        Self::Unsupported {
+            path: path.to_path_buf(),
+            reason: crate::walk::one_line(reason),
         }
     }
 }

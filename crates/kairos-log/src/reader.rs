@@ -672,7 +672,7 @@ impl LogFile {
             return Err(OpenError::UnknownTopic {
                 path: self.path.clone(),
                 topic: topic.to_string(),
-                topics: self.topics().join(", "),
+                topics: walk::one_line(&self.topics().join(", ")),
             });
         }
         Ok(ids)
@@ -681,10 +681,10 @@ impl LogFile {
     /// How the messages of channel `id` are decoded.
     fn payload(&self, id: u16) -> Result<Payload, OpenError> {
         let Some(c) = self.summary.channels.get(&id) else {
-            return Err(OpenError::Unsupported {
-                path: self.path.clone(),
-                reason: format!("no channel {id}"),
-            });
+            return Err(OpenError::unsupported(
+                &self.path,
+                &format!("no channel {id}"),
+            ));
         };
         let schema = c
             .schema
@@ -697,19 +697,19 @@ impl LogFile {
                     schemas::ARM_STATE_NAME => Ok(Payload::ArmState),
                     schemas::ARM_COMMAND_NAME => Ok(Payload::ArmCommand),
                     schemas::TBG_STATE_NAME => Ok(Payload::TbgState),
-                    other => Err(OpenError::Unsupported {
-                        path: self.path.clone(),
-                        reason: format!("{}: CDR schema {other:?} is not a kairos record", c.topic),
-                    }),
+                    other => Err(OpenError::unsupported(
+                        &self.path,
+                        &format!("{}: CDR schema {other:?} is not a kairos record", c.topic),
+                    )),
                 }
             }
-            (encoding, schema) => Err(OpenError::Unsupported {
-                path: self.path.clone(),
-                reason: format!(
+            (encoding, schema) => Err(OpenError::unsupported(
+                &self.path,
+                &format!(
                     "{}: message encoding {encoding:?} with schema {schema:?}: this reader decodes json and kairos cdr",
                     c.topic
                 ),
-            }),
+            )),
         }
     }
 
@@ -731,7 +731,7 @@ impl LogFile {
             .map(|(index, (id, offset, m))| {
                 let decode_err = |source| OpenError::Decode {
                     path: self.path.clone(),
-                    topic: topic.to_string(),
+                    topic: walk::one_line(topic),
                     index,
                     source,
                 };

@@ -175,14 +175,28 @@ pub(crate) fn chunk_records(
     Ok(out)
 }
 
-/// An `mcap` error in words (its own `Display`, with CRC failures spelled out).
+/// An `mcap` error in words (its own `Display`, with CRC failures spelled out), on one line.
 pub(crate) fn describe(e: &McapError) -> String {
     match e {
         McapError::BadChunkCrc { saved, calculated } => {
             format!("bad chunk CRC (stored {saved:#010x}, computed {calculated:#010x})")
         }
-        e => e.to_string(),
+        e => one_line(&e.to_string()),
     }
+}
+
+/// `text` (a name from the file, or a message quoting one) with its control characters
+/// escaped (`\n`, `\u{1b}`), so an error stays one line whatever the file holds.
+pub(crate) fn one_line(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_control() {
+                c.escape_default().to_string()
+            } else {
+                c.to_string()
+            }
+        })
+        .collect()
 }
 
 /// A top-level record parsed, or the parse error in words.
