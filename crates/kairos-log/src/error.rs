@@ -314,6 +314,14 @@ pub enum OpenError {
         /// The path.
         path: PathBuf,
     },
+    /// The path is a FIFO, a device or a socket: reading it could block forever or never end.
+    #[error("{}: not a regular file ({kind}), not an MCAP file", path.display())]
+    NotRegularFile {
+        /// The path.
+        path: PathBuf,
+        /// What it is instead.
+        kind: &'static str,
+    },
     /// The file is empty.
     #[error("{}: empty file (0 bytes), not an MCAP file", path.display())]
     Empty {
@@ -349,10 +357,12 @@ pub enum OpenError {
         path: PathBuf,
     },
     /// The file is damaged.
-    #[error("{}: corrupt MCAP: {reason}", path.display())]
+    #[error("{}: corrupt MCAP at byte {offset}: {reason}", path.display())]
     Corrupt {
         /// The file.
         path: PathBuf,
+        /// Where: the offset of the damaged record (or of the record holding it).
+        offset: u64,
         /// What is damaged.
         reason: String,
     },
@@ -379,7 +389,7 @@ pub enum OpenError {
     /// into it, CDR ones first decoded into their record, see [`LogFile::read_topic`]).
     ///
     /// [`LogFile::read_topic`]: crate::LogFile::read_topic
-    #[error("{}: {topic} message {index}: cannot decode as the requested type: {source}", path.display())]
+    #[error("{}: {topic} message {index}: cannot decode as the requested type: {}", path.display(), crate::walk::one_line(&source.to_string()))]
     Decode {
         /// The log file.
         path: PathBuf,
@@ -399,6 +409,7 @@ impl OpenError {
         match self {
             Self::Io(e) => &e.path,
             Self::IsDirectory { path }
+            | Self::NotRegularFile { path, .. }
             | Self::Empty { path }
             | Self::NotMcap { path, .. }
             | Self::TruncatedHeader { path, .. }
@@ -411,10 +422,22 @@ impl OpenError {
         }
     }
 
-    pub(crate) fn corrupt(path: &Path, reason: impl Into<String>) -> Self {
+    /// Names from the file in `reason` keep the error on one line (see [`unsupported`]).
+    ///
+    /// [`unsupported`]: Self::unsupported
+    pub(crate) fn corrupt(path: &Path, offset: usize, reason: impl Into<String>) -> Self {
         Self::Corrupt {
             path: path.to_path_buf(),
-            reason: reason.into(),
+            offset: offset as u64,
+            reason: crate::walk::one_line(&reason.into()),
+        }
+    }
+
+    /// A reason that quotes names from the file: their control characters are escaped.
+    pub(crate) fn unsupported(path: &Path, reason: &str) -> Self {
+        Self::Unsupported {
+            path: path.to_path_buf(),
+            reason: crate::walk::one_line(reason),
         }
     }
 }

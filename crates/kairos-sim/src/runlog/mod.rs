@@ -11,7 +11,7 @@ mod contacts;
 mod inspect;
 mod observer;
 
-pub use inspect::{InspectError, Inspection, LoggedRun, Recomputed, inspect, load, recompute};
+pub use inspect::{Gap, InspectError, Inspection, LoggedRun, Recomputed, inspect, load, recompute};
 pub use observer::{LogObserver, StartError};
 
 use crate::timing::Timing;
