@@ -11,7 +11,7 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-const METRICS: [&str; 8] = [
+const METRICS: [&str; 11] = [
     "arrival_error",
     "sync_error",
     "makespan_ratio",
@@ -19,6 +19,9 @@ const METRICS: [&str; 8] = [
     "contacts",
     "peak_torque_ratio",
     "subtask_end",
+    "sync_ticks",
+    "torque_violations",
+    "non_finite",
     "wall_s",
 ];
 const AXES: [&str; 3] = ["coupling", "arms[0].tasks[0].t_f", "arms[0].controller.p"];

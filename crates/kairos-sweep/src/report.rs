@@ -1,5 +1,5 @@
 //! A sweep's report, read back from its finished files (so it works on a one-machine run,
-//! one shard, or merged shards alike): the rows by status, and per metric — the six of the
+//! one shard, or merged shards alike): the rows by status, and per metric — the ten of the
 //! table and the wall time per run from `wall.csv` — its min / median / p95 / max over
 //! the whole sweep and grouped by each axis value.
 //!
@@ -15,9 +15,15 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 /// The report's metrics: the table's, then the wall time per run [s].
-pub const REPORT_METRICS: [&str; 8] = [
-    METRICS[0], METRICS[1], METRICS[2], METRICS[3], METRICS[4], METRICS[5], METRICS[6], "wall_s",
-];
+pub const REPORT_METRICS: [&str; METRICS.len() + 1] = {
+    let mut out = ["wall_s"; METRICS.len() + 1];
+    let mut k = 0;
+    while k < METRICS.len() {
+        out[k] = METRICS[k];
+        k += 1;
+    }
+    out
+};
 
 /// The statuses, in report order.
 const STATUSES: [Status; 4] = [
@@ -49,7 +55,7 @@ pub struct Entry {
     /// For each axis, the position of this row's value in [`Axis::values`].
     pub levels: Vec<usize>,
     /// The values of [`REPORT_METRICS`].
-    pub metrics: [Option<f64>; 8],
+    pub metrics: [Option<f64>; REPORT_METRICS.len()],
 }
 
 /// A sweep directory's rows, read from `sweep.json`, `results.jsonl` and `wall.csv`.
@@ -268,7 +274,9 @@ impl Data {
         let rows = rows
             .iter()
             .map(|r| {
-                let m = r.metrics.values();
+                let mut metrics = [None; REPORT_METRICS.len()];
+                metrics[..METRICS.len()].copy_from_slice(&r.metrics.values());
+                metrics[METRICS.len()] = wall.get(&r.index).copied();
                 Entry {
                     index: r.index,
                     status: r.status,
@@ -280,16 +288,7 @@ impl Data {
                             a.values.iter().position(|x| *x == v).unwrap_or(0)
                         })
                         .collect(),
-                    metrics: [
-                        m[0],
-                        m[1],
-                        m[2],
-                        m[3],
-                        m[4],
-                        m[5],
-                        m[6],
-                        wall.get(&r.index).copied(),
-                    ],
+                    metrics,
                 }
             })
             .collect();

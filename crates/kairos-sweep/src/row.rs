@@ -55,10 +55,22 @@ pub struct Metrics {
     /// manipulability the motion ends in, for the manipulability subtask).
     #[serde(default)]
     pub subtask_end: Option<f64>,
+    /// Largest spread, over the sync groups, of the ticks at which their tasks arrive (the
+    /// first tick at or after `start + t_f`, where the arrival error is measured) [ticks].
+    #[serde(default)]
+    pub sync_ticks: Option<u64>,
+    /// Joints whose largest |τ| exceeded their limit, over the arms with limits.
+    #[serde(default)]
+    pub torque_violations: Option<u64>,
+    /// Non-finite numbers among the figures the run reports (final states, torques, every
+    /// task's and pair's figures, the schedule's); a state that turns non-finite mid-run
+    /// fails the run instead (the plant refuses it).
+    #[serde(default)]
+    pub non_finite: Option<u64>,
 }
 
 /// The metrics' names, in table order.
-pub const METRICS: [&str; 7] = [
+pub const METRICS: [&str; 10] = [
     "arrival_error",
     "sync_error",
     "makespan_ratio",
@@ -66,11 +78,14 @@ pub const METRICS: [&str; 7] = [
     "contacts",
     "peak_torque_ratio",
     "subtask_end",
+    "sync_ticks",
+    "torque_violations",
+    "non_finite",
 ];
 
 impl Metrics {
     /// The metric values in [`METRICS`] order.
-    pub fn values(&self) -> [Option<f64>; 7] {
+    pub fn values(&self) -> [Option<f64>; METRICS.len()] {
         [
             self.arrival_error,
             self.sync_error,
@@ -79,6 +94,9 @@ impl Metrics {
             self.contacts.map(|c| c as f64),
             self.peak_torque_ratio,
             self.subtask_end,
+            self.sync_ticks.map(|c| c as f64),
+            self.torque_violations.map(|c| c as f64),
+            self.non_finite.map(|c| c as f64),
         ]
     }
 
@@ -91,13 +109,22 @@ impl Metrics {
             .iter()
             .flat_map(|a| a.tasks.iter().map(|t| t.arrival_error)));
         let mut groups: std::collections::BTreeMap<&str, Vec<Option<f64>>> = Default::default();
+        let mut ticks: std::collections::BTreeMap<&str, Vec<u64>> = Default::default();
         for (spec, arm) in scenario.arms.iter().zip(&s.arms) {
             for (t, ts) in spec.tasks.iter().zip(&arm.tasks) {
                 if let Some(label) = &t.sync {
                     groups.entry(label).or_default().push(ts.time_within_1mm);
+                    ticks
+                        .entry(label)
+                        .or_default()
+                        .push(arrival_tick(ts.arrival, s.dt));
                 }
             }
         }
+        let sync_ticks = ticks
+            .values()
+            .map(|g| g.iter().max().unwrap_or(&0) - g.iter().min().unwrap_or(&0))
+            .max();
         let sync_error = groups
             .values()
             .map(|g| {
@@ -145,8 +172,69 @@ impl Metrics {
                 .iter()
                 .filter_map(|a| a.tasks.last().map(|t| t.subtask_end))
                 .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x)))),
+            sync_ticks,
+            torque_violations: scenario.arms.iter().any(|a| a.tau_max.is_some()).then(|| {
+                scenario
+                    .arms
+                    .iter()
+                    .zip(&s.arms)
+                    .filter_map(|(spec, arm)| Some((spec.tau_max.as_ref()?, arm)))
+                    .flat_map(|(lim, arm)| arm.max_torque.iter().zip(lim.iter()))
+                    .filter(|(t, l)| t > l)
+                    .count() as u64
+            }),
+            non_finite: Some(non_finite(s)),
         }
     }
+}
+
+/// The tick at which the run measures an arrival at `arrival` [s]: the first tick `k` with
+/// `k·dt ≥ arrival` (within the monitor's `1e-9·dt` tolerance), as `ArmMonitor` does.
+fn arrival_tick(arrival: f64, dt: f64) -> u64 {
+    let at = arrival - 1e-9 * dt;
+    let mut k = (at / dt).ceil().max(0.0) as u64;
+    while k > 0 && (k - 1) as f64 * dt >= at {
+        k -= 1;
+    }
+    while (k as f64) * dt < at {
+        k += 1;
+    }
+    k
+}
+
+/// How many of the numbers a summary reports are not finite (`time_within_1mm` may be
+/// absent — a task that never settled — which is no number at all).
+fn non_finite(s: &Summary) -> u64 {
+    let mut values: Vec<f64> = Vec::new();
+    if let Some(sch) = &s.schedule {
+        values.extend([
+            sch.makespan,
+            sch.lower_bound,
+            sch.sequential_makespan,
+            sch.predicted_min_clearance,
+        ]);
+    }
+    for p in &s.clearance {
+        values.extend([p.min, p.time]);
+    }
+    for a in &s.arms {
+        values.extend(a.final_q.iter().chain(&a.final_x).chain(&a.max_torque));
+        for t in &a.tasks {
+            values.extend([
+                t.start,
+                t.t_f,
+                t.arrival,
+                t.arrival_error,
+                t.peak_speed,
+                t.peak_speed_time,
+                t.max_joint_speed_after,
+                t.subtask_start,
+                t.subtask_end,
+            ]);
+            values.extend(t.time_within_1mm);
+        }
+    }
+    values.iter().filter(|v| !v.is_finite()).count() as u64
 }
 
 /// One line of `results.jsonl`.
@@ -239,6 +327,7 @@ pub fn run(
                 mode: "in-process".into(),
                 plant: scenario.plant,
                 wait: "none".into(),
+                wait_reason: None,
             };
             match LogObserver::create(
                 path,
@@ -279,4 +368,18 @@ pub fn run(
     row.metrics = Metrics::of(&scenario, &summary);
     row.summary = serde_json::to_value(&summary).ok();
     Some(row)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::arrival_tick;
+
+    #[test]
+    fn an_arrival_is_measured_at_the_first_tick_at_or_after_it() {
+        assert_eq!(arrival_tick(1.413, 1e-3), 1413);
+        assert_eq!(arrival_tick(0.0035, 1e-3), 4);
+        // Round-off above a tick boundary stays on that tick, as in the monitor.
+        assert_eq!(arrival_tick(0.1 + 0.2, 1e-3), 300);
+        assert_eq!(arrival_tick(0.0, 1e-3), 0);
+    }
 }

@@ -19,6 +19,7 @@ fn every_shipped_sweep_loads_with_its_variants() {
         ("case3-zeta-alpha.toml", 20),
         ("cells-1000.toml", 1000),
         ("cells-plant.toml", 200),
+        ("soak-10000.toml", 10_000),
     ];
     let mut shipped: Vec<String> = std::fs::read_dir(sweeps_dir())
         .unwrap()

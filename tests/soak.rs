@@ -1,0 +1,63 @@
+//! Cells of the 10 000-cell soak (`scenarios/sweeps/soak-10000.toml`, README "Soak") kept
+//! as tests, scheduled and run in-process with the checks the soak makes of every row: no
+//! contact, the margin kept, every figure finite, no torque above its limit, every arrival
+//! on its goal.
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+mod common;
+
+use common::{parse, root, run_timed, scheduled};
+use kairos_sim::metrics::Summary;
+
+/// Loads `tests/soak/NAME`.
+fn cell(name: &str) -> kairos_scenario::Scenario {
+    let path = root().join("tests/soak").join(name);
+    let text = std::fs::read_to_string(&path).unwrap();
+    parse(&path, &text).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// The soak's checks of one run.
+fn assert_sound(s: &kairos_scenario::Scenario, summary: &Summary) {
+    assert!(summary.clearance.iter().all(|c| c.contacts == 0), "contact");
+    assert!(
+        summary.clearance.iter().all(|c| c.min >= s.margin),
+        "margin broken"
+    );
+    for (spec, arm) in s.arms.iter().zip(&summary.arms) {
+        let lim = spec.tau_max.expect("random cells have torque limits");
+        for (j, t) in arm.max_torque.iter().enumerate() {
+            assert!(
+                t.is_finite() && *t <= lim[j],
+                "{} joint {}: {t} > {}",
+                arm.name,
+                j + 1,
+                lim[j]
+            );
+        }
+        for t in &arm.tasks {
+            // TBG arrivals on the exact plant: round-off and the sampled coupling's drift.
+            assert!(
+                t.arrival_error < 1e-6,
+                "{}: arrival error {}",
+                arm.name,
+                t.arrival_error
+            );
+        }
+    }
+}
+
+#[test]
+fn the_slowest_cell_of_the_soak_is_scheduled_safely() {
+    // Its arm a0's second task is retimed from 3.8 s to 302 s by the certification's
+    // re-planning (README, "Soak": the makespan outliers); whatever the duration, what runs
+    // must keep every check of the soak.
+    let s = cell("cell-280.toml");
+    let (timing, schedule) = scheduled(&s);
+    eprintln!(
+        "cell 280: makespan {:.3} s, lower bound {:.3} s",
+        schedule.makespan, schedule.lower_bound
+    );
+    assert!(schedule.makespan >= schedule.lower_bound);
+    let (summary, _) = run_timed(&s, &timing);
+    assert_sound(&s, &summary);
+}
