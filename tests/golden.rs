@@ -7,7 +7,8 @@
 //! file order), of the log's attachments and its deterministic metadata, and of
 //! `kairos schedule --json`. The in-process run must reproduce the manifest exactly; the
 //! multi-process lock-step run must reproduce it too, except for the parts that are
-//! nondeterministic by design (the `runtime` object, the pids printed, `mode`/`wait`).
+//! nondeterministic by design (the `runtime` object, the pids printed, `mode`/`wait`/
+//! `wait_reason`).
 //!
 //! `KAIROS_GOLDEN=record cargo test --test golden` rewrites the manifests: only ever on a
 //! commit whose behaviour is the reference.
@@ -96,7 +97,7 @@ fn without_runtime(mut v: Value) -> Value {
 
 /// Digests of a run log: per topic (messages in file order: sequence, log and publish
 /// time, payload), attachments, and the metadata records (minus the build identity, and
-/// `mode`/`wait` and the summary's `runtime`, which depend on the run mode).
+/// `mode`/`wait`/`wait_reason` and the summary's `runtime`, which depend on the run mode).
 fn log_digest(path: &Path) -> Value {
     let buf = std::fs::read(path).unwrap();
     let mut topics: BTreeMap<String, (u64, Sha256)> = BTreeMap::new();
@@ -137,7 +138,15 @@ fn log_digest(path: &Path) -> Value {
             mcap::records::Record::Metadata(m) => {
                 let mut kv = Map::new();
                 for (k, v) in &m.metadata {
-                    if ["kairos_version", "git_commit", "mode", "wait"].contains(&k.as_str()) {
+                    if [
+                        "kairos_version",
+                        "git_commit",
+                        "mode",
+                        "wait",
+                        "wait_reason",
+                    ]
+                    .contains(&k.as_str())
+                    {
                         continue;
                     }
                     let v = if k == "summary" {

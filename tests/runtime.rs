@@ -341,6 +341,13 @@ fn real_time_hold_keeps_the_others_running_and_reports_the_fault() {
     let rt = &s["runtime"];
     assert_eq!(rt["mode"], "realtime");
     assert_eq!(rt["rate_hz"], 1000.0);
+    // No --wait: the run says which strategy it chose for its mode, arms and cores, and why.
+    let chosen = rt["wait"].as_str().unwrap();
+    assert!(
+        err.contains(&format!("kairos: wait {chosen}: real time, 2 arm(s)")),
+        "{err}"
+    );
+    assert!(rt["scheduling"].as_str().unwrap().contains("SCHED_FIFO") == (chosen != "yield"));
     let ticks = s["ticks"].as_u64().unwrap();
     let total = 3805; // the handover cell's schedule: makespan 2.805 s + 1 s settling
     assert_eq!(ticks, total, "the run went on to its end");
@@ -377,7 +384,11 @@ fn a_killed_world_takes_every_arm_with_it_within_two_seconds() {
         gone_after.as_secs_f64() * 1e3
     );
     assert_none_left(&arms);
-    // The contract: each arm checks its parent every 100 ms.
+    // The contract: the kernel signals each arm when the world dies, and an arm checks its
+    // parent every 100 ms regardless; leaving takes ~20 ms of iceoryx2 cleanup. Measured
+    // 15-220 ms from the SIGKILL at a machine load of 10-18 on 2 cores (README, "Faults");
+    // the rest of the 2 s is for a machine that gives the arms no CPU for a while (a trial
+    // on a loaded machine once took 1.3 s, before the signal, with the 100 ms poll alone).
     assert!(
         gone_after < Duration::from_secs(2),
         "arms lived {gone_after:?} after the world"

@@ -134,9 +134,9 @@ pub struct IpcArgs {
     /// Seconds per real-time run (0: skip).
     #[arg(long, default_value_t = 60.0)]
     pub realtime_secs: f64,
-    /// Wait strategy of the real-time runs.
-    #[arg(long, value_enum, default_value_t = WaitArg::Yield)]
-    pub realtime_wait: WaitArg,
+    /// Wait strategies of the real-time runs (each for every real-time arm count).
+    #[arg(long, value_delimiter = ',', default_value = "poll,yield,block,hybrid")]
+    pub realtime_wait: Vec<WaitArg>,
     /// Write the figures as JSON.
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,
@@ -169,8 +169,9 @@ pub struct RunArgs {
     /// multi-process runs give bit-identical results).
     #[arg(long)]
     pub in_process: bool,
-    /// How processes wait for each other's samples; `auto`: hybrid in lock-step, yield in
-    /// real time (the lowest tick latency measured; it keeps the cores busy).
+    /// How processes wait for each other's samples; `auto`: hybrid in lock-step; in real
+    /// time yield when every process has a core to spare, else block (README, "Real time
+    /// under load"); the run prints which and why.
     #[arg(long, value_enum, default_value_t = RunWait::Auto)]
     pub wait: RunWait,
     /// Pace the run by the wall clock at HZ ticks per second (default 1/dt); commands that
@@ -261,10 +262,10 @@ impl From<WaitArg> for WaitStrategy {
     }
 }
 
-/// `kairos run --wait`: a strategy, or `auto` (hybrid in lock-step, yield in real time).
+/// `kairos run --wait`: a strategy, or `auto` (chosen per mode, arm count and cores).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum RunWait {
-    /// Hybrid in lock-step, yield in real time.
+    /// The default for the mode, the arm count and the cores (`kairos_runtime::default_wait`).
     Auto,
     /// Busy-spin.
     Poll,
@@ -277,16 +278,20 @@ pub enum RunWait {
 }
 
 impl RunWait {
-    /// The strategy for a run that is real-time paced or not.
-    pub fn strategy(self, realtime: bool) -> WaitStrategy {
-        match self {
-            RunWait::Auto if realtime => WaitStrategy::Yield,
-            RunWait::Auto => WaitStrategy::Hybrid,
+    /// The strategy for a run of `arms` arm processes, real-time paced or not, on this
+    /// machine's cores; with the reason when it was chosen for the user (`auto`).
+    pub fn strategy(self, realtime: bool, arms: usize) -> (WaitStrategy, Option<String>) {
+        let given = match self {
+            RunWait::Auto => {
+                let c = kairos_runtime::default_wait(realtime, arms, kairos_runtime::cores());
+                return (c.strategy, Some(c.reason));
+            }
             RunWait::Poll => WaitStrategy::Poll,
             RunWait::Yield => WaitStrategy::Yield,
             RunWait::Block => WaitStrategy::Block,
             RunWait::Hybrid => WaitStrategy::Hybrid,
-        }
+        };
+        (given, None)
     }
 }
 

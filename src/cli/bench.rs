@@ -96,15 +96,106 @@ pub struct RealTimeRow {
     pub latency_p99_us: f64,
     /// Largest latency [µs].
     pub latency_max_us: f64,
+    /// The world's scheduling class (`RuntimeStats::scheduling`).
+    pub scheduling: String,
 }
 
 /// Everything `kairos bench ipc` measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct IpcBench {
+    /// Cores this process may use (`std::thread::available_parallelism`).
+    pub cores: usize,
     /// Lock-step rows.
     pub lock_step: Vec<LockStepRow>,
     /// Real-time rows.
     pub realtime: Vec<RealTimeRow>,
+}
+
+/// Thousands as `k` for the tables.
+fn rate(x: f64) -> String {
+    if x >= 10_000.0 {
+        format!("{:.1} k", x / 1000.0)
+    } else {
+        format!("{x:.0}")
+    }
+}
+
+impl IpcBench {
+    /// The figures as markdown tables, ready to paste into README: lock-step throughput,
+    /// real-time misses per strategy, and per arm count the strategy that missed least
+    /// beside the default `kairos run` takes on this machine.
+    pub fn markdown(&self) -> String {
+        let mut t = String::new();
+        if !self.lock_step.is_empty() {
+            let _ = writeln!(
+                t,
+                "Lock-step, {} cores:\n\n| arms | wait | ticks/s | round trip p50 / p99 |\n| --- | --- | --- | --- |",
+                self.cores
+            );
+            for r in &self.lock_step {
+                let _ = writeln!(
+                    t,
+                    "| {} | `{}` | {} | {:.0} / {:.0} µs |",
+                    r.arms,
+                    r.wait,
+                    rate(r.ticks_per_s),
+                    r.round_trip_p50_us,
+                    r.round_trip_p99_us
+                );
+            }
+            t.push('\n');
+        }
+        if self.realtime.is_empty() {
+            return t;
+        }
+        let secs = self.realtime[0].ticks.saturating_sub(1) as f64 / self.realtime[0].rate_hz;
+        let _ = writeln!(
+            t,
+            "Real time, 1 kHz, {secs:.0} s per run, {} cores:\n\n| arms | wait | misses | in world stalls | outside stalls | tick latency p50 / p99 / max | world stalls, max lateness | wall | scheduling |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+            self.cores
+        );
+        for r in &self.realtime {
+            let _ = writeln!(
+                t,
+                "| {} | `{}` | {} of {} | {} | {} | {:.0} / {:.0} / {:.0} µs | {}, {:.1} ms | {:.1} s | {} |",
+                r.arms,
+                r.wait,
+                r.misses,
+                r.ticks * r.arms as u64,
+                r.misses_in_world_stalls,
+                r.misses - r.misses_in_world_stalls,
+                r.latency_p50_us,
+                r.latency_p99_us,
+                r.latency_max_us,
+                r.world_stalls,
+                r.world_lateness_max_us / 1000.0,
+                r.seconds,
+                r.scheduling
+            );
+        }
+        t.push('\n');
+        let mut arms: Vec<usize> = self.realtime.iter().map(|r| r.arms).collect();
+        arms.dedup();
+        for n in arms {
+            let rows = self.realtime.iter().filter(|r| r.arms == n);
+            // Fewest misses; among equals, fewest outside stalls, then the lower p99.
+            let best = rows
+                .min_by(|a, b| {
+                    (a.misses, a.misses - a.misses_in_world_stalls)
+                        .cmp(&(b.misses, b.misses - b.misses_in_world_stalls))
+                        .then(a.latency_p99_us.total_cmp(&b.latency_p99_us))
+                })
+                .map_or("-", |r| r.wait.as_str());
+            let chosen = kairos_runtime::default_wait(true, n, self.cores);
+            let _ = writeln!(
+                t,
+                "- {n} arms: fewest misses `{best}`; the real-time default here is `{}` ({}).",
+                chosen.strategy.name(),
+                chosen.reason
+            );
+        }
+        t
+    }
 }
 
 /// What to measure.
@@ -121,8 +212,8 @@ pub struct IpcBenchOptions {
     pub realtime_arms: Vec<usize>,
     /// Real-time seconds per run (0: none).
     pub realtime_secs: f64,
-    /// Wait strategy of the real-time runs.
-    pub realtime_wait: WaitStrategy,
+    /// Wait strategies of the real-time runs.
+    pub realtime_waits: Vec<WaitStrategy>,
     /// The `kairos` executable.
     pub exe: PathBuf,
 }
@@ -161,6 +252,7 @@ fn run_logged(
                 mode: mode.name().into(),
                 plant: s.plant,
                 wait: wait.name().into(),
+                wait_reason: None,
             },
         )?),
         None => None,
@@ -404,14 +496,27 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> anyhow::Re
     }
     let mut realtime = Vec::new();
     if opts.realtime_secs > 0.0 {
-        for &n in &opts.realtime_arms {
-            let wait = opts.realtime_wait;
+        for (n, wait) in opts
+            .realtime_arms
+            .iter()
+            .flat_map(|&n| opts.realtime_waits.iter().map(move |&w| (n, w)))
+        {
+            // Only a real hang ends a bench run: a loaded machine stalls arms for seconds.
             let mode = Mode::RealTime {
                 rate_hz: 1000.0,
                 hold_last: 3,
-                hang_timeout: Duration::from_millis(500),
+                hang_timeout: Duration::from_secs(10),
             };
-            let rt = run_cell(n, opts.realtime_secs, wait, mode, &opts.exe)?;
+            let rt = match run_cell(n, opts.realtime_secs, wait, mode, &opts.exe) {
+                Ok(rt) => rt,
+                Err(e) => {
+                    progress(&format!(
+                        "realtime 1 kHz {n} arm(s) {}: failed: {e}",
+                        wait.name()
+                    ));
+                    continue;
+                }
+            };
             let mut p50s: Vec<f64> = rt.arms.iter().map(|a| a.latency.p50_us).collect();
             p50s.sort_by(f64::total_cmp);
             let row = RealTimeRow {
@@ -427,6 +532,7 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> anyhow::Re
                 latency_p50_us: p50s[p50s.len() / 2],
                 latency_p99_us: rt.arms.iter().map(|a| a.latency.p99_us).fold(0.0, f64::max),
                 latency_max_us: rt.arms.iter().map(|a| a.latency.max_us).fold(0.0, f64::max),
+                scheduling: rt.scheduling.clone(),
             };
             progress(&format!(
                 "realtime 1 kHz {n} arm(s) {}: {} ticks in {:.1} s, {} misses ({} in world stalls), latency p50 {:.0} µs p99 {:.0} µs max {:.0} µs; world stalls {}, max lateness {:.0} µs",
@@ -445,6 +551,7 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> anyhow::Re
         }
     }
     Ok(IpcBench {
+        cores: kairos_runtime::cores(),
         lock_step,
         realtime,
     })
@@ -507,11 +614,12 @@ fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
         ticks,
         realtime_arms,
         realtime_secs,
-        realtime_wait: realtime_wait.into(),
+        realtime_waits: realtime_wait.into_iter().map(Into::into).collect(),
         exe,
     };
     let result = ipc(&opts, &mut |line| println!("{line}"))
         .map_err(|e| Failure::run(format!("bench ipc: {e}")))?;
+    print!("\n{}", result.markdown());
     if let Some(p) = json {
         let text = serde_json::to_string_pretty(&result)
             .map_err(|e| Failure::run(format!("bench: {e}")))?;

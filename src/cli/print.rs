@@ -83,8 +83,13 @@ pub fn summary(s: &Summary) {
     }
     if let Some(rt) = &s.runtime {
         println!(
-            "runtime: {} ({} wait), {:.0} ticks/s; world stalls {}, world wake-up lateness max {:.0} µs",
-            rt.mode, rt.wait, rt.ticks_per_s, rt.world_stalls, rt.world_lateness.max_us
+            "runtime: {} ({} wait, {}), {:.0} ticks/s; world stalls {}, world wake-up lateness max {:.0} µs",
+            rt.mode,
+            rt.wait,
+            rt.scheduling,
+            rt.ticks_per_s,
+            rt.world_stalls,
+            rt.world_lateness.max_us
         );
         for a in &rt.arms {
             println!(

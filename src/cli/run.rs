@@ -55,9 +55,15 @@ pub fn schedule_only(path: &Path, json: Option<&Path>) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The multi-process options of `kairos run`, checked.
-fn multi_options(args: &RunArgs, scenario: &Scenario) -> Result<MultiOptions, Failure> {
-    let wait = args.wait.strategy(args.realtime.is_some());
+/// The multi-process options of `kairos run`, checked, and why the wait strategy was
+/// chosen when `--wait` was not given.
+fn multi_options(
+    args: &RunArgs,
+    scenario: &Scenario,
+) -> Result<(MultiOptions, Option<String>), Failure> {
+    let (wait, wait_reason) = args
+        .wait
+        .strategy(args.realtime.is_some(), scenario.arms.len());
     if args.timeout_ms == 0 || args.hang_timeout_ms == 0 {
         return Err(Failure::input(
             "--timeout-ms and --hang-timeout-ms must be positive",
@@ -103,7 +109,7 @@ fn multi_options(args: &RunArgs, scenario: &Scenario) -> Result<MultiOptions, Fa
         inject.push((i, Injected::HangAt(tick)));
     }
     let exe = kairos_exe()?;
-    Ok(MultiOptions {
+    let opts = MultiOptions {
         world: WorldOptions {
             wait,
             mode,
@@ -113,7 +119,8 @@ fn multi_options(args: &RunArgs, scenario: &Scenario) -> Result<MultiOptions, Fa
         },
         exe,
         inject,
-    })
+    };
+    Ok((opts, wait_reason))
 }
 
 /// SIGINT and SIGTERM set this to their number: the run stops cleanly at the next tick.
@@ -151,10 +158,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             "--realtime and fault injection need the multi-process runtime (drop --in-process)",
         ));
     }
-    let multi = if args.in_process {
-        None
+    let (multi, wait_reason) = if args.in_process {
+        (None, None)
     } else {
-        Some(multi_options(args, &scenario)?)
+        let (m, why) = multi_options(args, &scenario)?;
+        (Some(m), why)
     };
     for (flag, v, max) in [
         ("--log-flush", args.log_flush, 3600.0),
@@ -230,6 +238,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             wait: multi
                 .as_ref()
                 .map_or_else(|| "none".into(), |m| m.world.wait.name().into()),
+            wait_reason: wait_reason.clone(),
         };
         let obs = LogObserver::create(
             &log_path,
@@ -273,6 +282,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
                 list.len(),
                 list.join(", ")
             );
+            let why = wait_reason.as_deref().unwrap_or("given by --wait");
+            eprintln!("kairos: wait {}: {why}", opts.world.wait.name());
             Some(arms)
         }
     };

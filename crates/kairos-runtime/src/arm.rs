@@ -1,18 +1,51 @@
 //! The arm side: one process per arm (`kairos arm`, spawned by the world). It knows its
 //! controller only; it answers every state it receives with the command for it, until the
-//! world says stop — or until the world is gone, which it notices within
-//! [`PARENT_CHECK`] (its parent process changes when the world dies, even by SIGKILL).
+//! world says stop — or until the world is gone (its parent process changes when the world
+//! dies, even by SIGKILL). It learns that at once: the kernel sends it [`WORLD_DEATH_SIGNAL`]
+//! when the world exits (`PR_SET_PDEATHSIG`), which also ends a blocking wait; and it
+//! checks its parent every [`PARENT_CHECK`] in any case (the signal is tied to the thread
+//! that spawned the arm, and a kernel may refuse it).
 
 use crate::error::IpcError;
 use crate::ipc::{self, ArmPorts, Ipc, RunId};
 use crate::msg::{CommandMsg, Header, Kind, StateMsg};
+use crate::os;
 use crate::wait::{Pacer, Step, WaitStrategy, block_on};
 use kairos_control::ArmController;
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 /// How often a waiting arm checks that the world is still its parent.
 pub const PARENT_CHECK: Duration = Duration::from_millis(100);
+
+/// The signal the kernel sends an arm when the thread that spawned it exits: SIGUSR1
+/// (nothing else in kairos uses it; its handler only raises a flag).
+pub const WORLD_DEATH_SIGNAL: i32 = signal_hook::consts::SIGUSR1;
+
+/// Raised by [`WORLD_DEATH_SIGNAL`]: check the parent now.
+#[derive(Debug)]
+struct DeathWatch {
+    raised: Arc<AtomicBool>,
+}
+
+impl DeathWatch {
+    /// Installs the flag's handler, then asks for the signal. Best effort: without them
+    /// the periodic check remains.
+    fn install() -> Self {
+        let raised = Arc::new(AtomicBool::new(false));
+        if signal_hook::flag::register(WORLD_DEATH_SIGNAL, Arc::clone(&raised)).is_ok() {
+            let _ = os::parent_death_signal(WORLD_DEATH_SIGNAL);
+        }
+        Self { raised }
+    }
+
+    /// Whether the signal came since the last call.
+    fn take(&self) -> bool {
+        self.raised.swap(false, Ordering::Relaxed)
+    }
+}
 
 /// How long an arm retries opening the world's services.
 const OPEN_TIMEOUT: Duration = Duration::from_secs(10);
@@ -38,6 +71,10 @@ pub struct RunLink {
     pub world_pid: u32,
     /// A simulated fault.
     pub inject: Option<Injected>,
+    /// The real-time priority to ask for (`SCHED_FIFO`), with fine timer slack
+    /// ([`crate::WorldOptions::priority`]); `None`: the normal class.
+    #[serde(default)]
+    pub priority: Option<i32>,
 }
 
 /// How an arm process ended.
@@ -78,7 +115,14 @@ fn world_alive(link: &RunLink) -> Result<(), ServeError> {
 /// Serves the world until it says stop. `ctrl` is this arm's controller, built from the
 /// same scenario and schedule as the world's, so its commands are the in-process ones.
 pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, ServeError> {
+    // Asked for before the first check: a world that died in between is seen by the check.
+    let death = DeathWatch::install();
     world_alive(link)?;
+    if let Some(p) = link.priority {
+        // Best effort, as the world's: refused, the arm runs in the normal class.
+        let _ = os::timer_slack(crate::world::REALTIME_TIMER_SLACK_NS);
+        let _ = os::fifo(p);
+    }
     let cfg = RunId { token: link.token }.config()?;
     let node = ipc::node(&cfg, &format!("kairos-arm-{}", link.arm))?;
     let sname = ipc::state_service(link.arm);
@@ -107,7 +151,7 @@ pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, ServeError> {
     ))?;
     let mut last_seq = 0;
     loop {
-        let m = next_state(link, &subscriber, &listener, &sname)?;
+        let m = next_state(link, &death, &subscriber, &listener, &sname)?;
         match m.header.check(link.token) {
             Some(Kind::Stop) => return Ok(Exit::Stopped),
             Some(Kind::Tick) if m.header.arm == arm && m.header.seq > last_seq => {}
@@ -138,9 +182,11 @@ pub fn serve(link: &RunLink, ctrl: &ArmController) -> Result<Exit, ServeError> {
     }
 }
 
-/// Waits for the next state sample, checking the world's liveness every [`PARENT_CHECK`].
+/// Waits for the next state sample, checking the world's liveness every [`PARENT_CHECK`]
+/// and at once when the death signal came.
 fn next_state(
     link: &RunLink,
+    death: &DeathWatch,
     subscriber: &iceoryx2::port::subscriber::Subscriber<Ipc, StateMsg, ()>,
     listener: &iceoryx2::port::listener::Listener<Ipc>,
     what: &str,
@@ -152,7 +198,7 @@ fn next_state(
             return Ok(*s);
         }
         let now = Instant::now();
-        if now >= next_check {
+        if death.take() || now >= next_check {
             world_alive(link)?;
             next_check = now + PARENT_CHECK;
         }

@@ -24,13 +24,14 @@ pub mod error;
 pub mod hold;
 pub mod ipc;
 pub mod msg;
+mod os;
 mod wait;
 pub mod world;
 
 pub use arm::ServeError;
 pub use clock::{Clock, SystemClock};
 pub use error::{Iceoryx2Error, IpcError};
-pub use wait::{SPIN_BUDGET, WaitStrategy};
+pub use wait::{SPIN_BUDGET, WaitChoice, WaitStrategy, cores, default_wait};
 pub use world::{
     ArmStats, Fault, FaultKind, Latency, Mode, OnFault, Remote, RuntimeStats, SpawnError,
     WorldOptions,

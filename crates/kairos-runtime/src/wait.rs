@@ -63,6 +63,57 @@ impl WaitStrategy {
     }
 }
 
+/// The strategy a run takes when `--wait` is not given, and why.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct WaitChoice {
+    /// The strategy.
+    pub strategy: WaitStrategy,
+    /// Why, in words (printed by `kairos run`, kept in the log's `run` metadata).
+    pub reason: String,
+}
+
+/// Cores this process may use (`std::thread::available_parallelism`; 1 if unknown).
+pub fn cores() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The default strategy for a run in real time or lock-step with `arms` arm processes on
+/// `cores` cores: the one that missed least where it was measured (README, "Real time under
+/// load"), a missed 1 ms deadline weighing far more than a few µs of median latency.
+///
+/// - Lock-step has no deadline to miss: `hybrid`, within a few per cent of the fastest
+///   (`yield`) and the only fast one that frees its core while an answer takes long.
+/// - Real time with a core for every process and one to spare (`arms + 1 < cores`):
+///   `yield`, the lowest latency, and no spinner waits for another's core.
+/// - Real time with more processes than that: `block`. A spinning arm stays runnable, so
+///   the scheduler gives the waiting processes (and any other load) their slices in turn and
+///   a state can wait for its arm a whole slice; a blocked arm is woken by the kernel at
+///   once, ahead of the spinners and the builds beside it.
+pub fn default_wait(realtime: bool, arms: usize, cores: usize) -> WaitChoice {
+    let processes = arms + 1;
+    if !realtime {
+        return WaitChoice {
+            strategy: WaitStrategy::Hybrid,
+            reason: "lock-step: no deadline to miss; hybrid is within a few per cent of the fastest and frees its core while an answer takes long".into(),
+        };
+    }
+    if processes < cores {
+        WaitChoice {
+            strategy: WaitStrategy::Yield,
+            reason: format!(
+                "real time, {arms} arm(s) + world = {processes} processes < {cores} cores: every spinner has its own core"
+            ),
+        }
+    } else {
+        WaitChoice {
+            strategy: WaitStrategy::Block,
+            reason: format!(
+                "real time, {arms} arm(s) + world = {processes} processes on {cores} cores: spinners would share cores, blocked arms are woken at once"
+            ),
+        }
+    }
+}
+
 /// One step of a wait loop: what to do before checking the condition again.
 #[derive(Debug)]
 pub(crate) enum Step {
@@ -137,6 +188,22 @@ impl Pacer {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_default_blocks_in_real_time_unless_every_process_has_a_core_to_spare() {
+        assert_eq!(default_wait(false, 8, 2).strategy, WaitStrategy::Hybrid);
+        assert_eq!(default_wait(false, 1, 64).strategy, WaitStrategy::Hybrid);
+        assert_eq!(default_wait(true, 4, 2).strategy, WaitStrategy::Block);
+        assert_eq!(default_wait(true, 8, 2).strategy, WaitStrategy::Block);
+        assert_eq!(default_wait(true, 1, 2).strategy, WaitStrategy::Block);
+        assert_eq!(default_wait(true, 4, 6).strategy, WaitStrategy::Yield);
+        assert_eq!(default_wait(true, 4, 5).strategy, WaitStrategy::Block);
+        assert!(
+            default_wait(true, 8, 2)
+                .reason
+                .contains("9 processes on 2 cores")
+        );
+    }
 
     #[test]
     fn names_round_trip() {

@@ -161,6 +161,7 @@ impl ArmProcesses {
                     wait: opts.world.wait,
                     world_pid,
                     inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
+                    priority: opts.world.priority(),
                 };
                 let stdin =
                     serde_json::to_vec(&setup(scenario, timing, i, link)).map_err(|source| {

@@ -40,7 +40,7 @@ mod spawn;
 mod stats;
 
 pub use fault::{Fault, FaultKind, describe};
-pub use options::{Mode, OnFault, WorldOptions};
+pub use options::{Mode, OnFault, REALTIME_PRIORITY, REALTIME_TIMER_SLACK_NS, WorldOptions};
 pub use spawn::{ArmSpawn, SpawnError};
 pub use stats::{ArmStats, Latency, RuntimeStats};
 
@@ -49,6 +49,7 @@ use crate::error::IpcError;
 use crate::hold::hold_torque;
 use crate::ipc::{self, COMMAND_EVENT, CommandSub, Ipc, RunId, StatePub, WorldPorts};
 use crate::msg::{CommandMsg, Header, Kind, StateMsg};
+use crate::os;
 use crate::wait::{Pacer, Step, block_on};
 use crate::{CommandSource, SourceError};
 use deadline::{Miss, RealTime};
@@ -104,6 +105,8 @@ pub struct Remote<C: Clock = SystemClock> {
     ticks: u64,
     lateness: Histogram,
     finished: Option<RuntimeStats>,
+    /// The world thread's scheduling class, in words, and whether it was raised.
+    scheduling: (String, bool),
     /// The world's node (also keeps the ports alive).
     node: Node<Ipc>,
     /// Per arm: missed the last tick's deadline.
@@ -209,6 +212,7 @@ impl<C: Clock> Remote<C> {
             } => Some(RealTime::new(rate_hz, hold_last, hang_timeout, n, now)),
             Mode::LockStep { .. } => None,
         };
+        let scheduling = prioritise(&opts);
         Ok(Self {
             token: run.token,
             opts,
@@ -228,6 +232,7 @@ impl<C: Clock> Remote<C> {
             ticks: 0,
             lateness: Histogram::new(),
             finished: None,
+            scheduling,
             node,
         })
     }
@@ -524,6 +529,7 @@ impl<C: Clock> Remote<C> {
         RuntimeStats {
             mode: self.opts.mode.name().to_owned(),
             wait: self.opts.wait.name().to_owned(),
+            scheduling: self.scheduling.0.clone(),
             rate_hz: match self.opts.mode {
                 Mode::RealTime { rate_hz, .. } => Some(rate_hz),
                 Mode::LockStep { .. } => None,
@@ -558,6 +564,22 @@ impl<C: Clock> Remote<C> {
                 .collect(),
             faults: self.faults.clone(),
         }
+    }
+}
+
+/// A real-time world thread asks for fine timer slack and, when its strategy blocks, the
+/// real-time class ([`WorldOptions::priority`]); returns the class in words and whether it
+/// was raised (undone when the run finishes).
+fn prioritise(opts: &WorldOptions) -> (String, bool) {
+    if matches!(opts.mode, Mode::RealTime { .. }) {
+        let _ = os::timer_slack(REALTIME_TIMER_SLACK_NS);
+    }
+    match opts.priority() {
+        None => ("normal".into(), false),
+        Some(p) => match os::fifo(p) {
+            Ok(()) => (format!("SCHED_FIFO {p}"), true),
+            Err(e) => (format!("normal (SCHED_FIFO {p} refused: {e})"), false),
+        },
     }
 }
 
@@ -666,6 +688,12 @@ impl<C: Clock> CommandSource for Remote<C> {
                 }
             }
             self.finished = Some(self.stats(wall));
+            if self.scheduling.1 {
+                let _ = os::normal();
+            }
+            if matches!(self.opts.mode, Mode::RealTime { .. }) {
+                os::default_timer_slack();
+            }
         }
         self.finished.clone()
     }

@@ -43,6 +43,15 @@ pub enum OnFault {
     Hold,
 }
 
+/// The `SCHED_FIFO` priority a real-time run's processes ask for when they wait by blocking
+/// (low among real-time priorities: above every normal process, below the kernel's own
+/// threads and anything an administrator ranked higher).
+pub const REALTIME_PRIORITY: i32 = 10;
+
+/// Timer slack a real-time run's processes ask for [ns] (the kernel's default is 50 µs, by
+/// which every sleep may end late).
+pub const REALTIME_TIMER_SLACK_NS: u64 = 1_000;
+
 /// The world's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorldOptions {
@@ -56,4 +65,19 @@ pub struct WorldOptions {
     pub startup_timeout: Duration,
     /// Control period [s] (for the hold law).
     pub dt: f64,
+}
+
+impl WorldOptions {
+    /// The real-time priority the run's processes ask for: [`REALTIME_PRIORITY`] in real
+    /// time with a strategy that blocks (`block`, `hybrid`), so the kernel wakes them ahead
+    /// of every normal process; never for a spinning strategy, which at a real-time
+    /// priority would starve the machine's other work.
+    pub fn priority(&self) -> Option<i32> {
+        match (self.mode, self.wait) {
+            (Mode::RealTime { .. }, WaitStrategy::Block | WaitStrategy::Hybrid) => {
+                Some(REALTIME_PRIORITY)
+            }
+            _ => None,
+        }
+    }
 }

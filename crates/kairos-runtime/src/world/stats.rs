@@ -98,6 +98,9 @@ pub struct RuntimeStats {
     pub mode: String,
     /// Wait strategy.
     pub wait: String,
+    /// The world's scheduling class: `normal`, `SCHED_FIFO 10`, or `normal (SCHED_FIFO 10
+    /// refused: …)` where the kernel did not permit it (the arms ask for the same).
+    pub scheduling: String,
     /// Real-time rate [Hz] (`null` in lock-step).
     pub rate_hz: Option<f64>,
     /// Ticks run.

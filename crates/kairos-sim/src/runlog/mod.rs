@@ -66,6 +66,9 @@ pub struct RunInfo {
     pub plant: kairos_plant::PlantSpec,
     /// Wait strategy (multi-process) or `none`.
     pub wait: String,
+    /// Why the runtime chose the wait strategy (when the user did not): the log's
+    /// `wait_reason` metadata.
+    pub wait_reason: Option<String>,
 }
 
 pub(crate) fn phase_name(p: Phase) -> &'static str {

@@ -98,6 +98,9 @@ impl LogObserver {
         meta.insert("dt".into(), scenario.dt.to_string());
         meta.insert("mode".into(), info.mode.clone());
         meta.insert("wait".into(), info.wait.clone());
+        if let Some(why) = &info.wait_reason {
+            meta.insert("wait_reason".into(), why.clone());
+        }
         meta.insert("coupling".into(), scenario.coupling.name().into());
         meta.insert("plant".into(), info.plant.kind.name().into());
         meta.insert("plant_substeps".into(), info.plant.substeps.to_string());
