@@ -93,9 +93,10 @@ pub fn summary(s: &Summary) {
     }
     if let Some(rt) = &s.runtime {
         outln!(
-            "runtime: {} ({} wait), {:.0} ticks/s; world stalls {}, world wake-up lateness max {:.0} µs",
+            "runtime: {} ({} wait, {}), {:.0} ticks/s; world stalls {}, world wake-up lateness max {:.0} µs",
             rt.mode,
             rt.wait,
+            rt.scheduling,
             rt.ticks_per_s,
             rt.world_stalls,
             rt.world_lateness.max_us
