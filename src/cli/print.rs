@@ -197,7 +197,7 @@ pub fn inspection(path: &Path, ins: &Inspection) {
                 )
             })
             .collect();
-        println!(
+        outln!(
             "    GAPS (records missing, e.g. chunks dropped by recovery; figures from the ticks present): {}",
             gaps.join(", ")
         );

@@ -293,7 +293,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
                 list.join(", ")
             );
             let why = wait_reason.as_deref().unwrap_or("given by --wait");
-            eprintln!("kairos: wait {}: {why}", opts.world.wait.name());
+            errln!("kairos: wait {}: {why}", opts.world.wait.name());
             Some(arms)
         }
     };
@@ -357,9 +357,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             } else {
                 ((&other.1, &theirs[..]), (&rec.0, &mine[..]))
             };
-            let f = kairos_plot::retime_figure(&scenario, with, without, dir, args.plot_format.into()).map_err(|e| {
-                Failure::run(format!("{}: cannot write figures: {e}", dir.display()))
-            })?;
+            let f =
+                kairos_plot::retime_figure(&scenario, with, without, dir, args.plot_format.into())
+                    .map_err(|e| {
+                        Failure::run(format!("{}: cannot write figures: {e}", dir.display()))
+                    })?;
             outln!("figure: {}", f.display());
         }
     }

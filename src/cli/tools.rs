@@ -39,21 +39,21 @@ pub fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
         if r.lossy { "; lossy:" } else { "" }
     );
     for d in &r.dropped {
-        println!("  dropped {d}");
+        outln!("  dropped {d}");
     }
     if r.dropped_records > 0 {
-        println!(
+        outln!(
             "  dropped {} unreadable record(s) outside chunks",
             r.dropped_records
         );
     }
     if r.dropped_bytes > 0 {
-        println!(
+        outln!(
             "  dropped an unfinished tail of {} byte(s) (the writer never finished the file)",
             r.dropped_bytes
         );
     } else if !r.finished {
-        println!("  the input has no data-end record: its writer never finished it");
+        outln!("  the input has no data-end record: its writer never finished it");
     }
     Ok(())
 }

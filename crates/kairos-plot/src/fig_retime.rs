@@ -1,10 +1,10 @@
 //! The re-timing figure: every arm's end-effector speed over time in a disturbed run, with
 //! online re-timing (top) and without (bottom); dashed marks at each task's arrival.
 
-use super::{Area, Backend, Figure, Trace};
 use super::error::DrawError;
 use super::style::{FAMILY, PALETTE, TITLE};
 use super::time_panel::{Curve, TimePanel, time_panel};
+use super::{Area, Backend, Figure, Trace};
 
 /// Size of `fig_retime.png` [px].
 pub const FIG_RETIME_SIZE: (u32, u32) = (1200, 800);
