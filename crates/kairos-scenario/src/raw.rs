@@ -283,6 +283,9 @@ pub struct Task {
     /// Latest absolute arrival [s].
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub deadline: Option<f64>,
+    /// Largest end-effector error at the arrival that counts as arrived [m] (> 0; default
+    /// 1e-6 on the exact plant, 1e-5 on rapier, none for an APF arm). A miss exits 4.
+    #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub arrival_tolerance: Option<f64>,
 }
 
