@@ -365,6 +365,82 @@ fn real_time_hold_keeps_the_others_running_and_reports_the_fault() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The handover cell in real time with arm right stalled for 300 ms at tick 400 (mid-motion);
+/// returns the summary.
+fn stalled_handover(dir: &Path, retime: &str) -> Value {
+    let summary = dir.join(format!("s-{retime}.json"));
+    let (code, _, err) = run(&[
+        scenario_path("cell/handover.toml").to_str().unwrap(),
+        "--realtime",
+        "--inject-stall",
+        "right@400+300",
+        // the stall is a run of misses, not a hang
+        "--hang-timeout-ms",
+        "2000",
+        "--retime",
+        retime,
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    // 4: an arrival outside its 1 µm tolerance — on a busy machine other misses may push an
+    // arm off its path for a tick or two; the millimetre bound below still holds
+    assert!(code == 0 || code == 4, "exit {code}: {err}");
+    json(&summary)
+}
+
+#[test]
+fn real_time_an_arm_held_by_its_misses_is_waited_for_by_its_partner() {
+    let dir = common::scratch("rt-stall");
+    let on = stalled_handover(&dir, "on");
+    let off = stalled_handover(&dir, "off");
+    let sync = |s: &Value| s["sync"][0]["sync_error"].as_f64().unwrap();
+    eprintln!(
+        "sync error after a 300 ms stall: {} s re-timed, {} s not",
+        sync(&on),
+        sync(&off)
+    );
+    // re-timed: together within a tick (other, random holds are re-timed the same way)
+    assert!(sync(&on) <= 1e-3 + 1e-9, "{}", on["sync"]);
+    // not re-timed: right is late by at least the stall, left arrives alone
+    assert!(sync(&off) >= 0.3 - 1e-3, "{}", off["sync"]);
+    let causes: Vec<&str> = on["retimes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["cause"].as_str().unwrap())
+        .collect();
+    assert!(
+        causes.iter().any(|c| c.starts_with("held: right")),
+        "{causes:?}"
+    );
+    assert!(
+        causes
+            .iter()
+            .any(|c| c.starts_with("back: right restarts task 1")),
+        "{causes:?}"
+    );
+    let right = &on["runtime"]["arms"][1];
+    assert!(right["held_ticks"].as_u64().unwrap() >= 250, "{right}");
+    // no fault: the summary has no faults (the key is left out when there are none)
+    assert!(
+        on["faults"].as_array().is_none_or(Vec::is_empty),
+        "{}",
+        on["faults"]
+    );
+    for s in [&on, &off] {
+        for a in s["arms"].as_array().unwrap() {
+            for t in a["tasks"].as_array().unwrap() {
+                let e = t["arrival_error"].as_f64().unwrap();
+                assert!(e < 1e-3, "{}: {t}", a["name"]);
+            }
+        }
+        for p in s["clearance"].as_array().unwrap() {
+            assert_eq!(p["contacts"], 0, "{p}");
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn a_killed_world_takes_every_arm_with_it_within_two_seconds() {
     let dir = common::scratch("kill-world");

@@ -295,6 +295,10 @@ pub struct RunArgs {
     /// Tests: make arm NAME stop answering at tick TICK (NAME@TICK).
     #[arg(long, hide = true, value_name = "NAME@TICK")]
     pub inject_hang: Vec<String>,
+    /// Tests: make arm NAME stop answering at tick TICK for MS milliseconds, then go on
+    /// (NAME@TICK+MS).
+    #[arg(long, hide = true, value_name = "NAME@TICK+MS")]
+    pub inject_stall: Vec<String>,
 }
 
 impl Default for RunArgs {
@@ -317,6 +321,7 @@ impl Default for RunArgs {
             on_fault: OnFaultArg::Stop,
             retime: OnOff::On,
             inject_hang: Vec::new(),
+            inject_stall: Vec::new(),
             log: None,
             no_log: false,
             log_flush: 0.5,

@@ -117,6 +117,20 @@ fn multi_options(
             .map_err(|_| Failure::input(format!("--inject-hang {spec}: bad tick")))?;
         inject.push((i, Injected::HangAt(tick)));
     }
+    for spec in &args.inject_stall {
+        let bad = || Failure::input(format!("--inject-stall {spec}: expected NAME@TICK+MS"));
+        let (name, rest) = spec.split_once('@').ok_or_else(bad)?;
+        let (tick, ms) = rest.split_once('+').ok_or_else(bad)?;
+        let i = scenario
+            .arms
+            .iter()
+            .position(|a| a.name == name)
+            .ok_or_else(|| Failure::input(format!("--inject-stall {spec}: no arm {name}")))?;
+        let (Ok(tick), Ok(ms)) = (tick.parse(), ms.parse()) else {
+            return Err(bad());
+        };
+        inject.push((i, Injected::StallAt { tick, ms }));
+    }
     let exe = kairos_exe()?;
     let opts = MultiOptions {
         world: WorldOptions {
@@ -162,7 +176,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             scenario.plant.kind.name()
         )));
     }
-    if args.in_process && (args.realtime.is_some() || !args.inject_hang.is_empty()) {
+    if args.in_process
+        && (args.realtime.is_some()
+            || !args.inject_hang.is_empty()
+            || !args.inject_stall.is_empty())
+    {
         return Err(Failure::input(
             "--realtime and fault injection need the multi-process runtime (drop --in-process)",
         ));

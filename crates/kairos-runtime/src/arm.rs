@@ -56,6 +56,14 @@ const OPEN_TIMEOUT: Duration = Duration::from_secs(10);
 pub enum Injected {
     /// From this tick on, stop answering without exiting (sleep, still alive).
     HangAt(u64),
+    /// At this tick, stop answering for `ms` milliseconds (sleep), then go on: the world
+    /// sees a run of deadline misses, holds the arm, and takes it back.
+    StallAt {
+        /// First tick of the stall.
+        tick: u64,
+        /// Its length [ms].
+        ms: u64,
+    },
 }
 
 /// An arm process's link to its run.
@@ -153,6 +161,10 @@ pub fn serve(link: &RunLink, ctrl: &mut ArmController) -> Result<Exit, ServeErro
         "hello",
     ))?;
     let mut last_seq = 0;
+    let mut stall = match link.inject {
+        Some(Injected::StallAt { tick, ms }) => Some((tick, Duration::from_millis(ms))),
+        _ => None,
+    };
     loop {
         let m = next_state(link, &death, &subscriber, &listener, &sname)?;
         match m.header.check(link.token) {
@@ -169,6 +181,15 @@ pub fn serve(link: &RunLink, ctrl: &mut ArmController) -> Result<Exit, ServeErro
                 std::thread::sleep(PARENT_CHECK);
                 world_alive(link)?;
             }
+        }
+        if let Some((tick, d)) = stall
+            && m.header.tick >= tick
+        {
+            // Stalled: this request and every one until the sleep ends go unanswered.
+            stall = None;
+            std::thread::sleep(d);
+            world_alive(link)?;
+            continue;
         }
         let h = m.header;
         if let Err(why) = catch_up(link, &retime, &rname, ctrl, &mut applied, h.timing)? {

@@ -70,6 +70,21 @@ pub enum SourceError {
     },
 }
 
+/// Whether the world applied an arm's own command at a tick or held it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ArmHold {
+    /// Its own command (or, for a few missed ticks, its last one) was applied.
+    #[default]
+    Commanded,
+    /// The hold law was applied: the arm missed more deadlines in a row than the world
+    /// bridges with its last command, or it faulted and is held to the end of the run.
+    Held,
+    /// Held at the tick before, it answered in time again; the world still held it at this
+    /// tick (its answer was computed on the timing it had before the hold) and applies its
+    /// commands from the next tick on, once the re-timer has restarted its motion.
+    Back,
+}
+
 /// Gives every arm's command, tick by tick: the in-process controllers or the arm processes.
 pub trait CommandSource: TorqueLaw {
     /// The commands for `tick` at time `t` (sampled coupling: one request per tick).
@@ -100,6 +115,13 @@ pub trait CommandSource: TorqueLaw {
     /// Per arm: whether its command of the last tick missed the deadline (real time; the
     /// world applied a substitute). Empty when nothing can miss.
     fn missed(&self) -> &[bool] {
+        &[]
+    }
+
+    /// Per arm: whether the world held it on the hold law at the last tick, and whether it
+    /// has just come back (real time: sustained deadline misses; either mode: a fault with
+    /// `--on-fault hold`, to the end). Empty when no arm can be held.
+    fn holds(&self) -> &[ArmHold] {
         &[]
     }
 

@@ -150,8 +150,13 @@ pub enum Cause {
     Pause {
         /// Arm.
         arm: usize,
-        /// End of the stop [s].
+        /// End of the stop [s] (for a stop of unknown length, the end assumed now).
         resume: f64,
+        /// A stop of unknown length (the runtime holds the arm): where it stands. Every
+        /// other arm is then certified against it standing there for good — its end is not
+        /// known, so neither is the time it leaves. `None`: a stop of known length, whose
+        /// standing arm is certified at its resume, on its new path.
+        held_at: Option<JVec>,
     },
     /// `arm`'s task `task` restarts now on `path` (from where the arm stopped), no shorter
     /// than `min_t_f`.
@@ -305,7 +310,7 @@ fn propagate(problem: &Problem, plan: &Plan, now: f64, cause: &Cause, extra: f64
                 earliest.insert((*arm, *task), snap(e + extra));
             }
         }
-        Cause::Pause { arm, resume } => {
+        Cause::Pause { arm, resume, .. } => {
             let resume = snap(resume + extra);
             for (k, s) in stat[*arm].iter_mut().enumerate() {
                 match *s {
@@ -529,9 +534,9 @@ fn certify(
     out: &Outcome,
     cause: &Cause,
 ) -> Option<(String, bool)> {
-    let paused = match cause {
-        Cause::Pause { arm, .. } => Some(*arm),
-        _ => None,
+    let (paused, standing) = match cause {
+        Cause::Pause { arm, held_at, .. } => (Some(*arm), held_at.as_ref()),
+        _ => (None, None),
     };
     for (a, k, path) in &out.paths {
         if let Err(hit) = path_obstacles(problem, *a, path) {
@@ -554,11 +559,16 @@ fn certify(
             return Some((why, true));
         }
     }
-    let lines: Vec<Timeline> = (0..trial.arms.len()).map(|i| trial.timeline(i)).collect();
+    let lines: Vec<Timeline> = (0..trial.arms.len())
+        .map(|i| match standing {
+            Some(q) if paused == Some(i) => Timeline::new(*q),
+            _ => trial.timeline(i),
+        })
+        .collect();
     for i in 0..lines.len() {
         for j in i + 1..lines.len() {
             // the paused arm's rest is certified at its resume, on its new path
-            if paused == Some(i) || paused == Some(j) {
+            if standing.is_none() && (paused == Some(i) || paused == Some(j)) {
                 continue;
             }
             let r = check::pair(
@@ -571,12 +581,21 @@ fn certify(
                 true,
             );
             if let Some(at) = r.conflict {
+                let held = standing.is_some() && (paused == Some(i) || paused == Some(j));
                 return Some((
                     format!(
-                        "arms {:?} and {:?} cannot be certified {} m apart at {at:.3} s",
-                        problem.arms[i].name, problem.arms[j].name, problem.margin
+                        "arms {:?} and {:?} cannot be certified {} m apart at {at:.3} s{}",
+                        problem.arms[i].name,
+                        problem.arms[j].name,
+                        problem.margin,
+                        if held {
+                            " (with the held arm standing where it stopped)"
+                        } else {
+                            ""
+                        }
                     ),
-                    false,
+                    // later does not help against an arm that stands there for good
+                    held,
                 ));
             }
         }

@@ -5,11 +5,21 @@
 //! that tick's commands. With re-timing off only the disturbed arm's own tasks move (a late
 //! task starts late, a paused arm's motion restarts after the pause): what happens without
 //! re-timing.
+//!
+//! An arm the runtime holds (sustained deadline misses in real time, or a fault with
+//! `--on-fault hold`) is a pause of unknown length: from the first held tick it is assumed
+//! to stand where it is for [`HOLD_HORIZON`] more, its partners are re-timed for that, and
+//! while the hold lasts the cell is re-timed again each time half the assumed rest has
+//! passed, assuming then that the hold lasts as long again as it already has (at least the
+//! horizon) — so a partner keeps slowing down to wait, ever more, with few re-timings. Every other arm is certified against the held
+//! arm standing where it stopped. When the arm answers again, its interrupted motion
+//! restarts from where it stands (as after a pause) and the cell is re-timed once more.
 
 use crate::timing::Timing;
 use kairos_control::{Controller, Retime, TbgController};
 use kairos_model::{JVec, JointState};
 use kairos_runtime::hold::hold_rate;
+use kairos_runtime::{ArmHold, Fault, FaultKind};
 use kairos_scenario::{Disturbance, Scenario};
 use kairos_schedule::online::{self, Cause, Note, NoteKind, Plan};
 use kairos_schedule::{Path, Problem, Schedule, TORQUE_RESERVE, cap_limited, min_duration};
@@ -67,11 +77,51 @@ pub struct RetimeRecord {
     pub notes: Vec<RetimeNote>,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The shortest rest a hold of unknown length is assumed to have [s]. At each re-timing the
+/// hold is assumed to last `A = max(H, elapsed)` more, and the next re-timing comes when
+/// `A/2` has passed. A waiting partner's remaining planned time shrinks by `(A/2)/(A + R)`
+/// each time (`R` the held motion's remaining duration): in the handover cell it keeps 40 %
+/// of it after a 1 s hold, 13 % after 3 s, 2.5 % after 10 s, with 3, 6 and 9 re-timings.
+/// The price: once back, the cell is late by up to `A` beyond the hold (the re-timer slows
+/// motions down, it never speeds them up), so `H` bounds that price for short holds.
+pub const HOLD_HORIZON: f64 = 0.5;
+
+#[derive(Debug, Clone, PartialEq)]
 enum Trigger {
-    LateStart { arm: usize, task: usize, delay: f64 },
-    PauseAt { arm: usize, at: f64, duration: f64 },
-    Resume { arm: usize, at: f64 },
+    LateStart {
+        arm: usize,
+        task: usize,
+        delay: f64,
+    },
+    PauseAt {
+        arm: usize,
+        at: f64,
+        duration: f64,
+    },
+    Resume {
+        arm: usize,
+        at: f64,
+    },
+    /// The runtime holds `arm` (`why`), assumed until `until`; `first`: the hold begins.
+    Held {
+        arm: usize,
+        until: f64,
+        first: bool,
+        why: String,
+    },
+    /// The runtime takes `arm` back from the hold law.
+    Back {
+        arm: usize,
+    },
+}
+
+/// A hold by the runtime, as the re-timer follows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Holding {
+    /// First held tick [s].
+    since: f64,
+    /// When the hold is re-timed next (half the assumed rest after the last one) [s].
+    next: f64,
 }
 
 /// A run's re-timer.
@@ -85,6 +135,8 @@ pub struct Retimer {
     holds: Vec<Vec<f64>>,
     triggers: Vec<Trigger>,
     paused: Vec<bool>,
+    /// Per arm: held by the runtime, since when and until when it is assumed.
+    holding: Vec<Option<Holding>>,
     interrupted: Vec<Option<usize>>,
     on: bool,
     dt: f64,
@@ -110,11 +162,8 @@ impl Retimer {
         schedule: Option<&Schedule>,
         on: bool,
     ) -> Self {
-        let problem = if scenario.disturbances.is_empty() {
-            None
-        } else {
-            crate::timing::problem(scenario)
-        };
+        // Also without disturbances: the runtime may hold an arm (cheap: no paths).
+        let problem = crate::timing::problem(scenario);
         let plan = match (&problem, schedule) {
             (Some(p), Some(s)) => Some(Plan::new(p, &timing.arms, s)),
             _ => None,
@@ -146,6 +195,7 @@ impl Retimer {
                 .collect(),
             triggers,
             paused: vec![false; scenario.arms.len()],
+            holding: vec![None; scenario.arms.len()],
             interrupted: vec![None; scenario.arms.len()],
             on,
             dt: scenario.dt,
@@ -154,9 +204,13 @@ impl Retimer {
         }
     }
 
-    /// Whether there is nothing to do (no disturbance).
-    pub fn is_idle(&self) -> bool {
-        self.triggers.is_empty() && self.records.is_empty()
+    /// Whether there is nothing to do: no disturbance, no hold by the runtime (`holds`:
+    /// the command source's [`holds`](kairos_runtime::CommandSource::holds) at the last tick).
+    pub fn is_idle(&self, holds: &[ArmHold]) -> bool {
+        self.triggers.is_empty()
+            && self.records.is_empty()
+            && self.holding.iter().all(Option::is_none)
+            && holds.iter().all(|h| *h == ArmHold::Commanded)
     }
 
     /// Per arm: held by the hold law at this tick (paused).
@@ -184,10 +238,20 @@ impl Retimer {
         self.version
     }
 
-    /// Fires what is due at `tick` (time `t`), given every arm's sampled state.
-    pub fn tick(&mut self, scenario: &Scenario, tick: u64, t: f64, states: &[JointState]) -> Step {
+    /// Fires what is due at `tick` (time `t`), given every arm's sampled state and what the
+    /// command source did at the last tick (`holds`, and its `faults`).
+    pub fn tick(
+        &mut self,
+        scenario: &Scenario,
+        tick: u64,
+        t: f64,
+        states: &[JointState],
+        holds: &[ArmHold],
+        faults: &[Fault],
+    ) -> Step {
         let eps = 1e-9 * self.dt;
         let mut step = Step::default();
+        self.follow_holds(t, holds, faults);
         let mut k = 0;
         while k < self.triggers.len() {
             let due = match self.triggers[k] {
@@ -197,19 +261,76 @@ impl Retimer {
                     .and_then(|a| a.get(task))
                     .is_none_or(|m| m.0 <= t + eps),
                 Trigger::PauseAt { at, .. } | Trigger::Resume { at, .. } => at <= t + eps,
+                Trigger::Held { .. } | Trigger::Back { .. } => true,
             };
             if !due {
                 k += 1;
                 continue;
             }
             let trigger = self.triggers.remove(k);
+            let extension = matches!(trigger, Trigger::Held { first: false, .. });
             if let Some(record) = self.fire(scenario, tick, t, trigger, states) {
+                // a hold's re-timing that changed nothing (and noted nothing) is not news
+                if extension && record.1.is_empty() && record.0.notes.is_empty() {
+                    continue;
+                }
                 step.changes.extend(record.1);
                 step.records.push(record.0);
             }
         }
         self.records.extend(step.records.iter().cloned());
         step
+    }
+
+    /// Turns the runtime's holds into triggers: a hold begins, is assumed longer (each time
+    /// half of [`HOLD_HORIZON`] has passed), or ends. An arm paused by the scenario is the
+    /// scenario's business while its pause lasts.
+    fn follow_holds(&mut self, t: f64, holds: &[ArmHold], faults: &[Fault]) {
+        let eps = 1e-9 * self.dt;
+        for (arm, &h) in holds.iter().enumerate().take(self.holding.len()) {
+            if self.paused[arm] {
+                continue;
+            }
+            match (h, self.holding[arm]) {
+                (ArmHold::Held, None) => {
+                    let until = t + HOLD_HORIZON;
+                    self.holding[arm] = Some(Holding {
+                        since: t,
+                        next: t + 0.5 * HOLD_HORIZON,
+                    });
+                    let why = match faults.iter().find(|f| f.index == arm).map(|f| &f.kind) {
+                        Some(FaultKind::Hung { .. }) => "hung, held to the end",
+                        Some(FaultKind::Died { .. }) => "died, held to the end",
+                        None => "deadline misses",
+                    };
+                    self.triggers.push(Trigger::Held {
+                        arm,
+                        until,
+                        first: true,
+                        why: why.to_owned(),
+                    });
+                }
+                (ArmHold::Held, Some(hold)) if t + eps >= hold.next => {
+                    let rest = HOLD_HORIZON.max(t - hold.since);
+                    let until = t + rest;
+                    self.holding[arm] = Some(Holding {
+                        next: t + 0.5 * rest,
+                        ..hold
+                    });
+                    self.triggers.push(Trigger::Held {
+                        arm,
+                        until,
+                        first: false,
+                        why: format!("on the hold law since {:.3} s", hold.since),
+                    });
+                }
+                (ArmHold::Back | ArmHold::Commanded, Some(_)) => {
+                    self.holding[arm] = None;
+                    self.triggers.push(Trigger::Back { arm });
+                }
+                _ => {}
+            }
+        }
     }
 
     fn fire(
@@ -239,22 +360,46 @@ impl Retimer {
                     ),
                 )
             }
+            Trigger::Held {
+                arm,
+                until,
+                first,
+                why,
+            } => {
+                if first {
+                    self.interrupted[arm] = self.under_way(arm, t);
+                }
+                (
+                    Cause::Pause {
+                        arm,
+                        resume: until,
+                        held_at: Some(states.get(arm)?.q),
+                    },
+                    format!(
+                        "held: {} on the hold law ({why}), assumed until {until:.3} s",
+                        self.names[arm]
+                    ),
+                )
+            }
             Trigger::PauseAt { arm, at, duration } => {
                 self.paused[arm] = true;
                 let resume = at + duration;
-                self.interrupted[arm] = self.timing[arm]
-                    .iter()
-                    .position(|m| m.0 <= t + 1e-9 * self.dt && t < m.2);
+                self.interrupted[arm] = self.under_way(arm, t);
                 self.triggers.push(Trigger::Resume { arm, at: resume });
                 (
-                    Cause::Pause { arm, resume },
+                    Cause::Pause {
+                        arm,
+                        resume,
+                        held_at: None,
+                    },
                     format!(
                         "pause: {} held from {at} s for {duration} s",
                         self.names[arm]
                     ),
                 )
             }
-            Trigger::Resume { arm, .. } => {
+            Trigger::Resume { arm, .. } | Trigger::Back { arm } => {
+                let back = matches!(trigger, Trigger::Back { .. });
                 self.paused[arm] = false;
                 let task = self.interrupted[arm].take()?;
                 let a = &scenario.arms[arm];
@@ -273,7 +418,8 @@ impl Retimer {
                         rate: hold_rate(self.dt),
                     },
                     format!(
-                        "resume: {} restarts task {} from where it stopped",
+                        "{}: {} restarts task {} from where it stopped",
+                        if back { "back" } else { "resume" },
                         self.names[arm],
                         task + 1
                     ),
@@ -357,6 +503,13 @@ impl Retimer {
         ))
     }
 
+    /// The task of `arm` under way at `t`, if any.
+    fn under_way(&self, arm: usize, t: f64) -> Option<usize> {
+        self.timing[arm]
+            .iter()
+            .position(|m| m.0 <= t + 1e-9 * self.dt && t < m.2)
+    }
+
     /// Re-timing off (or no schedule to re-time): only the disturbed arm's own tasks move,
     /// each no earlier than the previous arrival plus its hold.
     fn own_arm(&self, now: f64, cause: &Cause) -> online::Outcome {
@@ -368,7 +521,7 @@ impl Retimer {
                 task,
                 earliest,
             } => (*arm, *task, snap(*earliest), None, None),
-            Cause::Pause { arm, resume } => {
+            Cause::Pause { arm, resume, .. } => {
                 let line = &self.timing[*arm];
                 match line
                     .iter()

@@ -19,7 +19,7 @@ use crate::trace::Sample;
 use kairos_control::{Command, ControlError};
 use kairos_model::{JVec, JointState};
 use kairos_plant::{Coupling, CouplingError, Held, Plant, PlantError, RapierError, TorqueLaw};
-use kairos_runtime::{CommandSource, Fault, SourceError};
+use kairos_runtime::{ArmHold, CommandSource, Fault, SourceError};
 use kairos_scenario::Scenario;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -262,12 +262,18 @@ struct Loop<'a> {
 fn pause_torque(scenario: &Scenario, arm: usize, state: &JointState) -> JVec {
     let a = &scenario.arms[arm];
     let mut tau = kairos_runtime::hold::hold_torque(&a.arm, state, scenario.dt);
+    saturate(scenario, arm, &mut tau);
+    tau
+}
+
+/// Clamps a torque to the arm's limits, if it has any.
+fn saturate(scenario: &Scenario, arm: usize, tau: &mut JVec) {
+    let a = &scenario.arms[arm];
     if let Some(lim) = a.tau_max {
         for j in 0..a.arm.dof() {
             tau[j] = tau[j].clamp(-lim[j], lim[j]);
         }
     }
-    tau
 }
 
 /// The source's law, with paused arms on the hold law (continuous coupling).
@@ -330,6 +336,7 @@ impl Loop<'_> {
         let mut points = vec![Vec::new(); n];
         let mut stopped = None;
         let mut last_tick = 0;
+        let mut holds = Vec::new();
         for tick in 0..=ticks {
             last_tick = tick;
             if let Some(sig) = self
@@ -344,10 +351,14 @@ impl Loop<'_> {
             for (i, s) in states.iter_mut().enumerate() {
                 *s = *plant.state(i);
             }
-            let step = if self.retimer.is_idle() {
+            // what the source did at the last tick: an arm it held is re-timed around
+            let step = if self.retimer.is_idle(source.holds()) {
                 Default::default()
             } else {
-                self.retimer.tick(scenario, tick, t, &states)
+                holds.clear();
+                holds.extend_from_slice(source.holds());
+                self.retimer
+                    .tick(scenario, tick, t, &states, &holds, source.faults())
             };
             if !step.changes.is_empty() {
                 source
@@ -373,6 +384,12 @@ impl Loop<'_> {
             for (i, &held) in self.retimer.paused().iter().enumerate() {
                 if held {
                     commands[i].tau = pause_torque(scenario, i, &states[i]);
+                }
+            }
+            // the world's hold law, too, gets no more than the drives can give
+            for (i, h) in source.holds().iter().enumerate().take(n) {
+                if *h != ArmHold::Commanded {
+                    saturate(scenario, i, &mut commands[i].tau);
                 }
             }
             samples.clear();

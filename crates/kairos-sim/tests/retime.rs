@@ -6,9 +6,12 @@ mod common;
 
 use kairos_control::Retime;
 use kairos_model::JVec;
+use kairos_runtime::hold::hold_torque;
+use kairos_runtime::{ArmHold, CommandSource, SourceError};
 use kairos_scenario::Scenario;
 use kairos_sim::metrics::Summary;
 use kairos_sim::observer::Recorder;
+use kairos_sim::retimer::HOLD_HORIZON;
 use kairos_sim::trace::Trace;
 use kairos_sim::{Local, Run, Timing};
 use kairos_test_support::scenario_path;
@@ -367,4 +370,179 @@ fn bad_disturbances_are_located_one_line_errors() {
         err.contains("disturbances[0].duration") && err.contains("after the run"),
         "{err}"
     );
+}
+
+/// The in-process controllers with arm `arm` held by the hold law from tick `from` — as the
+/// world holds an arm that misses its deadlines — until tick `to` (`None`: to the end, as a
+/// faulted arm with `--on-fault hold`), reported through `holds` as the world reports it:
+/// held, then back for one more held tick, then its own commands again.
+struct Holding {
+    inner: Local,
+    arm: usize,
+    from: u64,
+    to: Option<u64>,
+    dt: f64,
+    model: kairos_model::Arm,
+    holds: Vec<ArmHold>,
+}
+
+impl Holding {
+    fn new(s: &Scenario, timing: &Timing, arm: usize, from: u64, to: Option<u64>) -> Self {
+        Self {
+            inner: Local::new(s, timing).unwrap(),
+            arm,
+            from,
+            to,
+            dt: s.dt,
+            model: s.arms[arm].arm.clone(),
+            holds: vec![ArmHold::Commanded; s.arms.len()],
+        }
+    }
+}
+
+impl kairos_plant::TorqueLaw for Holding {
+    fn torque(
+        &mut self,
+        arm: usize,
+        t: f64,
+        state: &kairos_model::JointState,
+    ) -> Result<JVec, kairos_plant::PlantError> {
+        self.inner.torque(arm, t, state)
+    }
+}
+
+impl CommandSource for Holding {
+    fn commands(
+        &mut self,
+        tick: u64,
+        t: f64,
+        states: &[kairos_model::JointState],
+        out: &mut [kairos_control::Command],
+    ) -> Result<(), SourceError> {
+        self.inner.commands(tick, t, states, out)?;
+        let held = tick >= self.from && self.to.is_none_or(|to| tick < to);
+        let h = match held {
+            true => ArmHold::Held,
+            false if self.to == Some(tick) => ArmHold::Back,
+            false => ArmHold::Commanded,
+        };
+        if h != ArmHold::Commanded {
+            out[self.arm].tau = hold_torque(&self.model, &states[self.arm], self.dt);
+        }
+        self.holds[self.arm] = h;
+        Ok(())
+    }
+
+    fn retime(
+        &mut self,
+        tick: u64,
+        version: u32,
+        changes: &[(usize, Retime)],
+    ) -> Result<(), SourceError> {
+        self.inner.retime(tick, version, changes)
+    }
+
+    fn holds(&self) -> &[ArmHold] {
+        &self.holds
+    }
+}
+
+/// Runs the handover cell with `right` held by the runtime over `[from, to)` ticks.
+fn run_held(from: u64, to: Option<u64>, retime: bool) -> (Scenario, Summary) {
+    let s = with("cell/handover.toml", "");
+    let resolved = kairos_sim::resolve(&s).unwrap_or_else(|e| panic!("{e}"));
+    let mut source = Holding::new(&s, &resolved.timing, 1, from, to);
+    let ended = Run::new(&s, &resolved.timing)
+        .schedule(resolved.schedule.as_ref())
+        .retime(retime)
+        .source(&mut source)
+        .execute()
+        .unwrap_or_else(|e| panic!("{e}"));
+    (s, ended.summary)
+}
+
+#[test]
+fn an_arm_held_by_the_runtime_is_waited_for_by_its_partner() {
+    // right held by the runtime (as for deadline misses) from 0.4 s to 0.8 s, mid-motion
+    let (s, on) = run_held(400, Some(800), true);
+    let (_, off) = run_held(400, Some(800), false);
+    let hold = 0.4;
+    println!(
+        "sync error: re-timed {} s, not re-timed {} s",
+        on.sync[0].sync_error, off.sync[0].sync_error
+    );
+    assert!(on.sync[0].sync_error <= s.dt + 1e-12, "{:?}", on.sync);
+    assert!(off.sync[0].sync_error >= hold - s.dt, "{:?}", off.sync);
+    assert_safe(&s, &on);
+    let causes: Vec<&str> = on.retimes.iter().map(|r| r.cause.as_str()).collect();
+    assert!(causes[0].starts_with("held: right"), "{causes:?}");
+    assert!(
+        on.retimes[0]
+            .moved
+            .iter()
+            .any(|m| m.arm == "left" && m.how == "warp")
+    );
+    // re-timed again while the hold lasted, then once when right came back
+    assert!(causes.len() >= 3, "{causes:?}");
+    assert!(
+        causes
+            .last()
+            .unwrap()
+            .starts_with("back: right restarts task 1"),
+        "{causes:?}"
+    );
+    let (left, right) = (&on.arms[0].tasks[0], &on.arms[1].tasks[0]);
+    assert!(right.arrival >= right.planned_arrival + hold - s.dt);
+    // the partner waited: it arrives with right, not when planned
+    assert!((left.arrival - right.arrival).abs() <= s.dt + 1e-12);
+    // the price of not knowing the hold's length: at most one horizon beyond the hold
+    let makespan = |m: &Summary| {
+        m.arms
+            .iter()
+            .flat_map(|a| a.tasks.iter().map(|t| t.arrival))
+            .fold(0.0, f64::max)
+    };
+    let (planned, actual) = (2.805, makespan(&on));
+    println!("makespan {planned} s planned, {actual} s after the hold");
+    assert!(
+        actual <= planned + hold + HOLD_HORIZON + 2.0 * s.dt,
+        "{actual}"
+    );
+}
+
+#[test]
+fn a_partner_keeps_waiting_for_an_arm_held_to_the_end() {
+    // right faulted at 0.4 s and held to the end (`--on-fault hold`): left is re-timed again
+    // and again instead of arriving alone at 1.07 s
+    let (s, on) = run_held(400, None, true);
+    for r in &on.retimes {
+        println!("{:.3} {} {:?}", r.time, r.cause, r.notes);
+    }
+    let left = &on.arms[0].tasks[0];
+    let end = on.ticks as f64 * s.dt;
+    println!(
+        "left/1 planned {} s, due at {} s after the run's end at {end} s",
+        left.planned_arrival, left.arrival
+    );
+    assert!(
+        on.retimes
+            .iter()
+            .all(|r| r.cause.starts_with("held: right"))
+    );
+    // still waiting when the run ends: its arrival is never sampled
+    assert!(left.arrival > end, "{left:?}");
+    assert!(left.arrival_error.is_nan(), "{left:?}");
+    // the hold was assumed to last as long again as it had (at least `HOLD_HORIZON`, 0.5 s),
+    // re-timed when half of that had passed: at 0.40, 0.65, 0.90, 1.15, 1.53, 2.09, 2.93 s
+    assert_eq!(HOLD_HORIZON, 0.5);
+    let times: Vec<f64> = on.retimes.iter().map(|r| r.time).collect();
+    let expected = [0.401, 0.651, 0.901, 1.151, 1.526, 2.089, 2.933];
+    assert_eq!(times.len(), expected.len(), "{times:?}");
+    for (t, e) in times.iter().zip(expected) {
+        assert!((t - e).abs() < 1e-9, "{times:?}");
+    }
+    for p in &on.clearance {
+        assert_eq!(p.contacts, 0, "{}", p.pair);
+        assert!(p.min >= s.margin - 1e-9, "{}: {}", p.pair, p.min);
+    }
 }

@@ -51,7 +51,7 @@ use crate::ipc::{self, COMMAND_EVENT, CommandSub, Ipc, RunId, StatePub, WorldPor
 use crate::msg::{CommandMsg, Header, Kind, StateMsg};
 use crate::os;
 use crate::wait::{Pacer, Step, block_on};
-use crate::{CommandSource, SourceError};
+use crate::{ArmHold, CommandSource, SourceError};
 use deadline::{Miss, RealTime};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -79,6 +79,9 @@ struct RemoteArm {
     retime_pub: iceoryx2::port::publisher::Publisher<Ipc, crate::msg::RetimeMsg, ()>,
     /// Re-timing messages sent to this arm (its timing version).
     timing: u32,
+    /// Re-timings that wait for this arm to come back from the hold law, merged (see
+    /// [`merge`]): a stalled arm reads them in one message, not one per re-timing.
+    deferred: Vec<kairos_control::Retime>,
     child: Option<Child>,
     pid: u32,
     /// The last command received.
@@ -114,6 +117,8 @@ pub struct Remote<C: Clock = SystemClock> {
     node: Node<Ipc>,
     /// Per arm: missed the last tick's deadline.
     missed: Vec<bool>,
+    /// Per arm: held by the hold law at the last tick, or just back from it.
+    holds: Vec<ArmHold>,
     /// The longest time the world's own wait loop did not run in the current tick.
     gap: Duration,
     /// The longest such gap of the run.
@@ -189,6 +194,7 @@ impl<C: Clock> Remote<C> {
                 commands: p.commands,
                 retime_pub: p.retime_pub,
                 timing: 0,
+                deferred: Vec::new(),
                 child,
                 last: None,
                 held: false,
@@ -224,6 +230,7 @@ impl<C: Clock> Remote<C> {
             clock,
             pending: vec![false; arms.len()],
             missed: vec![false; arms.len()],
+            holds: vec![ArmHold::Commanded; arms.len()],
             gap: Duration::ZERO,
             max_gap: Duration::ZERO,
             sent: vec![now; arms.len()],
@@ -253,7 +260,10 @@ impl<C: Clock> Remote<C> {
     }
 
     /// Sends request `seq` for `tick` to arm `i`.
-    fn send(&mut self, i: usize, tick: u64, t: f64, state: &JointState) -> Result<(), IpcError> {
+    fn send(&mut self, i: usize, tick: u64, t: f64, state: &JointState) -> Result<(), SourceError> {
+        if self.holds[i] != ArmHold::Held && !self.arms[i].deferred.is_empty() {
+            self.flush(i, tick)?;
+        }
         let arm = &mut self.arms[i];
         let mut h = Header::new(self.token, Kind::Tick, i as u32, tick, self.seq, t);
         h.timing = arm.timing;
@@ -431,6 +441,29 @@ impl<C: Clock> Remote<C> {
         c
     }
 
+    /// Sends arm `i`'s deferred re-timings as one message (the next timing version).
+    fn flush(&mut self, i: usize, tick: u64) -> Result<(), SourceError> {
+        let arm = &mut self.arms[i];
+        let h = Header::new(self.token, Kind::Retime, i as u32, tick, self.seq, 0.0);
+        let msg =
+            crate::msg::RetimeMsg::new(h, arm.timing + 1, &arm.deferred).ok_or_else(|| {
+                SourceError::Retime {
+                    arm: i,
+                    message: format!(
+                        "{} changes at once, a message carries at most {}",
+                        arm.deferred.len(),
+                        crate::msg::MAX_CHANGES
+                    ),
+                }
+            })?;
+        arm.retime_pub
+            .send_copy(msg)
+            .map_err(|e| IpcError::new(ipc::retime_service(i), e))?;
+        arm.timing += 1;
+        arm.deferred.clear();
+        Ok(())
+    }
+
     fn lock_step(
         &mut self,
         tick: u64,
@@ -459,6 +492,11 @@ impl<C: Clock> Remote<C> {
                 self.fault(i, tick, t, FaultKind::Hung { silent_ms })?;
                 out[i] = self.hold(i, &states[i]);
             }
+            self.holds[i] = if self.arms[i].held {
+                ArmHold::Held
+            } else {
+                ArmHold::Commanded
+            };
         }
         Ok(())
     }
@@ -499,6 +537,15 @@ impl<C: Clock> Remote<C> {
         for i in 0..self.arms.len() {
             self.missed[i] = false;
             if fresh[i] {
+                if self.holds[i] == ArmHold::Held {
+                    // Back from the hold law: this answer ran on the timing from before the
+                    // hold; held once more while its motion is restarted.
+                    self.holds[i] = ArmHold::Back;
+                    self.arms[i].last = None;
+                    out[i] = self.hold(i, &states[i]);
+                } else {
+                    self.holds[i] = ArmHold::Commanded;
+                }
                 continue;
             }
             if !self.arms[i].held
@@ -518,6 +565,7 @@ impl<C: Clock> Remote<C> {
                     Miss::Last => {
                         if let Some(last) = last {
                             out[i] = last;
+                            self.holds[i] = ArmHold::Commanded;
                             continue;
                         }
                     }
@@ -525,6 +573,7 @@ impl<C: Clock> Remote<C> {
                 }
             }
             out[i] = self.hold(i, &states[i]);
+            self.holds[i] = ArmHold::Held;
         }
         Ok(())
     }
@@ -571,6 +620,18 @@ impl<C: Clock> Remote<C> {
             faults: self.faults.clone(),
         }
     }
+}
+
+/// Adds `change` to an arm's pending re-timings so that applying them in order still gives
+/// what applying every change would: a restart (or resume) of a task sets its whole timing,
+/// so it replaces that task's earlier changes; a warp composes with what came before, so it
+/// is appended.
+fn merge(pending: &mut Vec<kairos_control::Retime>, change: kairos_control::Retime) {
+    use kairos_control::Retime;
+    if matches!(change, Retime::Restart { .. } | Retime::Resume { .. }) {
+        pending.retain(|c| c.task() != change.task());
+    }
+    pending.push(change);
 }
 
 /// A real-time world thread asks for fine timer slack and, when its strategy blocks, the
@@ -662,28 +723,26 @@ impl<C: Clock> CommandSource for Remote<C> {
         _version: u32,
         changes: &[(usize, kairos_control::Retime)],
     ) -> Result<(), SourceError> {
-        for (i, arm) in self.arms.iter_mut().enumerate() {
-            let mine: Vec<_> = changes.iter().filter(|c| c.0 == i).map(|c| c.1).collect();
-            if mine.is_empty() || arm.held {
+        for i in 0..self.arms.len() {
+            let arm = &mut self.arms[i];
+            let mut mine = changes.iter().filter(|c| c.0 == i).map(|c| c.1).peekable();
+            if mine.peek().is_none() || arm.held {
                 continue;
             }
-            let h = Header::new(self.token, Kind::Retime, i as u32, tick, self.seq, 0.0);
-            let msg = crate::msg::RetimeMsg::new(h, arm.timing + 1, &mine).ok_or_else(|| {
-                SourceError::Retime {
-                    arm: i,
-                    message: format!(
-                        "{} changes at once, a message carries at most {}",
-                        mine.len(),
-                        crate::msg::MAX_CHANGES
-                    ),
-                }
-            })?;
-            arm.retime_pub
-                .send_copy(msg)
-                .map_err(|e| IpcError::new(ipc::retime_service(i), e))?;
-            arm.timing += 1;
+            for c in mine {
+                merge(&mut arm.deferred, c);
+            }
+            // An arm on the hold law is not reading: its re-timings wait, merged, until it
+            // answers again (then `send` flushes them before its next state).
+            if self.holds[i] != ArmHold::Held {
+                self.flush(i, tick)?;
+            }
         }
         Ok(())
+    }
+
+    fn holds(&self) -> &[ArmHold] {
+        &self.holds
     }
 
     fn faults(&self) -> &[Fault] {
@@ -738,5 +797,53 @@ impl<C: Clock> CommandSource for Remote<C> {
 impl<C: Clock> Drop for Remote<C> {
     fn drop(&mut self) {
         let _ = self.finish();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::merge;
+    use kairos_control::Retime;
+
+    fn restart(task: usize, start: f64) -> Retime {
+        Retime::Restart {
+            task,
+            start,
+            t_f: 1.0,
+        }
+    }
+
+    fn warp(task: usize, arrival: f64) -> Retime {
+        Retime::Warp {
+            task,
+            t0: 0.5,
+            window: 0.25,
+            arrival,
+        }
+    }
+
+    #[test]
+    fn a_held_arms_re_timings_merge_to_what_applying_each_would_give() {
+        let mut pending = Vec::new();
+        // two extensions of a hold move the same tasks: only the last timing of each stays
+        for change in [
+            restart(0, 1.0),
+            restart(1, 3.0),
+            restart(0, 1.5),
+            restart(1, 3.5),
+        ] {
+            merge(&mut pending, change);
+        }
+        assert_eq!(pending, vec![restart(0, 1.5), restart(1, 3.5)]);
+        // a warp composes with what came before it: kept, in order
+        merge(&mut pending, warp(1, 4.0));
+        merge(&mut pending, warp(1, 4.5));
+        assert_eq!(
+            pending,
+            vec![restart(0, 1.5), restart(1, 3.5), warp(1, 4.0), warp(1, 4.5)]
+        );
+        // and a restart of that task replaces its warps too
+        merge(&mut pending, restart(1, 5.0));
+        assert_eq!(pending, vec![restart(0, 1.5), restart(1, 5.0)]);
     }
 }
