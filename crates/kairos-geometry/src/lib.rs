@@ -52,6 +52,25 @@ impl ArmShape {
         (self.points[i], self.points[i + 1], self.radii[i])
     }
 
+    /// Signed clearance between the point `p` and the nearest capsule (negative inside).
+    /// Against a body within a disc of radius `R` around `p`, `point_clearance(p) − R` is a
+    /// lower bound of the clearance: a cheap test that skips exact queries.
+    pub fn point_clearance(&self, p: Vec2) -> f64 {
+        let mut best = f64::INFINITY;
+        for i in 0..self.n {
+            let (a, b, r) = self.link(i);
+            let ab = b - a;
+            let len2 = ab.norm_squared();
+            let u = if len2 > 0.0 {
+                ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            best = best.min((p - (a + ab * u)).norm() - r);
+        }
+        best
+    }
+
     /// The axis-aligned box around every capsule: `(min, max)`.
     pub fn aabb(&self) -> (Vec2, Vec2) {
         let mut lo = Vec2::repeat(f64::INFINITY);

@@ -150,3 +150,47 @@ fn proximity_names_the_closest_links() {
     assert_eq!((p.link, p.other), (1, 0));
     assert!((p.distance - 0.15).abs() < 1e-12);
 }
+
+#[test]
+fn a_points_clearance_less_the_bounding_disc_never_exceeds_the_obstacles() {
+    use kairos_geometry::{ArmShape, arm_obstacle};
+    use kairos_model::{Arm, Link};
+    let link = |length| Link {
+        length,
+        mass: 1.0,
+        com: 0.5 * length,
+        inertia: 0.01,
+        radius: 0.04,
+    };
+    let arm = Arm::new(
+        Vec2::zeros(),
+        &[link(0.8), link(0.6), link(0.4)],
+        Vec2::new(0.0, -9.81),
+    )
+    .expect("arm");
+    let mut rng = Rng(7);
+    for _ in 0..2000 {
+        let q = kairos_model::jvec(&[
+            6.3 * rng.uniform(),
+            6.3 * rng.uniform() - 3.15,
+            6.3 * rng.uniform() - 3.15,
+        ]);
+        let shape = ArmShape::new(&arm, &q);
+        let obstacle = Obstacle::Box {
+            center: rng.point(),
+            half_extents: Vec2::new(0.05 + 0.3 * rng.uniform(), 0.05 + 0.3 * rng.uniform()),
+            angle: 3.0 * rng.uniform(),
+        };
+        let (centre, radius) = obstacle.bounding_circle();
+        let bound = shape.point_clearance(centre) - radius;
+        let exact = arm_obstacle(&shape, &obstacle).distance;
+        assert!(bound <= exact + 1e-12, "bound {bound} > clearance {exact}");
+        // against a disc, the bound is the clearance itself
+        let disc = Obstacle::Circle {
+            center: centre,
+            radius,
+        };
+        let exact = arm_obstacle(&shape, &disc).distance;
+        assert!((bound - exact).abs() < 1e-12, "{bound} vs {exact}");
+    }
+}

@@ -216,9 +216,25 @@ pub(crate) fn path_obstacles(p: &Problem, a: usize, path: &Path) -> Result<f64, 
     let arm = &p.arms[a].arm;
     let travel = 0.5 * path.point_speed() / path.intervals() as f64;
     let mut best = f64::INFINITY;
+    if p.obstacles.is_empty() {
+        return Ok(best);
+    }
+    // every sample's capsules once, not once per obstacle
+    let shapes: Vec<(f64, ArmShape)> = path
+        .samples()
+        .map(|(u, q, ..)| (u, ArmShape::new(arm, q)))
+        .collect();
     for (o, obs) in p.obstacles.iter().enumerate() {
-        for (u, q, ..) in path.samples() {
-            let d = arm_obstacle(&ArmShape::new(arm, q), obs).distance;
+        let (centre, radius) = obs.bounding_circle();
+        for &(u, ref shape) in &shapes {
+            // A lower bound of the clearance from the obstacle's bounding disc: a sample that
+            // can be neither the closest so far (with a 1e-9 m allowance for the exact
+            // query's rounding) nor a hit needs no exact query, and the result is the same.
+            let bound = shape.point_clearance(centre) - radius;
+            if bound > best + 1e-9 && bound - travel >= p.margin {
+                continue;
+            }
+            let d = arm_obstacle(shape, obs).distance;
             best = best.min(d);
             if d - travel < p.margin {
                 return Err(ObstacleHit {
