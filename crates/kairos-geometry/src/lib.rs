@@ -17,6 +17,18 @@ pub use proximity::{Proximity, arm_arm, arm_obstacle, capsule_capsule, segment_s
 
 use kairos_model::{Arm, JVec, Vec2};
 
+/// Distance from the point `p` to the segment `a b` (closed form).
+pub fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let ab = b - a;
+    let len2 = ab.norm_squared();
+    let u = if len2 > 0.0 {
+        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * u)).norm()
+}
+
 /// The capsules of one arm in one posture.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ArmShape {
@@ -59,14 +71,7 @@ impl ArmShape {
         let mut best = f64::INFINITY;
         for i in 0..self.n {
             let (a, b, r) = self.link(i);
-            let ab = b - a;
-            let len2 = ab.norm_squared();
-            let u = if len2 > 0.0 {
-                ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            best = best.min((p - (a + ab * u)).norm() - r);
+            best = best.min(point_segment_distance(p, a, b) - r);
         }
         best
     }

@@ -105,6 +105,13 @@ impl Obstacle {
         }
     }
 
+    /// A lower bound of [`Self::capsule`]'s clearance, from the obstacle's bounding disc:
+    /// cheap (no exact query), exact for a disc.
+    pub fn capsule_lower_bound(&self, a: Vec2, b: Vec2, r: f64) -> f64 {
+        let (centre, radius) = self.bounding_circle();
+        crate::point_segment_distance(centre, a, b) - radius - r
+    }
+
     /// Ball-shaped bound `(centre, radius)` of the obstacle, for quick rejection.
     pub fn bounding_circle(&self) -> (Vec2, f64) {
         match self {

@@ -78,6 +78,8 @@ fn circle_and_box_clearances_match_sampling() {
             angle: 0.7,
         };
         let (d, _, _) = bx.capsule(a, b, r);
+        // the cheap bound the clearance subtask skips far obstacles with
+        assert!(bx.capsule_lower_bound(a, b, r) <= d + 1e-12);
         let mut sampled = f64::INFINITY;
         for i in 0..=4000 {
             let q = a + (b - a) * (i as f64 / 4000.0);

@@ -34,6 +34,11 @@ impl Clearance {
         let d0 = self.influence;
         for i in 0..n {
             for obs in &self.obstacles {
+                // beyond the influence distance for certain (1e-9 m spare for rounding): no
+                // contribution, and no exact query
+                if obs.capsule_lower_bound(pts[i], pts[i + 1], self.radii[i]) >= d0 + 1e-9 {
+                    continue;
+                }
                 let (d, p, normal) = obs.capsule(pts[i], pts[i + 1], self.radii[i]);
                 if d >= d0 {
                     continue;
