@@ -3,7 +3,8 @@
 //! tasks after them shift, every pair re-certified) and a re-plan after a pause (a new
 //! path from the stopped arm's posture, its minimal duration, the same propagation and
 //! certification). Targets: warp-only p99 ≤ 1 ms (one control period at 1 kHz), re-plan
-//! ≤ 10 ms.
+//! ≤ 10 ms. Also the re-time of a hold of unknown length (an arm the runtime holds), which
+//! must fit between two ticks like a warp.
 //!
 //! `cargo bench --bench retime` (criterion, then p50 / p99 / max of 300 timed calls each)
 #![allow(clippy::expect_used, clippy::unwrap_used)]
@@ -75,6 +76,19 @@ fn resume(c: &Cell) -> (f64, Cause) {
     (now, cause)
 }
 
+/// a1 held by the runtime at 1.2 s, mid-motion in its task 2, for a time not known: assumed
+/// to stand where it is for `HOLD_HORIZON` (its partner warped, the rest shifted, every
+/// pair certified against a1 standing there).
+fn held(c: &Cell) -> (f64, Cause) {
+    let now = 1.2;
+    let cause = Cause::Pause {
+        arm: 0,
+        resume: now + kairos_sim::retimer::HOLD_HORIZON,
+        held_at: Some(c.plan.timeline(0).posture(now)),
+    };
+    (now, cause)
+}
+
 fn replan(c: &Cell) -> online::Outcome {
     let (now, cause) = resume(c);
     online::retime(&c.problem, &c.plan, now, &cause)
@@ -97,6 +111,10 @@ fn benches(cr: &mut Criterion) {
     });
     g.bench_function("re-plan after a pause (new path), 4-arm cell", |b| {
         b.iter(|| black_box(replan(&c)))
+    });
+    let (held_now, held_cause) = held(&c);
+    g.bench_function("hold of unknown length, 4-arm cell", |b| {
+        b.iter(|| black_box(online::retime(&c.problem, &c.plan, held_now, &held_cause)))
     });
     g.finish();
 }
@@ -126,6 +144,13 @@ fn percentiles() {
     });
     println!(
         "re-plan after a pause, 4-arm cell: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms (target <= 10 ms)"
+    );
+    let (now, cause) = held(&c);
+    let (p50, p99, max) = time(&|| {
+        black_box(online::retime(&c.problem, &c.plan, now, &cause));
+    });
+    println!(
+        "hold of unknown length (re-time at its onset), 4-arm cell: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms (target p99 <= 1 ms)"
     );
 }
 
