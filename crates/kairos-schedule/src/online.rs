@@ -220,6 +220,22 @@ enum Status {
     Pending,
 }
 
+/// Why a trial timing failed its certification, and what may still make it pass.
+struct Failure {
+    reason: String,
+    retry: Retry,
+    /// The task that failed, where one did (else the disturbance's own is named).
+    task: Option<(usize, usize)>,
+}
+
+enum Retry {
+    /// A later timing (the disturbance's effect delayed further).
+    Later,
+    /// Nothing: a new path's, a warp's torque (a later arrival would only ask a stronger
+    /// slow-down), an arm that stands there for good.
+    Never,
+}
+
 /// Re-times `plan` at `now` (a tick time) for `cause`.
 pub fn retime(problem: &Problem, plan: &Plan, now: f64, cause: &Cause) -> Outcome {
     let mut extra = 0.0;
@@ -235,20 +251,22 @@ pub fn retime(problem: &Problem, plan: &Plan, now: f64, cause: &Cause) -> Outcom
                 .map(|(_, _, p)| p);
             trial.apply(*arm, change, path);
         }
-        let Some(why) = certify(problem, &trial, now, &out, cause) else {
+        let Some(failure) = certify(problem, &trial, now, &out, cause) else {
             return out;
         };
-        if extra + RETRY_STEP > RETRY_LIMIT + 1e-9 || why.1 {
-            let (arm, task) = origin(cause);
-            out.notes.push(Note {
-                kind: NoteKind::Uncertified,
-                arm,
-                task,
-                reason: why.0,
-            });
-            return out;
+        match failure.retry {
+            Retry::Later if extra + RETRY_STEP <= RETRY_LIMIT + 1e-9 => extra += RETRY_STEP,
+            _ => {
+                let (arm, task) = failure.task.unwrap_or_else(|| origin(cause));
+                out.notes.push(Note {
+                    kind: NoteKind::Uncertified,
+                    arm,
+                    task,
+                    reason: failure.reason,
+                });
+                return out;
+            }
         }
-        extra += RETRY_STEP;
     }
 }
 
@@ -526,37 +544,42 @@ fn warp_window(
     Ok((t0, w))
 }
 
-/// `None` if the trial plan passes; else why, and whether retrying later cannot help.
+/// `None` if the trial plan passes; else why, and what may still help.
 fn certify(
     problem: &Problem,
     trial: &Plan,
     now: f64,
     out: &Outcome,
     cause: &Cause,
-) -> Option<(String, bool)> {
+) -> Option<Failure> {
     let (paused, standing) = match cause {
         Cause::Pause { arm, held_at, .. } => (Some(*arm), held_at.as_ref()),
         _ => (None, None),
     };
     for (a, k, path) in &out.paths {
         if let Err(hit) = path_obstacles(problem, *a, path) {
-            return Some((
-                format!(
+            return Some(Failure {
+                reason: format!(
                     "task {}'s new path passes {:.4} m from obstacle {} (margin {} m)",
                     k + 1,
                     hit.distance,
                     hit.obstacle,
                     problem.margin
                 ),
-                true,
-            ));
+                retry: Retry::Never,
+                task: Some((*a, *k)),
+            });
         }
     }
     for (arm, change) in &out.changes {
         if let Retime::Warp { task, .. } = change
             && let Some(why) = warp_torque(problem, trial, *arm, *task, now)
         {
-            return Some((why, true));
+            return Some(Failure {
+                reason: why,
+                retry: Retry::Never,
+                task: Some((*arm, *task)),
+            });
         }
     }
     let lines: Vec<Timeline> = (0..trial.arms.len())
@@ -582,8 +605,8 @@ fn certify(
             );
             if let Some(at) = r.conflict {
                 let held = standing.is_some() && (paused == Some(i) || paused == Some(j));
-                return Some((
-                    format!(
+                return Some(Failure {
+                    reason: format!(
                         "arms {:?} and {:?} cannot be certified {} m apart at {at:.3} s{}",
                         problem.arms[i].name,
                         problem.arms[j].name,
@@ -595,8 +618,9 @@ fn certify(
                         }
                     ),
                     // later does not help against an arm that stands there for good
-                    held,
-                ));
+                    retry: if held { Retry::Never } else { Retry::Later },
+                    task: None,
+                });
             }
         }
     }
