@@ -204,13 +204,14 @@ impl Retimer {
         }
     }
 
-    /// Whether there is nothing to do: no disturbance, no hold by the runtime (`holds`:
-    /// the command source's [`holds`](kairos_runtime::CommandSource::holds) at the last tick).
+    /// Whether there is nothing to do: no disturbance, no hold by the runtime to follow
+    /// (`holds`: the command source's [`holds`](kairos_runtime::CommandSource::holds) at the
+    /// last tick; a cell with an apf arm does not follow them).
     pub fn is_idle(&self, holds: &[ArmHold]) -> bool {
         self.triggers.is_empty()
             && self.records.is_empty()
             && self.holding.iter().all(Option::is_none)
-            && holds.iter().all(|h| *h == ArmHold::Commanded)
+            && (self.problem.is_none() || holds.iter().all(|h| *h == ArmHold::Commanded))
     }
 
     /// Per arm: held by the hold law at this tick (paused).
@@ -286,6 +287,10 @@ impl Retimer {
     /// half of [`HOLD_HORIZON`] has passed), or ends. An arm paused by the scenario is the
     /// scenario's business while its pause lasts.
     fn follow_holds(&mut self, t: f64, holds: &[ArmHold], faults: &[Fault]) {
+        // a cell with an apf arm cannot be re-timed: its holds stay the world's alone
+        if self.problem.is_none() {
+            return;
+        }
         let eps = 1e-9 * self.dt;
         for (arm, &h) in holds.iter().enumerate().take(self.holding.len()) {
             if self.paused[arm] {

@@ -276,20 +276,29 @@ fn saturate(scenario: &Scenario, arm: usize, tau: &mut JVec) {
     }
 }
 
-/// The source's law, with paused arms on the hold law (continuous coupling).
+/// The source's law, with paused arms on the hold law and the arms the source holds
+/// saturated at their limits (continuous coupling).
 struct Paused<'a> {
     source: &'a mut dyn CommandSource,
     paused: &'a [bool],
+    holds: &'a [ArmHold],
     scenario: &'a Scenario,
 }
 
 impl TorqueLaw for Paused<'_> {
     fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
         if self.paused.get(arm).copied().unwrap_or(false) {
-            Ok(pause_torque(self.scenario, arm, state))
-        } else {
-            self.source.torque(arm, t, state)
+            return Ok(pause_torque(self.scenario, arm, state));
         }
+        let mut tau = self.source.torque(arm, t, state)?;
+        if self
+            .holds
+            .get(arm)
+            .is_some_and(|h| *h != ArmHold::Commanded)
+        {
+            saturate(self.scenario, arm, &mut tau);
+        }
+        Ok(tau)
     }
 }
 
@@ -351,12 +360,10 @@ impl Loop<'_> {
             for (i, s) in states.iter_mut().enumerate() {
                 *s = *plant.state(i);
             }
-            // what the source did at the last tick: an arm it held is re-timed around
-            let step = if self.retimer.is_idle(source.holds()) {
+            // `holds`: what the source did at the last tick (an arm it held is re-timed around)
+            let step = if self.retimer.is_idle(&holds) {
                 Default::default()
             } else {
-                holds.clear();
-                holds.extend_from_slice(source.holds());
                 self.retimer
                     .tick(scenario, tick, t, &states, &holds, source.faults())
             };
@@ -386,8 +393,10 @@ impl Loop<'_> {
                     commands[i].tau = pause_torque(scenario, i, &states[i]);
                 }
             }
+            holds.clear();
+            holds.extend_from_slice(source.holds());
             // the world's hold law, too, gets no more than the drives can give
-            for (i, h) in source.holds().iter().enumerate().take(n) {
+            for (i, h) in holds.iter().enumerate().take(n) {
                 if *h != ArmHold::Commanded {
                     saturate(scenario, i, &mut commands[i].tau);
                 }
@@ -427,10 +436,14 @@ impl Loop<'_> {
             }
             let stepped = match self.coupling {
                 Coupling::Sampled => plant.step(&mut Held(&taus)),
-                Coupling::Continuous if self.retimer.paused().iter().any(|&p| p) => {
+                Coupling::Continuous
+                    if self.retimer.paused().iter().any(|&p| p)
+                        || holds.iter().any(|h| *h != ArmHold::Commanded) =>
+                {
                     plant.step(&mut Paused {
                         source: &mut *source,
                         paused: self.retimer.paused(),
+                        holds: &holds,
                         scenario,
                     })
                 }
