@@ -35,6 +35,7 @@ fn options(s: &Scenario) -> MultiOptions {
             on_fault: OnFault::Stop,
             startup_timeout: Duration::from_secs(60),
             dt: s.dt,
+            readmit: kairos_sim::timing::problem(s).is_some(),
         },
         exe: env!("CARGO_BIN_EXE_kairos").into(),
         inject: Vec::new(),

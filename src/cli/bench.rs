@@ -270,6 +270,7 @@ fn run_logged(
             on_fault: OnFault::Stop,
             startup_timeout: Duration::from_secs(30),
             dt: s.dt,
+            readmit: kairos_sim::timing::problem(&s).is_some(),
         },
         exe: exe.to_owned(),
         inject: Vec::new(),

@@ -139,6 +139,7 @@ fn multi_options(
             on_fault,
             startup_timeout: Duration::from_secs(30),
             dt: scenario.dt,
+            readmit: kairos_sim::timing::problem(scenario).is_some(),
         },
         exe,
         inject,

@@ -57,12 +57,14 @@ pub struct Plan {
     q0: Vec<JVec>,
     /// Per arm (scenario order), per task.
     pub arms: Vec<Vec<PlanTask>>,
+    /// Per arm: held for a time not known, standing at this posture (see [`Plan::stand`]).
+    standing: Vec<Option<JVec>>,
 }
 
 impl Plan {
     /// The plan a schedule starts with (`timing`: per arm its timed tasks).
     pub fn new(problem: &Problem, timing: &[Vec<TimedTask>], schedule: &Schedule) -> Self {
-        let arms = timing
+        let arms: Vec<Vec<PlanTask>> = timing
             .iter()
             .zip(&schedule.timelines)
             .map(|(tasks, line)| {
@@ -81,7 +83,17 @@ impl Plan {
             .collect();
         Self {
             q0: problem.arms.iter().map(|a| a.q0).collect(),
+            standing: vec![None; arms.len()],
             arms,
+        }
+    }
+
+    /// Arm `arm` is held for a time not known, standing at `q` (`None`: it moves again).
+    /// Every re-timing while it stands certifies the other arms against it standing there
+    /// for good, whatever its cause.
+    pub fn stand(&mut self, arm: usize, q: Option<JVec>) {
+        if let Some(s) = self.standing.get_mut(arm) {
+            *s = q;
         }
     }
 
@@ -582,11 +594,13 @@ fn certify(
             });
         }
     }
+    // arms held for a time not known stand where they stopped: the cause's, and any other
+    let stands = |i: usize| match standing {
+        Some(q) if paused == Some(i) => Some(*q),
+        _ => trial.standing.get(i).copied().flatten(),
+    };
     let lines: Vec<Timeline> = (0..trial.arms.len())
-        .map(|i| match standing {
-            Some(q) if paused == Some(i) => Timeline::new(*q),
-            _ => trial.timeline(i),
-        })
+        .map(|i| stands(i).map_or_else(|| trial.timeline(i), Timeline::new))
         .collect();
     for i in 0..lines.len() {
         for j in i + 1..lines.len() {
@@ -604,7 +618,7 @@ fn certify(
                 true,
             );
             if let Some(at) = r.conflict {
-                let held = standing.is_some() && (paused == Some(i) || paused == Some(j));
+                let held = stands(i).is_some() || stands(j).is_some();
                 return Some(Failure {
                     reason: format!(
                         "arms {:?} and {:?} cannot be certified {} m apart at {at:.3} s{}",

@@ -13,7 +13,9 @@
 //! passed, assuming then that the hold lasts as long again as it already has (at least the
 //! horizon) — so a partner keeps slowing down to wait, ever more, with few re-timings. Every other arm is certified against the held
 //! arm standing where it stopped. When the arm answers again, its interrupted motion
-//! restarts from where it stands (as after a pause) and the cell is re-timed once more.
+//! restarts from where it stands (as after a pause) and the cell is re-timed once more (an
+//! arm held between motions has none to restart: its tasks moved to the assumed end of the
+//! hold start then).
 
 use crate::timing::Timing;
 use kairos_control::{Controller, Retime, TbgController};
@@ -81,7 +83,8 @@ pub struct RetimeRecord {
 /// hold is assumed to last `A = max(H, elapsed)` more, and the next re-timing comes when
 /// `A/2` has passed. A waiting partner's remaining planned time shrinks by `(A/2)/(A + R)`
 /// each time (`R` the held motion's remaining duration): in the handover cell it keeps 40 %
-/// of it after a 1 s hold, 13 % after 3 s, 2.5 % after 10 s, with 3, 6 and 9 re-timings.
+/// of it after a 1 s hold, 13 % after 3 s, 2.5 % after 10 s, with 3, 6 and 9 re-timings
+/// after the first.
 /// The price: once back, the cell is late by up to `A` beyond the hold (the re-timer slows
 /// motions down, it never speeds them up), so `H` bounds that price for short holds.
 pub const HOLD_HORIZON: f64 = 0.5;
@@ -284,7 +287,7 @@ impl Retimer {
     }
 
     /// Turns the runtime's holds into triggers: a hold begins, is assumed longer (each time
-    /// half of [`HOLD_HORIZON`] has passed), or ends. An arm paused by the scenario is the
+    /// half of the rest assumed at the last re-timing has passed), or ends. An arm paused by the scenario is the
     /// scenario's business while its pause lasts.
     fn follow_holds(&mut self, t: f64, holds: &[ArmHold], faults: &[Fault]) {
         // a cell with an apf arm cannot be re-timed: its holds stay the world's alone
@@ -371,14 +374,22 @@ impl Retimer {
                 first,
                 why,
             } => {
+                // a scenario pause under way is the scenario's business
+                if self.paused[arm] {
+                    return None;
+                }
+                let q = states.get(arm)?.q;
                 if first {
-                    self.interrupted[arm] = self.under_way(arm, t);
+                    self.interrupted[arm] = self.interrupted[arm].or(self.under_way(arm, t));
+                    if let Some(plan) = self.plan.as_mut() {
+                        plan.stand(arm, Some(q));
+                    }
                 }
                 (
                     Cause::Pause {
                         arm,
                         resume: until,
-                        held_at: Some(states.get(arm)?.q),
+                        held_at: Some(q),
                     },
                     format!(
                         "held: {} on the hold law ({why}), assumed until {until:.3} s",
@@ -389,7 +400,8 @@ impl Retimer {
             Trigger::PauseAt { arm, at, duration } => {
                 self.paused[arm] = true;
                 let resume = at + duration;
-                self.interrupted[arm] = self.under_way(arm, t);
+                // kept if a hold by the runtime had already interrupted it
+                self.interrupted[arm] = self.interrupted[arm].or(self.under_way(arm, t));
                 self.triggers.push(Trigger::Resume { arm, at: resume });
                 (
                     Cause::Pause {
@@ -405,6 +417,16 @@ impl Retimer {
             }
             Trigger::Resume { arm, .. } | Trigger::Back { arm } => {
                 let back = matches!(trigger, Trigger::Back { .. });
+                if back {
+                    if let Some(plan) = self.plan.as_mut() {
+                        plan.stand(arm, None);
+                    }
+                    // back from the runtime's hold inside a scenario pause: the pause's own
+                    // resume restarts the motion
+                    if self.paused[arm] {
+                        return None;
+                    }
+                }
                 self.paused[arm] = false;
                 let task = self.interrupted[arm].take()?;
                 let a = &scenario.arms[arm];

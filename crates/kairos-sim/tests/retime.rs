@@ -449,7 +449,12 @@ impl CommandSource for Holding {
 
 /// Runs the handover cell with `right` held by the runtime over `[from, to)` ticks.
 fn run_held(from: u64, to: Option<u64>, retime: bool) -> (Scenario, Summary) {
-    let s = with("cell/handover.toml", "");
+    run_held_with("", from, to, retime)
+}
+
+/// [`run_held`] with `extra` appended to the scenario (disturbances).
+fn run_held_with(extra: &str, from: u64, to: Option<u64>, retime: bool) -> (Scenario, Summary) {
+    let s = with("cell/handover.toml", extra);
     let resolved = kairos_sim::resolve(&s).unwrap_or_else(|e| panic!("{e}"));
     let mut source = Holding::new(&s, &resolved.timing, 1, from, to);
     let ended = Run::new(&s, &resolved.timing)
@@ -545,4 +550,25 @@ fn a_partner_keeps_waiting_for_an_arm_held_to_the_end() {
         assert_eq!(p.contacts, 0, "{}", p.pair);
         assert!(p.min >= s.margin - 1e-9, "{}: {}", p.pair, p.min);
     }
+}
+
+#[test]
+fn a_hold_by_the_runtime_inside_a_scenario_pause_leaves_the_pause_in_charge() {
+    // right paused by the scenario 0.4 → 0.8 s, and held by the runtime 0.5 → 0.6 s inside
+    // it: the runtime's hold and its end change nothing, the pause's resume restarts the
+    // motion, and the pair still arrives together, every task at its goal
+    const PAUSE: &str =
+        "\n[[disturbances]]\nkind = \"pause\"\narm = \"right\"\nat = 0.4\nduration = 0.4\n";
+    let (s, both) = run_held_with(PAUSE, 500, Some(600), true);
+    let (_, pause) = run_held_with(PAUSE, 10_000, Some(10_000), true);
+    let causes: Vec<&str> = both.retimes.iter().map(|r| r.cause.as_str()).collect();
+    assert!(
+        causes
+            .iter()
+            .all(|c| !c.starts_with("held") && !c.starts_with("back")),
+        "{causes:?}"
+    );
+    assert_eq!(both.retimes.len(), pause.retimes.len(), "{causes:?}");
+    assert!(both.sync[0].sync_error <= s.dt + 1e-12, "{:?}", both.sync);
+    assert_safe(&s, &both);
 }

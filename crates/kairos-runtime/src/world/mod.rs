@@ -441,25 +441,28 @@ impl<C: Clock> Remote<C> {
         c
     }
 
-    /// Sends arm `i`'s deferred re-timings as one message (the next timing version).
+    /// Sends arm `i`'s deferred re-timings: one message (the next timing version), or, past
+    /// [`crate::msg::MAX_CHANGES`] changes, consecutive versions that the arm applies in
+    /// order.
     fn flush(&mut self, i: usize, tick: u64) -> Result<(), SourceError> {
         let arm = &mut self.arms[i];
-        let h = Header::new(self.token, Kind::Retime, i as u32, tick, self.seq, 0.0);
-        let msg =
-            crate::msg::RetimeMsg::new(h, arm.timing + 1, &arm.deferred).ok_or_else(|| {
+        for chunk in arm.deferred.chunks(crate::msg::MAX_CHANGES) {
+            let h = Header::new(self.token, Kind::Retime, i as u32, tick, self.seq, 0.0);
+            let msg = crate::msg::RetimeMsg::new(h, arm.timing + 1, chunk).ok_or_else(|| {
                 SourceError::Retime {
                     arm: i,
                     message: format!(
                         "{} changes at once, a message carries at most {}",
-                        arm.deferred.len(),
+                        chunk.len(),
                         crate::msg::MAX_CHANGES
                     ),
                 }
             })?;
-        arm.retime_pub
-            .send_copy(msg)
-            .map_err(|e| IpcError::new(ipc::retime_service(i), e))?;
-        arm.timing += 1;
+            arm.retime_pub
+                .send_copy(msg)
+                .map_err(|e| IpcError::new(ipc::retime_service(i), e))?;
+            arm.timing += 1;
+        }
         arm.deferred.clear();
         Ok(())
     }
@@ -537,7 +540,7 @@ impl<C: Clock> Remote<C> {
         for i in 0..self.arms.len() {
             self.missed[i] = false;
             if fresh[i] {
-                if self.holds[i] == ArmHold::Held {
+                if self.holds[i] == ArmHold::Held && self.opts.readmit {
                     // Back from the hold law: this answer ran on the timing from before the
                     // hold; held once more while its motion is restarted.
                     self.holds[i] = ArmHold::Back;

@@ -65,6 +65,10 @@ pub struct WorldOptions {
     pub startup_timeout: Duration,
     /// Control period [s] (for the hold law).
     pub dt: f64,
+    /// An arm back from the hold law is held one tick more and its first answer dropped
+    /// (it was computed on the timing from before the hold): for a run that re-times it
+    /// (a cell of TBG arms). Else it takes its first fresh command at once, as before.
+    pub readmit: bool,
 }
 
 impl WorldOptions {
