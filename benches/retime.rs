@@ -79,14 +79,15 @@ fn resume(c: &Cell) -> (f64, Cause) {
 /// a1 held by the runtime at 1.2 s, mid-motion in its task 2, for a time not known: assumed
 /// to stand where it is for `HOLD_HORIZON` (its partner warped, the rest shifted, every
 /// pair certified against a1 standing there).
-fn held(c: &Cell) -> (f64, Cause) {
+fn held(c: &Cell) -> (f64, Plan, Cause) {
     let now = 1.2;
+    let mut plan = c.plan.clone();
+    plan.stand(0, Some(c.plan.timeline(0).posture(now)));
     let cause = Cause::Pause {
         arm: 0,
         resume: now + kairos_sim::retimer::HOLD_HORIZON,
-        held_at: Some(c.plan.timeline(0).posture(now)),
     };
-    (now, cause)
+    (now, plan, cause)
 }
 
 fn replan(c: &Cell) -> online::Outcome {
@@ -112,9 +113,16 @@ fn benches(cr: &mut Criterion) {
     g.bench_function("re-plan after a pause (new path), 4-arm cell", |b| {
         b.iter(|| black_box(replan(&c)))
     });
-    let (held_now, held_cause) = held(&c);
+    let (held_now, held_plan, held_cause) = held(&c);
     g.bench_function("hold of unknown length, 4-arm cell", |b| {
-        b.iter(|| black_box(online::retime(&c.problem, &c.plan, held_now, &held_cause)))
+        b.iter(|| {
+            black_box(online::retime(
+                &c.problem,
+                &held_plan,
+                held_now,
+                &held_cause,
+            ))
+        })
     });
     g.finish();
 }
@@ -145,9 +153,9 @@ fn percentiles() {
     println!(
         "re-plan after a pause, 4-arm cell: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms (target <= 10 ms)"
     );
-    let (now, cause) = held(&c);
+    let (now, plan, cause) = held(&c);
     let (p50, p99, max) = time(&|| {
-        black_box(online::retime(&c.problem, &c.plan, now, &cause));
+        black_box(online::retime(&c.problem, &plan, now, &cause));
     });
     println!(
         "hold of unknown length (re-time at its onset), 4-arm cell: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms (target p99 <= 1 ms)"

@@ -162,13 +162,11 @@ pub enum Cause {
     Pause {
         /// Arm.
         arm: usize,
-        /// End of the stop [s] (for a stop of unknown length, the end assumed now).
+        /// End of the stop [s] (for a stop of unknown length, the end assumed now). A stop
+        /// of unknown length is one whose arm the plan has standing ([`Plan::stand`]): the
+        /// other arms are certified against it standing there for good. A stop of known
+        /// length leaves its arm out until its resume, certified then on its new path.
         resume: f64,
-        /// A stop of unknown length (the runtime holds the arm): where it stands. Every
-        /// other arm is then certified against it standing there for good — its end is not
-        /// known, so neither is the time it leaves. `None`: a stop of known length, whose
-        /// standing arm is certified at its resume, on its new path.
-        held_at: Option<JVec>,
     },
     /// `arm`'s task `task` restarts now on `path` (from where the arm stopped), no shorter
     /// than `min_t_f`.
@@ -564,10 +562,12 @@ fn certify(
     out: &Outcome,
     cause: &Cause,
 ) -> Option<Failure> {
-    let (paused, standing) = match cause {
-        Cause::Pause { arm, held_at, .. } => (Some(*arm), held_at.as_ref()),
-        _ => (None, None),
+    let paused = match cause {
+        Cause::Pause { arm, .. } => Some(*arm),
+        _ => None,
     };
+    // arms held for a time not known stand where they stopped
+    let stands = |i: usize| trial.standing.get(i).copied().flatten();
     for (a, k, path) in &out.paths {
         if let Err(hit) = path_obstacles(problem, *a, path) {
             return Some(Failure {
@@ -594,18 +594,13 @@ fn certify(
             });
         }
     }
-    // arms held for a time not known stand where they stopped: the cause's, and any other
-    let stands = |i: usize| match standing {
-        Some(q) if paused == Some(i) => Some(*q),
-        _ => trial.standing.get(i).copied().flatten(),
-    };
     let lines: Vec<Timeline> = (0..trial.arms.len())
         .map(|i| stands(i).map_or_else(|| trial.timeline(i), Timeline::new))
         .collect();
     for i in 0..lines.len() {
         for j in i + 1..lines.len() {
             // the paused arm's rest is certified at its resume, on its new path
-            if standing.is_none() && (paused == Some(i) || paused == Some(j)) {
+            if paused.is_some_and(|p| (p == i || p == j) && stands(p).is_none()) {
                 continue;
             }
             let r = check::pair(

@@ -378,19 +378,16 @@ impl Retimer {
                 if self.paused[arm] {
                     return None;
                 }
-                let q = states.get(arm)?.q;
                 if first {
                     self.interrupted[arm] = self.interrupted[arm].or(self.under_way(arm, t));
-                    if let Some(plan) = self.plan.as_mut() {
-                        plan.stand(arm, Some(q));
-                    }
+                }
+                // where it stands now: the other arms are certified against it there
+                let q = states.get(arm)?.q;
+                if let Some(plan) = self.plan.as_mut() {
+                    plan.stand(arm, Some(q));
                 }
                 (
-                    Cause::Pause {
-                        arm,
-                        resume: until,
-                        held_at: Some(q),
-                    },
+                    Cause::Pause { arm, resume: until },
                     format!(
                         "held: {} on the hold law ({why}), assumed until {until:.3} s",
                         self.names[arm]
@@ -404,11 +401,7 @@ impl Retimer {
                 self.interrupted[arm] = self.interrupted[arm].or(self.under_way(arm, t));
                 self.triggers.push(Trigger::Resume { arm, at: resume });
                 (
-                    Cause::Pause {
-                        arm,
-                        resume,
-                        held_at: None,
-                    },
+                    Cause::Pause { arm, resume },
                     format!(
                         "pause: {} held from {at} s for {duration} s",
                         self.names[arm]
