@@ -14,6 +14,7 @@ fn min_clearance(summary: &kairos_sim::metrics::Summary) -> f64 {
     summary
         .clearance
         .iter()
+        .filter(|c| !c.own) // an arm with itself keeps apart, not the margin
         .map(|c| c.min)
         .fold(f64::INFINITY, f64::min)
 }
@@ -22,14 +23,9 @@ fn min_clearance(summary: &kairos_sim::metrics::Summary) -> f64 {
 fn crossing_all_at_once_collides_but_the_schedule_does_not() {
     let s = scenario("cell/crossing.toml");
     let (timing, schedule) = common::scheduled(&s);
-    // Everyone at once, each as fast as its torque limits allow.
-    let mut at_once = s.clone();
-    for (arm, times) in at_once.arms.iter_mut().zip(&schedule.tasks) {
-        for (task, t) in arm.tasks.iter_mut().zip(times) {
-            task.start = Some(0.0);
-            task.t_f = Some((t.min_t_f / s.dt).ceil() * s.dt);
-        }
-    }
+    // Everyone at once, with the file's own durations.
+    let at_once = s.clone();
+    let _ = &schedule;
     let mut naive_timing = kairos_sim::Timing::as_written(&at_once).expect("timed");
     naive_timing.duration = timing.duration;
     let naive = run(&at_once, &naive_timing);
@@ -209,12 +205,12 @@ fn scheduling_bad_input_exits_2_naming_the_field() {
         (
             "after_cycle",
             sub(
-                "goal = [-1.3, 0.8]         # retreat",
-                "goal = [-1.3, 0.8]\nafter = \"right/2\"",
+                "goal = [-1.6, 1.1]         # retreat (to a point the arm reaches without folding)",
+                "goal = [-1.6, 1.1]\nafter = \"right/2\"",
             )
             .replacen(
-                "goal = [1.3, 0.8]",
-                "goal = [1.3, 0.8]\nafter = \"left/2\"",
+                "goal = [1.6, 1.1]",
+                "goal = [1.6, 1.1]\nafter = \"left/2\"",
                 1,
             ),
             "",
@@ -223,8 +219,8 @@ fn scheduling_bad_input_exits_2_naming_the_field() {
         (
             "sync_same_arm",
             sub(
-                "goal = [-1.3, 0.8]         # retreat",
-                "goal = [-1.3, 0.8]\nsync = \"handover\"",
+                "goal = [-1.6, 1.1]         # retreat (to a point the arm reaches without folding)",
+                "goal = [-1.6, 1.1]\nsync = \"handover\"",
             ),
             "arms[0].tasks[1].sync",
             "two tasks of one arm",

@@ -311,6 +311,9 @@ fn a_runs_chart_measures_the_clearance_it_reports() {
         .as_array()
         .unwrap()
         .iter()
+        // the chart draws the clearance between bodies, against the margin (not an arm's
+        // links with each other, its `-self` pair)
+        .filter(|p| !p["pair"].as_str().unwrap().ends_with("-self"))
         .map(|p| p["min"].as_f64().unwrap())
         .fold(f64::INFINITY, f64::min);
     let drawn = curve

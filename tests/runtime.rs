@@ -349,7 +349,7 @@ fn real_time_hold_keeps_the_others_running_and_reports_the_fault() {
     );
     assert!(rt["scheduling"].as_str().unwrap().contains("SCHED_FIFO") == (chosen != "yield"));
     let ticks = s["ticks"].as_u64().unwrap();
-    let total = 3805; // the handover cell's schedule: makespan 2.805 s + 1 s settling
+    let total = 4334; // the handover cell's schedule: makespan 3.334 s + 1 s settling
     assert_eq!(ticks, total, "the run went on to its end");
     let right = &rt["arms"][1];
     let fault = &s["faults"][0];

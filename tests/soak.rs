@@ -20,7 +20,10 @@ fn cell(name: &str) -> kairos_scenario::Scenario {
 fn assert_sound(s: &kairos_scenario::Scenario, summary: &Summary) {
     assert!(summary.clearance.iter().all(|c| c.contacts == 0), "contact");
     assert!(
-        summary.clearance.iter().all(|c| c.min >= s.margin),
+        summary
+            .clearance
+            .iter()
+            .all(|c| c.min >= if c.own { 0.0 } else { s.margin }),
         "margin broken"
     );
     for (spec, arm) in s.arms.iter().zip(&summary.arms) {
@@ -47,11 +50,26 @@ fn assert_sound(s: &kairos_scenario::Scenario, summary: &Summary) {
 }
 
 #[test]
-fn the_slowest_cell_of_the_soak_is_scheduled_safely() {
-    // Its arm a0's second task is retimed from 3.8 s to 302 s by the certification's
-    // re-planning (README, "Soak": the makespan outliers); whatever the duration, what runs
-    // must keep every check of the soak.
+fn the_slowest_cell_of_the_soak_is_refused_as_a_fold() {
+    // Its arm a0's second task passes the posture where the whole arm lies on one line
+    // (joint 3 -> -pi: link 3 folded back onto link 2); its arm a1's first task folds too.
+    // The 302 s motion the old scheduler gave it rode through its own links.
     let s = cell("cell-280.toml");
+    let err = kairos_sim::timing::schedule(&s).unwrap_err().to_string();
+    assert!(err.contains("through itself: links 2 and 3"), "{err}");
+}
+
+#[test]
+fn the_slowest_cell_of_the_soak_is_scheduled_safely_with_links_in_parallel_planes() {
+    // Without self-collision the cell is the soak's: arm a0's second task is retimed from
+    // 3.8 s to 302 s by the certification's re-planning (README, "Soak": the makespan
+    // outliers); whatever the duration, what runs must keep every check of the soak.
+    let path = root().join("tests/soak/cell-280.toml");
+    let text = std::fs::read_to_string(&path)
+        .unwrap()
+        .replace("tau_max = [", "self_collision = false\ntau_max = [");
+    let s = parse(&path, &text).unwrap_or_else(|e| panic!("{e}"));
+    assert!(s.arms.iter().all(|a| !a.arm.self_collision()));
     let (timing, schedule) = scheduled(&s);
     eprintln!(
         "cell 280: makespan {:.3} s, lower bound {:.3} s",

@@ -120,6 +120,9 @@ pub fn summary(s: &Summary) {
     for m in s.misses() {
         outln!("missed the arrival tolerance: {m}");
     }
+    for v in &s.violations {
+        outln!("limit violated: {v}");
+    }
     for f in &s.shortfalls {
         outln!(
             "certificate not held on this plant: {} {}: measured {:.4}, certified {:.4}{}",
@@ -222,6 +225,9 @@ pub fn inspection(path: &Path, ins: &Inspection) {
             c.time,
             c.contacts
         );
+    }
+    for v in &ins.physics.violations {
+        outln!("    limit violated: {v}");
     }
     match ins.matches_run_summary {
         Some(true) => outln!("  matches the run's own summary: yes"),

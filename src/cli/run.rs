@@ -393,7 +393,23 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     }
     let misses = summary.misses();
     match ended.stopped {
-        None if summary.faults.is_empty() && misses.is_empty() => Ok(()),
+        None if summary.faults.is_empty() && misses.is_empty() && summary.violations.is_empty() => {
+            Ok(())
+        }
+        None if summary.faults.is_empty() && !summary.violations.is_empty() => Err(Failure {
+            code: 5,
+            message: format!(
+                "{}: {} limit violation(s) during the run: {}",
+                path.display(),
+                summary.violations.len(),
+                summary
+                    .violations
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            ),
+        }),
         None if summary.faults.is_empty() => Err(Failure {
             code: 4,
             message: format!(

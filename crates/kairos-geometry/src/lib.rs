@@ -13,7 +13,9 @@ mod obstacle;
 mod proximity;
 
 pub use obstacle::Obstacle;
-pub use proximity::{Proximity, arm_arm, arm_obstacle, capsule_capsule, segment_segment_closest};
+pub use proximity::{
+    Proximity, arm_arm, arm_obstacle, arm_self, capsule_capsule, segment_segment_closest,
+};
 
 use kairos_model::{Arm, JVec, Vec2};
 
@@ -35,6 +37,7 @@ pub struct ArmShape {
     n: usize,
     points: [Vec2; kairos_model::MAX_JOINTS + 1],
     radii: [f64; kairos_model::MAX_JOINTS],
+    self_collision: bool,
 }
 
 impl ArmShape {
@@ -51,7 +54,13 @@ impl ArmShape {
             n: arm.dof(),
             points,
             radii,
+            self_collision: arm.self_collision(),
         }
+    }
+
+    /// Whether the links collide with each other ([`Arm::self_collision`]).
+    pub fn self_collision(&self) -> bool {
+        self.self_collision
     }
 
     /// Number of links.

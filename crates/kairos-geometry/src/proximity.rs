@@ -63,6 +63,52 @@ pub fn arm_arm(a: &ArmShape, b: &ArmShape) -> Proximity {
     best
 }
 
+/// The closest approach of an arm's links to each other (`link < other`), `None` for an
+/// arm without self-collision ([`ArmShape::self_collision`]).
+///
+/// Links `i` and `j ≥ i + 2` are two capsules. Adjacent links share their joint, where
+/// their capsules always overlap (that is the hinge); they collide when the joint folds so
+/// far that the far end of one link enters the other's capsule: their clearance is
+/// `min(dist(B, PA), dist(A, PB)) − r_i − r_{i+1}` for link `i` from `A` to the joint `P`
+/// and link `i + 1` from `P` to `B`. Folded by `φ` from straight back (`|q_{i+1}| = π − φ`),
+/// that is `l sin φ − r_i − r_{i+1}` with `l` the shorter link: a joint of two 0.5 m links of
+/// radius 0.04 m folds to 170.8° before they touch.
+pub fn arm_self(a: &ArmShape) -> Option<Proximity> {
+    if !a.self_collision() {
+        return None;
+    }
+    let mut best = FAR;
+    for i in 0..a.links() {
+        let (a0, a1, ra) = a.link(i);
+        if i + 1 < a.links() {
+            let (_, b1, rb) = a.link(i + 1);
+            let d = crate::point_segment_distance(b1, a1, a0)
+                .min(crate::point_segment_distance(a0, a1, b1))
+                - ra
+                - rb;
+            if d < best.distance {
+                best = Proximity {
+                    distance: d,
+                    link: i,
+                    other: i + 1,
+                };
+            }
+        }
+        for j in i + 2..a.links() {
+            let (b0, b1, rb) = a.link(j);
+            let d = capsule_capsule(a0, a1, ra, b0, b1, rb);
+            if d < best.distance {
+                best = Proximity {
+                    distance: d,
+                    link: i,
+                    other: j,
+                };
+            }
+        }
+    }
+    Some(best)
+}
+
 /// Smallest clearance between any link of `a` and the obstacle.
 pub fn arm_obstacle(a: &ArmShape, obstacle: &Obstacle) -> Proximity {
     let mut best = FAR;

@@ -1,6 +1,6 @@
 //! The arm's parameters and the constants derived from them once.
 
-use crate::{MAX_JOINTS, MIN_JOINTS, Vec2};
+use crate::{JointLimits, MAX_JOINTS, MIN_JOINTS, Vec2};
 
 /// One rigid link: a uniform capsule around the segment from its proximal joint to its
 /// distal joint (or the end effector).
@@ -57,6 +57,8 @@ pub struct Arm {
     pub(crate) length: [f64; MAX_JOINTS],
     pub(crate) mu: [f64; MAX_JOINTS],
     pub(crate) h: [[f64; MAX_JOINTS]; MAX_JOINTS],
+    pub(crate) limits: JointLimits,
+    pub(crate) self_collision: bool,
 }
 
 impl Arm {
@@ -115,7 +117,36 @@ impl Arm {
             length,
             mu,
             h,
+            limits: JointLimits::none(),
+            self_collision: false,
         })
+    }
+
+    /// The arm with these joint position limits (relative angles).
+    #[must_use]
+    pub fn with_limits(mut self, limits: JointLimits) -> Self {
+        self.limits = limits;
+        self
+    }
+
+    /// The arm whose links collide with each other (`true`: they move in one plane, the
+    /// scenario's default) or pass each other (`false`: links in parallel planes, as on a
+    /// SCARA arm or the paper's arm, whose start posture folds link 2 over link 1).
+    /// [`Arm::new`] builds an arm without self-collision.
+    #[must_use]
+    pub fn with_self_collision(mut self, on: bool) -> Self {
+        self.self_collision = on;
+        self
+    }
+
+    /// The joint position limits.
+    pub fn limits(&self) -> &JointLimits {
+        &self.limits
+    }
+
+    /// Whether the links of this arm collide with each other.
+    pub fn self_collision(&self) -> bool {
+        self.self_collision
     }
 
     /// Number of joints `n`.

@@ -45,6 +45,25 @@ impl Kinematics {
         j
     }
 
+    /// The smallest singular value of `J` [m]: the end-effector speed per unit joint speed
+    /// in the direction the arm moves worst; 0 at a kinematic singularity (the arm on one
+    /// line through its base), the reach-sized scale at a well-conditioned posture.
+    /// From the eigenvalues of the 2 × 2 `J Jᵀ`, `λ_min = (tr − √(tr² − 4 det)) / 2`,
+    /// computed as `det / λ_max` to avoid cancellation.
+    pub fn sigma_min(&self) -> f64 {
+        let j = self.jacobian();
+        let a = j * j.transpose();
+        let tr = a[(0, 0)] + a[(1, 1)];
+        let det = (a[(0, 0)] * a[(1, 1)] - a[(0, 1)] * a[(1, 0)]).max(0.0);
+        let disc = ((a[(0, 0)] - a[(1, 1)]).powi(2) + 4.0 * a[(0, 1)] * a[(1, 0)]).max(0.0);
+        let l_max = 0.5 * (tr + disc.sqrt());
+        if l_max > 0.0 {
+            (det / l_max).sqrt()
+        } else {
+            0.0
+        }
+    }
+
     /// Absolute angle cosines and sines of link `a` (from 0).
     #[inline]
     pub fn direction(&self, a: usize) -> Vec2 {

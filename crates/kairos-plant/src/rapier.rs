@@ -26,7 +26,8 @@ pub struct RapierOptions {
     /// knob: the error is proportional to `dt / substeps`; ≥ 1.
     pub substeps: usize,
     /// Arm–arm and arm–obstacle contacts (on), or none: a pure multibody comparison with
-    /// the exact plant (off). Links of one arm never collide with each other.
+    /// the exact plant (off). With contacts, the non-adjacent links of an arm with
+    /// self-collision ([`Arm::self_collision`]) collide with each other too.
     pub contacts: bool,
     /// The cell's obstacles, fixed colliders (only used with `contacts`).
     pub obstacles: Vec<Obstacle>,
@@ -433,7 +434,10 @@ fn build_arm(
     // Resolves the fixed root (until then the root is a free 3-DoF joint and every
     // generalised index is shifted by 3).
     mb.forward_kinematics(bodies, true);
-    mb.set_self_contacts_enabled(false);
+    // Links of one arm collide where the arm says so (not adjacent ones: their joints
+    // disable contacts — the hinge, where their capsules always overlap; the fold limit of
+    // adjacent links is watched by the run's monitor, not simulated).
+    mb.set_self_contacts_enabled(contacts && arm.self_collision());
     // rapier sets 0.1 per joint by default: ~100 % one-step q̈ error; the model has none.
     mb.damping_mut().fill(0.0);
     write_state(world, &arm_bodies, state);

@@ -3,7 +3,7 @@
 //! occasional sync pairs between neighbours. [`CellParams`] holds every number the generator
 //! uses; its defaults are the cells the tests have always drawn.
 
-use crate::rng::Rng;
+use crate::rng::{Rng, mix};
 use std::fmt::Write;
 
 /// The generator's parameters (`[cells]` in a sweep file). Ranges are `[lo, hi]`: counts
@@ -37,6 +37,16 @@ pub struct CellParams {
     pub sync: f64,
     /// Chance that a task holds its goal before the next.
     pub hold: f64,
+    /// Whether each arm gets joint limits (drawn from a stream of its own, so the rest of
+    /// the cell is the same with or without): joint 1 in `[−d, π + d]`, joints 2 and 3
+    /// within `±m`, `d ∈ [0, 0.3)`, `m ∈ [2.4, 2.9)` rad — the ±140–165° of industrial
+    /// elbows. Every arm's links collide with each other (the scenario's default).
+    pub joint_limits: bool,
+    /// Smallest distance from an arm's base to the straight line its end effector takes to
+    /// a goal (from its start or the previous goal) [m]: goals behind a line that grazes
+    /// the base are drawn again. The TBG controller moves the end effector on that line,
+    /// and to pass near its own base a 3-link arm folds its links over each other.
+    pub min_chord: f64,
 }
 
 impl Default for CellParams {
@@ -50,11 +60,13 @@ impl Default for CellParams {
             spacing: [1.9, 2.5],
             obstacle_height: [1.9, 2.3],
             obstacle_radius: [0.05, 0.15],
-            reach: [0.85, 1.35],
+            reach: [1.2, 1.6],
             tau_max: [25.0, 8.0, 1.5],
             manipulability: 0.7,
             sync: 0.3,
             hold: 0.3,
+            joint_limits: true,
+            min_chord: 0.75,
         }
     }
 }
@@ -118,12 +130,15 @@ fn generate(seed: u64, p: &CellParams, draw_tasks: bool) -> String {
     let mut sync_next: Option<String> = None;
     for a in 0..arms {
         let bx = x0 + a as f64 * spacing;
+        let q0 = [
+            rng.range(1.7, 2.1),
+            rng.range(-1.0, -0.6),
+            rng.range(-0.8, -0.4),
+        ];
         let _ = writeln!(
             s,
             "[[arms]]\nname = \"a{a}\"\nbase = [{bx:.4}, 0.0]\nq0 = [{:.4}, {:.4}, {:.4}]",
-            rng.range(1.7, 2.1),
-            rng.range(-1.0, -0.6),
-            rng.range(-0.8, -0.4)
+            q0[0], q0[1], q0[2]
         );
         s.push_str(
             "links = [\n  { length = 0.8, mass = 1.0, com = 0.4, inertia = 0.0533, radius = 0.04 },\n  { length = 0.6, mass = 0.7, com = 0.3, inertia = 0.0210, radius = 0.04 },\n  { length = 0.4, mass = 0.4, com = 0.2, inertia = 0.0053, radius = 0.04 },\n]\n",
@@ -135,8 +150,22 @@ fn generate(seed: u64, p: &CellParams, draw_tasks: bool) -> String {
         } else {
             s.push_str("controller = { kind = \"tbg\", p = 8.0, k1 = [0.25, 0.25], k2 = [1.0, 1.0], k3 = [1.0, 1.0, 1.0] }\n");
         }
+        if p.joint_limits {
+            let mut lim = Rng(mix(seed, 1 << 32 | a as u64));
+            let d = lim.range(0.0, 0.3);
+            let (m2, m3) = (lim.range(2.4, 2.9), lim.range(2.4, 2.9));
+            let _ = writeln!(
+                s,
+                "joint_limits = [[{:.4}, {:.4}], [{:.4}, {m2:.4}], [{:.4}, {m3:.4}]]",
+                -d,
+                std::f64::consts::PI + d,
+                -m2,
+                -m3
+            );
+        }
         let [t1, t2, t3] = p.tau_max;
         let _ = writeln!(s, "tau_max = [{t1:?}, {t2:?}, {t3:?}]\n");
+        let mut from = start_point(bx, &q0);
         let tasks = if draw_tasks {
             count(&mut rng, p.tasks)
         } else {
@@ -153,13 +182,14 @@ fn generate(seed: u64, p: &CellParams, draw_tasks: bool) -> String {
                 let g = (bx + r * ang.cos(), r * ang.sin());
                 tries += 1;
                 if tries >= 10_000
-                    || obs.iter().all(|((cx, cy), rr)| {
+                    || (obs.iter().all(|((cx, cy), rr)| {
                         ((g.0 - cx).powi(2) + (g.1 - cy).powi(2)).sqrt() > rr + 0.2
-                    })
+                    }) && chord_distance(from, g, (bx, 0.0)) >= p.min_chord)
                 {
                     break g;
                 }
             };
+            from = (gx, gy);
             let _ = writeln!(s, "[[arms.tasks]]\ngoal = [{gx:.4}, {gy:.4}]");
             if k == 0 {
                 if let Some(label) = sync_next.take() {
@@ -177,6 +207,32 @@ fn generate(seed: u64, p: &CellParams, draw_tasks: bool) -> String {
         }
     }
     s
+}
+
+/// The link lengths every generated arm has [m].
+const LINKS: [f64; 3] = [0.8, 0.6, 0.4];
+
+/// The end effector of an arm at `(bx, 0)` in posture `q` (its start, `{:.4}` as written).
+fn start_point(bx: f64, q: &[f64; 3]) -> (f64, f64) {
+    let (mut x, mut y, mut th) = (bx, 0.0, 0.0);
+    for (l, qi) in LINKS.iter().zip(q) {
+        th += (qi * 1e4).round() / 1e4;
+        x += l * th.cos();
+        y += l * th.sin();
+    }
+    (x, y)
+}
+
+/// Distance from `c` to the segment `a b`.
+fn chord_distance(a: (f64, f64), b: (f64, f64), c: (f64, f64)) -> f64 {
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let len2 = dx * dx + dy * dy;
+    let u = if len2 > 0.0 {
+        (((c.0 - a.0) * dx + (c.1 - a.1) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((a.0 + u * dx - c.0).powi(2) + (a.1 + u * dy - c.1).powi(2)).sqrt()
 }
 
 #[cfg(test)]

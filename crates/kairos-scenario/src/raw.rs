@@ -139,6 +139,16 @@ pub struct Arm {
     /// scheduler derives the minimal duration from them).
     #[schemars(length(min = MIN_JOINTS, max = MAX_JOINTS))]
     pub tau_max: Option<Vec<f64>>,
+    /// Whether the arm's links collide with each other (default true: the 2D world is one
+    /// plane). false for arms whose links move in parallel planes (SCARA-like, or the
+    /// paper's arm, whose start posture folds link 2 back over link 1).
+    #[schemars(extend("default" = true))]
+    pub self_collision: Option<bool>,
+    /// Joint position limits, one entry per joint: [lo, hi] of the relative joint angle
+    /// [rad] (lo < hi, finite), or [] for an unlimited joint. Planned paths must stay
+    /// inside; executed violations fail the run.
+    #[schemars(length(min = MIN_JOINTS, max = MAX_JOINTS), extend("items" = {"type": "array", "items": {"type": "number"}, "maxItems": 2}))]
+    pub joint_limits: Option<Vec<Vec<f64>>>,
     /// The arm's tasks, run in order.
     #[serde(default)]
     pub tasks: Vec<Task>,

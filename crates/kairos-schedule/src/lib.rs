@@ -20,7 +20,10 @@ mod retime;
 mod rollout;
 mod timeline;
 
-pub use assign::{CAP_FROM, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule};
+pub use assign::{
+    CAP_FROM, PROBE_DURATION, PROBE_SAMPLES, SHAPE_TOLERANCE, SINGULARITY_FRACTION, TORQUE_RESERVE,
+    cap_limited, schedule,
+};
 pub use law::Continuous;
 pub use path::{PATH_SAMPLES, Path, PathError, SPEED_SAFETY, lever_arms};
 pub use problem::{

@@ -42,6 +42,8 @@ pub struct Path {
     point_speed: f64,
     /// Smallest manipulability `√det(J Jᵀ)` along the path [m²].
     min_manipulability: f64,
+    /// Smallest singular value of `J` along the path [m] and where, `u`.
+    min_sigma: (f64, f64),
 }
 
 /// `R_j`: the largest distance from joint `j` to any point of the links it moves.
@@ -66,18 +68,35 @@ impl Path {
         q_start: &JVec,
         goal: Vec2,
     ) -> Result<Self, PathError> {
-        let du = 1.0 / PATH_SAMPLES as f64;
+        Self::compute_over(arm, controller, subtask, q_start, goal, 1.0, PATH_SAMPLES)
+    }
+
+    /// [`Path::compute`] simulated as a motion of `duration` [s] in `samples` steps: the
+    /// same path in exact arithmetic for every duration and step (the retiming property);
+    /// in floating point the difference between two such computations measures how much the
+    /// path amplifies round-off and the integration error ([`Path::shape_difference`]).
+    pub fn compute_over(
+        arm: &Arm,
+        controller: &TbgController,
+        subtask: &Subtask,
+        q_start: &JVec,
+        goal: Vec2,
+        duration: f64,
+        samples: usize,
+    ) -> Result<Self, PathError> {
+        let samples = samples.max(2);
+        let du = 1.0 / samples as f64;
         let g = &controller.gains;
         let k3 = g.k3.iter().take(arm.dof()).fold(0.0_f64, |m, v| m.max(*v));
         let rate = k3.max(1.0 / g.k2.x).max(1.0 / g.k2.y);
         let reference = TbgController {
-            a_max: 0.5 / (du * rate),
+            a_max: 0.5 / (du * duration * rate),
             ..*controller
         };
         let task = TimedTask {
             goal,
             start: 0.0,
-            t_f: 1.0,
+            t_f: duration,
         };
         let ctrl = ArmController::new(
             arm.clone(),
@@ -86,35 +105,46 @@ impl Path {
             q_start,
             &[task],
         )?;
-        let mut rollout = Rollout::new(&ctrl, *q_start, du, true);
+        let mut rollout = Rollout::new(&ctrl, *q_start, du * duration, true);
         let levers = lever_arms(arm);
         let n = arm.dof();
         let mut path = Path {
             n,
-            intervals: PATH_SAMPLES,
-            q: Vec::with_capacity(PATH_SAMPLES + 1),
-            dq: Vec::with_capacity(PATH_SAMPLES + 1),
-            inertial: Vec::with_capacity(PATH_SAMPLES + 1),
-            gravity: Vec::with_capacity(PATH_SAMPLES + 1),
+            intervals: samples,
+            q: Vec::with_capacity(samples + 1),
+            dq: Vec::with_capacity(samples + 1),
+            inertial: Vec::with_capacity(samples + 1),
+            gravity: Vec::with_capacity(samples + 1),
             point_speed: 0.0,
             min_manipulability: f64::INFINITY,
+            min_sigma: (f64::INFINITY, 0.0),
         };
-        for k in 0..=PATH_SAMPLES {
+        for k in 0..=samples {
             let (s, tau) = rollout.sample()?;
             let gravity = arm.dynamics(&s.q, &JVec::zeros()).gravity;
+            let dq = s.qd * duration;
             path.q.push(s.q);
-            path.dq.push(s.qd);
-            path.inertial.push(tau - gravity);
+            path.dq.push(dq);
+            path.inertial.push((tau - gravity) * (duration * duration));
             path.gravity.push(gravity);
-            let speed: f64 = (0..n).map(|j| s.qd[j].abs() * levers[j]).sum();
-            path.point_speed = path.point_speed.max(speed);
-            let w = arm.kinematics(&s.q).manipulability().value;
-            path.min_manipulability = path.min_manipulability.min(w);
-            if k < PATH_SAMPLES {
+            path.measure(arm, &levers, k, &s.q, &dq);
+            if k < samples {
                 rollout.step(tau)?;
             }
         }
         Ok(path)
+    }
+
+    /// The figures kept per sample: link-point speed, manipulability, `σ_min(J)`.
+    fn measure(&mut self, arm: &Arm, levers: &[f64; MAX_JOINTS], k: usize, q: &JVec, dq: &JVec) {
+        let speed: f64 = (0..self.n).map(|j| dq[j].abs() * levers[j]).sum();
+        self.point_speed = self.point_speed.max(speed);
+        let kin = arm.kinematics(q);
+        self.min_manipulability = self.min_manipulability.min(kin.manipulability().value);
+        let sigma = kin.sigma_min();
+        if sigma < self.min_sigma.0 {
+            self.min_sigma = (sigma, k as f64 / self.intervals as f64);
+        }
     }
 
     /// The path a task actually took in a sampled execution: `states[k]` and `torques[k]`
@@ -132,6 +162,7 @@ impl Path {
             gravity: Vec::with_capacity(intervals + 1),
             point_speed: 0.0,
             min_manipulability: f64::INFINITY,
+            min_sigma: (f64::INFINITY, 0.0),
         };
         for k in 0..=intervals {
             let s = states[k.min(states.len() - 1)];
@@ -142,12 +173,33 @@ impl Path {
             path.dq.push(dq);
             path.inertial.push((tau - gravity) * (t_f * t_f));
             path.gravity.push(gravity);
-            let speed: f64 = (0..n).map(|j| dq[j].abs() * levers[j]).sum();
-            path.point_speed = path.point_speed.max(speed);
-            let w = arm.kinematics(&s.q).manipulability().value;
-            path.min_manipulability = path.min_manipulability.min(w);
+            path.measure(arm, &levers, k, &s.q, &dq);
         }
         path
+    }
+
+    /// Smallest singular value of `J` along the path [m] and where (`u`): how close the
+    /// motion comes to a kinematic singularity.
+    pub fn min_sigma(&self) -> (f64, f64) {
+        self.min_sigma
+    }
+
+    /// The largest joint-angle difference between this path and `other` over `u ∈ [0, 1]`
+    /// [rad], at this path's samples, and where: `(difference, u, joint from 0)`.
+    pub fn shape_difference(&self, other: &Path) -> (f64, f64, usize) {
+        let mut worst = (0.0, 0.0, 0);
+        for (k, q) in self.q.iter().enumerate() {
+            let u = k as f64 / self.intervals as f64;
+            let o = other.posture(u);
+            for j in 0..self.n {
+                let d = (q[j] - o[j]).abs();
+                // NaN compares false: a non-finite path is as different as it gets
+                if !(d <= worst.0) {
+                    worst = (if d.is_nan() { f64::INFINITY } else { d }, u, j);
+                }
+            }
+        }
+        worst
     }
 
     /// Number of sample intervals over `u ∈ [0, 1]`.

@@ -1,6 +1,6 @@
 //! The schedule's certificate checked against what ran. The scheduler certifies the exact
-//! plant's sampled execution (every pair's clearance ≥ the margin at every instant, every
-//! joint torque within its limit); on another plant (rapier) the run can fall short of it
+//! plant's sampled execution (every pair's clearance ≥ the margin at every instant, an
+//! arm's own links never overlapping, every joint torque within its limit); on another plant (rapier) the run can fall short of it
 //! by the plant mismatch. Rather than re-certify on rapier (its steps cannot be rescaled
 //! like the model's normalised paths), the run's measured clearances and torques are
 //! checked against the certificate, and every shortfall is reported.
@@ -34,13 +34,16 @@ pub fn shortfalls(scenario: &Scenario, summary: &Summary) -> Vec<Shortfall> {
     let mut out: Vec<Shortfall> = summary
         .clearance
         .iter()
-        .filter(|c| c.min < scenario.margin)
-        .map(|c| Shortfall {
-            kind: "clearance",
-            what: c.pair.clone(),
-            measured: c.min,
-            limit: scenario.margin,
-            time: Some(c.time),
+        .filter_map(|c| {
+            // an arm's own links are certified not to overlap; every other pair the margin
+            let limit = if c.own { 0.0 } else { scenario.margin };
+            (c.min < limit).then(|| Shortfall {
+                kind: "clearance",
+                what: c.pair.clone(),
+                measured: c.min,
+                limit,
+                time: Some(c.time),
+            })
         })
         .collect();
     for (spec, arm) in scenario.arms.iter().zip(&summary.arms) {

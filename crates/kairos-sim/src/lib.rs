@@ -9,7 +9,7 @@
 //!   written;
 //! - [`run`]: the loop and its builder; [`local`]: the in-process command source;
 //!   [`multi`]: the arm processes (`kairos arm`) and their setup;
-//! - [`observer`], [`tick`], [`metrics`], [`monitor`]: who watches a run and what the
+//! - [`observer`], [`tick`], [`metrics`], [`monitor`], [`violations`]: who watches a run and what the
 //!   summary is made of; [`trace`], [`csv`], [`runlog`], [`report`]: the outputs.
 #![warn(missing_docs)]
 
@@ -28,6 +28,7 @@ pub mod runlog;
 pub mod tick;
 pub mod timing;
 pub mod trace;
+pub mod violations;
 
 pub use local::Local;
 pub use metrics::Summary;

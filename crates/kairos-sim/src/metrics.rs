@@ -25,6 +25,9 @@ pub struct Summary {
     pub clearance: Vec<crate::monitor::PairClearance>,
     /// Per arm, in scenario order.
     pub arms: Vec<ArmSummary>,
+    /// Every limit an arm broke during the run: torque above `tau_max`, a joint outside its
+    /// `joint_limits`, links overlapping (empty: none; any makes the run exit 5).
+    pub violations: Vec<crate::violations::Violation>,
     /// Multi-process runtime figures (latencies, misses): the only part of a summary that
     /// is not deterministic; absent for in-process runs.
     #[serde(skip_serializing_if = "Option::is_none")]

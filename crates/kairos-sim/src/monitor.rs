@@ -1,8 +1,10 @@
 //! The collision monitor: every tick, the signed clearance of every pair of bodies
-//! (arm–arm, arm–obstacle), with its minimum, when it happened, and the ticks in contact.
+//! (arm–arm, arm–obstacle, and an arm with itself where its links collide:
+//! [`kairos_geometry::arm_self`]), with its minimum, when it happened, and the ticks in
+//! contact.
 
 use crate::trace::Trace;
-use kairos_geometry::{ArmShape, Obstacle, arm_arm, arm_obstacle};
+use kairos_geometry::{ArmShape, Obstacle, arm_arm, arm_obstacle, arm_self};
 use kairos_model::JVec;
 use kairos_scenario::Scenario;
 use kairos_schedule::Schedule;
@@ -11,7 +13,7 @@ use serde::Serialize;
 /// One pair's record over a run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PairClearance {
-    /// `"left-right"` or `"left-obstacle 0"`.
+    /// `"left-right"`, `"left-obstacle 0"` or `"left-self"` (its links with each other).
     pub pair: String,
     /// Smallest clearance over the run [m] (negative: overlap).
     pub min: f64,
@@ -19,12 +21,17 @@ pub struct PairClearance {
     pub time: f64,
     /// Ticks with negative clearance.
     pub contacts: u64,
+    /// Whether the pair is an arm with itself (certified against overlap, not the margin).
+    #[serde(skip)]
+    pub own: bool,
 }
 
 #[derive(Debug, Clone, Copy)]
 enum Other {
     Arm(usize),
     Obstacle(usize),
+    /// The arm's own links.
+    Own,
 }
 
 /// Accumulates every pair's clearance.
@@ -45,6 +52,7 @@ impl ClearanceMonitor {
             min: f64::INFINITY,
             time: 0.0,
             contacts: 0,
+            own: false,
         };
         for (i, a) in s.arms.iter().enumerate() {
             for (j, b) in s.arms.iter().enumerate().skip(i + 1) {
@@ -56,6 +64,13 @@ impl ClearanceMonitor {
                     Other::Obstacle(o),
                     blank(format!("{}-obstacle {o}", a.name)),
                 ));
+            }
+            if a.arm.self_collision() {
+                let own = PairClearance {
+                    own: true,
+                    ..blank(format!("{}-self", a.name))
+                };
+                pairs.push((i, Other::Own, own));
             }
         }
         Self {
@@ -76,6 +91,7 @@ impl ClearanceMonitor {
             let d = match other {
                 Other::Arm(b) => arm_arm(&shapes[*a], &shapes[*b]).distance,
                 Other::Obstacle(o) => arm_obstacle(&shapes[*a], &self.obstacles[*o]).distance,
+                Other::Own => arm_self(&shapes[*a]).map_or(f64::INFINITY, |p| p.distance),
             };
             if d < rec.min {
                 rec.min = d;
@@ -94,12 +110,26 @@ impl ClearanceMonitor {
     }
 
     /// The names of the arm–arm pairs (`true`) or of the arm–obstacle pairs (`false`), in
-    /// record order.
+    /// record order (an arm with itself is neither).
     pub fn names_of(&self, arm_arm: bool) -> impl Iterator<Item = &str> {
         self.pairs
             .iter()
-            .filter(move |(_, o, _)| matches!(o, Other::Arm(_)) == arm_arm)
+            .filter(move |(_, o, _)| match o {
+                Other::Arm(_) => arm_arm,
+                Other::Obstacle(_) => !arm_arm,
+                Other::Own => false,
+            })
             .map(|(_, _, r)| r.pair.as_str())
+    }
+
+    /// The smallest clearance at the last tick between two bodies (arm–arm, arm–obstacle:
+    /// what the margin is for; an arm with itself is left out) [m].
+    pub fn last_between_bodies(&self) -> f64 {
+        self.pairs
+            .iter()
+            .zip(&self.last)
+            .filter(|((_, o, _), _)| !matches!(o, Other::Own))
+            .fold(f64::INFINITY, |m, (_, d)| m.min(*d))
     }
 
     /// Every pair's clearance at the last tick observed [m], in record order.
@@ -107,15 +137,15 @@ impl ClearanceMonitor {
         &self.last
     }
 
-    /// The records, arm–arm pairs first per arm.
+    /// The records: per arm its arm–arm pairs, its obstacles, itself.
     pub fn finish(self) -> Vec<PairClearance> {
         self.pairs.into_iter().map(|(_, _, r)| r).collect()
     }
 }
 
-/// The smallest clearance over every pair at each instant `(t, postures)` [m]: the
-/// monitor's own distances, so its minimum over a run is the summary's smallest pair
-/// minimum. Empty when the scenario has no pair to watch.
+/// The smallest clearance between two bodies at each instant `(t, postures)` [m]: the
+/// monitor's own distances, so its minimum over a run is the summary's smallest minimum of
+/// an arm–arm or arm–obstacle pair. Empty when the scenario has no pair to watch.
 fn smallest_over(
     scenario: &Scenario,
     instants: impl Iterator<Item = (f64, Vec<JVec>)>,
@@ -136,10 +166,7 @@ fn smallest_over(
                     .map(|(a, q)| ArmShape::new(&a.arm, q)),
             );
             monitor.observe(t, &shapes);
-            (
-                t,
-                monitor.last().iter().copied().fold(f64::INFINITY, f64::min),
-            )
+            (t, monitor.last_between_bodies())
         })
         .collect()
 }

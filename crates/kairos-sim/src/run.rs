@@ -460,8 +460,13 @@ impl Loop<'_> {
                 };
             }
         }
-        let (arms, clearance) = monitors.finish();
+        let crate::tick::Findings {
+            arms,
+            clearance,
+            violations,
+        } = monitors.finish();
         let summary = Summary {
+            violations,
             sync: SyncSummary::of(scenario, &arms),
             retimes: self.retimer.records().to_vec(),
             scenario: scenario.name.clone(),

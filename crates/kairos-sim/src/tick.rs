@@ -5,6 +5,7 @@ use crate::metrics::{ArmMonitor, ArmSummary};
 use crate::monitor::{ClearanceMonitor, PairClearance};
 use crate::timing::Timing;
 use crate::trace::Sample;
+use crate::violations::{Violation, ViolationMonitor};
 use kairos_geometry::ArmShape;
 use kairos_model::Arm;
 use kairos_scenario::Scenario;
@@ -16,7 +17,19 @@ pub struct Monitors {
     models: Vec<Arm>,
     arms: Vec<ArmMonitor>,
     clearance: ClearanceMonitor,
+    violations: ViolationMonitor,
     shapes: Vec<ArmShape>,
+}
+
+/// What the monitors found over a run.
+#[derive(Debug, Clone)]
+pub struct Findings {
+    /// Per arm, in scenario order.
+    pub arms: Vec<ArmSummary>,
+    /// Per pair of bodies.
+    pub clearance: Vec<PairClearance>,
+    /// Every limit broken, per arm.
+    pub violations: Vec<Violation>,
 }
 
 impl Monitors {
@@ -35,6 +48,7 @@ impl Monitors {
             models: scenario.arms.iter().map(|a| a.arm.clone()).collect(),
             arms,
             clearance: ClearanceMonitor::new(scenario),
+            violations: ViolationMonitor::new(scenario),
             shapes: Vec::with_capacity(scenario.arms.len()),
         }
     }
@@ -44,14 +58,16 @@ impl Monitors {
         for (monitor, sample) in self.arms.iter_mut().zip(samples) {
             monitor.observe(sample);
         }
-        if self.clearance.is_empty() {
-            return;
-        }
         self.shapes.clear();
-        for (model, sample) in self.models.iter().zip(samples) {
-            self.shapes.push(ArmShape::new(model, &sample.state.q));
+        if !self.clearance.is_empty() || self.violations.needs_shapes() {
+            for (model, sample) in self.models.iter().zip(samples) {
+                self.shapes.push(ArmShape::new(model, &sample.state.q));
+            }
         }
-        self.clearance.observe(t, &self.shapes);
+        self.violations.observe(t, samples, &self.shapes);
+        if !self.clearance.is_empty() {
+            self.clearance.observe(t, &self.shapes);
+        }
     }
 
     /// Arm `arm`'s task `task` now runs from `start` for `t_f` to `arrival` (re-timed).
@@ -67,10 +83,11 @@ impl Monitors {
     }
 
     /// Per arm and per pair, the figures of the run so far.
-    pub fn finish(self) -> (Vec<ArmSummary>, Vec<PairClearance>) {
-        (
-            self.arms.iter().map(ArmMonitor::finish).collect(),
-            self.clearance.finish(),
-        )
+    pub fn finish(self) -> Findings {
+        Findings {
+            arms: self.arms.iter().map(ArmMonitor::finish).collect(),
+            clearance: self.clearance.finish(),
+            violations: self.violations.finish(),
+        }
     }
 }

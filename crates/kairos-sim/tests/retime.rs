@@ -44,7 +44,7 @@ fn assert_safe(s: &Scenario, summary: &Summary) {
     for p in &summary.clearance {
         assert_eq!(p.contacts, 0, "{}: contacts", p.pair);
         assert!(
-            p.min >= s.margin - 1e-9,
+            p.min >= if p.own { 0.0 } else { s.margin } - 1e-9,
             "{}: clearance {} < margin",
             p.pair,
             p.min
@@ -507,7 +507,7 @@ fn an_arm_held_by_the_runtime_is_waited_for_by_its_partner() {
             .flat_map(|a| a.tasks.iter().map(|t| t.arrival))
             .fold(0.0, f64::max)
     };
-    let (planned, actual) = (2.805, makespan(&on));
+    let (planned, actual) = (3.334, makespan(&on));
     println!("makespan {planned} s planned, {actual} s after the hold");
     assert!(
         actual <= planned + hold + HOLD_HORIZON + 2.0 * s.dt,
@@ -538,17 +538,23 @@ fn a_partner_keeps_waiting_for_an_arm_held_to_the_end() {
     assert!(left.arrival > end, "{left:?}");
     assert!(left.arrival_error.is_nan(), "{left:?}");
     // the hold was assumed to last as long again as it had (at least `HOLD_HORIZON`, 0.5 s),
-    // re-timed when half of that had passed: at 0.40, 0.65, 0.90, 1.15, 1.53, 2.09, 2.93 s
+    // re-timed when half of that had passed: at 0.40, 0.65, 0.90, 1.15, 1.53, 2.09, 2.93,
+    // 4.20 s (the handover's run lasts 4.33 s)
     assert_eq!(HOLD_HORIZON, 0.5);
     let times: Vec<f64> = on.retimes.iter().map(|r| r.time).collect();
-    let expected = [0.401, 0.651, 0.901, 1.151, 1.526, 2.089, 2.933];
+    let expected = [0.401, 0.651, 0.901, 1.151, 1.526, 2.089, 2.933, 4.199];
     assert_eq!(times.len(), expected.len(), "{times:?}");
     for (t, e) in times.iter().zip(expected) {
         assert!((t - e).abs() < 1e-9, "{times:?}");
     }
     for p in &on.clearance {
         assert_eq!(p.contacts, 0, "{}", p.pair);
-        assert!(p.min >= s.margin - 1e-9, "{}: {}", p.pair, p.min);
+        assert!(
+            p.min >= if p.own { 0.0 } else { s.margin } - 1e-9,
+            "{}: {}",
+            p.pair,
+            p.min
+        );
     }
 }
 

@@ -59,6 +59,12 @@ pub(crate) struct RawCells {
     /// Chance that a task holds its goal, in [0, 1] (default 0.3).
     #[schemars(range(min = 0.0, max = 1.0))]
     hold: Option<f64>,
+    /// Whether every arm gets drawn joint limits (default true).
+    joint_limits: Option<bool>,
+    /// Smallest distance from a base to its end effector's straight line to a goal [m]
+    /// (default 0.75; 0 draws every goal the old way).
+    #[schemars(range(min = 0.0))]
+    min_chord: Option<f64>,
 }
 
 /// The seed of cell `index` of a sweep seeded by `seed`.
@@ -163,5 +169,16 @@ fn params(source: &Source, raw: &RawCells) -> Result<CellParams, ScenarioError> 
         manipulability: chance("manipulability", raw.manipulability, d.manipulability)?,
         sync: chance("sync", raw.sync, d.sync)?,
         hold: chance("hold", raw.hold, d.hold)?,
+        joint_limits: raw.joint_limits.unwrap_or(d.joint_limits),
+        min_chord: match raw.min_chord {
+            Some(x) if !(x.is_finite() && x >= 0.0) => {
+                return Err(err(
+                    "min_chord",
+                    format!("expected a finite number >= 0, got {x}"),
+                ));
+            }
+            Some(x) => x,
+            None => d.min_chord,
+        },
     })
 }

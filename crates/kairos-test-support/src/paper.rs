@@ -52,6 +52,7 @@ links = [
   { length = 0.5, mass = 0.4, com = 0.25, inertia = 0.00833, radius = 0.05 },
 ]
 controller = { kind = "tbg", p = 8.0, beta = 0.5, alpha = 1.0, k1 = [0.25, 0.25], k2 = [1.0, 1.0], k3 = [1.0, 1.0, 1.0] }
+self_collision = false
 "#
     };
 }

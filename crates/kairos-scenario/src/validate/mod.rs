@@ -13,6 +13,7 @@ use kairos_control::{
     ApfController, Clearance, Controller, DEFAULT_A_MAX, Gains, JointLimits, Subtask,
     TbgController, check_convergence,
 };
+use kairos_model::JointLimits as PositionLimits;
 use kairos_model::{Arm, JVec, Link, MAX_JOINTS, MIN_JOINTS, Vec2, jvec};
 use std::sync::Arc;
 
@@ -480,6 +481,91 @@ fn obstacle(c: &Check<'_>, p: &str, o: &raw::Obstacle) -> Result<Obstacle> {
     }
 }
 
+/// `joint_limits = [[lo, hi], [], …]`: one entry per joint, `[]` for an unlimited one.
+fn joint_limits(
+    c: &Check<'_>,
+    f: &str,
+    v: Option<&[Vec<f64>]>,
+    n: usize,
+) -> Result<PositionLimits> {
+    let Some(v) = v else {
+        return Ok(PositionLimits::none());
+    };
+    if v.len() != n {
+        return Err(c.err(
+            f,
+            format!(
+                "needs one entry per joint ([lo, hi] in rad, or [] for an unlimited joint): {n} entries, got {}",
+                v.len()
+            ),
+        ));
+    }
+    let mut out = Vec::with_capacity(n);
+    for (j, e) in v.iter().enumerate() {
+        let ef = format!("{f}[{j}]");
+        match e.as_slice() {
+            [] => out.push(None),
+            [lo, hi] => {
+                let lo = c.within(&format!("{ef}[0]"), *lo, Bound::Angle)?;
+                let hi = c.within(&format!("{ef}[1]"), *hi, Bound::Angle)?;
+                if !(lo < hi) {
+                    return Err(c.err(
+                        &ef,
+                        format!(
+                            "the lower limit must be below the upper one, got [{}, {}]",
+                            num(lo),
+                            num(hi)
+                        ),
+                    ));
+                }
+                out.push(Some((lo, hi)));
+            }
+            _ => {
+                return Err(c.err(
+                    &ef,
+                    format!(
+                        "needs [lo, hi] (rad) or [] for an unlimited joint, got {} values",
+                        e.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(PositionLimits::new(&out))
+}
+
+/// The start posture lies inside the joint limits and, for an arm with self-collision, its
+/// links do not overlap.
+fn start_posture(c: &Check<'_>, f: &str, model: &Arm, q0: &JVec) -> Result<()> {
+    if let Some(v) = model.limits().violation(q0, model.dof()) {
+        let (lo, hi) = model.limits().get(v.joint);
+        return Err(c.err(
+            &format!("{f}[{}]", v.joint),
+            format!(
+                "joint {} starts at {} rad, outside its joint_limits [{}, {}]",
+                v.joint + 1,
+                num(v.value),
+                num(lo),
+                num(hi)
+            ),
+        ));
+    }
+    if let Some(s) = kairos_geometry::arm_self(&kairos_geometry::ArmShape::new(model, q0))
+        && s.distance < 0.0
+    {
+        return Err(c.err(
+            f,
+            format!(
+                "the start posture folds the arm through itself: links {} and {} overlap by {:.4} m; change q0, or set self_collision = false if the links move in parallel planes",
+                s.link + 1,
+                s.other + 1,
+                -s.distance
+            ),
+        ));
+    }
+    Ok(())
+}
+
 #[allow(clippy::too_many_arguments)]
 fn arm(
     c: &Check<'_>,
@@ -544,7 +630,17 @@ fn arm(
         a.base.as_deref().unwrap_or(&[0.0, 0.0]),
     )?;
     let model = Arm::new(base, &links, gravity).map_err(|e| c.err(p, e.to_string()))?;
+    let limits = joint_limits(
+        c,
+        &format!("{p}.joint_limits"),
+        a.joint_limits.as_deref(),
+        n,
+    )?;
+    let model = model
+        .with_limits(limits)
+        .with_self_collision(a.self_collision.unwrap_or(true));
     let q0 = c.joints_within(&format!("{p}.q0"), &a.q0, n, Bound::Angle)?;
+    start_posture(c, &format!("{p}.q0"), &model, &q0)?;
     let w0 = model.kinematics(&q0).manipulability().value;
     let reach = model.reach();
     if w0 < 1e-6 * reach * reach {

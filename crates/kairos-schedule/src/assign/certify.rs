@@ -5,7 +5,7 @@
 
 use super::feasible::{ObstacleHit, TORQUE_RESERVE, path_obstacles};
 use super::search::{Encounter, clear, greedy};
-use super::{Placement, Prepared, ticks, timelines};
+use super::{Placement, Prepared, physical, ticks, timelines};
 use crate::Path;
 use crate::problem::{Problem, ScheduleError, TaskRef};
 use crate::retime::min_duration;
@@ -70,6 +70,9 @@ enum Uncertified {
     /// Two arms within the margin.
     #[error("arms {arm} and {other} come closer than the margin at t = {at:.3} s")]
     Arms { arm: String, other: String, at: f64 },
+    /// An arm folds through itself or leaves its joint limits.
+    #[error("{}", .error.reason)]
+    Path { error: ScheduleError },
 }
 
 /// Places the units and re-plans them on their executed paths until the execution is
@@ -224,6 +227,11 @@ fn verify(p: &Problem, executed: &[Vec<Path>], placed: &Placement) -> Result<(),
                         percent: 100.0 * ratio,
                     });
                 }
+            }
+            if let Err(fault) = physical::check(p, a, path) {
+                return Err(Uncertified::Path {
+                    error: fault.error(p, TaskRef { arm: a, task: k }, true),
+                });
             }
             if let Err(ObstacleHit {
                 obstacle,

@@ -3,7 +3,7 @@
 //! minimal duration, obstacles along the path); the final postures every arm holds for
 //! ever; deadlines before the earliest possible arrival.
 
-use super::{Placement, Prepared, all_tasks, ticks};
+use super::{Placement, Prepared, all_tasks, physical, ticks};
 use crate::Path;
 use crate::problem::{Problem, ScheduleError, TaskRef};
 use crate::retime::min_duration;
@@ -119,6 +119,8 @@ pub(super) fn prepare(p: &Problem) -> Result<Vec<Vec<Prepared>>, ScheduleError> 
                         ),
                     ));
                 }
+                physical::check(p, a, &path).map_err(|f| f.error(p, r, false))?;
+                physical::check_shape(p, r, &q, &path)?;
                 let torque_min = match &arm.tau_max {
                     Some(lim) => min_duration(&path, &(lim * (1.0 - TORQUE_RESERVE))).map_err(|e| {
                         ScheduleError::at(

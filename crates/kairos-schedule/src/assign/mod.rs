@@ -17,16 +17,19 @@
 //!
 //! The step's own steps, one file each: [`units`] (sync groups and their order),
 //! [`feasible`] (what no timing can repair: start and final postures, each task's path,
-//! torque and obstacles), [`search`] (the list scheduling above) and [`certify`] (the
+//! torque and obstacles), [`physical`] (self-collision, joint limits, paths whose shape
+//! changes with the duration), [`search`] (the list scheduling above) and [`certify`] (the
 //! sampled execution simulated, re-planned on until it keeps the margin and the limits).
 
 mod certify;
 mod feasible;
+mod physical;
 mod search;
 mod units;
 
 pub(crate) use feasible::path_obstacles;
 pub use feasible::{CAP_FROM, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited};
+pub use physical::{PROBE_DURATION, PROBE_SAMPLES, SHAPE_TOLERANCE};
 
 use crate::Path;
 use crate::check;

@@ -59,6 +59,8 @@ pub struct Recomputed {
     pub arms: Vec<ArmSummary>,
     /// Per pair, as in the run summary (recomputed from the logged joint angles).
     pub clearance: Vec<PairClearance>,
+    /// Every limit broken, as in the run summary (from the logged torques and angles).
+    pub violations: Vec<crate::violations::Violation>,
 }
 
 /// Recomputes a run's per-task and clearance figures from its log alone: the scenario and
@@ -78,13 +80,14 @@ pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
         let t = samples.last().map_or(0.0, |s| s.t);
         monitors.observe_tick(t, &samples);
     }
-    let (arms, clearance) = monitors.finish();
+    let found = monitors.finish();
     Ok(Recomputed {
         truncated: run.truncated,
         ticks: run.ticks.last().copied().unwrap_or(0),
         gaps: run.gaps,
-        arms,
-        clearance,
+        arms: found.arms,
+        clearance: found.clearance,
+        violations: found.violations,
     })
 }
 
@@ -384,7 +387,9 @@ pub fn inspect(path: &Path) -> Result<Inspection, InspectError> {
         .and_then(|s| serde_json::from_str::<serde_json::Value>(&s).ok())
         .map(|run| {
             let ours = serde_json::to_value(&physics).unwrap_or_default();
-            run.get("arms") == ours.get("arms") && run.get("clearance") == ours.get("clearance")
+            run.get("arms") == ours.get("arms")
+                && run.get("clearance") == ours.get("clearance")
+                && run.get("violations") == ours.get("violations")
         });
     Ok(Inspection {
         info: log.info(),

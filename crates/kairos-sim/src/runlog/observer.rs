@@ -275,6 +275,17 @@ impl LogObserver {
         for e in self.episodes.close() {
             self.episode(&e);
         }
+        for v in &summary.violations {
+            let arm = self.names.iter().position(|n| *n == v.arm);
+            self.event(
+                v.first,
+                "violation",
+                arm,
+                None,
+                Level::Error,
+                format!("limit violated: {v}"),
+            );
+        }
         let status = match stopped {
             None if summary.faults.is_empty() => "completed",
             None => "completed with faults",

@@ -1,0 +1,178 @@
+//! Step 4b′ — physical truth of one path, which no timing can repair: the arm never folds
+//! through itself, never leaves its joint limits, and never rides a path whose shape
+//! depends on the duration (near a singular posture, where the retiming property
+//! `q(t) = Q(t/t_f)` every other step rests on stops holding in floating point).
+//!
+//! - **Self-collision** ([`kairos_geometry::arm_self`]): sampled along the path and
+//!   certified between samples — two points of one arm separate no faster than twice the
+//!   largest link-point speed `Σ_j |Q'_j| R_j` near the sample (the samples either side,
+//!   inflated by [`crate::SPEED_SAFETY`]), so over half a sample either side the
+//!   self-clearance moves by at most that speed times `du`.
+//! - **Joint limits**: every sample inside `[lo, hi]`; between samples the cubic
+//!   interpolant overshoots by `O(du²)` (1e-7 of the joint's travel at 2000 samples).
+//! - **Duration sensitivity**: the path computed a second time as a motion of
+//!   [`PROBE_DURATION`] in [`PROBE_SAMPLES`] steps. In exact arithmetic both are `Q(u)`;
+//!   their difference is round-off and integration error amplified by the path. On a
+//!   well-conditioned path it stays below 1e-8 rad; a path that passes near a singular
+//!   posture amplifies it by many orders of magnitude (cell 280's task 2: 0.1 rad between
+//!   t_f = 8 s and 60 s). A difference above [`SHAPE_TOLERANCE`] refuses the path, with
+//!   where it happened and `σ_min(J)` along it.
+
+use crate::Path;
+use crate::problem::{Problem, ScheduleError, TaskRef};
+use kairos_geometry::{ArmShape, arm_self};
+
+/// Largest joint-angle difference accepted between a path and its re-computation as a
+/// motion of another duration [rad]: 1 mrad, a link-point displacement of about 1 mm per
+/// metre of reach. Measured: the paper's arm 2e-10 rad; the shipped cells at most 3e-9
+/// rad; the random suite's paths below 1e-6 rad except those passing near a singular
+/// posture, which exceed 1e-2 rad.
+pub const SHAPE_TOLERANCE: f64 = 1e-3;
+/// The probe's duration [s] (the reference path has duration 1): gravity weighs 400×
+/// more against the inertial torque, as it does in a motion 20× slower.
+pub const PROBE_DURATION: f64 = 20.0;
+/// The probe's number of steps (the reference has [`crate::PATH_SAMPLES`]): another
+/// integration error too.
+pub const PROBE_SAMPLES: usize = 1500;
+
+/// Where a path breaks physical truth.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum PathFault {
+    /// Links `link` and `other` (from 0) overlap, or come within the travel between
+    /// samples of it, at `u`.
+    SelfCollision {
+        link: usize,
+        other: usize,
+        u: f64,
+        distance: f64,
+    },
+    /// Joint `joint` (from 0) at `value` beyond `limit` at `u`.
+    Limit {
+        joint: usize,
+        u: f64,
+        value: f64,
+        limit: f64,
+    },
+}
+
+impl PathFault {
+    /// The refusal of task `r`'s planned (or `executed`) path.
+    pub(crate) fn error(&self, p: &Problem, r: TaskRef, executed: bool) -> ScheduleError {
+        let which = if executed {
+            "the executed path of this task"
+        } else {
+            "the path to this goal"
+        };
+        let reason = match *self {
+            PathFault::SelfCollision {
+                link,
+                other,
+                u,
+                distance,
+            } => format!(
+                "{which} folds arm {} through itself: links {} and {} {} at u = {u:.3} (self-clearance {distance:.4} m); the path's shape does not depend on timing, so no schedule avoids it: choose another goal or start posture, a subtask that keeps the joints unfolded (joint_limits), or self_collision = false if the links move in parallel planes",
+                p.arms[r.arm].name,
+                link + 1,
+                other + 1,
+                if distance < 0.0 {
+                    "overlap"
+                } else {
+                    "touch between samples"
+                },
+            ),
+            PathFault::Limit {
+                joint,
+                u,
+                value,
+                limit,
+            } => format!(
+                "{which} takes joint {} of arm {} to {value:.4} rad at u = {u:.3}, beyond its joint limit {limit} rad; choose another goal or start posture, or the joint_limits subtask to keep the joint inside",
+                joint + 1,
+                p.arms[r.arm].name,
+            ),
+        };
+        ScheduleError::at(r, "goal", reason)
+    }
+}
+
+/// Self-collision and joint limits along `path` of arm `a`.
+pub(crate) fn check(p: &Problem, a: usize, path: &Path) -> Result<(), PathFault> {
+    let arm = &p.arms[a].arm;
+    let n = arm.dof();
+    let du = 1.0 / path.intervals() as f64;
+    let levers = crate::lever_arms(arm);
+    let speeds: Vec<f64> = path
+        .samples()
+        .map(|(_, _, dq, ..)| (0..n).map(|j| dq[j].abs() * levers[j]).sum())
+        .collect();
+    let limited = arm.limits().any();
+    for (k, (u, q, ..)) in path.samples().enumerate() {
+        if limited && let Some(v) = arm.limits().violation(q, n) {
+            return Err(PathFault::Limit {
+                joint: v.joint,
+                u,
+                value: v.value,
+                limit: v.limit,
+            });
+        }
+        if let Some(s) = arm_self(&ArmShape::new(arm, q)) {
+            // the fastest link point within a sample either side, inflated for the
+            // interpolant's overshoot between samples
+            let local = speeds[k.saturating_sub(1)..(k + 2).min(speeds.len())]
+                .iter()
+                .fold(0.0_f64, |m, v| m.max(*v));
+            let travel = local * crate::SPEED_SAFETY * du;
+            if s.distance - travel < 0.0 {
+                return Err(PathFault::SelfCollision {
+                    link: s.link,
+                    other: s.other,
+                    u,
+                    distance: s.distance,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The duration-sensitivity probe of task `r`'s planned `path` (see the module doc).
+pub(crate) fn check_shape(
+    p: &Problem,
+    r: TaskRef,
+    start: &kairos_model::JVec,
+    path: &Path,
+) -> Result<f64, ScheduleError> {
+    let arm = &p.arms[r.arm];
+    let goal = p.arms[r.arm].tasks[r.task].goal;
+    let probe = Path::compute_over(
+        &arm.arm,
+        &arm.controller,
+        &arm.subtask,
+        start,
+        goal,
+        PROBE_DURATION,
+        PROBE_SAMPLES,
+    );
+    let (diff, u, joint) = match &probe {
+        Ok(probe) => path.shape_difference(probe),
+        Err(_) => (f64::INFINITY, 0.0, 0),
+    };
+    if diff <= SHAPE_TOLERANCE {
+        return Ok(diff);
+    }
+    let (sigma, at) = path.min_sigma();
+    let typical = arm.arm.kinematics(start).sigma_min();
+    Err(ScheduleError::at(
+        r,
+        "goal",
+        format!(
+            "the path to this goal changes shape with the motion's duration: computed again as a {PROBE_DURATION} s motion, joint {} differs by {} at u = {u:.3} (tolerance {SHAPE_TOLERANCE} rad); it passes near a singular posture (smallest singular value of J {sigma:.3} m at u = {at:.3}, {typical:.3} m at the start), where round-off is amplified, so no duration can be trusted to follow it: choose another goal or start posture, or a subtask that keeps the arm away from the singular posture (manipulability)",
+            joint + 1,
+            if diff.is_finite() {
+                format!("{diff:.3e} rad")
+            } else {
+                "a diverging amount".to_owned()
+            },
+        ),
+    ))
+}
