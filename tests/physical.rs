@@ -269,3 +269,51 @@ fn an_unlimited_joint_and_parallel_planes_are_accepted() {
     assert_eq!(arm.limits().get(0), (f64::NEG_INFINITY, f64::INFINITY));
     assert_eq!(arm.limits().get(1), (-2.6, 2.6));
 }
+
+#[test]
+fn every_scheduled_path_keeps_its_shape_at_twice_its_duration() {
+    // The retiming property q(t) = Q(t / t_f), checked where it is relied on: each task of
+    // the feasible random cells, simulated in continuous coupling at the cell's dt for its
+    // scheduled t_f and for 2 t_f (the rate cap at its stability limit, as in the
+    // scheduler's paths), follows one path within SHAPE_TOLERANCE.
+    let mut checked = 0;
+    for seed in 0..20 {
+        let path = root().join(format!("tests/golden/inputs/random-{seed}.toml"));
+        let s = kairos_scenario::Scenario::load(&path).unwrap();
+        let Ok(Some(schedule)) = kairos_sim::timing::schedule(&s) else {
+            continue;
+        };
+        let problem = kairos_sim::timing::problem(&s).unwrap();
+        for (a, arm) in problem.arms.iter().enumerate() {
+            let mut q = arm.q0;
+            for (k, task) in arm.tasks.iter().enumerate() {
+                let t_f = schedule.tasks[a][k].t_f;
+                let at = |d: f64| {
+                    let steps = (d / s.dt).round() as usize;
+                    kairos_schedule::Path::compute_over(
+                        &arm.arm,
+                        &arm.controller,
+                        &arm.subtask,
+                        &q,
+                        task.goal,
+                        d,
+                        steps,
+                    )
+                    .unwrap()
+                };
+                let (once, twice) = (at(t_f), at(2.0 * t_f));
+                let (diff, u, j) = once.shape_difference(&twice);
+                assert!(
+                    diff <= kairos_schedule::SHAPE_TOLERANCE,
+                    "random-{seed} {}/{}: joint {} differs by {diff} rad at u = {u}",
+                    arm.name,
+                    k + 1,
+                    j + 1
+                );
+                q = once.end();
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 20, "{checked} tasks");
+}
