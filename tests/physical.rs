@@ -317,3 +317,28 @@ fn every_scheduled_path_keeps_its_shape_at_twice_its_duration() {
     }
     assert!(checked >= 20, "{checked} tasks");
 }
+
+#[test]
+fn arm_processes_report_the_same_violations_and_exit_5() {
+    let file = root().join("tests/physical/singular-as-written.toml");
+    let dir = scratch("physical-multi");
+    let mut summaries = Vec::new();
+    for mode in [&["--in-process"][..], &[][..]] {
+        let summary = dir.join(format!("s{}.json", mode.len()));
+        let mut args = vec![
+            "run",
+            file.to_str().unwrap(),
+            "--as-written",
+            "--no-log",
+            "--summary",
+            summary.to_str().unwrap(),
+        ];
+        args.extend(mode);
+        let (code, out, err) = kairos_texts(&args);
+        assert_eq!(code, 5, "{out}{err}");
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+        summaries.push(json["violations"].clone());
+    }
+    assert_eq!(summaries[0], summaries[1]);
+}

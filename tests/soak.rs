@@ -8,6 +8,7 @@ mod common;
 
 use common::{parse, root, run_timed, scheduled};
 use kairos_sim::metrics::Summary;
+use kairos_test_support::rng::mix;
 
 /// Loads `tests/soak/NAME`.
 fn cell(name: &str) -> kairos_scenario::Scenario {
@@ -60,22 +61,41 @@ fn the_slowest_cell_of_the_soak_is_refused_as_a_fold() {
 }
 
 #[test]
-fn the_slowest_cell_of_the_soak_is_scheduled_safely_with_links_in_parallel_planes() {
-    // Without self-collision the cell is the soak's: arm a0's second task is retimed from
-    // 3.8 s to 302 s by the certification's re-planning (README, "Soak": the makespan
-    // outliers); whatever the duration, what runs must keep every check of the soak.
+fn the_slowest_cell_of_the_soak_is_refused_as_singular_with_links_in_parallel_planes() {
+    // Without self-collision the cell is the soak's: arm a0's second task used to be
+    // retimed from 3.8 s to 302 s by the certification's re-planning (README, "Soak": the
+    // makespan outliers). Its sampled execution leaves the planned path near the singular
+    // posture (0.88 rad at its shortest duration, 4.4x its torque limit): refused, located.
     let path = root().join("tests/soak/cell-280.toml");
     let text = std::fs::read_to_string(&path)
         .unwrap()
         .replace("tau_max = [", "self_collision = false\ntau_max = [");
     let s = parse(&path, &text).unwrap_or_else(|e| panic!("{e}"));
     assert!(s.arms.iter().all(|a| !a.arm.self_collision()));
-    let (timing, schedule) = scheduled(&s);
-    eprintln!(
-        "cell 280: makespan {:.3} s, lower bound {:.3} s",
-        schedule.makespan, schedule.lower_bound
+    let err = kairos_sim::timing::schedule(&s).unwrap_err().to_string();
+    assert!(
+        err.contains("arms[0].tasks[1].goal: the sampled execution"),
+        "{err}"
     );
-    assert!(schedule.makespan >= schedule.lower_bound);
-    let (summary, _) = run_timed(&s, &timing);
-    assert_sound(&s, &summary);
+    assert!(err.contains("near a singular posture"), "{err}");
+}
+
+#[test]
+fn the_soak_checks_hold_on_seeded_random_cells() {
+    // What the soak asks of every row, on cells drawn with today's generator (joint limits,
+    // self-collision): every cell that schedules runs within its limits, apart, on its goals.
+    let mut ran = 0;
+    for i in 0..12u64 {
+        let text = kairos_test_support::cells::random_cell(mix(280, i), 3, 3, false);
+        let s = parse(std::path::Path::new("random.toml"), &text).unwrap_or_else(|e| panic!("{e}"));
+        let Ok(Some(_)) = kairos_sim::timing::schedule(&s) else {
+            continue;
+        };
+        let (timing, _) = scheduled(&s);
+        let (summary, _) = run_timed(&s, &timing);
+        assert!(summary.violations.is_empty(), "{:?}", summary.violations);
+        assert_sound(&s, &summary);
+        ran += 1;
+    }
+    assert!(ran >= 4, "{ran} of 12 cells scheduled");
 }

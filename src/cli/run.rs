@@ -392,51 +392,38 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         outln!("log: {}", written.display());
     }
     let misses = summary.misses();
+    let failure = |code: u8, what: &str, items: &[String]| Failure {
+        code,
+        message: format!(
+            "{}: {} {what}: {}",
+            path.display(),
+            items.len(),
+            items.join("; ")
+        ),
+    };
+    fn listed<T: ToString>(items: &[T]) -> Vec<String> {
+        items.iter().map(ToString::to_string).collect()
+    }
     match ended.stopped {
         None if summary.faults.is_empty() && misses.is_empty() && summary.violations.is_empty() => {
             Ok(())
         }
-        None if summary.faults.is_empty() && !summary.violations.is_empty() => Err(Failure {
-            code: 5,
-            message: format!(
-                "{}: {} limit violation(s) during the run: {}",
-                path.display(),
-                summary.violations.len(),
-                summary
-                    .violations
-                    .iter()
-                    .map(ToString::to_string)
-                    .collect::<Vec<_>>()
-                    .join("; ")
-            ),
-        }),
-        None if summary.faults.is_empty() => Err(Failure {
-            code: 4,
-            message: format!(
-                "{}: {} task(s) missed the arrival tolerance: {}",
-                path.display(),
-                misses.len(),
-                misses
-                    .iter()
-                    .map(ToString::to_string)
-                    .collect::<Vec<_>>()
-                    .join("; ")
-            ),
-        }),
-        None => Err(Failure {
-            code: 3,
-            message: format!(
-                "{}: {} arm fault(s), held to the end: {}",
-                path.display(),
-                summary.faults.len(),
-                summary
-                    .faults
-                    .iter()
-                    .map(ToString::to_string)
-                    .collect::<Vec<_>>()
-                    .join("; ")
-            ),
-        }),
+        // the physics broken outranks an arrival missed: a run over its limits also misses
+        None if summary.faults.is_empty() && !summary.violations.is_empty() => Err(failure(
+            5,
+            "limit violation(s) during the run",
+            &listed(&summary.violations),
+        )),
+        None if summary.faults.is_empty() => Err(failure(
+            4,
+            "task(s) missed the arrival tolerance",
+            &listed(&misses),
+        )),
+        None => Err(failure(
+            3,
+            "arm fault(s), held to the end",
+            &listed(&summary.faults),
+        )),
         Some(Stop::Fault(f)) => Err(Failure {
             code: 3,
             message: format!("{}: run stopped: {f}", path.display()),

@@ -93,6 +93,44 @@ impl Path {
             a_max: 0.5 / (du * duration * rate),
             ..*controller
         };
+        Self::simulate(
+            arm, &reference, subtask, q_start, goal, duration, samples, true,
+        )
+    }
+
+    /// The path as a run executes it: the task alone from `q_start` at rest, a motion of
+    /// `duration` [s] in steps of `dt`, with the controller's own rate cap, in continuous or
+    /// sampled coupling. Its difference from [`Path::compute`] is what the execution adds:
+    /// the sampled coupling's null-space drift and the rate cap's tail.
+    #[allow(clippy::too_many_arguments)]
+    pub fn execute(
+        arm: &Arm,
+        controller: &TbgController,
+        subtask: &Subtask,
+        q_start: &JVec,
+        goal: Vec2,
+        duration: f64,
+        dt: f64,
+        continuous: bool,
+    ) -> Result<Self, PathError> {
+        let samples = ((duration / dt).round() as usize).max(2);
+        Self::simulate(
+            arm, controller, subtask, q_start, goal, duration, samples, continuous,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn simulate(
+        arm: &Arm,
+        reference: &TbgController,
+        subtask: &Subtask,
+        q_start: &JVec,
+        goal: Vec2,
+        duration: f64,
+        samples: usize,
+        continuous: bool,
+    ) -> Result<Self, PathError> {
+        let du = 1.0 / samples as f64;
         let task = TimedTask {
             goal,
             start: 0.0,
@@ -100,12 +138,12 @@ impl Path {
         };
         let ctrl = ArmController::new(
             arm.clone(),
-            Controller::Tbg(reference),
+            Controller::Tbg(*reference),
             subtask.clone(),
             q_start,
             &[task],
         )?;
-        let mut rollout = Rollout::new(&ctrl, *q_start, du * duration, true);
+        let mut rollout = Rollout::new(&ctrl, *q_start, du * duration, continuous);
         let levers = lever_arms(arm);
         let n = arm.dof();
         let mut path = Path {

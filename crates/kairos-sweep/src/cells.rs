@@ -46,7 +46,7 @@ pub(crate) struct RawCells {
     obstacle_height: Option<[f64; 2]>,
     /// Obstacle radius [lo, hi] [m] (default [0.05, 0.15]).
     obstacle_radius: Option<[f64; 2]>,
-    /// Goal distance from its base [lo, hi] [m] (default [0.85, 1.35]).
+    /// Goal distance from its base [lo, hi] [m] (default [1.2, 1.6]).
     reach: Option<[f64; 2]>,
     /// Every arm's torque limits, joints 1 to 3 [N m] (default [25, 8, 1.5]).
     tau_max: Option<[f64; 3]>,

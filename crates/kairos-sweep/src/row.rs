@@ -71,10 +71,15 @@ pub struct Metrics {
     /// fails the run instead (the plant refuses it).
     #[serde(default)]
     pub non_finite: Option<u64>,
+    /// Limits broken during the run (the summary's `violations`: per arm and joint a torque
+    /// above `tau_max` or an angle outside `joint_limits`, per arm its links overlapping);
+    /// any makes `kairos run` exit 5.
+    #[serde(default)]
+    pub violations: Option<u64>,
 }
 
 /// The metrics' names, in table order.
-pub const METRICS: [&str; 11] = [
+pub const METRICS: [&str; 12] = [
     "arrival_error",
     "sync_error",
     "makespan_ratio",
@@ -86,6 +91,7 @@ pub const METRICS: [&str; 11] = [
     "sync_ticks",
     "torque_violations",
     "non_finite",
+    "violations",
 ];
 
 impl Metrics {
@@ -103,6 +109,7 @@ impl Metrics {
             self.sync_ticks.map(|c| c as f64),
             self.torque_violations.map(|c| c as f64),
             self.non_finite.map(|c| c as f64),
+            self.violations.map(|c| c as f64),
         ]
     }
 
@@ -191,6 +198,7 @@ impl Metrics {
                     .count() as u64
             }),
             non_finite: Some(non_finite(s)),
+            violations: Some(s.violations.len() as u64),
         }
     }
 }

@@ -17,6 +17,11 @@
 //!   posture amplifies it by many orders of magnitude (cell 280's task 2: 0.1 rad between
 //!   t_f = 8 s and 60 s). A difference above [`SHAPE_TOLERANCE`] refuses the path, with
 //!   where it happened and `σ_min(J)` along it.
+//! - **Sampled execution** (cells in sampled coupling, the default): the task executed as
+//!   the run will, at its shortest duration and at twice it; a departure from the path above
+//!   [`SAMPLED_TOLERANCE`] refuses it — near a singular posture the held command is
+//!   amplified (cell 280's task 2: 0.88 rad and 4.4× its torque limit), where an ordinary
+//!   path drifts by at most a few 1e-2 rad.
 
 use crate::Path;
 use crate::problem::{Problem, ScheduleError, TaskRef};
@@ -34,6 +39,16 @@ pub const PROBE_DURATION: f64 = 20.0;
 /// The probe's number of steps (the reference has [`crate::PATH_SAMPLES`]): another
 /// integration error too.
 pub const PROBE_SAMPLES: usize = 1500;
+
+/// Largest joint-angle difference accepted between the planned path and its sampled
+/// execution [rad], at the task's shortest duration and at twice it. A sampled controller
+/// holds its command over the tick, so its null-space motion drifts from the continuous
+/// path by O(dt/t_f) per unit of virtual time, accumulating with the ticks: measured on the
+/// shipped cells 1e-3–8e-3 rad at the shortest duration, up to 1.5e-2 at twice and 3e-2 at
+/// four times it. Near a singular posture the held command is amplified instead: cell
+/// 280's task 2 leaves its path by 0.88 rad at its shortest duration and 2.3 rad at twice
+/// it, drawing 4.4× its torque limit (122× at four times).
+pub const SAMPLED_TOLERANCE: f64 = 0.1;
 
 /// Where a path breaks physical truth.
 #[derive(Debug, Clone, Copy)]
@@ -173,6 +188,84 @@ pub(crate) fn check_shape(
             } else {
                 "a diverging amount".to_owned()
             },
+        ),
+    ))
+}
+
+/// The sampled-coupling probe of task `r`'s planned `path` from `start`: the task executed
+/// alone as the run will (the controller's rate cap, steps of `dt`, the command held over
+/// each tick) at its shortest duration `min_ticks` and at twice it, each compared with the
+/// path. A difference above [`SAMPLED_TOLERANCE`] refuses the task: no duration can be
+/// trusted to follow the plan there.
+pub(crate) fn check_sampled(
+    p: &Problem,
+    r: TaskRef,
+    start: &kairos_model::JVec,
+    path: &Path,
+    min_ticks: i64,
+) -> Result<(), ScheduleError> {
+    let arm = &p.arms[r.arm];
+    let goal = arm.tasks[r.task].goal;
+    let mut figures = Vec::with_capacity(2);
+    for factor in [1.0, 2.0] {
+        let t_f = min_ticks.max(1) as f64 * p.dt * factor;
+        let executed = Path::execute(
+            &arm.arm,
+            &arm.controller,
+            &arm.subtask,
+            start,
+            goal,
+            t_f,
+            p.dt,
+            false,
+        );
+        let (diff, u, joint) = match &executed {
+            Ok(e) => path.shape_difference(e),
+            Err(_) => (f64::INFINITY, 0.0, 0),
+        };
+        let torque = match (&executed, &arm.tau_max) {
+            (Ok(e), Some(lim)) => crate::torque_ratio(e, lim, t_f),
+            _ => f64::NAN,
+        };
+        figures.push((t_f, diff, u, joint, torque));
+    }
+    let worst = figures
+        .iter()
+        .copied()
+        .fold(None, |w: Option<(f64, f64, f64, usize, f64)>, f| match w {
+            Some(w) if !(f.1 > w.1) => Some(w),
+            _ => Some(f),
+        });
+    let Some((_, diff, _, _, _)) = worst else {
+        return Ok(());
+    };
+    if diff <= SAMPLED_TOLERANCE {
+        return Ok(());
+    }
+    let (sigma, at) = path.min_sigma();
+    let typical = arm.arm.kinematics(start).sigma_min();
+    let described: Vec<String> = figures
+        .iter()
+        .map(|&(t_f, d, u, j, tau)| {
+            let by = if d.is_finite() {
+                format!("{d:.3} rad (joint {} at u = {u:.3})", j + 1)
+            } else {
+                "a diverging amount".to_owned()
+            };
+            let torque = if tau.is_finite() {
+                format!(", {tau:.2}x its torque limit")
+            } else {
+                String::new()
+            };
+            format!("at t_f = {t_f:.3} s by {by}{torque}")
+        })
+        .collect();
+    Err(ScheduleError::at(
+        r,
+        "goal",
+        format!(
+            "the sampled execution of this motion leaves its planned path {} (tolerance {SAMPLED_TOLERANCE} rad): it passes near a singular posture (smallest singular value of J {sigma:.3} m at u = {at:.3}, {typical:.3} m at the start), where the command held over a tick is amplified; choose another goal or start posture, a subtask that keeps the arm away from the singular posture, or continuous coupling",
+            described.join(" and ")
         ),
     ))
 }
