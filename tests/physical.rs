@@ -165,7 +165,7 @@ fn refused(name: &str, from: &str, to: &str, field: &str, reason: &str) {
         .unwrap()
         // the left arm's wrist unlimited, so that a folded start is a fold, not a limit
         .replacen(
-            "tau_max = [25.0, 8.0, 1.5]\njoint_limits = [[0.0, 3.1416], [-2.6, 2.6], [-2.6, 2.6]]",
+            "tau_max = [25.0, 8.0, 1.5]\njoint_limits = [[0.0, 3.1416], [-2.6, 2.6], [-2.8, 2.8]]",
             "tau_max = [25.0, 8.0, 1.5]\njoint_limits = [[0.0, 3.1416], [-2.6, 2.6], []]",
             1,
         );
@@ -258,7 +258,7 @@ fn an_unlimited_joint_and_parallel_planes_are_accepted() {
     let text = std::fs::read_to_string(common::shipped("cell/handover.toml"))
         .unwrap()
         .replacen(
-            "joint_limits = [[0.0, 3.1416], [-2.6, 2.6], [-2.6, 2.6]]",
+            "joint_limits = [[0.0, 3.1416], [-2.6, 2.6], [-2.8, 2.8]]",
             "joint_limits = [[], [-2.6, 2.6], []]\nself_collision = false",
             1,
         )

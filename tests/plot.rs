@@ -514,6 +514,7 @@ fn odd_gantt_charts_do_not_panic() {
         margin: 0.05,
         end: 0.0,
         clearance: None,
+        self_clearance: None,
     };
     let task = |start: f64, arrival: f64| GanttTask {
         start,
@@ -548,6 +549,11 @@ fn odd_gantt_charts_do_not_panic() {
         clearance: Some(kairos_plot::ClearanceCurve {
             label: "gaps".into(),
             points: vec![(0.0, f64::NAN), (1.0, 0.1), (f64::NAN, 0.2)],
+        }),
+        // a second curve with gaps of its own
+        self_clearance: Some(kairos_plot::ClearanceCurve {
+            label: "within an arm".into(),
+            points: vec![(0.0, 0.02), (f64::NAN, 0.01), (1.0, f64::INFINITY)],
         }),
     };
     for chart in [&empty, &odd] {

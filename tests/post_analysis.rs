@@ -158,7 +158,13 @@ fn check_schedule_chart(rel: &str) -> Gantt {
     let s = scenario(rel);
     let (timing, schedule) = scheduled(&s);
     let record = kairos_sim::report::finite(kairos_sim::report::schedule_record(&s, &schedule));
-    let points = kairos_sim::monitor::predicted_clearance(&s, &schedule, timing.duration, s.dt);
+    let points = kairos_sim::monitor::predicted_clearance(
+        &s,
+        &schedule,
+        timing.duration,
+        s.dt,
+        kairos_sim::monitor::Between::Bodies,
+    );
     let chart = gantt_of_run(
         &s,
         &timing,

@@ -42,7 +42,8 @@ pub fn write_run_figures(
     };
     let mut files = kairos_plot::figures(scenario, trace, dir, format).map_err(fail)?;
     let clearance = kairos_plot::smallest_clearance(scenario, trace);
-    let chart = kairos_plot::gantt_of_run(scenario, timing, schedule, clearance);
+    let mut chart = kairos_plot::gantt_of_run(scenario, timing, schedule, clearance);
+    chart.self_clearance = kairos_plot::smallest_self_clearance(scenario, trace);
     files.push(kairos_plot::gantt(dir, &chart, format).map_err(fail)?);
     for f in files {
         outln!("figure: {}", f.display());
@@ -91,15 +92,27 @@ pub fn schedule_chart(
     format: Format,
 ) -> Result<PathBuf, Failure> {
     let timing = Timing::scheduled(scenario, schedule).map_err(Failure::input)?;
-    let points =
-        kairos_sim::monitor::predicted_clearance(scenario, schedule, timing.duration, scenario.dt);
+    let predicted = |which| {
+        kairos_sim::monitor::predicted_clearance(
+            scenario,
+            schedule,
+            timing.duration,
+            scenario.dt,
+            which,
+        )
+    };
     let clearance = kairos_plot::ClearanceCurve {
         label: "smallest clearance the schedule predicts".into(),
-        points,
+        points: predicted(kairos_sim::monitor::Between::Bodies),
     };
+    let own = predicted(kairos_sim::monitor::Between::OwnLinks);
     let record =
         kairos_sim::report::finite(kairos_sim::report::schedule_record(scenario, schedule));
-    let chart = kairos_plot::gantt_of_run(scenario, &timing, Some(&record), Some(clearance));
+    let mut chart = kairos_plot::gantt_of_run(scenario, &timing, Some(&record), Some(clearance));
+    chart.self_clearance = (!own.is_empty()).then(|| kairos_plot::ClearanceCurve {
+        label: "within an arm (its links, kept ≥ 0), predicted".into(),
+        points: own,
+    });
     kairos_plot::gantt(dir, &chart, format)
         .map_err(|e| Failure::run(format!("{}: cannot write the chart: {e}", dir.display())))
 }

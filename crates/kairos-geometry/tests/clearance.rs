@@ -196,3 +196,71 @@ fn a_points_clearance_less_the_bounding_disc_never_exceeds_the_obstacles() {
         assert!((bound - exact).abs() < 1e-12, "{bound} vs {exact}");
     }
 }
+
+/// A 3-link arm of the shipped cells (0.8, 0.6, 0.4 m, radius 4 cm) with self-collision.
+fn wrist_arm() -> kairos_model::Arm {
+    let link = |length: f64| kairos_model::Link {
+        length,
+        mass: 1.0,
+        com: length / 2.0,
+        inertia: 0.01,
+        radius: 0.04,
+    };
+    kairos_model::Arm::new(
+        Vec2::zeros(),
+        &[link(0.8), link(0.6), link(0.4)],
+        Vec2::new(0.0, -9.81),
+    )
+    .unwrap()
+    .with_self_collision(true)
+}
+
+#[test]
+fn an_adjacent_joint_folds_until_the_shorter_link_s_end_meets_the_other_capsule() {
+    // Folded by φ from straight back, the 0.4 m link's far end lies 0.4 sin φ from link 2's
+    // axis: the links touch at sin φ = 0.08 / 0.4, |q3| = π − asin(0.2) = 168.46°.
+    let arm = wrist_arm();
+    let limit = std::f64::consts::PI - (0.08_f64 / 0.4).asin();
+    for (q3, sign) in [
+        (limit - 1e-3, 1.0),
+        (limit + 1e-3, -1.0),
+        (-limit - 1e-3, -1.0),
+    ] {
+        let shape = kairos_geometry::ArmShape::new(&arm, &kairos_model::jvec(&[1.0, 0.4, q3]));
+        let p = kairos_geometry::arm_self(&shape).unwrap();
+        assert_eq!((p.link, p.other), (1, 2), "{q3}");
+        assert!(p.distance * sign > 0.0, "q3 = {q3}: {}", p.distance);
+        // the closed form of the doc comment
+        let phi = std::f64::consts::PI - q3.abs();
+        assert!(
+            (p.distance - (0.4 * phi.sin() - 0.08)).abs() < 1e-12,
+            "{}",
+            p.distance
+        );
+    }
+    // fully folded: the whole 8 cm
+    let shape = kairos_geometry::ArmShape::new(
+        &arm,
+        &kairos_model::jvec(&[1.0, 0.4, std::f64::consts::PI]),
+    );
+    let p = kairos_geometry::arm_self(&shape).unwrap();
+    assert!((p.distance + 0.08).abs() < 1e-12, "{}", p.distance);
+}
+
+#[test]
+fn links_two_apart_collide_as_capsules_and_an_arm_of_parallel_planes_never() {
+    // Link 2 folded back 150° brings link 3 back across link 1.
+    let arm = wrist_arm();
+    let q = kairos_model::jvec(&[0.0, 2.6, 2.6]);
+    let shape = kairos_geometry::ArmShape::new(&arm, &q);
+    let p = kairos_geometry::arm_self(&shape).unwrap();
+    let (a0, a1, ra) = shape.link(0);
+    let (b0, b1, rb) = shape.link(2);
+    let far = capsule_capsule(a0, a1, ra, b0, b1, rb);
+    assert!(far < 0.0, "links 1 and 3 cross: {far}");
+    assert!(p.distance <= far + 1e-15);
+    let straight = kairos_geometry::ArmShape::new(&arm, &kairos_model::jvec(&[0.5, 0.2, 0.2]));
+    assert!(kairos_geometry::arm_self(&straight).unwrap().distance > 0.3);
+    let planes = kairos_geometry::ArmShape::new(&arm.clone().with_self_collision(false), &q);
+    assert!(kairos_geometry::arm_self(&planes).is_none());
+}

@@ -480,3 +480,42 @@ fn task_space_torque_realises_the_commanded_accelerations() {
         }
     }
 }
+
+#[test]
+fn sigma_min_is_the_smallest_singular_value_of_j() {
+    // σ_min² is the smallest eigenvalue of J Jᵀ: checked against nalgebra's SVD, and zero
+    // with the arm on one line.
+    let mut rng = Rng(19);
+    for arm in arms() {
+        let n = arm.dof();
+        for _ in 0..50 {
+            let q = rng.joints(n, 3.0);
+            let kin = arm.kinematics(&q);
+            let j = kin.jacobian();
+            let svd = j.columns(0, n).into_owned().svd(false, false);
+            let smallest = svd
+                .singular_values
+                .iter()
+                .copied()
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (kin.sigma_min() - smallest).abs() < 1e-12 * (1.0 + smallest),
+                "{q:?}"
+            );
+        }
+        assert!(arm.kinematics(&JVec::zeros()).sigma_min() < 1e-12);
+    }
+}
+
+#[test]
+fn joint_limits_name_the_joint_furthest_outside() {
+    let lim = kairos_model::JointLimits::new(&[Some((-1.0, 1.0)), None, Some((0.0, 2.0))]);
+    assert!(lim.any());
+    assert_eq!(lim.violation(&jvec(&[0.5, 9.0, 1.0]), 3), None);
+    let v = lim.violation(&jvec(&[1.2, 0.0, -0.5]), 3).unwrap();
+    assert_eq!((v.joint, v.limit), (2, 0.0));
+    assert!((v.excess - 0.5).abs() < 1e-15 && v.value == -0.5);
+    assert_eq!(lim.excess(0, 1.25), 0.25);
+    assert_eq!(lim.excess(1, -1e9), 0.0);
+    assert!(!kairos_model::JointLimits::none().any());
+}

@@ -2,7 +2,8 @@
 //! from its start to its arrival with the torque-limited minimal `t_f` marked, the holds,
 //! every sync group joined by a line at its common arrival, the `after` dependencies as
 //! arrows, the lower bound and the makespan; under it, on the same time axis, the smallest
-//! clearance over every pair of bodies against the margin.
+//! clearance over every pair of bodies against the margin and, for arms whose links
+//! collide, the smallest clearance within an arm (kept ≥ 0).
 //!
 //! The chart is drawn from plain data ([`Gantt`]), which [`gantt_of_run`] builds from a
 //! scenario, the timing it ran with and its schedule record — the same record a run log
@@ -19,6 +20,7 @@ use super::style::{
 use kairos_log::ScheduleRecord;
 use kairos_scenario::Scenario;
 use kairos_sim::Timing;
+use kairos_sim::monitor::Between;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
@@ -97,6 +99,9 @@ pub struct Gantt {
     pub end: f64,
     /// The smallest clearance over time; `None` when there is no pair of bodies.
     pub clearance: Option<ClearanceCurve>,
+    /// The smallest clearance between the links of one arm over time (kept ≥ 0, not the
+    /// margin); `None` without an arm whose links collide.
+    pub self_clearance: Option<ClearanceCurve>,
 }
 
 /// The chart of a scenario run with `timing`: bars from the timing, holds, sync groups and
@@ -176,15 +181,29 @@ pub fn gantt_of_run(
         margin: scenario.margin,
         end: timing.duration,
         clearance: clearance.filter(|c| !c.points.is_empty()),
+        self_clearance: None,
     }
 }
 
 /// The smallest clearance of a recorded run at every tick, as the chart's curve (`None`
 /// without a pair of bodies).
 pub fn smallest_clearance(scenario: &Scenario, trace: &super::Trace) -> Option<ClearanceCurve> {
-    let points = kairos_sim::monitor::smallest_clearance(scenario, trace);
+    let points = kairos_sim::monitor::smallest_clearance(scenario, trace, Between::Bodies);
     (!points.is_empty()).then(|| ClearanceCurve {
         label: "smallest clearance, measured every tick".into(),
+        points,
+    })
+}
+
+/// The smallest clearance between the links of one arm at every tick of a recorded run, as
+/// the chart's second curve (`None` without an arm whose links collide).
+pub fn smallest_self_clearance(
+    scenario: &Scenario,
+    trace: &super::Trace,
+) -> Option<ClearanceCurve> {
+    let points = kairos_sim::monitor::smallest_clearance(scenario, trace, Between::OwnLinks);
+    (!points.is_empty()).then(|| ClearanceCurve {
+        label: "within an arm (its links, kept ≥ 0), measured every tick".into(),
         points,
     })
 }
@@ -522,8 +541,13 @@ impl Gantt {
         (x0, x1): (f64, f64),
     ) -> Result<(), DrawError> {
         let points: &[Point] = self.clearance.as_ref().map_or(&[], |c| c.points.as_slice());
+        let own: &[Point] = self
+            .self_clearance
+            .as_ref()
+            .map_or(&[], |c| c.points.as_slice());
         let values = points
             .iter()
+            .chain(own)
             .filter(|p| finite_point(**p))
             .map(|p| p.1)
             .chain([self.margin, 0.0]);
@@ -532,7 +556,11 @@ impl Gantt {
         let y1 = y1 + 0.3 * (y1 - y0);
         let mut chart = ChartBuilder::on(area)
             .caption(
-                "smallest clearance between any two bodies",
+                if own.is_empty() {
+                    "smallest clearance between any two bodies"
+                } else {
+                    "smallest clearance between any two bodies, and within an arm"
+                },
                 (FAMILY, CAPTION),
             )
             .margin(12)
@@ -575,6 +603,23 @@ impl Gantt {
                 )))?;
             }
         }
+        // not the margin's red: this curve is kept ≥ 0, not above the margin
+        let own_line = PALETTE[5].stroke_width(2);
+        let own_curve = self
+            .self_clearance
+            .as_ref()
+            .filter(|c| !c.points.is_empty());
+        if let Some(c) = own_curve {
+            chart
+                .draw_series(
+                    segments(&c.points)
+                        .into_iter()
+                        .filter(|p| p.len() > 1)
+                        .map(move |p| PathElement::new(p, own_line)),
+                )?
+                .label(c.label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], own_line));
+        }
         let Some(curve) = self.clearance.as_ref().filter(|c| !c.points.is_empty()) else {
             let style = (FAMILY, NOTE)
                 .into_font()
@@ -616,17 +661,21 @@ impl Gantt {
                 )])?;
         }
         let margin_label = format!("margin {} cm", number(self.margin * 100.0));
-        let occupied = curve.points.iter().copied().chain([
-            (x0, self.margin),
-            (0.5 * (x0 + x1), self.margin),
-            (x1, self.margin),
-        ]);
-        legend::draw(
-            &mut chart,
-            occupied,
-            (x0, x1, y0, y1),
-            &[&margin_label, &curve.label],
-        )
+        let occupied = curve
+            .points
+            .iter()
+            .copied()
+            .chain(own.iter().copied())
+            .chain([
+                (x0, self.margin),
+                (0.5 * (x0 + x1), self.margin),
+                (x1, self.margin),
+            ]);
+        let mut labels: Vec<&str> = vec![&margin_label, &curve.label];
+        if let Some(c) = own_curve {
+            labels.push(&c.label);
+        }
+        legend::draw(&mut chart, occupied, (x0, x1, y0, y1), &labels)
     }
 }
 

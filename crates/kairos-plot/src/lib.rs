@@ -48,7 +48,7 @@ pub use fig_retime::FIG_RETIME_SIZE;
 pub use fig3_arm::POSTURE_INTERVAL;
 pub use gantt::{
     ClearanceCurve, Gantt, GanttAfter, GanttRow, GanttSync, GanttTask, gantt, gantt_of_run,
-    gantt_size, smallest_clearance,
+    gantt_size, smallest_clearance, smallest_self_clearance,
 };
 pub use render::Format;
 pub use style::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE};

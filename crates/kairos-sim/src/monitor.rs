@@ -122,6 +122,16 @@ impl ClearanceMonitor {
             .map(|(_, _, r)| r.pair.as_str())
     }
 
+    /// The smallest clearance at the last tick between the links of one arm, over the arms
+    /// with self-collision [m] (infinite without any).
+    pub fn last_within_arms(&self) -> f64 {
+        self.pairs
+            .iter()
+            .zip(&self.last)
+            .filter(|((_, o, _), _)| matches!(o, Other::Own))
+            .fold(f64::INFINITY, |m, (_, d)| m.min(*d))
+    }
+
     /// The smallest clearance at the last tick between two bodies (arm–arm, arm–obstacle:
     /// what the margin is for; an arm with itself is left out) [m].
     pub fn last_between_bodies(&self) -> f64 {
@@ -143,15 +153,30 @@ impl ClearanceMonitor {
     }
 }
 
-/// The smallest clearance between two bodies at each instant `(t, postures)` [m]: the
+/// Which clearance a curve follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Between {
+    /// Between two bodies (arm–arm, arm–obstacle): what the margin is for.
+    Bodies,
+    /// Between the links of one arm (every arm with self-collision): what must stay ≥ 0.
+    OwnLinks,
+}
+
+/// The smallest clearance of `which` pairs at each instant `(t, postures)` [m]: the
 /// monitor's own distances, so its minimum over a run is the summary's smallest minimum of
-/// an arm–arm or arm–obstacle pair. Empty when the scenario has no pair to watch.
+/// those pairs. Empty when the scenario has no such pair to watch.
 fn smallest_over(
     scenario: &Scenario,
+    which: Between,
     instants: impl Iterator<Item = (f64, Vec<JVec>)>,
 ) -> Vec<(f64, f64)> {
     let mut monitor = ClearanceMonitor::new(scenario);
-    if monitor.is_empty() {
+    let own = |o: &Other| matches!(o, Other::Own);
+    let any = monitor
+        .pairs
+        .iter()
+        .any(|(_, o, _)| own(o) == (which == Between::OwnLinks));
+    if !any {
         return Vec::new();
     }
     let mut shapes = Vec::with_capacity(scenario.arms.len());
@@ -166,14 +191,18 @@ fn smallest_over(
                     .map(|(a, q)| ArmShape::new(&a.arm, q)),
             );
             monitor.observe(t, &shapes);
-            (t, monitor.last_between_bodies())
+            let d = match which {
+                Between::Bodies => monitor.last_between_bodies(),
+                Between::OwnLinks => monitor.last_within_arms(),
+            };
+            (t, d)
         })
         .collect()
 }
 
-/// The smallest clearance at every tick of a recorded run: `(t, d)` [s, m]; the ticks every
-/// arm of the trace has (scenario order). Empty without a pair to watch.
-pub fn smallest_clearance(scenario: &Scenario, trace: &Trace) -> Vec<(f64, f64)> {
+/// The smallest clearance of `which` pairs at every tick of a recorded run: `(t, d)`
+/// [s, m]; the ticks every arm of the trace has (scenario order). Empty without such a pair.
+pub fn smallest_clearance(scenario: &Scenario, trace: &Trace, which: Between) -> Vec<(f64, f64)> {
     let ticks = trace
         .arms
         .iter()
@@ -185,6 +214,7 @@ pub fn smallest_clearance(scenario: &Scenario, trace: &Trace) -> Vec<(f64, f64)>
     }
     smallest_over(
         scenario,
+        which,
         (0..ticks).map(|k| {
             let t = trace.arms[0].samples[k].t;
             (t, trace.arms.iter().map(|a| a.samples[k].state.q).collect())
@@ -192,14 +222,15 @@ pub fn smallest_clearance(scenario: &Scenario, trace: &Trace) -> Vec<(f64, f64)>
     )
 }
 
-/// The smallest clearance the schedule predicts, from its planned postures (the timed
-/// normalised paths) every `step` from 0 to `end` inclusive [s]: `(t, d)` [s, m]. Empty
-/// without a pair to watch, or for a step that is not positive and finite.
+/// The smallest clearance of `which` pairs the schedule predicts, from its planned postures
+/// (the timed normalised paths) every `step` from 0 to `end` inclusive [s]: `(t, d)`
+/// [s, m]. Empty without such a pair, or for a step that is not positive and finite.
 pub fn predicted_clearance(
     scenario: &Scenario,
     schedule: &Schedule,
     end: f64,
     step: f64,
+    which: Between,
 ) -> Vec<(f64, f64)> {
     if !(step > 0.0 && step.is_finite() && end.is_finite())
         || schedule.timelines.len() != scenario.arms.len()
@@ -209,6 +240,7 @@ pub fn predicted_clearance(
     let n = (end.max(0.0) / step).round() as usize;
     smallest_over(
         scenario,
+        which,
         (0..=n).map(|k| {
             let t = k as f64 * step;
             (t, schedule.timelines.iter().map(|l| l.posture(t)).collect())

@@ -12,11 +12,13 @@
 //!   interpolant overshoots by `O(du²)` (1e-7 of the joint's travel at 2000 samples).
 //! - **Duration sensitivity**: the path computed a second time as a motion of
 //!   [`PROBE_DURATION`] in [`PROBE_SAMPLES`] steps. In exact arithmetic both are `Q(u)`;
-//!   their difference is round-off and integration error amplified by the path. On a
-//!   well-conditioned path it stays below 1e-8 rad; a path that passes near a singular
-//!   posture amplifies it by many orders of magnitude (cell 280's task 2: 0.1 rad between
-//!   t_f = 8 s and 60 s). A difference above [`SHAPE_TOLERANCE`] refuses the path, with
-//!   where it happened and `σ_min(J)` along it.
+//!   their difference is round-off and integration error amplified by the path. A
+//!   difference above [`SHAPE_TOLERANCE`] refuses the path, with where it happened and
+//!   `σ_min(J)` along it. Measured, the continuous-coupling path is robust even near a
+//!   singular posture (cell 280's task 2, through `σ_min(J)` = 0.093 m: 8.6e-7 rad; so are
+//!   its executions at dt = 1 ms for t_f = 4, 8, 15 and 60 s, within 1.1e-6 rad of it): the
+//!   probe guards the property, the sensitivity that broke it lives in the sampled
+//!   execution, which the next check probes.
 //! - **Sampled execution** (cells in sampled coupling, the default): the task executed as
 //!   the run will, at its shortest duration and at twice it; a departure from the path above
 //!   [`SAMPLED_TOLERANCE`] refuses it — near a singular posture the held command is
@@ -29,9 +31,8 @@ use kairos_geometry::{ArmShape, arm_self};
 
 /// Largest joint-angle difference accepted between a path and its re-computation as a
 /// motion of another duration [rad]: 1 mrad, a link-point displacement of about 1 mm per
-/// metre of reach. Measured: the paper's arm 2e-10 rad; the shipped cells at most 3e-9
-/// rad; the random suite's paths below 1e-6 rad except those passing near a singular
-/// posture, which exceed 1e-2 rad.
+/// metre of reach. Measured: 1.6e-8 rad on the paper's case 3, 1.5e-8 and 8.6e-7 rad on
+/// cell 280's tasks 1 and 2 — three orders of magnitude below it.
 pub const SHAPE_TOLERANCE: f64 = 1e-3;
 /// The probe's duration [s] (the reference path has duration 1): gravity weighs 400×
 /// more against the inertial torque, as it does in a motion 20× slower.
