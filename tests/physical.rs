@@ -154,8 +154,20 @@ fn executed_violations_are_counted_per_arm_and_joint() {
         assert_eq!(v.arm, "a0");
         assert!(v.worst > 1.0 && v.ticks > 0 && v.value > v.limit);
     }
+    // the three joints, each over its own limit (measured 76x, 63x, 36x)
     let joints: std::collections::BTreeSet<usize> = torque.iter().map(|v| v.joint).collect();
-    assert_eq!(joints.len(), torque.len(), "one record per joint");
+    assert_eq!(joints, [1, 2, 3].into_iter().collect());
+    // the overlap: links 2 and 3 folded onto each other, the whole 8 cm at worst
+    let own: Vec<_> = summary
+        .violations
+        .iter()
+        .filter(|v| v.kind == ViolationKind::SelfCollision)
+        .collect();
+    assert!(
+        own.iter()
+            .any(|v| (v.joint, v.other) == (2, 3) && v.worst > 0.07),
+        "{own:?}"
+    );
 }
 
 /// `kairos check` on the handover with `from` replaced by `to` is refused: exit 2, one line
@@ -341,4 +353,16 @@ fn arm_processes_report_the_same_violations_and_exit_5() {
         summaries.push(json["violations"].clone());
     }
     assert_eq!(summaries[0], summaries[1]);
+}
+
+#[test]
+fn links_that_overlap_in_every_posture_are_refused_naming_them() {
+    let short = "  { length = 0.4, mass = 0.4, com = 0.2, inertia = 0.0053, radius = 0.04 },\n]";
+    refused(
+        "short-wrist",
+        short,
+        "  { length = 0.07, mass = 0.4, com = 0.03, inertia = 0.0053, radius = 0.04 },\n]",
+        "arms[0].links[2]",
+        "links 2 and 3 are 0.6 m and 0.07 m long with radii 0.04 m and 0.04 m",
+    );
 }

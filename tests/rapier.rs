@@ -317,8 +317,8 @@ fn a_real_time_run_steps_rapier_too() {
         summary.to_str().unwrap(),
     ]);
     // Commands a busy machine missed (each held over its tick) may leave an arrival outside
-    // its tolerance, exit 4, or push the wrist past its joint limit (the plan keeps it
-    // 0.06 rad inside; measured 0.034 rad beyond on a loaded CI run), exit 5 — with every
+    // its tolerance, exit 4, or push a joint past its limit (seen on a loaded CI run when the
+    // plan kept the wrist 0.06 rad inside; it now keeps 0.26 rad), exit 5 — with every
     // output written.
     assert!(code == 0 || code == 4 || code == 5, "exit {code}: {err}");
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();

@@ -11,7 +11,7 @@ use serde_json::Value;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-const METRICS: [&str; 13] = [
+const METRICS: [&str; 14] = [
     "arrival_error",
     "sync_error",
     "makespan_ratio",
@@ -24,6 +24,7 @@ const METRICS: [&str; 13] = [
     "torque_violations",
     "non_finite",
     "violations",
+    "min_self_clearance",
     "wall_s",
 ];
 const AXES: [&str; 3] = ["coupling", "arms[0].tasks[0].t_f", "arms[0].controller.p"];

@@ -15,6 +15,7 @@ mod proximity;
 pub use obstacle::Obstacle;
 pub use proximity::{
     Proximity, arm_arm, arm_obstacle, arm_self, capsule_capsule, segment_segment_closest,
+    self_pairs,
 };
 
 use kairos_model::{Arm, JVec, Vec2};

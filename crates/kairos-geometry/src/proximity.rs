@@ -78,35 +78,37 @@ pub fn arm_self(a: &ArmShape) -> Option<Proximity> {
         return None;
     }
     let mut best = FAR;
-    for i in 0..a.links() {
-        let (a0, a1, ra) = a.link(i);
-        if i + 1 < a.links() {
-            let (_, b1, rb) = a.link(i + 1);
-            let d = crate::point_segment_distance(b1, a1, a0)
-                .min(crate::point_segment_distance(a0, a1, b1))
-                - ra
-                - rb;
-            if d < best.distance {
-                best = Proximity {
-                    distance: d,
-                    link: i,
-                    other: i + 1,
-                };
-            }
-        }
-        for j in i + 2..a.links() {
-            let (b0, b1, rb) = a.link(j);
-            let d = capsule_capsule(a0, a1, ra, b0, b1, rb);
-            if d < best.distance {
-                best = Proximity {
-                    distance: d,
-                    link: i,
-                    other: j,
-                };
-            }
+    for p in self_pairs(a) {
+        if p.distance < best.distance {
+            best = p;
         }
     }
     Some(best)
+}
+
+/// Every pair of links of one arm with its clearance (as [`arm_self`] measures it, `link <
+/// other`), whether or not the arm has self-collision.
+pub fn self_pairs(a: &ArmShape) -> impl Iterator<Item = Proximity> + '_ {
+    (0..a.links()).flat_map(move |i| {
+        let (a0, a1, ra) = a.link(i);
+        (i + 1..a.links()).map(move |j| {
+            let (b0, b1, rb) = a.link(j);
+            let distance = if j == i + 1 {
+                // the far ends, against the other link's segment (the hinge is a1 = b0)
+                crate::point_segment_distance(b1, a1, a0)
+                    .min(crate::point_segment_distance(a0, a1, b1))
+                    - ra
+                    - rb
+            } else {
+                capsule_capsule(a0, a1, ra, b0, b1, rb)
+            };
+            Proximity {
+                distance,
+                link: i,
+                other: j,
+            }
+        })
+    })
 }
 
 /// Smallest clearance between any link of `a` and the obstacle.

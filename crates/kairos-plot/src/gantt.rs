@@ -621,6 +621,20 @@ impl Gantt {
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], own_line));
         }
         let Some(curve) = self.clearance.as_ref().filter(|c| !c.points.is_empty()) else {
+            if let Some(c) = own_curve {
+                // one arm, no obstacles: only its own links to keep apart
+                let margin_label = format!("margin {} cm", number(self.margin * 100.0));
+                let occupied = own
+                    .iter()
+                    .copied()
+                    .chain([(x0, self.margin), (x1, self.margin)]);
+                return legend::draw(
+                    &mut chart,
+                    occupied,
+                    (x0, x1, y0, y1),
+                    &[&margin_label, &c.label],
+                );
+            }
             let style = (FAMILY, NOTE)
                 .into_font()
                 .color(&MARK)

@@ -1,7 +1,8 @@
 //! Seeded random cells, for the randomized tests, the benchmarks and sweeps: arms on a line with
 //! overlapping workspaces, goals in the upper half plane, circle obstacles above the arms,
 //! occasional sync pairs between neighbours. [`CellParams`] holds every number the generator
-//! uses; its defaults are the cells the tests have always drawn.
+//! uses. Its defaults changed once, for physical truth (goals 1.2–1.6 m away, `min_chord`,
+//! joint limits): the cells drawn before folded their arms through themselves.
 
 use crate::rng::{Rng, mix};
 use std::fmt::Write;
@@ -44,7 +45,8 @@ pub struct CellParams {
     pub joint_limits: bool,
     /// Smallest distance from an arm's base to the straight line its end effector takes to
     /// a goal (from its start or the previous goal) [m]: goals behind a line that grazes
-    /// the base are drawn again. The TBG controller moves the end effector on that line,
+    /// the base are drawn again (after 10 000 tries with the obstacles, the last goal drawn
+    /// is kept: the scheduler then judges it). The TBG controller moves the end effector on that line,
     /// and to pass near its own base a 3-link arm folds its links over each other.
     pub min_chord: f64,
 }

@@ -147,7 +147,7 @@ pub struct Arm {
     /// Joint position limits, one entry per joint: [lo, hi] of the relative joint angle
     /// [rad] (lo < hi, finite), or [] for an unlimited joint. Planned paths must stay
     /// inside; executed violations fail the run.
-    #[schemars(length(min = MIN_JOINTS, max = MAX_JOINTS), extend("items" = {"type": "array", "items": {"type": "number"}, "maxItems": 2}))]
+    #[schemars(length(min = MIN_JOINTS, max = MAX_JOINTS), extend("items" = {"type": "array", "items": {"type": "number"}, "anyOf": [{"maxItems": 0}, {"minItems": 2, "maxItems": 2}]}))]
     pub joint_limits: Option<Vec<Vec<f64>>>,
     /// The arm's tasks, run in order.
     #[serde(default)]

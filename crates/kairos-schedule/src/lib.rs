@@ -21,8 +21,8 @@ mod rollout;
 mod timeline;
 
 pub use assign::{
-    CAP_FROM, PROBE_DURATION, PROBE_SAMPLES, SAMPLED_TOLERANCE, SHAPE_TOLERANCE,
-    SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule,
+    CAP_FROM, PROBE_DURATION, PROBE_SAMPLES, SAMPLED_PROBE_TICKS, SAMPLED_TOLERANCE,
+    SHAPE_TOLERANCE, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule,
 };
 pub use law::Continuous;
 pub use path::{PATH_SAMPLES, Path, PathError, SPEED_SAFETY, lever_arms};

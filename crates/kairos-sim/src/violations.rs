@@ -6,7 +6,7 @@
 //! posture. Any violation fails the run (exit 5) after every output is written.
 
 use crate::trace::Sample;
-use kairos_geometry::{ArmShape, arm_self};
+use kairos_geometry::{ArmShape, self_pairs};
 use kairos_model::{JVec, JointLimits};
 use kairos_scenario::Scenario;
 use serde::Serialize;
@@ -191,10 +191,11 @@ impl ViolationMonitor {
                     }
                 }
             }
+            // (a non-finite state never gets here: the plant refuses it)
             for j in 0..dof {
                 let q = s.state.q[j];
                 let excess = limits.excess(j, q);
-                if excess > 0.0 || q.is_nan() {
+                if excess > 0.0 {
                     let (lo, hi) = limits.get(j);
                     let limit = if q < lo { lo } else { hi };
                     self.note(
@@ -209,19 +210,21 @@ impl ViolationMonitor {
                     );
                 }
             }
-            if let Some(p) = shapes.get(i).and_then(arm_self)
-                && p.distance < 0.0
-            {
-                self.note(
-                    i,
-                    ViolationKind::SelfCollision,
-                    p.link + 1,
-                    p.other + 1,
-                    t,
-                    -p.distance,
-                    -p.distance,
-                    0.0,
-                );
+            // every overlapping pair of links, not only the deepest
+            let own = self.arms[i].self_collision;
+            if let Some(shape) = shapes.get(i).filter(|_| own) {
+                for p in self_pairs(shape).filter(|p| p.distance < 0.0) {
+                    self.note(
+                        i,
+                        ViolationKind::SelfCollision,
+                        p.link + 1,
+                        p.other + 1,
+                        t,
+                        -p.distance,
+                        -p.distance,
+                        0.0,
+                    );
+                }
             }
         }
     }

@@ -45,7 +45,8 @@ pub struct Metrics {
     pub sync_error: Option<f64>,
     /// Makespan over its collision-free lower bound.
     pub makespan_ratio: Option<f64>,
-    /// Smallest measured clearance over every pair [m].
+    /// Smallest measured clearance between two bodies (arm–arm, arm–obstacle) [m]: what
+    /// the margin is for.
     pub min_clearance: Option<f64>,
     /// Ticks in contact, summed over the pairs.
     pub contacts: Option<u64>,
@@ -76,10 +77,14 @@ pub struct Metrics {
     /// any makes `kairos run` exit 5.
     #[serde(default)]
     pub violations: Option<u64>,
+    /// Smallest measured clearance between the links of one arm, over the arms whose links
+    /// collide [m] (kept ≥ 0, not the margin).
+    #[serde(default)]
+    pub min_self_clearance: Option<f64>,
 }
 
 /// The metrics' names, in table order.
-pub const METRICS: [&str; 12] = [
+pub const METRICS: [&str; 13] = [
     "arrival_error",
     "sync_error",
     "makespan_ratio",
@@ -92,6 +97,7 @@ pub const METRICS: [&str; 12] = [
     "torque_violations",
     "non_finite",
     "violations",
+    "min_self_clearance",
 ];
 
 impl Metrics {
@@ -110,6 +116,7 @@ impl Metrics {
             self.torque_violations.map(|c| c as f64),
             self.non_finite.map(|c| c as f64),
             self.violations.map(|c| c as f64),
+            self.min_self_clearance,
         ]
     }
 
@@ -149,11 +156,14 @@ impl Metrics {
                 })
             })
             .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.max(x))));
-        let min_clearance = s
-            .clearance
-            .iter()
-            .map(|p| p.min)
-            .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x))));
+        let min_of = |own: bool| {
+            s.clearance
+                .iter()
+                .filter(|p| p.own == own)
+                .map(|p| p.min)
+                .fold(None, |m: Option<f64>, x| Some(m.map_or(x, |m| m.min(x))))
+        };
+        let (min_clearance, min_self_clearance) = (min_of(false), min_of(true));
         let contacts =
             (!s.clearance.is_empty()).then(|| s.clearance.iter().map(|p| p.contacts).sum());
         let peak_torque_ratio = max(&mut scenario.arms.iter().zip(&s.arms).flat_map(
@@ -199,6 +209,7 @@ impl Metrics {
             }),
             non_finite: Some(non_finite(s)),
             violations: Some(s.violations.len() as u64),
+            min_self_clearance,
         }
     }
 }

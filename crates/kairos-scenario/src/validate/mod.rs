@@ -534,9 +534,54 @@ fn joint_limits(
     Ok(PositionLimits::new(&out))
 }
 
+/// Links whose capsules overlap in every posture: adjacent ones when the shorter is no
+/// longer than their radii together (its far end never leaves the other capsule), links two
+/// apart when the link between them is no longer than theirs (its ends join them).
+fn links_apart(c: &Check<'_>, f: &str, model: &Arm) -> Result<()> {
+    let links = model.links();
+    let why = "their capsules overlap in every posture; thinner or longer links, or self_collision = false if the links move in parallel planes";
+    for i in 0..links.len().saturating_sub(1) {
+        let (a, b) = (&links[i], &links[i + 1]);
+        let reach = a.length.min(b.length);
+        if reach <= a.radius + b.radius {
+            return Err(c.err(
+                &format!("{f}[{}]", i + 1),
+                format!(
+                    "links {} and {} are {} m and {} m long with radii {} m and {} m: the shorter is no longer than their radii together, so {why}",
+                    i + 1,
+                    i + 2,
+                    num(a.length),
+                    num(b.length),
+                    num(a.radius),
+                    num(b.radius)
+                ),
+            ));
+        }
+        if let Some(n) = links.get(i + 2)
+            && b.length <= a.radius + n.radius
+        {
+            return Err(c.err(
+                &format!("{f}[{}]", i + 1),
+                format!(
+                    "link {} is {} m long, no longer than the radii of links {} and {} together ({} m): {why}",
+                    i + 2,
+                    num(b.length),
+                    i + 1,
+                    i + 3,
+                    num(a.radius + n.radius)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The start posture lies inside the joint limits and, for an arm with self-collision, its
 /// links do not overlap.
 fn start_posture(c: &Check<'_>, f: &str, model: &Arm, q0: &JVec) -> Result<()> {
+    if model.self_collision() {
+        links_apart(c, &f.replace(".q0", ".links"), model)?;
+    }
     if let Some(v) = model.limits().violation(q0, model.dof()) {
         let (lo, hi) = model.limits().get(v.joint);
         return Err(c.err(

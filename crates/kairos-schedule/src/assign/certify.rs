@@ -71,7 +71,7 @@ enum Uncertified {
     #[error("arms {arm} and {other} come closer than the margin at t = {at:.3} s")]
     Arms { arm: String, other: String, at: f64 },
     /// An arm folds through itself or leaves its joint limits.
-    #[error("{}", .error.reason)]
+    #[error("{}: {}", .error.field, .error.reason)]
     Path { error: ScheduleError },
 }
 

@@ -173,7 +173,7 @@ pub(super) fn prepare(p: &Problem) -> Result<Vec<Vec<Prepared>>, ScheduleError> 
                     min_ticks = fixed_ticks;
                 }
                 if !p.continuous {
-                    physical::check_sampled(p, r, &q, &path, min_ticks)?;
+                    physical::check_sampled(p, r, &q, &path, min_ticks, fixed)?;
                 }
                 let obstacle_clearance = path_obstacles(p, a, &path).map_err(|ObstacleHit { obstacle: o, u, distance: d }| {
                     ScheduleError::at(

@@ -29,7 +29,9 @@ mod units;
 
 pub(crate) use feasible::path_obstacles;
 pub use feasible::{CAP_FROM, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited};
-pub use physical::{PROBE_DURATION, PROBE_SAMPLES, SAMPLED_TOLERANCE, SHAPE_TOLERANCE};
+pub use physical::{
+    PROBE_DURATION, PROBE_SAMPLES, SAMPLED_PROBE_TICKS, SAMPLED_TOLERANCE, SHAPE_TOLERANCE,
+};
 
 use crate::Path;
 use crate::check;

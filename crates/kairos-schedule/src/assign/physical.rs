@@ -50,6 +50,10 @@ pub const PROBE_SAMPLES: usize = 1500;
 /// 280's task 2 leaves its path by 0.88 rad at its shortest duration and 2.3 rad at twice
 /// it, drawing 4.4× its torque limit (122× at four times).
 pub const SAMPLED_TOLERANCE: f64 = 0.1;
+/// Longest sampled execution the probe simulates [ticks] (its samples are kept: 256 B
+/// each, 26 MB here): 100 s at dt = 1 ms. A task longer than that at its shortest duration
+/// is checked on the certification's execution only.
+pub const SAMPLED_PROBE_TICKS: i64 = 100_000;
 
 /// Where a path breaks physical truth.
 #[derive(Debug, Clone, Copy)]
@@ -74,10 +78,16 @@ pub(crate) enum PathFault {
 impl PathFault {
     /// The refusal of task `r`'s planned (or `executed`) path.
     pub(crate) fn error(&self, p: &Problem, r: TaskRef, executed: bool) -> ScheduleError {
-        let which = if executed {
-            "the executed path of this task"
+        let (which, why) = if executed {
+            (
+                "the executed path of this task",
+                "the sampled execution drifts from the planned path",
+            )
         } else {
-            "the path to this goal"
+            (
+                "the path to this goal",
+                "the path's shape does not depend on timing, so no schedule avoids it",
+            )
         };
         let reason = match *self {
             PathFault::SelfCollision {
@@ -86,7 +96,7 @@ impl PathFault {
                 u,
                 distance,
             } => format!(
-                "{which} folds arm {} through itself: links {} and {} {} at u = {u:.3} (self-clearance {distance:.4} m); the path's shape does not depend on timing, so no schedule avoids it: choose another goal or start posture, a subtask that keeps the joints unfolded (joint_limits), or self_collision = false if the links move in parallel planes",
+                "{which} folds arm {} through itself: links {} and {} {} at u = {u:.3} (self-clearance {distance:.4} m); {why}: choose another goal or start posture, a subtask that keeps the joints unfolded (joint_limits), or self_collision = false if the links move in parallel planes",
                 p.arms[r.arm].name,
                 link + 1,
                 other + 1,
@@ -171,7 +181,15 @@ pub(crate) fn check_shape(
     );
     let (diff, u, joint) = match &probe {
         Ok(probe) => path.shape_difference(probe),
-        Err(_) => (f64::INFINITY, 0.0, 0),
+        Err(e) => {
+            return Err(ScheduleError::at(
+                r,
+                "goal",
+                format!(
+                    "the path to this goal cannot be computed again as a {PROBE_DURATION} s motion (the check that its shape does not depend on the duration): {e}"
+                ),
+            ));
+        }
     };
     if diff <= SHAPE_TOLERANCE {
         return Ok(diff);
@@ -182,12 +200,12 @@ pub(crate) fn check_shape(
         r,
         "goal",
         format!(
-            "the path to this goal changes shape with the motion's duration: computed again as a {PROBE_DURATION} s motion, joint {} differs by {} at u = {u:.3} (tolerance {SHAPE_TOLERANCE} rad); it passes near a singular posture (smallest singular value of J {sigma:.3} m at u = {at:.3}, {typical:.3} m at the start), where round-off is amplified, so no duration can be trusted to follow it: choose another goal or start posture, or a subtask that keeps the arm away from the singular posture (manipulability)",
+            "the path to this goal changes shape with the motion's duration: computed again as a {PROBE_DURATION} s motion, joint {} differs by {} at u = {u:.3} (tolerance {SHAPE_TOLERANCE} rad); the smallest singular value of J along it is {sigma:.3} m at u = {at:.3} ({typical:.3} m at the start): near a singular posture round-off is amplified, so no duration can be trusted to follow it: choose another goal or start posture, or a subtask that keeps the arm away from the singular posture (manipulability)",
             joint + 1,
             if diff.is_finite() {
                 format!("{diff:.3e} rad")
             } else {
-                "a diverging amount".to_owned()
+                "a non-finite amount".to_owned()
             },
         ),
     ))
@@ -195,21 +213,36 @@ pub(crate) fn check_shape(
 
 /// The sampled-coupling probe of task `r`'s planned `path` from `start`: the task executed
 /// alone as the run will (the controller's rate cap, steps of `dt`, the command held over
-/// each tick) at its shortest duration `min_ticks` and at twice it, each compared with the
-/// path. A difference above [`SAMPLED_TOLERANCE`] refuses the task: no duration can be
-/// trusted to follow the plan there.
+/// each tick) at its shortest duration `min_ticks` and at twice it (a `fixed` duration: at
+/// that one only), each compared with the path. A difference above [`SAMPLED_TOLERANCE`]
+/// refuses the task. Durations beyond twice the shortest (the search may stretch a motion
+/// further) are not probed; the certification executes what it places.
 pub(crate) fn check_sampled(
     p: &Problem,
     r: TaskRef,
     start: &kairos_model::JVec,
     path: &Path,
     min_ticks: i64,
+    fixed: bool,
 ) -> Result<(), ScheduleError> {
     let arm = &p.arms[r.arm];
     let goal = arm.tasks[r.task].goal;
+    let (sigma, at) = path.min_sigma();
+    let typical = arm.arm.kinematics(start).sigma_min();
+    let conditioning = format!(
+        "the smallest singular value of J along its path is {sigma:.3} m at u = {at:.3} ({typical:.3} m at the start)"
+    );
+    let advice = "choose another goal or start posture, a subtask that keeps the arm away from the singular posture, or continuous coupling";
+    // a fixed duration runs at that duration only; the probe's samples are held in memory,
+    // so it stops at SAMPLED_PROBE_TICKS (and within the run's tick bound)
+    let factors: &[i64] = if fixed { &[1] } else { &[1, 2] };
     let mut figures = Vec::with_capacity(2);
-    for factor in [1.0, 2.0] {
-        let t_f = min_ticks.max(1) as f64 * p.dt * factor;
+    for &factor in factors {
+        let ticks = min_ticks.max(1) * factor;
+        if ticks > SAMPLED_PROBE_TICKS.min(p.max_ticks) {
+            break;
+        }
+        let t_f = ticks as f64 * p.dt;
         let executed = Path::execute(
             &arm.arm,
             &arm.controller,
@@ -219,39 +252,34 @@ pub(crate) fn check_sampled(
             t_f,
             p.dt,
             false,
-        );
-        let (diff, u, joint) = match &executed {
-            Ok(e) => path.shape_difference(e),
-            Err(_) => (f64::INFINITY, 0.0, 0),
-        };
-        let torque = match (&executed, &arm.tau_max) {
-            (Ok(e), Some(lim)) => crate::torque_ratio(e, lim, t_f),
-            _ => f64::NAN,
+        )
+        .map_err(|e| {
+            ScheduleError::at(
+                r,
+                "goal",
+                format!(
+                    "the sampled execution of this motion at t_f = {t_f:.3} s fails: {e}; {conditioning}: {advice}"
+                ),
+            )
+        })?;
+        let (diff, u, joint) = path.shape_difference(&executed);
+        let torque = match &arm.tau_max {
+            Some(lim) => crate::torque_ratio(&executed, lim, t_f),
+            None => f64::NAN,
         };
         figures.push((t_f, diff, u, joint, torque));
     }
-    let worst = figures
-        .iter()
-        .copied()
-        .fold(None, |w: Option<(f64, f64, f64, usize, f64)>, f| match w {
-            Some(w) if !(f.1 > w.1) => Some(w),
-            _ => Some(f),
-        });
-    let Some((_, diff, _, _, _)) = worst else {
-        return Ok(());
-    };
-    if diff <= SAMPLED_TOLERANCE {
+    // NaN compares false: a non-finite departure is over the tolerance
+    if figures.iter().all(|f| f.1 <= SAMPLED_TOLERANCE) {
         return Ok(());
     }
-    let (sigma, at) = path.min_sigma();
-    let typical = arm.arm.kinematics(start).sigma_min();
     let described: Vec<String> = figures
         .iter()
         .map(|&(t_f, d, u, j, tau)| {
             let by = if d.is_finite() {
                 format!("{d:.3} rad (joint {} at u = {u:.3})", j + 1)
             } else {
-                "a diverging amount".to_owned()
+                "a non-finite amount".to_owned()
             };
             let torque = if tau.is_finite() {
                 format!(", {tau:.2}x its torque limit")
@@ -265,7 +293,7 @@ pub(crate) fn check_sampled(
         r,
         "goal",
         format!(
-            "the sampled execution of this motion leaves its planned path {} (tolerance {SAMPLED_TOLERANCE} rad): it passes near a singular posture (smallest singular value of J {sigma:.3} m at u = {at:.3}, {typical:.3} m at the start), where the command held over a tick is amplified; choose another goal or start posture, a subtask that keeps the arm away from the singular posture, or continuous coupling",
+            "the sampled execution of this motion leaves its planned path {} (tolerance {SAMPLED_TOLERANCE} rad); {conditioning}: near a singular posture the command held over a tick is amplified; {advice}",
             described.join(" and ")
         ),
     ))

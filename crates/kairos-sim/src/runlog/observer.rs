@@ -287,7 +287,8 @@ impl LogObserver {
             );
         }
         let status = match stopped {
-            None if summary.faults.is_empty() => "completed",
+            None if summary.faults.is_empty() && summary.violations.is_empty() => "completed",
+            None if summary.faults.is_empty() => "completed with limit violations",
             None => "completed with faults",
             Some(Stop::Fault(_)) => "stopped by a fault",
             Some(Stop::Signal(_)) => "interrupted",
