@@ -1,4 +1,4 @@
-//! Physical truth (README "Physical limits"): arms never pass through themselves, never
+//! Physical truth (`docs/physical-limits.md`): arms never pass through themselves, never
 //! leave their joint limits and never break a torque limit silently — refused when planned,
 //! watched when executed (exit 5), recomputed by `inspect` from the log.
 #![allow(clippy::expect_used, clippy::unwrap_used)]
@@ -48,8 +48,7 @@ fn the_default_run_exits_0_with_its_links_apart() {
         summary.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{out}{err}");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let json = read_json(&summary);
     assert_eq!(json["violations"], serde_json::json!([]));
     for pair in json["clearance"].as_array().unwrap() {
         if pair["pair"].as_str().unwrap().ends_with("-self") {
@@ -58,22 +57,32 @@ fn the_default_run_exits_0_with_its_links_apart() {
     }
 }
 
-#[test]
-fn a_run_over_its_torque_limits_exits_5_naming_arm_joint_and_ratio() {
+/// `kairos run tests/physical/singular-as-written.toml --as-written --summary SUMMARY`
+/// with `extra` flags.
+fn run_singular(summary: &std::path::Path, extra: &[&str]) -> (i32, String, String) {
     let file = root().join("tests/physical/singular-as-written.toml");
-    let dir = scratch("physical-singular");
-    let log = dir.join("run.mcap");
-    let summary = dir.join("s.json");
-    let (code, out, err) = kairos_texts(&[
+    let mut args = vec![
         "run",
         file.to_str().unwrap(),
         "--as-written",
-        "--in-process",
-        "--log",
-        log.to_str().unwrap(),
         "--summary",
         summary.to_str().unwrap(),
-    ]);
+    ];
+    args.extend(extra);
+    kairos_texts(&args)
+}
+
+fn read_json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn a_run_over_its_torque_limits_exits_5_naming_arm_joint_and_ratio() {
+    let dir = scratch("physical-singular");
+    let log = dir.join("run.mcap");
+    let summary = dir.join("s.json");
+    let (code, out, err) =
+        run_singular(&summary, &["--in-process", "--log", log.to_str().unwrap()]);
     assert_eq!(code, 5, "{out}{err}");
     // every output written before the exit
     assert!(log.is_file() && summary.is_file());
@@ -94,8 +103,7 @@ fn a_run_over_its_torque_limits_exits_5_naming_arm_joint_and_ratio() {
         out.contains("limit violated: arm a0 links 2 and 3: overlap"),
         "{out}"
     );
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let json = read_json(&summary);
     let kinds: Vec<&str> = json["violations"]
         .as_array()
         .unwrap()
@@ -332,24 +340,13 @@ fn every_scheduled_path_keeps_its_shape_at_twice_its_duration() {
 
 #[test]
 fn arm_processes_report_the_same_violations_and_exit_5() {
-    let file = root().join("tests/physical/singular-as-written.toml");
     let dir = scratch("physical-multi");
     let mut summaries = Vec::new();
-    for mode in [&["--in-process"][..], &[][..]] {
+    for mode in [&["--no-log", "--in-process"][..], &["--no-log"][..]] {
         let summary = dir.join(format!("s{}.json", mode.len()));
-        let mut args = vec![
-            "run",
-            file.to_str().unwrap(),
-            "--as-written",
-            "--no-log",
-            "--summary",
-            summary.to_str().unwrap(),
-        ];
-        args.extend(mode);
-        let (code, out, err) = kairos_texts(&args);
+        let (code, out, err) = run_singular(&summary, mode);
         assert_eq!(code, 5, "{out}{err}");
-        let json: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+        let json = read_json(&summary);
         summaries.push(json["violations"].clone());
     }
     assert_eq!(summaries[0], summaries[1]);

@@ -41,6 +41,8 @@ pub struct ClearanceMonitor {
     obstacles: Vec<Obstacle>,
     /// Every pair's clearance at the last tick observed.
     last: Vec<f64>,
+    /// Per arm, the index of its pair with itself (arms whose links collide).
+    own: Vec<Option<usize>>,
 }
 
 impl ClearanceMonitor {
@@ -73,10 +75,17 @@ impl ClearanceMonitor {
                 pairs.push((i, Other::Own, own));
             }
         }
+        let mut own = vec![None; s.arms.len()];
+        for (k, (a, other, _)) in pairs.iter().enumerate() {
+            if matches!(other, Other::Own) {
+                own[*a] = Some(k);
+            }
+        }
         Self {
             last: vec![f64::INFINITY; pairs.len()],
             pairs,
             obstacles: s.obstacles.clone(),
+            own,
         }
     }
 
@@ -120,6 +129,16 @@ impl ClearanceMonitor {
                 Other::Own => false,
             })
             .map(|(_, _, r)| r.pair.as_str())
+    }
+
+    /// Arm `arm`'s clearance with itself at the last tick [m] (infinite for an arm whose
+    /// links do not collide).
+    pub fn last_own(&self, arm: usize) -> f64 {
+        self.own
+            .get(arm)
+            .copied()
+            .flatten()
+            .map_or(f64::INFINITY, |k| self.last[k])
     }
 
     /// The smallest clearance at the last tick between the links of one arm, over the arms

@@ -58,16 +58,17 @@ impl Monitors {
         for (monitor, sample) in self.arms.iter_mut().zip(samples) {
             monitor.observe(sample);
         }
+        // an arm whose links collide has a pair of its own: the shapes are needed exactly
+        // when there is a pair to watch
         self.shapes.clear();
-        if !self.clearance.is_empty() || self.violations.needs_shapes() {
+        if !self.clearance.is_empty() {
             for (model, sample) in self.models.iter().zip(samples) {
                 self.shapes.push(ArmShape::new(model, &sample.state.q));
             }
-        }
-        self.violations.observe(t, samples, &self.shapes);
-        if !self.clearance.is_empty() {
             self.clearance.observe(t, &self.shapes);
         }
+        self.violations
+            .observe(t, samples, &self.shapes, &self.clearance);
     }
 
     /// Arm `arm`'s task `task` now runs from `start` for `t_f` to `arrival` (re-timed).

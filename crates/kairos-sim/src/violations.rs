@@ -5,6 +5,7 @@
 //! model, a run `--as-written`, a sampled controller leaving its path near a singular
 //! posture. Any violation fails the run (exit 5) after every output is written.
 
+use crate::monitor::ClearanceMonitor;
 use crate::trace::Sample;
 use kairos_geometry::{ArmShape, self_pairs};
 use kairos_model::{JVec, JointLimits};
@@ -85,7 +86,6 @@ struct ArmLimits {
     dof: usize,
     tau_max: Option<JVec>,
     limits: JointLimits,
-    self_collision: bool,
 }
 
 /// Accumulates every arm's violations.
@@ -108,17 +108,10 @@ impl ViolationMonitor {
                     dof: a.arm.dof(),
                     tau_max: a.tau_max,
                     limits: *a.arm.limits(),
-                    self_collision: a.arm.self_collision(),
                 })
                 .collect(),
             found: Vec::new(),
         }
-    }
-
-    /// Whether any arm has anything to watch for self-collision (the caller then builds the
-    /// arms' shapes).
-    pub fn needs_shapes(&self) -> bool {
-        self.arms.iter().any(|a| a.self_collision)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -165,9 +158,16 @@ impl ViolationMonitor {
         }
     }
 
-    /// Takes one tick at `t`: every arm's sample and (if [`Self::needs_shapes`]) shape, in
-    /// scenario order.
-    pub fn observe(&mut self, t: f64, samples: &[Sample], shapes: &[ArmShape]) {
+    /// Takes one tick at `t`: every arm's sample and shape, in scenario order, and the
+    /// collision monitor that has just observed them (its self-clearances tell which arms
+    /// overlap, so their link pairs are listed only then).
+    pub fn observe(
+        &mut self,
+        t: f64,
+        samples: &[Sample],
+        shapes: &[ArmShape],
+        clearance: &ClearanceMonitor,
+    ) {
         for i in 0..self.arms.len().min(samples.len()) {
             let s = &samples[i];
             let (dof, tau_max, limits) = {
@@ -211,8 +211,9 @@ impl ViolationMonitor {
                 }
             }
             // every overlapping pair of links, not only the deepest
-            let own = self.arms[i].self_collision;
-            if let Some(shape) = shapes.get(i).filter(|_| own) {
+            if clearance.last_own(i) < 0.0
+                && let Some(shape) = shapes.get(i)
+            {
                 for p in self_pairs(shape).filter(|p| p.distance < 0.0) {
                     self.note(
                         i,

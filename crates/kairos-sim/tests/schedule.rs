@@ -161,7 +161,7 @@ fn random_cells_are_scheduled_safely_and_executed_as_planned() {
         devs.last().copied().unwrap_or(0.0)
     );
     // Measured: 60 % (the rest refused as folding an arm through itself or taking a
-    // joint beyond its drawn limit, README "Physical limits").
+    // joint beyond its drawn limit, docs/physical-limits.md).
     assert!(
         share >= 0.45,
         "only {share} of the random cells were feasible"
