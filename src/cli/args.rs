@@ -78,6 +78,12 @@ pub enum Command {
     Schedule {
         /// Scenario file (TOML).
         scenario: PathBuf,
+        #[command(flatten)]
+        method: MethodArgs,
+        /// Say, for every task, what binds its start and its duration, and what delays it
+        /// (also under `explain` in the JSON).
+        #[arg(long)]
+        explain: bool,
         /// Write the schedule as JSON.
         #[arg(long, value_name = "PATH")]
         json: Option<PathBuf>,
@@ -221,6 +227,8 @@ pub struct IpcArgs {
 pub struct RunArgs {
     /// Scenario file (TOML); the built-in default cell if omitted.
     pub scenario: Option<PathBuf>,
+    #[command(flatten)]
+    pub method: MethodArgs,
     /// Write the summary as JSON.
     #[arg(long, value_name = "PATH")]
     pub summary: Option<PathBuf>,
@@ -305,6 +313,7 @@ impl Default for RunArgs {
     fn default() -> Self {
         Self {
             scenario: None,
+            method: MethodArgs::default(),
             summary: None,
             csv: None,
             plot: None,
@@ -532,4 +541,16 @@ pub enum SweepWhat {
         #[arg(long, value_name = "PATH")]
         json: Option<PathBuf>,
     },
+}
+
+/// How the scheduler times the tasks (overrides the scenario's `[schedule]`).
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct MethodArgs {
+    /// Improve the greedy's schedule by branch and bound and prove a lower bound
+    /// (`[schedule] method = "optimal"`); Ctrl-C stops it with the best schedule so far.
+    #[arg(long)]
+    pub optimize: bool,
+    /// The optimiser's wall-clock budget (default 10 s, or the scenario's).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub time_limit: Option<f64>,
 }

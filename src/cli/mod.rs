@@ -58,10 +58,19 @@ pub fn main() -> ExitCode {
         Command::Schema { which, write } => check::schema(which, write.as_deref()),
         Command::Schedule {
             scenario,
+            method,
+            explain,
             json,
             plot,
             format,
-        } => run::schedule_only(&scenario, json.as_deref(), plot.as_deref(), format.into()),
+        } => run::schedule_only(
+            &scenario,
+            &method,
+            explain,
+            json.as_deref(),
+            plot.as_deref(),
+            format.into(),
+        ),
         Command::Plot { input, out, format } => plot::command(&input, &out, format),
         Command::FoxgloveLayout { input, out } => plot::layout(&input, &out),
     };

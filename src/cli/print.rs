@@ -42,6 +42,36 @@ pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
         sch.makespan / sch.sequential_makespan.max(f64::MIN_POSITIVE),
         sch.predicted_min_clearance
     );
+    if let Some(o) = &sch.optimize {
+        outln!(
+            "  optimiser: makespan {:.3} s (greedy {:.3} s); lower bound with collisions {:.3} s, gap {:.2} %, {}{}; {} nodes over {} zones in {:.2} s",
+            o.makespan,
+            o.greedy_makespan,
+            o.lower_bound,
+            100.0 * o.gap,
+            if o.proven {
+                "proven optimal"
+            } else {
+                "not proven optimal"
+            },
+            if o.stopped {
+                " (stopped at the time limit)"
+            } else {
+                ""
+            },
+            o.nodes,
+            o.zones,
+            o.seconds
+        );
+    }
+}
+
+/// `kairos schedule --explain`: one line per task.
+pub fn explain(p: &kairos_schedule::Problem, whys: &[Vec<kairos_schedule::explain::Why>]) {
+    outln!("why each task is timed as it is:");
+    for w in whys.iter().flatten() {
+        outln!("  {}", w.line(p));
+    }
 }
 
 pub fn summary(s: &Summary) {

@@ -1,14 +1,14 @@
 //! `kairos run` and `kairos schedule`: load, resolve the timing, build the outputs, run the
 //! pipeline, print, write.
 
-use super::args::RunArgs;
+use super::args::{MethodArgs, RunArgs};
 use super::paths::{default_log_path, write_file};
 use super::{Failure, kairos_exe, print};
 use kairos_log::{CreateError, LogOptions};
 use kairos_runtime::CommandSource;
 use kairos_runtime::arm::Injected;
 use kairos_runtime::{Mode, WorldOptions};
-use kairos_scenario::{Coupling, PlantKind, PlantSpec, Scenario};
+use kairos_scenario::{Coupling, PlantKind, PlantSpec, Scenario, ScheduleMethod};
 use kairos_sim::csv::CsvWriter;
 use kairos_sim::multi::{ArmProcesses, MultiOptions};
 use kairos_sim::runlog::{LogObserver, RunInfo, StartError};
@@ -16,7 +16,7 @@ use kairos_sim::{Fanout, Local, Recorder, Run, RunError, Stop, Timing};
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-use std::sync::atomic::AtomicUsize;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
 use std::time::Duration;
 
 /// The built-in default cell: a synchronised handover between two arms.
@@ -37,25 +37,51 @@ fn load(path: Option<&Path>) -> Result<(Scenario, PathBuf), Failure> {
 /// `kairos schedule`: prints (and writes as JSON, and draws) the schedule of a cell.
 pub fn schedule_only(
     path: &Path,
+    method: &MethodArgs,
+    explain: bool,
     json: Option<&Path>,
     plot: Option<&Path>,
     format: kairos_plot::Format,
 ) -> Result<(), Failure> {
-    let (scenario, _) = load(Some(path))?;
-    let Some(schedule) = kairos_sim::timing::schedule(&scenario).map_err(Failure::input)? else {
+    let (mut scenario, _) = load(Some(path))?;
+    let stop = apply_method(&mut scenario, method)?;
+    let Some(schedule) =
+        kairos_sim::timing::schedule_until(&scenario, stop).map_err(Failure::input)?
+    else {
         return Err(Failure::input(format!(
             "{}: an arm uses the apf controller, which cannot be retimed: nothing to schedule",
             path.display()
         )));
     };
     print::schedule(&scenario, &schedule);
-    if let Some(p) = json {
+    let whys = explain
+        .then(|| kairos_sim::timing::problem(&scenario))
+        .flatten()
+        .map(|p| (kairos_schedule::explain::explain(&p, &schedule), p));
+    if let Some((whys, p)) = &whys {
+        print::explain(p, whys);
+    }
+    if let Some(out) = json {
         let report = kairos_sim::report::schedule_record(&scenario, &schedule);
-        let text = serde_json::to_string_pretty(&report)
+        /// The record, its own keys in their order, then `explain`.
+        #[derive(serde::Serialize)]
+        struct Explained<'a> {
+            #[serde(flatten)]
+            record: &'a kairos_log::ScheduleRecord,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            explain: Option<serde_json::Value>,
+        }
+        let explained = Explained {
+            record: &report,
+            explain: whys
+                .as_ref()
+                .map(|(whys, p)| kairos_sim::report::explain_json(p, whys)),
+        };
+        let text = serde_json::to_string_pretty(&explained)
             .map_err(|e| Failure::run(format!("schedule: {e}")))?;
-        write_file(p, &(text + "\n"))
-            .map_err(|e| Failure::run(format!("{}: cannot write schedule: {e}", p.display())))?;
-        outln!("schedule: {}", p.display());
+        write_file(out, &(text + "\n"))
+            .map_err(|e| Failure::run(format!("{}: cannot write schedule: {e}", out.display())))?;
+        outln!("schedule: {}", out.display());
     }
     if let Some(dir) = plot {
         let file = super::plot::schedule_chart(&scenario, &schedule, dir, format)?;
@@ -147,6 +173,30 @@ fn multi_options(
     Ok((opts, wait_reason))
 }
 
+/// Applies `--optimize` and `--time-limit` to the scenario's `[schedule]`; with the
+/// optimiser, the flag SIGINT and SIGTERM set to stop it with the best schedule so far.
+fn apply_method(
+    scenario: &mut Scenario,
+    method: &MethodArgs,
+) -> Result<Option<Arc<AtomicBool>>, Failure> {
+    if method.optimize {
+        scenario.schedule.method = ScheduleMethod::Optimal;
+    }
+    if let Some(t) = method.time_limit {
+        scenario.schedule.time_limit = kairos_scenario::check_time_limit(t)
+            .map_err(|why| Failure::input(format!("--time-limit {t}: {why}")))?;
+    }
+    if scenario.schedule.method != ScheduleMethod::Optimal {
+        return Ok(None);
+    }
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&flag))
+            .map_err(|e| Failure::run(format!("cannot install the signal handler: {e}")))?;
+    }
+    Ok(Some(flag))
+}
+
 /// SIGINT and SIGTERM set this to their number: the run stops cleanly at the next tick.
 pub(super) fn stop_flag() -> Result<Arc<AtomicUsize>, Failure> {
     let flag = Arc::new(AtomicUsize::new(0));
@@ -162,6 +212,7 @@ pub(super) fn stop_flag() -> Result<Arc<AtomicUsize>, Failure> {
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
     let (mut scenario, path) = load(args.scenario.as_deref())?;
     let path = path.as_path();
+    let stop = apply_method(&mut scenario, &args.method)?;
     if let Some(c) = args.coupling {
         scenario.coupling = Coupling::from(c);
     }
@@ -216,7 +267,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             schedule: None,
         }
     } else {
-        kairos_sim::resolve(&scenario).map_err(Failure::input)?
+        kairos_sim::timing::resolve_until(&scenario, stop).map_err(Failure::input)?
     };
     if let Some(sch) = &schedule {
         print::schedule(&scenario, sch);

@@ -94,8 +94,8 @@ pub use layout::{LayoutArm, LayoutSpec, foxglove_layout};
 pub use options::{LogCompression, LogOptions};
 pub use reader::{AttachmentInfo, ChannelInfo, Info, LogFile, LogMessage, Messages};
 pub use records::{
-    ArmCommand, ArmState, ClearanceRecord, EventRecord, Level, PairDistance, ScheduleEntry,
-    ScheduleRecord, TbgState,
+    ArmCommand, ArmState, ClearanceRecord, EventRecord, Level, OptimizeRecord, PairDistance,
+    ScheduleEntry, ScheduleRecord, TbgState,
 };
 pub use recover::{DroppedChunk, RecoverReport, recover, recover_bytes};
 pub use run_log::{AttachmentSpec, RunLog};

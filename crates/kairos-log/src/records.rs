@@ -86,6 +86,32 @@ pub struct ScheduleRecord {
     pub predicted_min_clearance: f64,
     /// The scheduled tasks.
     pub tasks: Vec<ScheduleEntry>,
+    /// What the optimiser found and proved (absent for the greedy's schedule).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimize: Option<OptimizeRecord>,
+}
+
+/// The optimiser's result in a [`ScheduleRecord`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct OptimizeRecord {
+    /// The best certified makespan, s.
+    pub makespan: f64,
+    /// Proven lower bound on the makespan of every collision-free timing of the paths, s.
+    pub lower_bound: f64,
+    /// `(makespan - lower_bound) / makespan`.
+    pub gap: f64,
+    /// Whether the makespan is proven optimal.
+    pub proven: bool,
+    /// The greedy's makespan, s.
+    pub greedy_makespan: f64,
+    /// Branch-and-bound nodes solved.
+    pub nodes: u64,
+    /// Wall-clock time spent, s.
+    pub seconds: f64,
+    /// Whether the time limit or Ctrl-C ended the search.
+    pub stopped: bool,
+    /// Conflict zones in the safe model.
+    pub zones: usize,
 }
 
 /// One task of a [`ScheduleRecord`].
@@ -228,6 +254,14 @@ impl CheckFinite for ScheduleRecord {
             .or_else(|| scalar("lower_bound", self.lower_bound))
             .or_else(|| scalar("sequential_makespan", self.sequential_makespan))
             .or_else(|| scalar("predicted_min_clearance", self.predicted_min_clearance))
+            .or_else(|| {
+                let o = self.optimize.as_ref()?;
+                scalar("optimize.makespan", o.makespan)
+                    .or_else(|| scalar("optimize.lower_bound", o.lower_bound))
+                    .or_else(|| scalar("optimize.gap", o.gap))
+                    .or_else(|| scalar("optimize.greedy_makespan", o.greedy_makespan))
+                    .or_else(|| scalar("optimize.seconds", o.seconds))
+            })
             .or_else(|| {
                 self.tasks.iter().enumerate().find_map(|(i, k)| {
                     let f = |n: &str| format!("tasks[{i}].{n}");

@@ -111,6 +111,23 @@ pub const SCHEDULE: &str = r#"{
         "required": ["arm", "task", "goal", "start", "t_f", "arrival", "min_t_f", "predicted_clearance"],
         "additionalProperties": false
       }
+    },
+    "optimize": {
+      "type": "object",
+      "description": "What the optimiser found and proved (absent for the greedy's schedule)",
+      "properties": {
+        "makespan": { "type": "number", "description": "Best certified makespan, s" },
+        "lower_bound": { "type": "number", "description": "Proven lower bound on the makespan (collisions included), s" },
+        "gap": { "type": "number", "description": "(makespan - lower_bound) / makespan" },
+        "proven": { "type": "boolean", "description": "Whether the makespan is proven optimal" },
+        "greedy_makespan": { "type": "number", "description": "The greedy's makespan, s" },
+        "nodes": { "type": "integer", "minimum": 0, "description": "Branch-and-bound nodes solved" },
+        "seconds": { "type": "number", "description": "Wall-clock time spent, s" },
+        "stopped": { "type": "boolean", "description": "Whether the time limit or Ctrl-C ended the search" },
+        "zones": { "type": "integer", "minimum": 0, "description": "Conflict zones in the safe model" }
+      },
+      "required": ["makespan", "lower_bound", "gap", "proven", "greedy_makespan", "nodes", "seconds", "stopped", "zones"],
+      "additionalProperties": false
     }
   },
   "required": ["scenario", "margin", "makespan", "lower_bound", "sequential_makespan", "predicted_min_clearance", "tasks"],

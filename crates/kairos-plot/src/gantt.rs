@@ -91,6 +91,9 @@ pub struct Gantt {
     pub makespan: f64,
     /// The schedule's lower bound [s], when scheduled.
     pub lower_bound: Option<f64>,
+    /// The optimiser's proven lower bound with collisions [s] and whether the makespan is
+    /// proven optimal, when optimised.
+    pub proven_bound: Option<(f64, bool)>,
     /// The one-arm-at-a-time makespan [s], when scheduled.
     pub sequential: Option<f64>,
     /// The clearance margin [m].
@@ -177,6 +180,9 @@ pub fn gantt_of_run(
         afters,
         makespan: schedule.map_or(last_arrival, |s| s.makespan),
         lower_bound: schedule.map(|s| s.lower_bound),
+        proven_bound: schedule
+            .and_then(|s| s.optimize)
+            .map(|o| (o.lower_bound, o.proven)),
         sequential: schedule.map(|s| s.sequential_makespan),
         margin: scenario.margin,
         end: timing.duration,
@@ -265,6 +271,13 @@ impl Figure for Gantt {
         };
         if let Some(lb) = self.lower_bound {
             title.push_str(&format!(", lower bound {}", secs3(lb)));
+        }
+        if let Some((lb, proven)) = self.proven_bound {
+            title.push_str(&format!(
+                ", with collisions {}{}",
+                secs3(lb),
+                if proven { " (optimal)" } else { "" }
+            ));
         }
         if let Some(seq) = self.sequential {
             title.push_str(&format!(", one arm at a time {}", secs3(seq)));

@@ -70,6 +70,46 @@ pub struct Scenario {
     pub disturbances: Vec<Disturbance>,
     /// The file it came from, for locating later errors (scheduling) in it.
     pub origin: Origin,
+    /// How the scheduler times the tasks (`[schedule]`).
+    pub schedule: ScheduleSettings,
+}
+
+pub use raw::ScheduleMethod;
+
+/// `[schedule]`: the method and the optimiser's wall-clock budget.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScheduleSettings {
+    /// Greedy or optimal.
+    pub method: ScheduleMethod,
+    /// The optimiser's budget [s].
+    pub time_limit: f64,
+}
+
+/// The optimiser's default budget [s].
+pub const DEFAULT_TIME_LIMIT: f64 = 10.0;
+
+impl Default for ScheduleSettings {
+    fn default() -> Self {
+        Self {
+            method: ScheduleMethod::Greedy,
+            time_limit: DEFAULT_TIME_LIMIT,
+        }
+    }
+}
+
+/// An optimiser budget as given (file or command line): finite, > 0, at most
+/// [`limits::MAX_TIME_LIMIT`]; the reason otherwise.
+pub fn check_time_limit(t: f64) -> std::result::Result<f64, String> {
+    if !t.is_finite() || !(t > 0.0) {
+        return Err(format!("must be a number of seconds above 0, not {t}"));
+    }
+    if t > limits::MAX_TIME_LIMIT {
+        return Err(format!(
+            "{t} s is more than the longest budget allowed, {} s",
+            limits::MAX_TIME_LIMIT
+        ));
+    }
+    Ok(t)
 }
 
 /// Something that goes wrong during a run (`[[disturbances]]`): for tests and what-if

@@ -73,6 +73,10 @@ pub fn ticks_limit_words(arms: usize) -> String {
     }
 }
 
+/// Longest wall-clock budget the optimiser may be given [s] (`[schedule] time_limit`,
+/// `--time-limit`): an hour.
+pub const MAX_TIME_LIMIT: f64 = 3600.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -53,6 +53,43 @@ pub struct Scenario {
     /// affected arms and their partners are re-timed online.
     #[serde(default)]
     pub disturbances: Vec<Disturbance>,
+    /// How the scheduler times the tasks (`kairos schedule --optimize` and `--time-limit`
+    /// override it).
+    pub schedule: Option<ScheduleTable>,
+}
+
+/// How the scheduler chooses the tasks' starts and durations.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ScheduleMethod {
+    /// Prioritised list scheduling: fast, with no bound on how good.
+    #[default]
+    Greedy,
+    /// The greedy's schedule improved by branch and bound over who passes each conflict
+    /// zone first, with a proven lower bound on the makespan.
+    Optimal,
+}
+
+impl ScheduleMethod {
+    /// The name used in scenario files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScheduleMethod::Greedy => "greedy",
+            ScheduleMethod::Optimal => "optimal",
+        }
+    }
+}
+
+/// `[schedule]`: the scheduler's method and the optimiser's budget.
+#[derive(Debug, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleTable {
+    /// "greedy" (the default) or "optimal".
+    pub method: Option<ScheduleMethod>,
+    /// The optimiser's wall-clock budget [s] (default 10, at most 3600): it stops there
+    /// with the best certified schedule so far and the bound proven so far.
+    #[schemars(extend("exclusiveMinimum" = 0.0), range(max = crate::limits::MAX_TIME_LIMIT))]
+    pub time_limit: Option<f64>,
 }
 
 /// The kind of a disturbance.

@@ -12,6 +12,7 @@
 
 mod assign;
 pub mod check;
+pub mod explain;
 mod law;
 pub mod online;
 mod path;
@@ -21,13 +22,14 @@ mod rollout;
 mod timeline;
 
 pub use assign::{
-    CAP_FROM, PROBE_DURATION, PROBE_SAMPLES, SAMPLED_PROBE_TICKS, SAMPLED_TOLERANCE,
-    SHAPE_TOLERANCE, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule,
+    CAP_FROM, DEFAULT_TIME_LIMIT, Method, OptimizeOptions, OptimizeReport, PROBE_DURATION,
+    PROBE_SAMPLES, PROVEN_GAP, SAMPLED_PROBE_TICKS, SAMPLED_TOLERANCE, SHAPE_TOLERANCE,
+    SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule, schedule_with,
 };
 pub use law::Continuous;
 pub use path::{PATH_SAMPLES, Path, PathError, SPEED_SAFETY, lever_arms};
 pub use problem::{
     ArmProblem, Problem, Schedule, ScheduleError, ScheduledTask, TaskProblem, TaskRef,
 };
-pub use retime::{TorqueInfeasible, min_duration, torque_ratio};
+pub use retime::{TorqueInfeasible, min_duration, min_duration_at, torque_ratio};
 pub use timeline::{Motion, Timeline};

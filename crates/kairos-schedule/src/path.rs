@@ -44,6 +44,8 @@ pub struct Path {
     min_manipulability: f64,
     /// Smallest singular value of `J` along the path [m] and where, `u`.
     min_sigma: (f64, f64),
+    /// Link-point speed per unit `u` at each sample, `Σ_j |Q'_j| R_j` [m].
+    speeds: Vec<f64>,
 }
 
 /// `R_j`: the largest distance from joint `j` to any point of the links it moves.
@@ -156,6 +158,7 @@ impl Path {
             point_speed: 0.0,
             min_manipulability: f64::INFINITY,
             min_sigma: (f64::INFINITY, 0.0),
+            speeds: Vec::with_capacity(samples + 1),
         };
         for k in 0..=samples {
             let (s, tau) = rollout.sample()?;
@@ -177,6 +180,7 @@ impl Path {
     fn measure(&mut self, arm: &Arm, levers: &[f64; MAX_JOINTS], k: usize, q: &JVec, dq: &JVec) {
         let speed: f64 = (0..self.n).map(|j| dq[j].abs() * levers[j]).sum();
         self.point_speed = self.point_speed.max(speed);
+        self.speeds.push(speed);
         let kin = arm.kinematics(q);
         self.min_manipulability = self.min_manipulability.min(kin.manipulability().value);
         let sigma = kin.sigma_min();
@@ -201,6 +205,7 @@ impl Path {
             point_speed: 0.0,
             min_manipulability: f64::INFINITY,
             min_sigma: (f64::INFINITY, 0.0),
+            speeds: Vec::with_capacity(intervals + 1),
         };
         for k in 0..=intervals {
             let s = states[k.min(states.len() - 1)];
@@ -278,6 +283,18 @@ impl Path {
     /// sampled maximum by `O(du²)`; callers inflate it by [`SPEED_SAFETY`].
     pub fn point_speed(&self) -> f64 {
         self.point_speed * SPEED_SAFETY
+    }
+
+    /// [`Path::point_speed`] over `u ∈ [u0, u1]` only: the largest sampled speed of the
+    /// samples bracketing the interval, inflated by [`SPEED_SAFETY`] [m].
+    pub fn point_speed_between(&self, u0: f64, u1: f64) -> f64 {
+        let k = self.intervals as f64;
+        let lo = ((u0.clamp(0.0, 1.0) * k).floor() as usize).min(self.intervals);
+        let hi = ((u1.clamp(0.0, 1.0) * k).ceil() as usize).min(self.intervals);
+        let sampled = self.speeds[lo..=hi.max(lo)]
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(*v));
+        sampled * SPEED_SAFETY
     }
 
     /// Smallest manipulability `√det(J Jᵀ)` along the path [m²]: how close the motion comes

@@ -83,6 +83,9 @@ pub struct ScheduledTask {
     pub arrival: f64,
     /// Torque-limited minimal duration [s] (0 without limits).
     pub min_t_f: f64,
+    /// The shortest duration the scheduler gives the task [s]: the torque limit with its
+    /// reserve, the rate cap, or the fixed `t_f`.
+    pub shortest: f64,
     /// Smallest predicted clearance to any other body from the task's start to the next
     /// task's start [m].
     pub predicted_clearance: f64,
@@ -104,6 +107,8 @@ pub struct Schedule {
     pub sequential_makespan: f64,
     /// Smallest predicted clearance between any two bodies over the whole schedule [m].
     pub predicted_min_clearance: f64,
+    /// What the optimiser found and proved (`None`: the greedy's schedule).
+    pub optimize: Option<crate::OptimizeReport>,
 }
 
 /// Why no schedule exists, located at a scenario field (`arms[0].tasks[1].goal`).

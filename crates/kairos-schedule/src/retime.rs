@@ -23,8 +23,14 @@ pub struct TorqueInfeasible {
 
 /// The smallest `t_f` [s] at which the path keeps every joint torque within `tau_max`.
 pub fn min_duration(path: &Path, tau_max: &JVec) -> Result<f64, TorqueInfeasible> {
+    min_duration_at(path, tau_max).map(|(t, _, _)| t)
+}
+
+/// [`min_duration`], with the joint (from 1) and the `u` that set it.
+pub fn min_duration_at(path: &Path, tau_max: &JVec) -> Result<(f64, usize, f64), TorqueInfeasible> {
     let n = path.dof();
     let mut t2 = 0.0_f64;
+    let mut at = (1, 0.0);
     for (u, _, _, a, g) in path.samples() {
         for i in 0..n {
             let (a, g, lim) = (a[i], g[i], tau_max[i]);
@@ -43,10 +49,13 @@ pub fn min_duration(path: &Path, tau_max: &JVec) -> Result<f64, TorqueInfeasible
             } else {
                 0.0
             };
-            t2 = t2.max(need);
+            if need > t2 {
+                t2 = need;
+                at = (i + 1, u);
+            }
         }
     }
-    Ok(t2.sqrt())
+    Ok((t2.sqrt(), at.0, at.1))
 }
 
 /// The largest `|τ_i| / τmax_i` along the path at duration `t_f` (1 = at the limit).

@@ -3,8 +3,12 @@
 //! `config.json` and `/schedule` all consume. The scenario stays as written in its file.
 
 use kairos_control::{Controller, TimedTask};
-use kairos_scenario::{SETTLE_TIME, Scenario, ScenarioError};
-use kairos_schedule::{ArmProblem, Problem, Schedule, TaskProblem, TaskRef};
+use kairos_scenario::{SETTLE_TIME, Scenario, ScenarioError, ScheduleMethod};
+use kairos_schedule::{
+    ArmProblem, Method, OptimizeOptions, Problem, Schedule, TaskProblem, TaskRef,
+};
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 /// The timing a run executes.
 #[derive(Debug, Clone, PartialEq)]
@@ -159,17 +163,41 @@ pub fn problem(s: &Scenario) -> Option<Problem> {
 /// execution). Scheduling errors are located in the scenario file (they are the file's
 /// fault: exit code 2).
 pub fn schedule(s: &Scenario) -> Result<Option<Schedule>, ScenarioError> {
+    schedule_until(s, None)
+}
+
+/// [`schedule`], with a flag that stops the optimiser (`[schedule] method = "optimal"`)
+/// early with the best certified schedule so far (a Ctrl-C handler sets it).
+pub fn schedule_until(
+    s: &Scenario,
+    stop: Option<Arc<AtomicBool>>,
+) -> Result<Option<Schedule>, ScenarioError> {
     let Some(problem) = problem(s) else {
         return Ok(None);
     };
-    kairos_schedule::schedule(&problem)
+    let method = match s.schedule.method {
+        ScheduleMethod::Greedy => Method::Greedy,
+        ScheduleMethod::Optimal => Method::Optimal(OptimizeOptions {
+            time_limit: s.schedule.time_limit,
+            stop,
+        }),
+    };
+    kairos_schedule::schedule_with(&problem, &method)
         .map(Some)
         .map_err(|e| s.origin.error(&e.field, e.reason))
 }
 
 /// The timing a run of `s` executes: scheduled for a TBG cell, the file's for an APF one.
 pub fn resolve(s: &Scenario) -> Result<Resolved, ScenarioError> {
-    match schedule(s)? {
+    resolve_until(s, None)
+}
+
+/// [`resolve`], with the optimiser's stop flag ([`schedule_until`]).
+pub fn resolve_until(
+    s: &Scenario,
+    stop: Option<Arc<AtomicBool>>,
+) -> Result<Resolved, ScenarioError> {
+    match schedule_until(s, stop)? {
         Some(schedule) => Ok(Resolved {
             timing: Timing::scheduled(s, &schedule)?,
             schedule: Some(schedule),

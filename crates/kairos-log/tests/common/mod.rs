@@ -116,6 +116,7 @@ pub fn schedule() -> ScheduleRecord {
                 predicted_clearance: 0.2 + i as f64 / 3.0,
             })
             .collect(),
+        optimize: None,
     }
 }
 

@@ -388,7 +388,9 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
             ),
         ));
     }
+    let schedule = schedule_settings(&c, raw.schedule.as_ref())?;
     Ok(Scenario {
+        schedule,
         name: raw.name,
         dt,
         duration: duration.unwrap_or(fixed_end + extra_time(&disturbances) + crate::SETTLE_TIME),
@@ -402,6 +404,25 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
         disturbances,
         origin: Origin(source.clone()),
     })
+}
+
+/// `[schedule]`, checked.
+fn schedule_settings(
+    c: &Check<'_>,
+    raw: Option<&raw::ScheduleTable>,
+) -> Result<crate::ScheduleSettings> {
+    let mut out = crate::ScheduleSettings::default();
+    let Some(raw) = raw else {
+        return Ok(out);
+    };
+    if let Some(m) = raw.method {
+        out.method = m;
+    }
+    if let Some(t) = raw.time_limit {
+        out.time_limit =
+            crate::check_time_limit(t).map_err(|why| c.err("schedule.time_limit", why))?;
+    }
+    Ok(out)
 }
 
 /// Most substeps per tick a file may ask for (a bound on the work per tick, not physics).

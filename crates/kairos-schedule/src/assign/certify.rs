@@ -20,7 +20,7 @@ const MAX_ATTEMPTS: usize = 4;
 
 /// Why the simulated execution of an arm stopped.
 #[derive(Debug, thiserror::Error)]
-enum ExecutionError {
+pub(super) enum ExecutionError {
     /// The controller refused the placed timing.
     #[error("arm {arm}: the timed tasks were refused")]
     Refused {
@@ -46,7 +46,7 @@ enum ExecutionError {
 
 /// What the executed paths break.
 #[derive(Debug, thiserror::Error)]
-enum Uncertified {
+pub(super) enum Uncertified {
     /// A joint torque above its limit.
     #[error("arm {arm} task {task}: the executed torque reaches {percent:.1} % of its limit")]
     Torque {
@@ -140,7 +140,7 @@ pub(super) fn certify(
 
 /// Simulates every arm's whole timed task list on the exact model in the run's coupling,
 /// as `kairos run` executes it, and cuts the result into one executed path per task.
-fn execute(p: &Problem, placed: &Placement) -> Vec<Result<Vec<Path>, ExecutionError>> {
+pub(super) fn execute(p: &Problem, placed: &Placement) -> Vec<Result<Vec<Path>, ExecutionError>> {
     p.arms
         .par_iter()
         .enumerate()
@@ -213,7 +213,11 @@ fn execute(p: &Problem, placed: &Placement) -> Vec<Result<Vec<Path>, ExecutionEr
 
 /// Whether the executed paths keep every torque limit and, certified between samples,
 /// the margin to every other body.
-fn verify(p: &Problem, executed: &[Vec<Path>], placed: &Placement) -> Result<(), Uncertified> {
+pub(super) fn verify(
+    p: &Problem,
+    executed: &[Vec<Path>],
+    placed: &Placement,
+) -> Result<(), Uncertified> {
     let dt = p.dt;
     for (a, arm) in p.arms.iter().enumerate() {
         for (k, path) in executed[a].iter().enumerate() {

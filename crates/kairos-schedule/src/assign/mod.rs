@@ -23,12 +23,15 @@
 
 mod certify;
 mod feasible;
+mod optimize;
 mod physical;
 mod search;
 mod units;
+mod zones;
 
 pub(crate) use feasible::path_obstacles;
 pub use feasible::{CAP_FROM, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited};
+pub use optimize::{DEFAULT_TIME_LIMIT, OptimizeOptions, OptimizeReport, PROVEN_GAP};
 pub use physical::{
     PROBE_DURATION, PROBE_SAMPLES, SAMPLED_PROBE_TICKS, SAMPLED_TOLERANCE, SHAPE_TOLERANCE,
 };
@@ -74,8 +77,24 @@ fn ticks(x: f64, dt: f64) -> i64 {
     (x / dt - 1e-9).ceil() as i64
 }
 
-/// Schedules every task of the problem.
+/// How the starts and durations are chosen.
+#[derive(Debug, Clone, Default)]
+pub enum Method {
+    /// Prioritised list scheduling (fast, no bound on how good).
+    #[default]
+    Greedy,
+    /// The greedy's schedule improved by branch and bound over the zones' orders, with a
+    /// proven lower bound ([`OptimizeReport`]).
+    Optimal(OptimizeOptions),
+}
+
+/// Schedules every task of the problem with the greedy.
 pub fn schedule(problem: &Problem) -> Result<Schedule, ScheduleError> {
+    schedule_with(problem, &Method::Greedy)
+}
+
+/// Schedules every task of the problem with `method`.
+pub fn schedule_with(problem: &Problem, method: &Method) -> Result<Schedule, ScheduleError> {
     let dt = problem.dt;
     feasible::check_start(problem)?;
     let units = units::units(problem)?;
@@ -86,7 +105,27 @@ pub fn schedule(problem: &Problem) -> Result<Schedule, ScheduleError> {
     feasible::check_deadlines(problem, &lower)?;
     let mut prepared = prepared;
     let placed = certify::certify(problem, &units, &mut prepared)?;
-    Ok(assemble(problem, &prepared, &placed, lower_bound))
+    match method {
+        Method::Greedy => Ok(assemble(problem, &prepared, &placed, lower_bound, None)),
+        Method::Optimal(options) => {
+            let (best, report) =
+                optimize::optimize(problem, &prepared, placed, lower_bound, options);
+            if let Some(paths) = best.paths {
+                for (a, paths) in paths.into_iter().enumerate() {
+                    for (k, path) in paths.into_iter().enumerate() {
+                        prepared[a][k].path = Arc::new(path);
+                    }
+                }
+            }
+            Ok(assemble(
+                problem,
+                &prepared,
+                &best.placed,
+                lower_bound,
+                Some(report),
+            ))
+        }
+    }
 }
 
 /// The schedule of the certified placement, with its references and its predicted
@@ -96,6 +135,7 @@ fn assemble(
     prepared: &[Vec<Prepared>],
     placed: &Placement,
     lower_bound: f64,
+    optimize: Option<OptimizeReport>,
 ) -> Schedule {
     let dt = problem.dt;
     let mut sequential = 0.0;
@@ -122,6 +162,7 @@ fn assemble(
                         t_f: c.ticks() as f64 * dt,
                         arrival: c.arrival as f64 * dt,
                         min_t_f: p.torque_min,
+                        shortest: p.min_ticks as f64 * dt,
                         predicted_clearance: p.obstacle_clearance,
                     }
                 })
@@ -164,6 +205,7 @@ fn assemble(
         lower_bound,
         sequential_makespan: sequential,
         predicted_min_clearance: overall,
+        optimize,
     }
 }
 

@@ -279,16 +279,10 @@ pub(super) fn clear(
 ) -> Result<(), Encounter> {
     let arm_a = &p.arms[a];
     for (b, other) in lines.iter().enumerate() {
-        if b == a {
+        if b == a || !within_reach(p, a, b) {
             continue;
         }
         let arm_b = &p.arms[b];
-        let apart = (arm_a.arm.base() - arm_b.arm.base()).norm();
-        let reach =
-            arm_a.arm.reach() + arm_b.arm.reach() + max_radius(&arm_a.arm) + max_radius(&arm_b.arm);
-        if apart > reach + p.margin {
-            continue;
-        }
         let res = check::pair(&arm_a.arm, tl, &arm_b.arm, other, p.margin, from, true);
         if let Some(t) = res.conflict {
             return Err(Encounter { other: b, at: t });
@@ -296,6 +290,18 @@ pub(super) fn clear(
     }
     Ok(())
 }
+
+/// Whether arms `a` and `b` can come within the margin of each other at all.
+pub(super) fn within_reach(p: &Problem, a: usize, b: usize) -> bool {
+    let (arm_a, arm_b) = (&p.arms[a].arm, &p.arms[b].arm);
+    let apart = (arm_a.base() - arm_b.base()).norm();
+    let reach = arm_a.reach() + arm_b.reach() + max_radius(arm_a) + max_radius(arm_b);
+    apart <= reach + OUTER_REACH * p.margin
+}
+
+/// [`within_reach`] counts the margin this many times (the optimiser's outer zones reach
+/// further than the margin).
+const OUTER_REACH: f64 = 2.0;
 
 fn max_radius(arm: &kairos_model::Arm) -> f64 {
     arm.links().iter().fold(0.0, |m, l| m.max(l.radius))
