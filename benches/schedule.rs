@@ -1,5 +1,7 @@
-//! Scheduling costs: a whole schedule for 2, 4, 8 and 16 arms × 3 tasks, one path
-//! precomputation, one timed-pair clearance check, and the clearance queries themselves.
+//! Scheduling costs: a whole schedule for 2, 4, 8 and 16 arms × 3 tasks (the greedy), the
+//! optimiser's time to proof on cells of 2, 3 and 4 arms × 3 tasks whose arms must take
+//! turns, one path precomputation, one timed-pair clearance check, and the clearance
+//! queries themselves.
 //!
 //! `cargo bench --bench schedule`
 #![allow(clippy::expect_used, clippy::unwrap_used)]
@@ -31,6 +33,58 @@ fn schedules(c: &mut Criterion) {
         g.bench_function(format!("{arms} arms x 3 tasks"), |b| {
             b.iter(|| black_box(kairos_schedule::schedule(&p).expect("feasible")))
         });
+    }
+    g.finish();
+}
+
+/// The first cell of `arms` arms × 3 tasks, bases 1.1–1.5 m apart, from `seed` on, where
+/// collisions cost the greedy time (its makespan above the collision-free bound).
+fn conflicted_cell(arms: usize, mut seed: u64) -> kairos_schedule::Problem {
+    let params = kairos_test_support::cells::CellParams {
+        arms: [arms, arms],
+        tasks: [3, 3],
+        obstacles: [0, 0],
+        spacing: [1.1, 1.5],
+        ..Default::default()
+    };
+    loop {
+        let text = kairos_test_support::cells::cell(seed, &params);
+        seed += 1;
+        let Ok(s) = Scenario::parse(Path::new("bench.toml"), text) else {
+            continue;
+        };
+        let p = kairos_sim::timing::problem(&s).expect("tbg");
+        if let Ok(g) = kairos_schedule::schedule(&p)
+            && g.makespan > g.lower_bound + 1e-9
+        {
+            return p;
+        }
+    }
+}
+
+fn optimizer(c: &mut Criterion) {
+    let mut g = c.benchmark_group("optimize");
+    g.sample_size(10);
+    let method = kairos_schedule::Method::Optimal(kairos_schedule::OptimizeOptions {
+        time_limit: 60.0,
+        stop: None,
+    });
+    for arms in [2, 3, 4] {
+        let p = conflicted_cell(arms, 0);
+        let r = kairos_schedule::schedule_with(&p, &method)
+            .expect("feasible")
+            .optimize
+            .expect("report");
+        eprintln!(
+            "optimize/{arms} arms x 3 tasks: greedy {:.3} s, optimal {:.3} s, bound {:.3} s, gap {:.4}, {} nodes, {} zones",
+            r.greedy_makespan, r.makespan, r.lower_bound, r.gap, r.nodes, r.zones
+        );
+        g.bench_function(
+            format!("{arms} arms x 3 tasks (greedy + search to the end)"),
+            |b| {
+                b.iter(|| black_box(kairos_schedule::schedule_with(&p, &method).expect("feasible")))
+            },
+        );
     }
     g.finish();
 }
@@ -129,5 +183,5 @@ fn queries(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, schedules, parts, queries);
+criterion_group!(benches, schedules, optimizer, parts, queries);
 criterion_main!(benches);

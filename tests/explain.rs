@@ -164,3 +164,23 @@ fn a_start_time_binds_where_the_file_gives_one() {
         "{out}"
     );
 }
+
+#[test]
+fn the_gantt_notes_name_what_binds_each_waiting_or_stretched_bar() {
+    let s = common::scenario("cell/crossing.toml");
+    let (_, schedule) = common::scheduled(&s);
+    let p = kairos_sim::timing::problem(&s).unwrap();
+    let whys = kairos_schedule::explain::explain(&p, &schedule);
+    assert_eq!(whys[0][0].short(&p).as_deref(), Some("yields to right/1"));
+    assert_eq!(whys[1][0].short(&p).as_deref(), Some("fixed t_f 2.1x"));
+    let s = common::scenario("cell/four-arms.toml");
+    let (_, schedule) = common::scheduled(&s);
+    let p = kairos_sim::timing::problem(&s).unwrap();
+    let whys = kairos_schedule::explain::explain(&p, &schedule);
+    assert_eq!(
+        whys[1][1].short(&p).as_deref(),
+        Some("sync pass, paced by a1/2")
+    );
+    // a task that neither waits nor stretches past 1.5x has no note
+    assert_eq!(whys[0][1].short(&p), None);
+}

@@ -99,7 +99,7 @@ fn the_optimiser_is_never_worse_than_the_greedy_and_brackets_its_optimum() {
     assert!(all.len() >= 40, "only {} cells scheduled", all.len());
     let mut improved = 0;
     for c in all {
-        let o = c.optimal.optimize.expect("the optimiser reports");
+        let o = c.optimal.optimize.as_ref().expect("the optimiser reports");
         let dt = c.scenario.dt;
         assert!(c.greedy.optimize.is_none());
         assert!(
@@ -408,4 +408,33 @@ fn schedule_optimize_prints_and_writes_the_bound() {
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(v.get("optimize").is_none());
+}
+
+/// No task lasts more than 1.5x its torque-limited minimum unless a named constraint forces
+/// it: `--explain` names the file's t_f, the rate cap, its sync group or a collision — never
+/// "nothing in the schedule".
+#[test]
+fn every_stretch_beyond_one_and_a_half_is_named() {
+    let mut stretched = 0;
+    for c in cells() {
+        let p = kairos_sim::timing::problem(&c.scenario).unwrap();
+        for sch in [&c.greedy, &c.optimal] {
+            for w in kairos_schedule::explain::explain(&p, sch).iter().flatten() {
+                if w.stretch <= kairos_schedule::explain::STRETCH_NOTE {
+                    continue;
+                }
+                stretched += 1;
+                let named = matches!(
+                    w.limited_by,
+                    kairos_schedule::explain::Shortest::Fixed
+                        | kairos_schedule::explain::Shortest::RateCap
+                ) || w
+                    .delayed_by
+                    .as_ref()
+                    .is_some_and(|d| !matches!(d, kairos_schedule::explain::Delay::Order));
+                assert!(named, "cell {}: {}", c.seed, w.line(&p));
+            }
+        }
+    }
+    eprintln!("{stretched} tasks stretched beyond 1.5x, every one named");
 }

@@ -522,6 +522,7 @@ fn odd_gantt_charts_do_not_panic() {
         arrival,
         min_t_f: Some(0.5),
         hold: 0.2,
+        note: None,
     };
     let odd = Gantt {
         scenario: "odd".into(),

@@ -109,6 +109,14 @@ pub fn schedule_chart(
     let record =
         kairos_sim::report::finite(kairos_sim::report::schedule_record(scenario, schedule));
     let mut chart = kairos_plot::gantt_of_run(scenario, &timing, Some(&record), Some(clearance));
+    if let Some(p) = kairos_sim::timing::problem(scenario) {
+        let whys = kairos_schedule::explain::explain(&p, schedule);
+        for (row, whys) in chart.rows.iter_mut().zip(&whys) {
+            for (task, why) in row.tasks.iter_mut().zip(whys) {
+                task.note = why.short(&p);
+            }
+        }
+    }
     chart.self_clearance = (!own.is_empty()).then(|| kairos_plot::ClearanceCurve {
         label: "within an arm (its links, kept ≥ 0), predicted".into(),
         points: own,

@@ -36,6 +36,9 @@ pub struct GanttTask {
     pub min_t_f: Option<f64>,
     /// Time held at the goal after arrival [s].
     pub hold: f64,
+    /// What makes the task wait or stretch (`kairos schedule --explain`), written above
+    /// its bar.
+    pub note: Option<String>,
 }
 
 /// One arm's row.
@@ -139,6 +142,7 @@ pub fn gantt_of_run(
                         .map(|e| e.min_t_f)
                         .filter(|m| *m > 0.0 && m.is_finite()),
                     hold: spec.hold,
+                    note: None,
                 })
                 .collect(),
         })
@@ -418,6 +422,18 @@ impl Gantt {
                     chart.draw_series(std::iter::once(Text::new(
                         text,
                         (0.5 * (t.start + t.arrival), y),
+                        style,
+                    )))?;
+                }
+                // What binds a waiting or stretched motion, just above its start.
+                if let Some(note) = &t.note {
+                    let style = label_font
+                        .clone()
+                        .color(&BLACK)
+                        .pos(Pos::new(HPos::Left, VPos::Bottom));
+                    chart.draw_series(std::iter::once(Text::new(
+                        note.clone(),
+                        (t.start, y + BAR + 0.04),
                         style,
                     )))?;
                 }

@@ -209,6 +209,55 @@ impl Why {
     }
 }
 
+impl Why {
+    /// A few words for the Gantt chart when the task waits or stretches (`None` when it
+    /// does neither, or stretches only within 1.5x for no named reason).
+    pub fn short(&self, p: &Problem) -> Option<String> {
+        let task = |r: &TaskRef| format!("{}/{}", p.arms[r.arm].name, r.task + 1);
+        let delay = self.delayed_by.as_ref().map(|d| match d {
+            Delay::Sync { group, pace } if *pace == self.task => format!("paces sync {group}"),
+            Delay::Sync { group, pace } => format!("sync {group}, paced by {}", task(pace)),
+            Delay::Collision {
+                other, other_task, ..
+            } => match other_task {
+                Some(k) => format!(
+                    "yields to {}",
+                    task(&TaskRef {
+                        arm: *other,
+                        task: *k
+                    })
+                ),
+                None => format!("yields to {}", p.arms[*other].name),
+            },
+            Delay::SyncCollision {
+                group,
+                member,
+                other,
+                ..
+            } => {
+                format!(
+                    "sync {group}: {} yields to {}",
+                    task(member),
+                    p.arms[*other].name
+                )
+            }
+            Delay::Order => "greedy order".to_owned(),
+        });
+        let stretch = (self.stretch > STRETCH_NOTE).then(|| {
+            let why = match self.limited_by {
+                Shortest::Fixed => "fixed t_f",
+                Shortest::RateCap => "rate cap",
+                _ => "stretched",
+            };
+            format!("{why} {:.1}x", self.stretch)
+        });
+        match (delay, stretch) {
+            (Some(d), Some(s)) => Some(format!("{d}; {s}")),
+            (d, s) => d.or(s),
+        }
+    }
+}
+
 /// Why every task of `schedule` (of `problem`) is timed as it is, per arm, per task.
 pub fn explain(p: &Problem, sch: &Schedule) -> Vec<Vec<Why>> {
     let dt = p.dt;

@@ -39,7 +39,7 @@ pub fn schedule_record(s: &Scenario, sch: &Schedule) -> ScheduleRecord {
         sequential_makespan: sch.sequential_makespan,
         predicted_min_clearance: sch.predicted_min_clearance,
         tasks,
-        optimize: sch.optimize.map(|o| kairos_log::OptimizeRecord {
+        optimize: sch.optimize.as_ref().map(|o| kairos_log::OptimizeRecord {
             makespan: o.makespan,
             lower_bound: o.lower_bound,
             gap: o.gap,

@@ -61,7 +61,7 @@ impl Default for OptimizeOptions {
 pub const DEFAULT_TIME_LIMIT: f64 = 10.0;
 
 /// What the optimiser found and proved.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct OptimizeReport {
     /// The best certified makespan [s] (never above the greedy's).
     pub makespan: f64,
@@ -83,6 +83,9 @@ pub struct OptimizeReport {
     pub zones: usize,
     /// Leaves of the safe model the certification refused.
     pub refused: usize,
+    /// The anytime curve: `(seconds, makespan, lower bound)` [s] at the start and at every
+    /// improvement of either.
+    pub progress: Vec<(f64, f64, f64)>,
 }
 
 /// A row `Σ c·x (op) rhs` over the program's variables.
@@ -453,6 +456,15 @@ pub(super) fn optimize(
     let mut nodes = 0u64;
     let mut refused = 0usize;
     let mut stopped = false;
+    let floor = (collision_free / dt).round();
+    let mut progress = vec![(0.0, best.key.0 as f64 * dt, floor * dt)];
+    let mut note = |m: i64, lb: f64, clock: &Clock| {
+        progress.push((
+            clock.began.elapsed().as_secs_f64(),
+            m as f64 * dt,
+            lb.max(floor) * dt,
+        ));
+    };
 
     // 1. The safe model, depth first.
     let safe = Program::new(p, prep, &zones.outer, 1.0, true);
@@ -500,7 +512,8 @@ pub(super) fn optimize(
                                 placed,
                                 paths: Some(paths),
                                 key: k,
-                            }
+                            };
+                            note(k.0, floor, &clock);
                         }
                         None => refused += 1,
                     }
@@ -515,6 +528,7 @@ pub(super) fn optimize(
     if let Some((root, xs)) = relax.solve() {
         let m = relax.vars.makespan();
         let mut heap = BinaryHeap::new();
+        let mut shown = floor;
         heap.push(Node {
             bound: root.var_value(xs[m]),
             solution: root,
@@ -534,6 +548,10 @@ pub(super) fn optimize(
                 stopped = true;
                 bound = lb;
                 break;
+            }
+            if lb > shown {
+                shown = lb;
+                note(best.key.0, lb, &clock);
             }
             nodes += 1;
             let x = values(&node.solution, &xs);
@@ -570,13 +588,12 @@ pub(super) fn optimize(
         }
     } else {
         // (a relaxation of a cell the greedy scheduled is feasible; numerics aside)
-        bound = (collision_free / dt).round();
+        bound = floor;
     }
     let makespan = best.key.0 as f64 * dt;
-    let lower_bound = bound
-        .max((collision_free / dt).round())
-        .min(best.key.0 as f64)
-        * dt;
+    let proven_ticks = bound.max(floor).min(best.key.0 as f64);
+    note(best.key.0, proven_ticks, &clock);
+    let lower_bound = proven_ticks * dt;
     let gap = if makespan > 0.0 {
         (makespan - lower_bound) / makespan
     } else {
@@ -593,6 +610,7 @@ pub(super) fn optimize(
         stopped,
         zones: zones.outer.len(),
         refused,
+        progress,
     };
     (best, report)
 }
