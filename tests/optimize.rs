@@ -438,3 +438,33 @@ fn every_stretch_beyond_one_and_a_half_is_named() {
     }
     eprintln!("{stretched} tasks stretched beyond 1.5x, every one named");
 }
+
+#[test]
+fn run_optimize_records_the_bound_in_its_summary() {
+    let cell = common::shipped("cell/crossing.toml");
+    let dir = common::scratch("optimize-run");
+    let summary = dir.join("summary.json");
+    let (code, out, err) = common::kairos_texts(&[
+        "run",
+        &cell,
+        "--optimize",
+        "--time-limit",
+        "5",
+        "--in-process",
+        "--no-log",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        out.contains("optimiser: makespan 5.440 s (greedy 5.440 s)"),
+        "{out}"
+    );
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
+    let o = &v["schedule"]["optimize"];
+    // both tasks have fixed durations and the right arm's 5.44 s sets the makespan
+    assert_eq!(o["proven"], true, "{o}");
+    assert_eq!(o["lower_bound"], v["schedule"]["makespan"]);
+    assert_eq!(o["greedy_makespan"], 5.44);
+}

@@ -155,6 +155,10 @@ pub struct ScheduleSummary {
     pub sequential_makespan: f64,
     /// Smallest clearance the schedule predicts [m].
     pub predicted_min_clearance: f64,
+    /// What the optimiser found and proved, its lower bound with collisions among it
+    /// (absent for the greedy's schedule).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub optimize: Option<kairos_log::OptimizeRecord>,
 }
 
 impl From<&kairos_schedule::Schedule> for ScheduleSummary {
@@ -164,6 +168,7 @@ impl From<&kairos_schedule::Schedule> for ScheduleSummary {
             lower_bound: s.lower_bound,
             sequential_makespan: s.sequential_makespan,
             predicted_min_clearance: s.predicted_min_clearance,
+            optimize: s.optimize.as_ref().map(crate::report::optimize_record),
         }
     }
 }

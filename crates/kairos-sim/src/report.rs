@@ -39,17 +39,7 @@ pub fn schedule_record(s: &Scenario, sch: &Schedule) -> ScheduleRecord {
         sequential_makespan: sch.sequential_makespan,
         predicted_min_clearance: sch.predicted_min_clearance,
         tasks,
-        optimize: sch.optimize.as_ref().map(|o| kairos_log::OptimizeRecord {
-            makespan: o.makespan,
-            lower_bound: o.lower_bound,
-            gap: o.gap,
-            proven: o.proven,
-            greedy_makespan: o.greedy_makespan,
-            nodes: o.nodes,
-            seconds: o.seconds,
-            stopped: o.stopped,
-            zones: o.zones,
-        }),
+        optimize: sch.optimize.as_ref().map(optimize_record),
     }
 }
 
@@ -68,6 +58,21 @@ pub fn finite(mut r: ScheduleRecord) -> ScheduleRecord {
         t.predicted_clearance = finite(t.predicted_clearance);
     }
     r
+}
+
+/// The optimiser's report as the log and the summaries record it.
+pub fn optimize_record(o: &kairos_schedule::OptimizeReport) -> kairos_log::OptimizeRecord {
+    kairos_log::OptimizeRecord {
+        makespan: o.makespan,
+        lower_bound: o.lower_bound,
+        gap: o.gap,
+        proven: o.proven,
+        greedy_makespan: o.greedy_makespan,
+        nodes: o.nodes,
+        seconds: o.seconds,
+        stopped: o.stopped,
+        zones: o.zones,
+    }
 }
 
 /// `explain` in `kairos schedule --json`: per task what binds its start and duration and
