@@ -119,7 +119,13 @@ fn the_optimiser_is_never_worse_than_the_greedy_and_brackets_its_optimum() {
         );
         assert!(o.lower_bound <= o.makespan + 1e-9, "cell {}", c.seed);
         assert!((o.gap - (o.makespan - o.lower_bound) / o.makespan).abs() < 1e-9);
-        assert_eq!(o.proven, o.gap <= kairos_schedule::PROVEN_GAP);
+        // proven: the bound, a whole number of ticks, reaches the makespan
+        assert_eq!(
+            o.proven,
+            o.lower_bound >= o.makespan - 0.5 * dt,
+            "cell {}",
+            c.seed
+        );
         if c.greedy.makespan == c.greedy.lower_bound {
             assert!(
                 o.proven,

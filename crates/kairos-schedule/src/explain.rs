@@ -367,7 +367,13 @@ fn why_late(p: &Problem, sch: &Schedule, r: TaskRef, earliest: &[Vec<(f64, Ready
         }
         for m in &members {
             let e = earliest[m.arm][m.task].0;
-            let d = (group_earliest - e).max(sch.tasks[m.arm][m.task].shortest);
+            // a fixed duration stays fixed (its earliest arrival is at most the group's)
+            let shortest = sch.tasks[m.arm][m.task].shortest;
+            let d = if p.arms[m.arm].tasks[m.task].t_f.is_some() {
+                shortest
+            } else {
+                (group_earliest - e).max(shortest)
+            };
             if let Some((other, _, at, _)) = collides(p, sch, *m, group_earliest - d, d) {
                 return Delay::SyncCollision {
                     group: group.clone(),

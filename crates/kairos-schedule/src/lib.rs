@@ -22,8 +22,8 @@ mod rollout;
 mod timeline;
 
 pub use assign::{
-    CAP_FROM, DEFAULT_TIME_LIMIT, Method, OptimizeOptions, OptimizeReport, PROBE_DURATION,
-    PROBE_SAMPLES, PROVEN_GAP, SAMPLED_PROBE_TICKS, SAMPLED_TOLERANCE, SHAPE_TOLERANCE,
+    CAP_FROM, DEFAULT_TIME_LIMIT, MAX_OPEN_NODES, Method, OptimizeOptions, OptimizeReport,
+    PROBE_DURATION, PROBE_SAMPLES, SAMPLED_PROBE_TICKS, SAMPLED_TOLERANCE, SHAPE_TOLERANCE,
     SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule, schedule_with,
 };
 pub use law::Continuous;

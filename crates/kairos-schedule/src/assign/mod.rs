@@ -31,7 +31,7 @@ mod zones;
 
 pub(crate) use feasible::path_obstacles;
 pub use feasible::{CAP_FROM, SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited};
-pub use optimize::{DEFAULT_TIME_LIMIT, OptimizeOptions, OptimizeReport, PROVEN_GAP};
+pub use optimize::{DEFAULT_TIME_LIMIT, MAX_OPEN_NODES, OptimizeOptions, OptimizeReport};
 pub use physical::{
     PROBE_DURATION, PROBE_SAMPLES, SAMPLED_PROBE_TICKS, SAMPLED_TOLERANCE, SHAPE_TOLERANCE,
 };

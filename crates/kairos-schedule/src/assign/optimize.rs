@@ -34,10 +34,11 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Relative gap at which the incumbent counts as proven optimal.
-pub const PROVEN_GAP: f64 = 1e-6;
 /// Feasibility tolerance on the programs' rows [ticks].
 const TOL: f64 = 1e-6;
+/// Open nodes the relaxation's search keeps at most (each holds an LP's solution): past
+/// it, the search stops as at the time limit, with the bound proven so far.
+pub const MAX_OPEN_NODES: usize = 100_000;
 
 /// How long the optimiser may search, and a flag that stops it early.
 #[derive(Debug, Clone)]
@@ -69,7 +70,8 @@ pub struct OptimizeReport {
     pub lower_bound: f64,
     /// `(makespan − lower_bound) / makespan`.
     pub gap: f64,
-    /// Whether the makespan is proven optimal (gap ≤ [`PROVEN_GAP`]).
+    /// Whether the makespan is proven optimal: the lower bound, a whole number of ticks,
+    /// reaches it.
     pub proven: bool,
     /// The greedy's makespan [s].
     pub greedy_makespan: f64,
@@ -250,15 +252,27 @@ fn orders(p: &Problem, v: &Vars, z: &Zone, slack: f64) -> Choice2 {
 struct Program {
     vars: Vars,
     base: Vec<Row>,
+    /// The first `rules` rows of `base` are the cell's rules (chain, holds, after, sync,
+    /// deadlines, durations); the rest are zones with one possible order.
+    rules: usize,
     choices: Vec<Choice2>,
     /// Weight of the sum of arrivals (0: the makespan only).
     tie: f64,
 }
 
 impl Program {
-    fn new(p: &Problem, prep: &[Vec<Prepared>], zones: &[Zone], slack: f64, tie: bool) -> Self {
+    /// `tie`: the makespan [ticks] of a schedule to beat, to weigh the sum of arrivals
+    /// below one tick of makespan (`None`: the makespan only).
+    fn new(
+        p: &Problem,
+        prep: &[Vec<Prepared>],
+        zones: &[Zone],
+        slack: f64,
+        tie: Option<i64>,
+    ) -> Self {
         let vars = Vars::new(p);
         let mut base = base_rows(p, prep, &vars);
+        let rules = base.len();
         let mut choices = Vec::new();
         for z in zones {
             let c = orders(p, &vars, z, slack);
@@ -271,20 +285,21 @@ impl Program {
                 [None, None] => {}
             }
         }
-        let tie = if tie {
-            1.0 / (1000.0 * (vars.n_tasks.max(1)) as f64)
-        } else {
-            0.0
-        };
+        // Every arrival of a schedule worth having is below the makespan to beat, so the
+        // weighted sum stays under half a tick.
+        let tie = tie.map_or(0.0, |m| {
+            0.5 / (vars.n_tasks.max(1) as f64 * m.max(1) as f64)
+        });
         Self {
             vars,
             base,
+            rules,
             choices,
             tie,
         }
     }
 
-    fn solve(&self) -> Option<(Solution, Vec<Variable>)> {
+    fn solve(&self) -> Result<(Solution, Vec<Variable>), Solved> {
         let mut lp = microlp::Problem::new(OptimizationDirection::Minimize);
         let mut xs = Vec::with_capacity(self.vars.count());
         for i in 0..self.vars.count() {
@@ -302,8 +317,9 @@ impl Program {
             lp.add_constraint(expr, r.op, r.rhs);
         }
         match lp.solve() {
-            Ok(SolveOutcome::Solution(s)) => Some((s, xs)),
-            _ => None,
+            Ok(SolveOutcome::Solution(s)) => Ok((s, xs)),
+            Err(microlp::Error::Infeasible) => Err(Solved::Infeasible),
+            _ => Err(Solved::Failed),
         }
     }
 
@@ -352,12 +368,22 @@ fn values(s: &Solution, xs: &[Variable]) -> Vec<f64> {
     xs.iter().map(|v| s.var_value(*v)).collect()
 }
 
-/// The child of `s` with `r` added, if its program is feasible.
-fn child(s: &Solution, r: &Row, xs: &[Variable]) -> Option<Solution> {
+/// Why a program has no solution to branch on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Solved {
+    /// Proven infeasible: the subtree holds no timing.
+    Infeasible,
+    /// The solver could not answer (numerics, a limit): the subtree is not closed.
+    Failed,
+}
+
+/// The child of `s` with `r` added.
+fn child(s: &Solution, r: &Row, xs: &[Variable]) -> Result<Solution, Solved> {
     let expr: Vec<(Variable, f64)> = r.terms.iter().map(|(v, c)| (xs[*v], *c)).collect();
     match s.clone().add_constraint(expr, r.op, r.rhs) {
-        Ok(SolveOutcome::Solution(s)) => Some(s),
-        _ => None,
+        Ok(SolveOutcome::Solution(s)) => Ok(s),
+        Err(microlp::Error::Infeasible) => Err(Solved::Infeasible),
+        _ => Err(Solved::Failed),
     }
 }
 
@@ -385,13 +411,14 @@ fn key(placed: &Placement) -> (i64, i64) {
     (m, placed.values().map(|c| c.arrival).sum())
 }
 
-/// The placement of a program's solution, rounded up to ticks, if it keeps every rule.
+/// The placement of a program's solution, rounded up to ticks, if it keeps every rule of
+/// the cell (`rules`; the zones are the certification's to judge).
 fn round(
     p: &Problem,
     prep: &[Vec<Prepared>],
     v: &Vars,
     x: &[f64],
-    base: &[Row],
+    rules: &[Row],
 ) -> Option<Placement> {
     let up = |t: f64| (t - 1e-7).ceil().max(0.0);
     let mut xr = x.to_vec();
@@ -415,7 +442,8 @@ fn round(
         }
     }
     xr[v.makespan()] = (0..v.n_tasks).map(|t| xr[2 * t + 1]).fold(0.0, f64::max);
-    base.iter()
+    rules
+        .iter()
         .all(|r| r.violation(&xr) <= TOL)
         .then_some(placed)
 }
@@ -467,8 +495,8 @@ pub(super) fn optimize(
     };
 
     // 1. The safe model, depth first.
-    let safe = Program::new(p, prep, &zones.outer, 1.0, true);
-    if let Some((root, xs)) = safe.solve() {
+    let safe = Program::new(p, prep, &zones.outer, 1.0, Some(best.key.0));
+    if let Ok((root, xs)) = safe.solve() {
         let objective = |x: &[f64]| {
             x[safe.vars.makespan()]
                 + safe.tie * (0..safe.vars.n_tasks).map(|t| x[2 * t + 1]).sum::<f64>()
@@ -491,14 +519,15 @@ pub(super) fn optimize(
                         .options
                         .iter()
                         .zip(viol)
-                        .filter_map(|(o, v)| Some((v, child(&s, o.as_ref()?, &xs)?)))
+                        .filter_map(|(o, v)| Some((v, child(&s, o.as_ref()?, &xs).ok()?)))
                         .collect();
                     // the less violated order is explored first (pushed last)
                     kids.sort_by(|a, b| b.0.total_cmp(&a.0));
                     stack.extend(kids.into_iter().map(|(_, s)| s));
                 }
                 None => {
-                    let Some(placed) = round(p, prep, &safe.vars, &x, &safe.base) else {
+                    let Some(placed) = round(p, prep, &safe.vars, &x, &safe.base[..safe.rules])
+                    else {
                         refused += 1;
                         continue;
                     };
@@ -523,9 +552,11 @@ pub(super) fn optimize(
     }
 
     // 2. The relaxation, best first; closed where it cannot beat the incumbent by a tick.
-    let relax = Program::new(p, prep, &zones.inner, 0.0, false);
+    let relax = Program::new(p, prep, &zones.inner, 0.0, None);
     let bound;
-    if let Some((root, xs)) = relax.solve() {
+    // The smallest bound of a node the solver could not split: no proof below it.
+    let mut unresolved = f64::INFINITY;
+    if let Ok((root, xs)) = relax.solve() {
         let m = relax.vars.makespan();
         let mut heap = BinaryHeap::new();
         let mut shown = floor;
@@ -544,7 +575,7 @@ pub(super) fn optimize(
                 bound = best.key.0 as f64;
                 break;
             }
-            if clock.over(1.0) {
+            if clock.over(1.0) || heap.len() >= MAX_OPEN_NODES {
                 stopped = true;
                 bound = lb;
                 break;
@@ -558,11 +589,13 @@ pub(super) fn optimize(
             match relax.most_violated(&x) {
                 Some((i, _)) => {
                     for o in relax.choices[i].options.iter().flatten() {
-                        if let Some(s) = child(&node.solution, o, &xs) {
-                            heap.push(Node {
+                        match child(&node.solution, o, &xs) {
+                            Ok(s) => heap.push(Node {
                                 bound: s.var_value(xs[m]),
                                 solution: s,
-                            });
+                            }),
+                            Err(Solved::Infeasible) => {}
+                            Err(Solved::Failed) => unresolved = unresolved.min(lb),
                         }
                     }
                 }
@@ -570,7 +603,9 @@ pub(super) fn optimize(
                     // The relaxation's optimum: no schedule of these paths is shorter. If
                     // it is certified itself, it is the optimum.
                     bound = lb;
-                    if let Some(placed) = round(p, prep, &relax.vars, &x, &relax.base) {
+                    if let Some(placed) =
+                        round(p, prep, &relax.vars, &x, &relax.base[..relax.rules])
+                    {
                         let k = key(&placed);
                         if k < best.key
                             && let Some(paths) = certified(p, &placed)
@@ -591,7 +626,7 @@ pub(super) fn optimize(
         bound = floor;
     }
     let makespan = best.key.0 as f64 * dt;
-    let proven_ticks = bound.max(floor).min(best.key.0 as f64);
+    let proven_ticks = bound.min(unresolved).max(floor).min(best.key.0 as f64);
     note(best.key.0, proven_ticks, &clock);
     let lower_bound = proven_ticks * dt;
     let gap = if makespan > 0.0 {
@@ -603,7 +638,7 @@ pub(super) fn optimize(
         makespan,
         lower_bound,
         gap,
-        proven: gap <= PROVEN_GAP,
+        proven: proven_ticks >= best.key.0 as f64,
         greedy_makespan: greedy_makespan as f64 * dt,
         nodes,
         seconds: clock.began.elapsed().as_secs_f64(),
