@@ -474,3 +474,42 @@ fn run_optimize_records_the_bound_in_its_summary() {
     assert_eq!(o["lower_bound"], v["schedule"]["makespan"]);
     assert_eq!(o["greedy_makespan"], 5.44);
 }
+
+#[test]
+fn a_sweep_takes_the_method_and_the_budget_as_axes() {
+    let dir = common::scratch("optimize-sweep");
+    let sweep = dir.join("method.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "name = \"method\"\nbase = {:?}\n\n[[axes]]\npath = \"schedule.method\"\nvalues = [\"greedy\", \"optimal\"]\n\n[[axes]]\npath = \"schedule.time_limit\"\nvalues = [2.0]\n",
+            common::shipped("cell/crossing.toml")
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (code, _, err) = common::kairos_texts(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let rows: Vec<serde_json::Value> = std::fs::read_to_string(out.join("results.jsonl"))
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        assert_eq!(r["status"], "ok", "{r}");
+        let o = &r["summary"]["schedule"]["optimize"];
+        if r["params"]["schedule.method"] == "optimal" {
+            assert_eq!(o["proven"], true, "{o}");
+            // wall time is not a result: the table stays deterministic
+            assert_eq!(o["seconds"], 0.0);
+        } else {
+            assert!(o.is_null(), "{o}");
+        }
+    }
+}

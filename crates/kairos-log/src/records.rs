@@ -106,7 +106,7 @@ pub struct OptimizeRecord {
     pub greedy_makespan: f64,
     /// Branch-and-bound nodes solved.
     pub nodes: u64,
-    /// Wall-clock time spent, s.
+    /// Wall-clock time spent, s (0 in a sweep's rows, whose tables are deterministic).
     pub seconds: f64,
     /// Whether the time limit or Ctrl-C ended the search.
     pub stopped: bool,

@@ -1,5 +1,6 @@
 //! One variant run in-process, and its result row: status, reason, the scalar metrics and
-//! the summary (without the multi-process `runtime` figures, the only ones that vary).
+//! the summary (without the multi-process `runtime` figures and the optimiser's wall time,
+//! the only ones that vary).
 
 use crate::file::{Sweep, Variant};
 use kairos_log::LogOptions;
@@ -391,6 +392,10 @@ pub fn run(
         return None;
     }
     summary.runtime = None;
+    // The optimiser's wall time is not a result: the tables stay deterministic.
+    if let Some(o) = summary.schedule.as_mut().and_then(|s| s.optimize.as_mut()) {
+        o.seconds = 0.0;
+    }
     row.metrics = Metrics::of(&scenario, &summary);
     row.summary = serde_json::to_value(&summary).ok();
     Some(row)
