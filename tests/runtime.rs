@@ -430,7 +430,14 @@ fn real_time_an_arm_held_by_its_misses_is_waited_for_by_its_partner() {
     for s in [&on, &off] {
         for a in s["arms"].as_array().unwrap() {
             for t in a["tasks"].as_array().unwrap() {
-                let e = t["arrival_error"].as_f64().unwrap();
+                // Not re-timed, the held arm is late by the stall and the misses after it
+                // (0.75–1.25 s measured under load): more than the 1 s the run settles
+                // after the planned last arrival, its last task may not have arrived when
+                // the run ends (no arrival error). Re-timed, every task arrives.
+                let Some(e) = t["arrival_error"].as_f64() else {
+                    assert!(std::ptr::eq(s, &off), "{}: never arrived: {t}", a["name"]);
+                    continue;
+                };
                 assert!(e < 1e-3, "{}: {t}", a["name"]);
             }
         }
