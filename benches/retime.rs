@@ -4,7 +4,9 @@
 //! path from the stopped arm's posture, its minimal duration, the same propagation and
 //! certification). Targets: warp-only p99 ≤ 1 ms (one control period at 1 kHz), re-plan
 //! ≤ 10 ms. Also the re-time of a hold of unknown length (an arm the runtime holds), which
-//! must fit between two ticks like a warp.
+//! must fit between two ticks like a warp, and an on-path pause (issue 21: the stop's
+//! braking rate from the torque limits by bisection, then the same propagation and
+//! certification; target p99 ≤ 1 ms).
 //!
 //! `cargo bench --bench retime` (criterion, then p50 / p99 / max of 300 timed calls each)
 #![allow(clippy::expect_used, clippy::unwrap_used)]
@@ -90,6 +92,20 @@ fn held(c: &Cell) -> (f64, Plan, Cause) {
     (now, plan, cause)
 }
 
+/// a1 paused on its path at 1.2 s for 0.4 s, mid-motion in its task 2 (four-arms-pause):
+/// its stop planned within its torque limits, the cell re-timed around it.
+fn on_path(c: &Cell) -> online::Outcome {
+    let now = 1.2;
+    let sp = kairos_schedule::stop::plan_stop(&c.problem, &c.plan, 0, 1, now, Some(0.4))
+        .expect("the stop fits");
+    let cause = Cause::Stop {
+        arm: 0,
+        task: 1,
+        change: sp.change,
+    };
+    online::retime(&c.problem, &c.plan, now, &cause)
+}
+
 fn replan(c: &Cell) -> online::Outcome {
     let (now, cause) = resume(c);
     online::retime(&c.problem, &c.plan, now, &cause)
@@ -113,6 +129,12 @@ fn benches(cr: &mut Criterion) {
     g.bench_function("re-plan after a pause (new path), 4-arm cell", |b| {
         b.iter(|| black_box(replan(&c)))
     });
+    let out = on_path(&c);
+    assert!(out.notes.is_empty(), "{:?}", out.notes);
+    g.bench_function(
+        "on-path pause (stop planned, cell re-timed), 4-arm cell",
+        |b| b.iter(|| black_box(on_path(&c))),
+    );
     let (held_now, held_plan, held_cause) = held(&c);
     g.bench_function("hold of unknown length, 4-arm cell", |b| {
         b.iter(|| {
@@ -152,6 +174,12 @@ fn percentiles() {
     });
     println!(
         "re-plan after a pause, 4-arm cell: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms (target <= 10 ms)"
+    );
+    let (p50, p99, max) = time(&|| {
+        black_box(on_path(&c));
+    });
+    println!(
+        "on-path pause (stop planned, cell re-timed), 4-arm cell: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms (target p99 <= 1 ms)"
     );
     let (now, plan, cause) = held(&c);
     let (p50, p99, max) = time(&|| {

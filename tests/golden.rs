@@ -65,7 +65,7 @@ fn cases() -> Vec<Case> {
         });
     }
     // Disturbed cells (online re-timing): the re-timed and the not re-timed handover, a
-    // pause in the four-arm cell — multi-process must apply the re-timings bit for bit too.
+    // pause in the four-arm cell on the path and by the hold law — multi-process must apply the re-timings bit for bit too.
     for (name, cell, flags) in [
         ("cell-handover-late", "handover-late", vec![]),
         (
@@ -74,6 +74,7 @@ fn cases() -> Vec<Case> {
             vec!["--retime", "off"],
         ),
         ("cell-four-arms-pause", "four-arms-pause", vec![]),
+        ("cell-four-arms-pause-hold", "four-arms-pause-hold", vec![]),
     ] {
         out.push(Case {
             name: name.into(),
@@ -377,5 +378,5 @@ fn every_golden_case_has_a_manifest_and_every_manifest_a_case() {
     let mut expected = names.clone();
     expected.sort();
     assert_eq!(files, expected);
-    assert_eq!(names.len(), 33);
+    assert_eq!(names.len(), 34);
 }

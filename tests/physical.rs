@@ -24,6 +24,7 @@ fn the_shipped_cells_never_fold_an_arm_through_itself() {
         "crossing",
         "four-arms",
         "four-arms-pause",
+        "four-arms-pause-hold",
     ] {
         let s = scenario(&format!("cell/{name}.toml"));
         assert!(s.arms.iter().all(|a| a.arm.self_collision()), "{name}");

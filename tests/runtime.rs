@@ -416,7 +416,7 @@ fn real_time_an_arm_held_by_its_misses_is_waited_for_by_its_partner() {
     assert!(
         causes
             .iter()
-            .any(|c| c.starts_with("back: right restarts task 1")),
+            .any(|c| c.starts_with("back: right rises on its path")),
         "{causes:?}"
     );
     let right = &on["runtime"]["arms"][1];
@@ -622,5 +622,60 @@ fn bench_ipc_measures_each_strategy_and_real_time() {
     assert_eq!(rt["arms"], 2);
     assert!(rt["ticks"].as_u64().unwrap() >= 1000);
     assert!(rt["misses_in_world_stalls"].as_u64().unwrap() <= rt["misses"].as_u64().unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn real_time_poll_with_more_processes_than_cores_is_refused_up_front() {
+    let s = scenario_path("cell/four-arms.toml");
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    if 4 + 1 > cores {
+        let (code, _, err) = run(&[s.to_str().unwrap(), "--realtime", "--wait", "poll"]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("--wait poll in real time"), "{err}");
+        assert!(err.contains("--wait block"), "{err}");
+    }
+    // lock-step polls fine (no deadline), and real time with block is not refused
+    let (code, _, err) = run(&[
+        scenario_path("paper/case1.toml").to_str().unwrap(),
+        "--wait",
+        "poll",
+    ]);
+    assert_eq!(code, 0, "{err}");
+}
+
+/// Both arms of the handover stalled at once for 1.5 s: every tick short, the machine (not
+/// one arm) cannot keep the rate — the run ends once a second of ticks shows it, with the
+/// cause and the fix, its summary written.
+#[test]
+fn real_time_that_falls_behind_stops_and_says_why() {
+    let dir = common::scratch("rt-behind");
+    let summary = dir.join("s.json");
+    let (code, _, err) = run(&[
+        scenario_path("cell/handover.toml").to_str().unwrap(),
+        "--realtime",
+        "--inject-stall",
+        "left@400+1500",
+        "--inject-stall",
+        "right@400+1500",
+        // a stall, not a hang
+        "--hang-timeout-ms",
+        "5000",
+        "--summary",
+        summary.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("real time cannot keep up"), "{err}");
+    assert!(
+        err.contains("two or more arms miss their deadline"),
+        "{err}"
+    );
+    assert!(err.contains("--wait") && err.contains("core"), "{err}");
+    let s = json(&summary);
+    // the rule fires with the first full second of ticks, 600 of them short: at tick 999
+    // (a tick or two later if other misses came first)
+    let ticks = s["ticks"].as_u64().unwrap();
+    assert!((990..=1001).contains(&ticks), "stopped at tick {ticks}");
+    assert!(s["runtime"]["arms"][0]["misses"].as_u64().unwrap() >= 500);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -103,13 +103,13 @@ pub fn summary(s: &Summary) {
                 .time_within_1mm
                 .map_or_else(|| "never".to_owned(), |v| format!("{v:.3}"));
             outln!(
-                "  {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>12.3e} {:>10} {:>5.3}@{:<5.3} {:>12.3e} {:>10.4} {:>10.4}",
+                "  {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>12} {:>10} {:>5.3}@{:<5.3} {:>12.3e} {:>10.4} {:>10.4}",
                 k + 1,
                 format!("({:.3}, {:.3})", t.goal[0], t.goal[1]),
                 t.start,
                 t.t_f,
                 t.arrival,
-                t.arrival_error,
+                error_cell(t.arrival_error),
                 within,
                 t.peak_speed,
                 t.peak_speed_time,
@@ -117,6 +117,15 @@ pub fn summary(s: &Summary) {
                 t.subtask_start,
                 t.subtask_end
             );
+        }
+        for (k, t) in arm.tasks.iter().enumerate() {
+            if let Some(left) = t.distance_left {
+                outln!(
+                    "  task {} did not arrive: the run ended before its arrival at {:.3} s, {left:.3e} m from its goal",
+                    k + 1,
+                    t.arrival
+                );
+            }
         }
         let q: Vec<String> = arm.final_q.iter().map(|v| format!("{v:.6}")).collect();
         outln!("  final q = [{}] rad", q.join(", "));
@@ -238,11 +247,11 @@ pub fn inspection(path: &Path, ins: &Inspection) {
     for arm in &ins.physics.arms {
         for (k, t) in arm.tasks.iter().enumerate() {
             outln!(
-                "    {:<10} task {:>2}: arrival {:>8.3} s, error {:>10.3e} m, max |qd| after {:>10.3e} rad/s",
+                "    {:<10} task {:>2}: arrival {:>8.3} s, error {:>10} m, max |qd| after {:>10.3e} rad/s",
                 arm.name,
                 k + 1,
                 t.arrival,
-                t.arrival_error,
+                error_cell(t.arrival_error),
                 t.max_joint_speed_after
             );
         }
@@ -263,5 +272,14 @@ pub fn inspection(path: &Path, ins: &Inspection) {
         Some(true) => outln!("  matches the run's own summary: yes"),
         Some(false) => outln!("  matches the run's own summary: NO"),
         None => outln!("  no run summary in the log (crashed run?)"),
+    }
+}
+
+/// An arrival error, or "not arrived" for one never sampled (NaN in memory).
+fn error_cell(e: f64) -> String {
+    if e.is_finite() {
+        format!("{e:.3e}")
+    } else {
+        "not arrived".to_owned()
     }
 }

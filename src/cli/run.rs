@@ -99,6 +99,14 @@ fn multi_options(
     let (wait, wait_reason) = args
         .wait
         .strategy(args.realtime.is_some(), scenario.arms.len());
+    let (processes, cores) = (scenario.arms.len() + 1, kairos_runtime::cores());
+    if args.realtime.is_some() && wait == kairos_runtime::WaitStrategy::Poll && processes > cores {
+        return Err(Failure::input(format!(
+            "--wait poll in real time: {} arm process(es) + the world = {processes} spinning processes on {cores} core(s); a spinner keeps its core until the kernel preempts it, so the others miss their deadlines (4 arms on 2 cores missed 167 227 of 240 000 in 60 s). Use --wait block (the default here) or run at most {} arm(s) per host",
+            scenario.arms.len(),
+            cores.saturating_sub(1)
+        )));
+    }
     if args.timeout_ms == 0 || args.hang_timeout_ms == 0 {
         return Err(Failure::input(
             "--timeout-ms and --hang-timeout-ms must be positive",
@@ -478,6 +486,14 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         Some(Stop::Fault(f)) => Err(Failure {
             code: 3,
             message: format!("{}: run stopped: {f}", path.display()),
+        }),
+        Some(Stop::Behind(m)) => Err(Failure {
+            code: 1,
+            message: format!(
+                "{}: real time cannot keep up: {m}; stopped at tick {}, summary and outputs written",
+                path.display(),
+                summary.ticks
+            ),
         }),
         Some(Stop::Signal(sig)) => Err(Failure {
             code: (128 + sig).clamp(1, 255) as u8,

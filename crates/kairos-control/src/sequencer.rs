@@ -7,6 +7,11 @@ use crate::warp::{TimeMap, WarpError};
 use crate::{Command, ControlError, Controller, Phase, Subtask, Tbg, TimeScale};
 use kairos_model::{Arm, JVec, JointState, MAX_JOINTS, Vec2};
 
+/// How far a task may start before the previous one's arrival [s]: the round-off of a
+/// start computed as a sum of tick times (`1.269 + 0.793 = 2.0620000000000003`, the next
+/// start snapped to the tick 2.062), a nanosecond, far below any tick.
+pub const START_SLACK: f64 = 1e-9;
+
 /// One motion with its timing: the resolved timing of a task, as the scheduler returns it,
 /// the controllers run it and a run log's `config.json` records it (`goal` as `[x, y]`).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -86,6 +91,29 @@ pub enum Retime {
         /// Their decay rate [1/s].
         rate: f64,
     },
+    /// Task `task`, under way at `t0`, stops on its path (`crate::warp::Stop`): its time
+    /// map brakes at `rate` [1/s] to a stand and, from `resume`, rises back to speed; the
+    /// same path, later. `resume: None` stands until a [`Retime::Go`].
+    Stop {
+        /// Task index (from 0).
+        task: usize,
+        /// Start of the braking, a tick time [s].
+        t0: f64,
+        /// Braking rate [1/s].
+        rate: f64,
+        /// The braking tail's rate [1/s] (`crate::warp::Profile`).
+        tail: f64,
+        /// Start of the rise [s], if known.
+        resume: Option<f64>,
+    },
+    /// Task `task`, standing on an open stop, rises back to speed from `at` (or from the end
+    /// of its braking, if later).
+    Go {
+        /// Task index (from 0).
+        task: usize,
+        /// Start of the rise [s].
+        at: f64,
+    },
 }
 
 impl Retime {
@@ -94,7 +122,70 @@ impl Retime {
         match *self {
             Retime::Warp { task, .. }
             | Retime::Restart { task, .. }
-            | Retime::Resume { task, .. } => task,
+            | Retime::Resume { task, .. }
+            | Retime::Stop { task, .. }
+            | Retime::Go { task, .. } => task,
+        }
+    }
+
+    /// A stop that rises `by` seconds later (any other change unchanged).
+    pub fn resuming_later(self, by: f64) -> Self {
+        match self {
+            Retime::Stop {
+                resume: Some(r),
+                task,
+                t0,
+                rate,
+                tail,
+            } => Retime::Stop {
+                task,
+                t0,
+                rate,
+                tail,
+                resume: Some(r + by),
+            },
+            other => other,
+        }
+    }
+
+    /// Whether it changes the time map of a motion under way (a warp, a stop, a go), which
+    /// composes with the changes before it, rather than setting the task's whole timing.
+    pub fn composes(&self) -> bool {
+        matches!(
+            self,
+            Retime::Warp { .. } | Retime::Stop { .. } | Retime::Go { .. }
+        )
+    }
+
+    /// Applies a composing change ([`Retime::composes`]) to the time map of a motion whose
+    /// planned arrival is `planned`; returns its actual arrival now (∞ while it stands on an
+    /// open stop). The map is unchanged on error; `Ok(None)` for a change that does not compose.
+    pub fn apply_to(&self, map: &mut TimeMap, planned: f64) -> Result<Option<f64>, WarpError> {
+        match *self {
+            Retime::Warp {
+                t0,
+                window,
+                arrival,
+                ..
+            } => {
+                map.warp(t0, window, planned, arrival)?;
+                Ok(Some(arrival))
+            }
+            Retime::Stop {
+                t0,
+                rate,
+                tail,
+                resume,
+                ..
+            } => {
+                map.stop(t0, rate, tail, resume)?;
+                Ok(Some(map.arrival_for(planned)))
+            }
+            Retime::Go { at, .. } => {
+                map.go(at)?;
+                Ok(Some(map.arrival_for(planned)))
+            }
+            Retime::Restart { .. } | Retime::Resume { .. } => Ok(None),
         }
     }
 }
@@ -147,7 +238,7 @@ impl ArmController {
         let mut prepared = Vec::with_capacity(tasks.len());
         let mut free_at = f64::NEG_INFINITY;
         for task in tasks {
-            if !(task.start.is_finite() && task.start >= free_at) {
+            if !(task.start.is_finite() && task.start >= free_at - START_SLACK) {
                 return Err(ControlError::Parameter {
                     field: "start",
                     value: task.start,
@@ -231,16 +322,12 @@ impl ArmController {
             match (*change, &self.controller) {
                 (_, Controller::Apf(_)) => return Err(RetimeError::Apf),
                 (
-                    Retime::Warp {
-                        t0,
-                        window,
-                        arrival,
-                        ..
-                    },
+                    Retime::Warp { .. } | Retime::Stop { .. } | Retime::Go { .. },
                     Controller::Tbg(_),
                 ) => {
-                    p.map.warp(t0, window, p.task.arrival(), arrival)?;
-                    p.arrival = arrival;
+                    if let Some(arrival) = change.apply_to(&mut p.map, p.task.arrival())? {
+                        p.arrival = arrival;
+                    }
                 }
                 (Retime::Restart { start, t_f, .. }, Controller::Tbg(c)) => {
                     p.scale = Some(TimeScale::new(Tbg::new(c.beta, t_f)?, c.p, c.a_max)?);
@@ -271,7 +358,12 @@ impl ArmController {
         }
         let mut free_at = f64::NEG_INFINITY;
         for p in &tasks {
-            if !(p.task.start.is_finite() && p.task.start >= free_at) {
+            // after a motion standing on an open stop the next tasks wait for its `Go`
+            // (`active` does not pass a motion that has not arrived)
+            if free_at == f64::INFINITY {
+                continue;
+            }
+            if !(p.task.start.is_finite() && p.task.start >= free_at - START_SLACK) {
                 return Err(ControlError::Parameter {
                     field: "start",
                     value: p.task.start,
@@ -285,9 +377,16 @@ impl ArmController {
         Ok(())
     }
 
-    /// The active task at `t`: the last one that has started.
+    /// The active task at `t`: the last one that has started — or, while a motion stands on
+    /// an open stop (arrival ∞), that motion.
     pub fn active(&self, t: f64) -> Option<usize> {
-        self.tasks.iter().rposition(|p| p.task.start <= t)
+        let k = self.tasks.iter().rposition(|p| p.task.start <= t)?;
+        Some(
+            self.tasks[..k]
+                .iter()
+                .position(|p| p.arrival == f64::INFINITY)
+                .unwrap_or(k),
+        )
     }
 
     /// The torque command at absolute time `t` [s] for the arm's state.

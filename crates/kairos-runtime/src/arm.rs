@@ -229,36 +229,43 @@ fn catch_up(
     wanted: u32,
 ) -> Result<Result<(), String>, ServeError> {
     let deadline = Instant::now() + RETIME_PATIENCE;
-    while *applied < wanted {
+    // every message the state announces is applied as one change: the world splits a long
+    // list of a held arm's re-timings into consecutive messages, whose parts alone need
+    // not be valid timings (a restart whose predecessor moves in the next part)
+    let mut changes = Vec::new();
+    let mut version = *applied;
+    while version < wanted {
         let Some(sample) = sub.receive().map_err(|e| IpcError::new(what, e))? else {
             if Instant::now() >= deadline {
                 return Ok(Err(format!(
                     "re-timing message {} announced but not received",
-                    *applied + 1
+                    version + 1
                 )));
             }
             std::thread::yield_now();
             continue;
         };
         let m = *sample;
-        if m.header.check(link.token) != Some(Kind::Retime) || m.version <= *applied {
+        if m.header.check(link.token) != Some(Kind::Retime) || m.version <= version {
             continue;
         }
-        if m.version != *applied + 1 {
+        if m.version != version + 1 {
             return Ok(Err(format!(
                 "re-timing message {} lost (received {})",
-                *applied + 1,
+                version + 1,
                 m.version
             )));
         }
-        let Some(changes) = m.changes() else {
+        let Some(part) = m.changes() else {
             return Ok(Err(format!("re-timing message {} is malformed", m.version)));
         };
-        if let Err(e) = ctrl.retime(&changes) {
-            return Ok(Err(format!("re-timing refused: {e}")));
-        }
-        *applied = m.version;
+        changes.extend(part);
+        version = m.version;
     }
+    if let Err(e) = ctrl.retime(&changes) {
+        return Ok(Err(format!("re-timing refused: {e}")));
+    }
+    *applied = version;
     Ok(Ok(()))
 }
 

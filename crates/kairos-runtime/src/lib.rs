@@ -60,6 +60,10 @@ pub enum SourceError {
     /// The runtime failed: iceoryx2 refused to pass a state or a command.
     #[error("{0}")]
     Runtime(#[from] IpcError),
+    /// Real time cannot hold its rate (the world's rule, `world::deadline`): the run ends,
+    /// its summary and log finished.
+    #[error("real time cannot keep up: {0}")]
+    Behind(String),
     /// A re-timing could not be applied to an arm's controller.
     #[error("arm {arm}: re-timing refused: {message}")]
     Retime {

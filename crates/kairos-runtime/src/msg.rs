@@ -238,7 +238,8 @@ pub const MAX_CHANGES: usize = 16;
 #[type_name("kairos::RetimeChange.v1")]
 pub struct ChangeMsg {
     /// 1 warp (`a` = t0, `b` = window, `c` = arrival), 2 restart (`a` = start, `b` = t_f),
-    /// 3 resume (restart with `c` = rate and `residual`).
+    /// 3 resume (restart with `c` = rate and `residual`), 4 stop (`a` = t0, `b` = braking
+    /// rate, `c` = resume, NaN while open, `residual[0]` = the tail's rate), 5 go (`a` = the rise's start).
     pub kind: u32,
     /// Task index.
     pub task: u32,
@@ -270,6 +271,18 @@ impl ChangeMsg {
                 residual,
                 rate,
             } => (3, task, start, t_f, rate, residual),
+            Retime::Stop {
+                task,
+                t0,
+                rate,
+                tail,
+                resume,
+            } => {
+                let mut extra = [0.0; MAX_JOINTS];
+                extra[0] = tail;
+                (4, task, t0, rate, resume.unwrap_or(f64::NAN), extra)
+            }
+            Retime::Go { task, at } => (5, task, at, 0.0, 0.0, [0.0; MAX_JOINTS]),
         };
         Self {
             kind,
@@ -303,6 +316,14 @@ impl ChangeMsg {
                 residual: self.residual,
                 rate: self.c,
             }),
+            4 => Some(Retime::Stop {
+                task,
+                t0: self.a,
+                rate: self.b,
+                tail: self.residual[0],
+                resume: (!self.c.is_nan()).then_some(self.c),
+            }),
+            5 => Some(Retime::Go { task, at: self.a }),
             _ => None,
         }
     }
@@ -431,6 +452,24 @@ mod tests {
                 t_f: 2.0,
                 residual,
                 rate: 10.0,
+            },
+            Retime::Stop {
+                task: 1,
+                t0: 0.4,
+                rate: 1.0 / 7.0,
+                tail: 250.0,
+                resume: Some(1.1 / 3.0 + 1.0),
+            },
+            Retime::Stop {
+                task: 1,
+                t0: 0.4,
+                rate: 250.0,
+                tail: 250.0,
+                resume: None,
+            },
+            Retime::Go {
+                task: 1,
+                at: 2.0 / 3.0,
             },
         ];
         let m = RetimeMsg::new(Header::new(1, Kind::Retime, 0, 7, 0, 0.007), 1, &changes).unwrap();

@@ -126,17 +126,26 @@ pub enum Disturbance {
         /// Delay [s], ≥ 0.
         delay: f64,
     },
-    /// Arm `arm` is held by the hold law from `at` for `duration` seconds, then resumes its
-    /// remaining motion from where it stopped, as a new motion.
+    /// Arm `arm` stops at `at` and stands for `duration` seconds: on its path (`mode =
+    /// "on_path"`: it brakes along it, stands on it, resumes on it) or by the hold law
+    /// (`"hold"`: then its remaining motion is a new one from where it came to rest).
     Pause {
         /// Arm index.
         arm: usize,
         /// Start of the pause, absolute [s].
         at: f64,
-        /// Length [s], > 0.
+        /// Length [s], > 0: the standing time (on the path: after its braking window).
         duration: f64,
+        /// How it stops.
+        mode: PauseMode,
     },
 }
+
+pub use raw::PauseMode;
+
+/// Simulated time an on-path pause adds beyond its `duration`: its braking and rising
+/// windows (`2 · 24.6 / k`, 2 s down to a braking rate of 24.6 /s) [s].
+pub const STOP_ALLOWANCE: f64 = 2.0;
 
 impl Disturbance {
     /// The field path of entry `i` (`disturbances[i]`), for located errors.
@@ -148,6 +157,11 @@ impl Disturbance {
     pub fn extra_time(&self) -> f64 {
         match *self {
             Disturbance::LateStart { delay, .. } => delay,
+            Disturbance::Pause {
+                duration,
+                mode: PauseMode::OnPath,
+                ..
+            } => duration + STOP_ALLOWANCE,
             Disturbance::Pause { duration, .. } => duration,
         }
     }

@@ -119,6 +119,21 @@ pub struct Disturbance {
     pub at: Option<f64>,
     /// `pause`: how long the arm is held [s] (> 0).
     pub duration: Option<f64>,
+    /// `pause`: "on_path" (the default: it brakes along its planned path within its torque
+    /// limits, stands `duration` s on it and resumes on it) or "hold" (the hold law where it
+    /// is, then a new motion from where it stopped, once it is at rest).
+    pub mode: Option<PauseMode>,
+}
+
+/// How a paused arm stops.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PauseMode {
+    /// Brake along the planned path, stand on it, resume on it: the same path, later.
+    #[default]
+    OnPath,
+    /// The hold law where the arm is; then a new motion from where it came to rest.
+    Hold,
 }
 
 /// An obstacle's shape.

@@ -19,6 +19,7 @@ mod path;
 mod problem;
 mod retime;
 mod rollout;
+pub mod stop;
 mod timeline;
 
 pub use assign::{

@@ -108,13 +108,8 @@ impl Plan {
             return;
         };
         match *change {
-            Retime::Warp {
-                t0,
-                window,
-                arrival,
-                ..
-            } => {
-                if p.map.warp(t0, window, p.start + p.t_f, arrival).is_ok() {
+            Retime::Warp { .. } | Retime::Stop { .. } | Retime::Go { .. } => {
+                if let Ok(Some(arrival)) = change.apply_to(&mut p.map, p.start + p.t_f) {
                     p.arrival = arrival;
                 }
             }
@@ -184,6 +179,28 @@ pub enum Cause {
         /// Their decay rate [1/s].
         rate: f64,
     },
+    /// `arm`'s task `task` stands on an open stop, assumed to rise by `change` (a
+    /// [`Retime::Go`]): the others are re-timed around the arrival that gives, the change
+    /// itself is not made (the arm is held for a time not known).
+    Assume {
+        /// Arm.
+        arm: usize,
+        /// Task.
+        task: usize,
+        /// The assumed change.
+        change: Retime,
+    },
+    /// `arm`'s task `task`, under way, stops on its path: `change` is its
+    /// [`Retime::Stop`] ([`crate::stop::plan_stop`]) or the [`Retime::Go`] that ends an open
+    /// one; the others are re-timed around the motion's new arrival. A retry stands it longer.
+    Stop {
+        /// Arm.
+        arm: usize,
+        /// Task.
+        task: usize,
+        /// The stop.
+        change: Retime,
+    },
 }
 
 /// What a re-timing could not keep.
@@ -250,7 +267,32 @@ enum Retry {
 pub fn retime(problem: &Problem, plan: &Plan, now: f64, cause: &Cause) -> Outcome {
     let mut extra = 0.0;
     loop {
-        let mut out = propagate(problem, plan, now, cause, extra);
+        // a stop is the stopped arm's own timing: the others are propagated around it
+        let stop = match cause {
+            Cause::Stop { arm, change, .. } | Cause::Assume { arm, change, .. } => {
+                let change = match *change {
+                    Retime::Go { task, at } => Retime::Go {
+                        task,
+                        at: at + extra,
+                    },
+                    other => other.resuming_later(extra),
+                };
+                let mut base = plan.clone();
+                base.apply(*arm, &change, None);
+                Some((*arm, change, base, matches!(cause, Cause::Stop { .. })))
+            }
+            _ => None,
+        };
+        let basis = stop.as_ref().map_or(plan, |s| &s.2);
+        let mut out = propagate(problem, basis, now, cause, extra);
+        if let Some((arm, change, _, true)) = stop {
+            let at = out
+                .changes
+                .iter()
+                .position(|c| c.0 >= arm)
+                .unwrap_or(out.changes.len());
+            out.changes.insert(at, (arm, change));
+        }
         out.extra = extra;
         let mut trial = plan.clone();
         for (arm, change) in &out.changes {
@@ -282,7 +324,10 @@ pub fn retime(problem: &Problem, plan: &Plan, now: f64, cause: &Cause) -> Outcom
 
 fn origin(cause: &Cause) -> (usize, usize) {
     match *cause {
-        Cause::LateStart { arm, task, .. } | Cause::Resume { arm, task, .. } => (arm, task),
+        Cause::LateStart { arm, task, .. }
+        | Cause::Resume { arm, task, .. }
+        | Cause::Stop { arm, task, .. }
+        | Cause::Assume { arm, task, .. } => (arm, task),
         Cause::Pause { arm, .. } => (arm, 0),
     }
 }
@@ -324,7 +369,8 @@ fn propagate(problem: &Problem, plan: &Plan, now: f64, cause: &Cause, extra: f64
     let mut earliest: BTreeMap<(usize, usize), f64> = BTreeMap::new();
     let mut restart: Option<(usize, usize)> = None;
     let mut out = Outcome::default();
-    let snap = |t: f64| (t / dt).ceil() * dt;
+    // to the tick at or after `t`, forgiving the round-off of a time that is a tick
+    let snap = |t: f64| (t / dt - 1e-9).ceil() * dt;
     match cause {
         Cause::LateStart {
             arm,
@@ -370,6 +416,8 @@ fn propagate(problem: &Problem, plan: &Plan, now: f64, cause: &Cause, extra: f64
             restart = Some((*arm, *task));
             out.paths.push((*arm, *task, path.clone()));
         }
+        // the stop is in the plan already (see `retime`)
+        Cause::Stop { .. } | Cause::Assume { .. } => {}
     }
     for (&(a, k), &e) in &earliest {
         st[a][k] = st[a][k].max(e);
@@ -520,9 +568,11 @@ fn propagate(problem: &Problem, plan: &Plan, now: f64, cause: &Cause, extra: f64
 }
 
 /// Where and how long a warp of a motion under way to `arrival` blends: from the first
-/// tick at or after both `now` and the end of its previous blend, over
-/// `kairos_control::warp::window_for`; refused when the motion (as planned or as new) is
-/// too close to its arrival.
+/// tick at or after both `now` and the end of its previous blend, over the shortest of
+/// `WINDOW` × 1, 2, 4, 8 (`kairos_control::warp`) whose torque stays within the limits — the
+/// extra torque falls as `1/w` — ending before the rate cap's guard; refused when the
+/// motion (as planned or as new) is too close to its arrival. Where no window keeps the
+/// torque, the longest is returned (and the certification names the torque).
 fn warp_window(
     problem: &Problem,
     plan: &Plan,
@@ -536,22 +586,43 @@ fn warp_window(
     let dt = problem.dt;
     let t0 = (now.max(p.map.busy_until()) / dt - 1e-9).ceil() * dt;
     let close = CAP_GUARD * cap_distance(c);
-    let Some(w) = window_for(c, t0, arrival) else {
-        return Err(format!(
+    let too_close = || {
+        format!(
             "under way and due at {:.3} s: too close to its arrival to be slowed to {arrival:.3} s",
             p.arrival
-        ));
+        )
     };
-    if p.arrival - t0 < w + close {
-        return Err(format!(
-            "under way and due at {:.3} s: too close to its arrival to be slowed to {arrival:.3} s",
-            p.arrival
-        ));
+    let Some(first) = window_for(c, t0, arrival) else {
+        return Err(too_close());
+    };
+    let room = (arrival - t0 - close).min(p.arrival - t0 - close);
+    if room < first {
+        return Err(too_close());
     }
-    p.map
-        .rate_for(t0, w, p.start + p.t_f, arrival)
-        .map_err(|e| e.to_string())?;
-    Ok((t0, w))
+    let planned = p.start + p.t_f;
+    let mut chosen = None;
+    for w in [1.0, 2.0, 4.0, 8.0].map(|m| m * first) {
+        if w > room {
+            break;
+        }
+        let mut trial = p.clone();
+        if trial.map.warp(t0, w, planned, arrival).is_err() {
+            break;
+        }
+        trial.arrival = arrival;
+        chosen = Some(w);
+        if blend_torque(problem, arm, task, &trial, now).is_none() {
+            break;
+        }
+    }
+    match chosen {
+        Some(w) => Ok((t0, w)),
+        None => p
+            .map
+            .rate_for(t0, first, planned, arrival)
+            .map(|_| (t0, first))
+            .map_err(|e| e.to_string()),
+    }
 }
 
 /// `None` if the trial plan passes; else why, and what may still help.
@@ -593,6 +664,19 @@ fn certify(
                 task: Some((*arm, *task)),
             });
         }
+    }
+    // a motion on an open stop has no arrival: only as standing can it be certified
+    if let Some(i) = (0..trial.arms.len())
+        .find(|&i| stands(i).is_none() && trial.arms[i].iter().any(|p| !p.arrival.is_finite()))
+    {
+        return Some(Failure {
+            reason: format!(
+                "arm {:?} stands on an open stop with no posture to certify it at",
+                problem.arms[i].name
+            ),
+            retry: Retry::Never,
+            task: None,
+        });
     }
     let lines: Vec<Timeline> = (0..trial.arms.len())
         .map(|i| stands(i).map_or_else(|| trial.timeline(i), Timeline::new))
@@ -646,10 +730,22 @@ fn warp_torque(
     task: usize,
     now: f64,
 ) -> Option<String> {
+    blend_torque(problem, arm, task, &plan.arms[arm][task], now)
+}
+
+/// [`warp_torque`] of one planned task (its last piece a blend).
+fn blend_torque(
+    problem: &Problem,
+    arm: usize,
+    task: usize,
+    p: &PlanTask,
+    now: f64,
+) -> Option<String> {
     let a = &problem.arms[arm];
     let lim = a.tau_max? * (1.0 - TORQUE_RESERVE);
-    let p = &plan.arms[arm][task];
-    let seg = p.map.segments().last()?;
+    let kairos_control::warp::Piece::Blend(seg) = *p.map.pieces().last()? else {
+        return None;
+    };
     let n = a.arm.dof();
     let path = &p.path;
     let k_of = |phi: f64| {

@@ -110,15 +110,24 @@ pub struct Miss {
     pub error: f64,
     /// Its tolerance [m].
     pub tolerance: f64,
+    /// For a task that never arrived: its distance from its goal when the run ended [m].
+    pub left: Option<f64>,
 }
 
 impl std::fmt::Display for Miss {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "arm {} task {}: arrival error {:.3e} m over its tolerance {:e} m",
-            self.arm, self.task, self.error, self.tolerance
-        )
+        match self.left {
+            Some(left) => write!(
+                f,
+                "arm {} task {}: not arrived when the run ended, {left:.3e} m from its goal",
+                self.arm, self.task
+            ),
+            None => write!(
+                f,
+                "arm {} task {}: arrival error {:.3e} m over its tolerance {:e} m",
+                self.arm, self.task, self.error, self.tolerance
+            ),
+        }
     }
 }
 
@@ -138,6 +147,7 @@ impl Summary {
                         task: k + 1,
                         error: t.arrival_error,
                         tolerance: t.arrival_tolerance.unwrap_or(f64::NAN),
+                        left: t.distance_left,
                     })
             })
             .collect()
@@ -201,8 +211,12 @@ pub struct TaskSummary {
     pub arrival: f64,
     /// The arrival the schedule planned before any re-timing [s].
     pub planned_arrival: f64,
-    /// `|x − goal|` at the first tick at or after the arrival [m].
+    /// `|x − goal|` at the first tick at or after the arrival [m] (`null` in JSON, NaN in
+    /// memory, when the run ended before it: see `distance_left`).
     pub arrival_error: f64,
+    /// A task whose arrival the run never reached: `|x − goal|` when the run ended [m].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distance_left: Option<f64>,
     /// The largest arrival error the task accepts [m] (the file's `arrival_tolerance` or
     /// the plant's default); `null`: not checked (the classic APF controller).
     pub arrival_tolerance: Option<f64>,
@@ -299,6 +313,13 @@ impl ArmMonitor {
     /// Task `k` now runs from `start` for `t_f` and arrives at `arrival` (re-timed).
     pub fn retime(&mut self, k: usize, start: f64, t_f: f64, arrival: f64) {
         if let Some(acc) = self.tasks.get_mut(k) {
+            // re-timed to arrive later than it was sampled arriving (a restart after a hold
+            // outlasted the arrival it had then): that arrival is measured again
+            if arrival > acc.arrival {
+                acc.arrival_error = None;
+                acc.subtask_end = None;
+                acc.max_joint_speed_after = 0.0;
+            }
             acc.task.start = start;
             acc.task.t_f = t_f;
             acc.arrival = arrival;
@@ -379,6 +400,10 @@ impl ArmMonitor {
                     arrival: a.arrival,
                     planned_arrival: a.planned_arrival,
                     arrival_error: a.arrival_error.unwrap_or(f64::NAN),
+                    distance_left: match (a.arrival_error, &self.last) {
+                        (None, Some(last)) => Some((last.x - a.task.goal).norm()),
+                        _ => None,
+                    },
                     arrival_tolerance: a.tolerance,
                     // NaN (never sampled) compares false: a miss.
                     arrived: a

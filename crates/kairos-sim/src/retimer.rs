@@ -22,7 +22,7 @@ use kairos_control::{Controller, Retime, TbgController};
 use kairos_model::{JVec, JointState};
 use kairos_runtime::hold::hold_rate;
 use kairos_runtime::{ArmHold, Fault, FaultKind};
-use kairos_scenario::{Disturbance, Scenario};
+use kairos_scenario::{Disturbance, PauseMode, Scenario};
 use kairos_schedule::online::{self, Cause, Note, NoteKind, Plan};
 use kairos_schedule::{Path, Problem, Schedule, TORQUE_RESERVE, cap_limited, min_duration};
 use serde::Serialize;
@@ -60,6 +60,27 @@ pub struct RetimeNote {
     pub reason: String,
 }
 
+/// An on-path stop, as planned (`kairos_schedule::stop`): its windows and its torque.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StopRecord {
+    /// `arm/k`, the motion that stops.
+    pub task: String,
+    /// Braking rate [1/s] (the largest its torque limits allow, at most the stability bound).
+    pub rate: f64,
+    /// Braking window `[from, to]` [s].
+    pub braking: [f64; 2],
+    /// Rising window `[from, to]` [s] (the arm stands on its path between the windows;
+    /// absent while it stands for a time not known: a hold by the runtime).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rising: Option<[f64; 2]>,
+    /// The largest `|τ_j| / τ_max_j` planned in the braking and rising windows (absent
+    /// without torque limits).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_torque: Option<f64>,
+    /// Whether the torque limits set the rate.
+    pub torque_limited: bool,
+}
+
 /// One re-timing, as logged (`retime` event) and summarised.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RetimeRecord {
@@ -77,6 +98,9 @@ pub struct RetimeRecord {
     pub moved: Vec<Moved>,
     /// What could not be kept.
     pub notes: Vec<RetimeNote>,
+    /// The on-path stop it made (pauses with `mode = "on_path"`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stop: Option<StopRecord>,
 }
 
 /// The shortest rest a hold of unknown length is assumed to have [s]. At each re-timing the
@@ -89,6 +113,18 @@ pub struct RetimeRecord {
 /// motions down, it never speeds them up), so `H` bounds that price for short holds.
 pub const HOLD_HORIZON: f64 = 0.5;
 
+/// A held arm farther than this from its planned path [rad] (any joint) is not braked on
+/// it: its plant was disturbed (the sampled law's own drift is 1e-3 rad on the shipped
+/// cells), and the hold law holds it where it is.
+pub const OFF_PATH: f64 = 0.05;
+
+/// A paused arm on the hold law restarts its motion once no joint moves faster than this
+/// [rad/s] (`mode = "hold"`, and the runtime's holds): a TBG motion starts from rest, and the
+/// residual the restart cancels costs arrival accuracy in proportion (measured on the
+/// handover cell, a pause of 0.05 s at peak speed: 9e-6 m when restarted at once, at
+/// 1.5 rad/s; at this threshold ≤ 1e-8 m). The wait is re-timed like the pause.
+pub const REST_RATE: f64 = 1e-3;
+
 #[derive(Debug, Clone, PartialEq)]
 enum Trigger {
     LateStart {
@@ -100,6 +136,7 @@ enum Trigger {
         arm: usize,
         at: f64,
         duration: f64,
+        mode: PauseMode,
     },
     Resume {
         arm: usize,
@@ -138,6 +175,9 @@ pub struct Retimer {
     holds: Vec<Vec<f64>>,
     triggers: Vec<Trigger>,
     paused: Vec<bool>,
+    /// Per arm: on the hold law after its pause (`Some(false)`) or the runtime's hold
+    /// (`Some(true)`) ended, until it is at rest.
+    settling: Vec<Option<bool>>,
     /// Per arm: held by the runtime, since when and until when it is assumed.
     holding: Vec<Option<Holding>>,
     interrupted: Vec<Option<usize>>,
@@ -145,6 +185,18 @@ pub struct Retimer {
     dt: f64,
     version: u32,
     records: Vec<RetimeRecord>,
+    /// The controllers as the command source runs them (`None`: cannot be built): every
+    /// re-timing is applied here first, and one a controller would refuse is not handed on.
+    mirror: Option<Vec<kairos_control::ArmController>>,
+    /// Per arm: held by the runtime and braking on its path, the task that stands on an
+    /// open stop (the world-side stop law: the mirrored controller, see [`Retimer::hold_law`]).
+    braking: Vec<Option<usize>>,
+    /// Per arm: held, and why it could not brake on its path (then the hold law).
+    no_brake: Vec<Option<String>>,
+    /// Per arm braking on its path: the rise its partners were last re-timed for [s].
+    assumed: Vec<f64>,
+    /// Stops begun by [`Retimer::hold_law`], handed to the command source at the next tick.
+    begun: Vec<(usize, Retime, f64, String, StopRecord)>,
 }
 
 /// What a tick of the re-timer asks of the run loop.
@@ -177,9 +229,17 @@ impl Retimer {
                 Disturbance::LateStart { arm, task, delay } => {
                     triggers.push(Trigger::LateStart { arm, task, delay })
                 }
-                Disturbance::Pause { arm, at, duration } => {
-                    triggers.push(Trigger::PauseAt { arm, at, duration })
-                }
+                Disturbance::Pause {
+                    arm,
+                    at,
+                    duration,
+                    mode,
+                } => triggers.push(Trigger::PauseAt {
+                    arm,
+                    at,
+                    duration,
+                    mode,
+                }),
             }
         }
         Self {
@@ -198,12 +258,18 @@ impl Retimer {
                 .collect(),
             triggers,
             paused: vec![false; scenario.arms.len()],
+            settling: vec![None; scenario.arms.len()],
             holding: vec![None; scenario.arms.len()],
             interrupted: vec![None; scenario.arms.len()],
             on,
             dt: scenario.dt,
             version: 0,
             records: Vec::new(),
+            mirror: crate::local::controllers(scenario, timing).ok(),
+            braking: vec![None; scenario.arms.len()],
+            no_brake: vec![None; scenario.arms.len()],
+            assumed: vec![f64::NEG_INFINITY; scenario.arms.len()],
+            begun: Vec::new(),
         }
     }
 
@@ -212,6 +278,7 @@ impl Retimer {
     /// last tick; a cell with an apf arm does not follow them).
     pub fn is_idle(&self, holds: &[ArmHold]) -> bool {
         self.triggers.is_empty()
+            && self.begun.is_empty()
             && self.records.is_empty()
             && self.holding.iter().all(Option::is_none)
             && (self.problem.is_none() || holds.iter().all(|h| *h == ArmHold::Commanded))
@@ -237,6 +304,21 @@ impl Retimer {
         self.timing.get(arm)?.get(task).map(|t| (t.0, t.1))
     }
 
+    /// The latest arrival any task now runs to — `None` while the runtime holds an arm for
+    /// a time not known (its partners' arrivals are assumptions that grow while it lasts;
+    /// one held to the end would stretch the run for ever) [s].
+    pub fn latest_arrival(&self) -> Option<f64> {
+        if self.holding.iter().any(Option::is_some) {
+            return None;
+        }
+        self.timing
+            .iter()
+            .flatten()
+            .map(|m| m.2)
+            .filter(|a| a.is_finite())
+            .fold(None, |m: Option<f64>, a| Some(m.map_or(a, |m| m.max(a))))
+    }
+
     /// The timing version (0 until the first re-timing).
     pub fn version(&self) -> u32 {
         self.version
@@ -255,6 +337,22 @@ impl Retimer {
     ) -> Step {
         let eps = 1e-9 * self.dt;
         let mut step = Step::default();
+        // the stops the world-side law began at the last tick: the arm's own controller
+        // gets them too (the world keeps them until it answers again)
+        for (arm, change, at, text, stop) in std::mem::take(&mut self.begun) {
+            self.version += 1;
+            step.changes.push((arm, change));
+            step.records.push(RetimeRecord {
+                tick: tick.saturating_sub(1),
+                time: at,
+                cause: text,
+                version: self.version,
+                extra: 0.0,
+                moved: Vec::new(),
+                notes: Vec::new(),
+                stop: Some(stop),
+            });
+        }
         self.follow_holds(t, holds, faults);
         let mut k = 0;
         while k < self.triggers.len() {
@@ -329,7 +427,7 @@ impl Retimer {
                         arm,
                         until,
                         first: false,
-                        why: format!("on the hold law since {:.3} s", hold.since),
+                        why: format!("held since {:.3} s", hold.since),
                     });
                 }
                 (ArmHold::Back | ArmHold::Commanded, Some(_)) => {
@@ -349,6 +447,7 @@ impl Retimer {
         trigger: Trigger,
         states: &[JointState],
     ) -> Option<(RetimeRecord, Vec<(usize, Retime)>)> {
+        let mut stop = None;
         let (cause, text) = match trigger {
             Trigger::LateStart { arm, task, delay } => {
                 let (start, ..) = *self.timing.get(arm)?.get(task)?;
@@ -378,49 +477,142 @@ impl Retimer {
                 if self.paused[arm] {
                     return None;
                 }
-                if first {
-                    self.interrupted[arm] = self.interrupted[arm].or(self.under_way(arm, t));
-                }
-                // where it stands now: the other arms are certified against it there
-                let q = states.get(arm)?.q;
-                if let Some(plan) = self.plan.as_mut() {
+                if let (Some(task), Some(plan)) = (self.braking[arm], self.plan.as_mut()) {
+                    // braking on its path: it stands where the braking ends, certified there
+                    let p = &plan.arms[arm][task];
+                    let stands_at = match p.map.pieces().last() {
+                        Some(kairos_control::warp::Piece::Stop(s)) => s.eval(s.braked()).0,
+                        _ => p.map.eval(t).0,
+                    };
+                    let q = p
+                        .path
+                        .posture(((stands_at - p.start) / p.t_f).clamp(0.0, 1.0));
                     plan.stand(arm, Some(q));
+                    self.assumed[arm] = until;
+                    (
+                        Cause::Assume {
+                            arm,
+                            task,
+                            change: Retime::Go { task, at: until },
+                        },
+                        format!(
+                            "held: {} brakes on its path ({why}), assumed until {until:.3} s",
+                            self.names[arm]
+                        ),
+                    )
+                } else {
+                    if first {
+                        self.interrupted[arm] = self.interrupted[arm].or(self.under_way(arm, t));
+                    }
+                    // where it stands now: the other arms are certified against it there
+                    let q = states.get(arm)?.q;
+                    if let Some(plan) = self.plan.as_mut() {
+                        plan.stand(arm, Some(q));
+                    }
+                    let cannot = self.no_brake[arm]
+                        .as_ref()
+                        .map(|r| format!("; it cannot brake on its path: {r}"))
+                        .unwrap_or_default();
+                    (
+                        Cause::Pause { arm, resume: until },
+                        format!(
+                            "held: {} on the hold law ({why}{cannot}), assumed until {until:.3} s",
+                            self.names[arm]
+                        ),
+                    )
                 }
-                (
-                    Cause::Pause { arm, resume: until },
-                    format!(
-                        "held: {} on the hold law ({why}), assumed until {until:.3} s",
-                        self.names[arm]
-                    ),
-                )
             }
-            Trigger::PauseAt { arm, at, duration } => {
-                self.paused[arm] = true;
-                let resume = at + duration;
-                // kept if a hold by the runtime had already interrupted it
-                self.interrupted[arm] = self.interrupted[arm].or(self.under_way(arm, t));
-                self.triggers.push(Trigger::Resume { arm, at: resume });
-                (
-                    Cause::Pause { arm, resume },
-                    format!(
-                        "pause: {} held from {at} s for {duration} s",
-                        self.names[arm]
-                    ),
-                )
-            }
+            Trigger::PauseAt {
+                arm,
+                at,
+                duration,
+                mode,
+            } => match (mode, self.on_path(t, arm, duration)) {
+                (PauseMode::OnPath, Some((cause, text, record))) => {
+                    stop = record;
+                    (cause, text)
+                }
+                _ => {
+                    let why = if mode == PauseMode::OnPath {
+                        " (no schedule to stop on: the hold law)"
+                    } else {
+                        ""
+                    };
+                    self.paused[arm] = true;
+                    // the hold law's rates decay as e^(−c t): the motion restarts once the
+                    // arm is at rest (`REST_RATE`), the partners re-timed for that
+                    let rate = states.get(arm).map_or(0.0, |s| s.qd.amax());
+                    let settle = (rate / REST_RATE).ln().max(0.0) / hold_rate(self.dt);
+                    let settled = ((t + settle) / self.dt).ceil() * self.dt;
+                    let resume = if settled > at + duration {
+                        settled
+                    } else {
+                        at + duration
+                    };
+                    // kept if a hold by the runtime had already interrupted it
+                    self.interrupted[arm] = self.interrupted[arm].or(self.under_way(arm, t));
+                    self.triggers.push(Trigger::Resume { arm, at: resume });
+                    let wait = if resume > at + duration {
+                        format!(", at rest by {resume:.3} s")
+                    } else {
+                        String::new()
+                    };
+                    (
+                        Cause::Pause { arm, resume },
+                        format!(
+                            "pause: {} held from {at} s for {duration} s{why}{wait}",
+                            self.names[arm]
+                        ),
+                    )
+                }
+            },
             Trigger::Resume { arm, .. } | Trigger::Back { arm } => {
-                let back = matches!(trigger, Trigger::Back { .. });
-                if back {
+                let back =
+                    matches!(trigger, Trigger::Back { .. }) || self.settling[arm] == Some(true);
+                if matches!(trigger, Trigger::Back { .. }) {
                     if let Some(plan) = self.plan.as_mut() {
                         plan.stand(arm, None);
                     }
+                    self.no_brake[arm] = None;
+                    // it braked on its path: it rises on it again
+                    // it braked on its path: it rises on it again — no earlier than its
+                    // partners were last re-timed for (a motion is slowed, never sped up)
+                    if let Some(task) = self.braking[arm] {
+                        let at = t.max(self.assumed[arm]);
+                        let change = Retime::Go { task, at };
+                        self.interrupted[arm] = None;
+                        return self.finish_fire(
+                            tick,
+                            t,
+                            Cause::Stop { arm, task, change },
+                            format!(
+                                "back: {} rises on its path from {at:.3} s (task {})",
+                                self.names[arm],
+                                task + 1
+                            ),
+                            None,
+                        );
+                    }
                     // back from the runtime's hold inside a scenario pause: the pause's own
                     // resume restarts the motion
-                    if self.paused[arm] {
+                    if self.paused[arm] && self.settling[arm].is_none() {
                         return None;
                     }
                 }
+                // a new motion starts from rest (a TBG motion's start assumes it): the hold
+                // law goes on until the arm is at rest, the partners re-timed then
+                let moving = states.get(arm).is_some_and(|s| s.qd.amax() > REST_RATE);
+                if moving && self.interrupted[arm].is_some() {
+                    self.paused[arm] = true;
+                    self.settling[arm] = Some(back);
+                    self.triggers.push(Trigger::Resume {
+                        arm,
+                        at: t + self.dt,
+                    });
+                    return None;
+                }
                 self.paused[arm] = false;
+                self.settling[arm] = None;
                 let task = self.interrupted[arm].take()?;
                 let a = &scenario.arms[arm];
                 let Controller::Tbg(c) = a.controller else {
@@ -446,10 +638,60 @@ impl Retimer {
                 )
             }
         };
-        let outcome = match (&self.problem, &self.plan, self.on) {
-            (Some(problem), Some(plan), true) => online::retime(problem, plan, t, &cause),
+        self.finish_fire(tick, t, cause, text, stop)
+    }
+
+    /// The rest of [`Self::fire`]: the re-timing for `cause`, validated, applied, recorded.
+    fn finish_fire(
+        &mut self,
+        tick: u64,
+        t: f64,
+        cause: Cause,
+        text: String,
+        stop: Option<StopRecord>,
+    ) -> Option<(RetimeRecord, Vec<(usize, Retime)>)> {
+        let mut outcome = match (&self.problem, &self.plan, self.on) {
+            (Some(problem), Some(plan), true) => {
+                online::retime(problem, &self.assuming(plan, t, &cause), t, &cause)
+            }
             _ => self.own_arm(t, &cause),
         };
+        // a motion standing on an open stop is re-timed when it is back (its rise), not
+        // warped while it stands
+        let mut held = Vec::new();
+        let own = match &cause {
+            Cause::Stop { arm, .. } => Some(*arm),
+            _ => None,
+        };
+        outcome.changes.retain(|(arm, c)| {
+            let keep = !(self.braking[*arm] == Some(c.task()) && Some(*arm) != own);
+            if !keep {
+                held.push((*arm, c.task()));
+            }
+            keep
+        });
+        for (arm, task) in held {
+            outcome.notes.push(Note {
+                kind: NoteKind::Sync,
+                arm,
+                task,
+                reason: "held on its path: its rise is re-timed when it is back".into(),
+            });
+        }
+        let refused = self.validate(&mut outcome);
+        // back and risen: it braked on its path no longer
+        if let Cause::Stop {
+            arm,
+            change: Retime::Go { .. },
+            ..
+        } = &cause
+            && outcome
+                .changes
+                .iter()
+                .any(|(a, c)| a == arm && matches!(c, Retime::Go { .. }))
+        {
+            self.braking[*arm] = None;
+        }
         if let Some(plan) = self.plan.as_mut() {
             for (arm, change) in &outcome.changes {
                 let path = outcome
@@ -481,6 +723,12 @@ impl Retimer {
                     *slot = (start, t_f, start + t_f);
                     "restart"
                 }
+                Retime::Stop { .. } | Retime::Go { .. } => {
+                    if let Some(p) = self.plan.as_ref().and_then(|p| p.arms[*arm].get(k)) {
+                        slot.2 = p.arrival;
+                    }
+                    "stop"
+                }
             };
             moved.push(Moved {
                 arm: self.names[*arm].clone(),
@@ -508,6 +756,12 @@ impl Retimer {
                 task: format!("{}/{}", self.names[n.arm], n.task + 1),
                 reason: n.reason.clone(),
             })
+            .chain(refused.into_iter().map(|(arm, task, reason)| RetimeNote {
+                time: t,
+                kind: "refused",
+                task: format!("{}/{}", self.names[arm], task + 1),
+                reason,
+            }))
             .collect();
         Some((
             RetimeRecord {
@@ -518,9 +772,251 @@ impl Retimer {
                 extra: outcome.extra,
                 moved,
                 notes,
+                stop,
             },
             outcome.changes,
         ))
+    }
+
+    /// An on-path pause of `arm` at `t` standing `duration`: a stop of its motion under way
+    /// on its path, or — between motions, or too close to an arrival to stop before it —
+    /// its next task later (it stands where its controller holds it). `None` without a plan
+    /// to stop on (then the hold law).
+    fn on_path(
+        &self,
+        t: f64,
+        arm: usize,
+        duration: f64,
+    ) -> Option<(Cause, String, Option<StopRecord>)> {
+        let (problem, plan) = (self.problem.as_ref()?, self.plan.as_ref()?);
+        let name = &self.names[arm];
+        let line = &self.timing[arm];
+        let later = |task: usize, earliest: f64, text: String| {
+            let next = task + 1;
+            let cause = match line.get(next) {
+                Some(m) if m.0 < earliest => Cause::LateStart {
+                    arm,
+                    task: next,
+                    earliest,
+                },
+                // nothing to move: a pause with no effect on the timing
+                _ => Cause::LateStart {
+                    arm,
+                    task: line.len(),
+                    earliest,
+                },
+            };
+            Some((cause, text, None))
+        };
+        let Some(task) = self.under_way(arm, t) else {
+            // standing already: its next task waits out the pause
+            let next = line.iter().position(|m| m.0 > t).unwrap_or(line.len());
+            return later(
+                next.wrapping_sub(1),
+                t + duration,
+                format!(
+                    "pause: {name} stands from {t:.3} s for {duration} s (no motion under way)"
+                ),
+            );
+        };
+        match kairos_schedule::stop::plan_stop(problem, plan, arm, task, t, Some(duration)) {
+            Ok(sp) => {
+                let rise = sp.stop.resume.unwrap_or(sp.stop.braked());
+                let record = StopRecord {
+                    task: format!("{name}/{}", task + 1),
+                    rate: sp.rate,
+                    braking: [sp.stop.t0, sp.stop.braked()],
+                    rising: Some([rise, rise + sp.window]),
+                    peak_torque: sp.peak,
+                    torque_limited: sp.limited,
+                };
+                let peak = sp
+                    .peak
+                    .map(|p| format!(", peak torque {:.0} % of its limit", 100.0 * p))
+                    .unwrap_or_default();
+                let text = format!(
+                    "pause: {name}/{} stops on its path from {:.3} s (braking {:.3} s at {:.1} /s{peak}), stands {duration} s, resumes on it from {rise:.3} s",
+                    task + 1,
+                    sp.stop.t0,
+                    sp.window,
+                    sp.rate
+                );
+                Some((
+                    Cause::Stop {
+                        arm,
+                        task,
+                        change: sp.change,
+                    },
+                    text,
+                    Some(record),
+                ))
+            }
+            Err(why) => {
+                let arrival = line[task].2;
+                later(
+                    task,
+                    arrival + duration,
+                    format!(
+                        "pause: {name}/{} {why}: it arrives at {arrival:.3} s and stands at its goal for {duration} s",
+                        task + 1
+                    ),
+                )
+            }
+        }
+    }
+
+    /// The world-side stop law of an arm the command source holds at this tick (`hold`:
+    /// [`ArmHold::Held`] or `Back`): from its first held tick it brakes **along its planned
+    /// path** — its own controller's law, mirrored here, with an open stop
+    /// (`kairos_schedule::stop::plan_stop`, within its torque limits) — and stands on it
+    /// until it answers again; its torque at `t` for `state`. `None`: the hold law stays (no
+    /// motion under way, no plan, the arm off its path by more than [`OFF_PATH`] — its plant
+    /// was disturbed — or the stop does not fit before its arrival), the reason kept for
+    /// the re-timing's record.
+    pub fn hold_law(
+        &mut self,
+        t: f64,
+        arm: usize,
+        state: &JointState,
+        hold: ArmHold,
+    ) -> Option<JVec> {
+        if self.braking.get(arm)?.is_none()
+            && hold == ArmHold::Held
+            && !self.paused[arm]
+            && self.no_brake[arm].is_none()
+            && let Err(why) = self.begin_brake(t, arm, state)
+        {
+            self.no_brake[arm] = Some(why);
+        }
+        self.brake_torque(arm, t, state)
+    }
+
+    /// The stop law's torque of a braking arm ([`Self::hold_law`]); `None` if it is not.
+    pub fn brake_torque(&self, arm: usize, t: f64, state: &JointState) -> Option<JVec> {
+        self.braking.get(arm).copied().flatten()?;
+        let c = self.mirror.as_ref()?.get(arm)?;
+        c.command(t, state).ok().map(|c| c.tau)
+    }
+
+    fn begin_brake(&mut self, t: f64, arm: usize, state: &JointState) -> Result<(), String> {
+        let (Some(problem), Some(plan), Some(mirror)) = (
+            self.problem.as_ref(),
+            self.plan.as_mut(),
+            self.mirror.as_mut(),
+        ) else {
+            return Err("no schedule to brake along".into());
+        };
+        let Some(task) = self.timing[arm]
+            .iter()
+            .position(|m| m.0 <= t + 1e-9 * self.dt && t < m.2)
+        else {
+            return Err("no motion under way".into());
+        };
+        let p = &plan.arms[arm][task];
+        if p.map.busy_until() > t {
+            return Err(format!(
+                "its last re-timing is still under way (until {:.3} s)",
+                p.map.busy_until()
+            ));
+        }
+        let u = ((p.map.eval(t).0 - p.start) / p.t_f).clamp(0.0, 1.0);
+        let off = (state.q - p.path.posture(u)).amax();
+        if off > OFF_PATH {
+            return Err(format!(
+                "{off:.3} rad off its planned path (its plant was disturbed)"
+            ));
+        }
+        let sp = kairos_schedule::stop::plan_stop(problem, plan, arm, task, t, None)
+            .map_err(|e| e.to_string())?;
+        let mut trial = mirror[arm].clone();
+        trial.retime(&[sp.change]).map_err(|e| e.to_string())?;
+        mirror[arm] = trial;
+        plan.apply(arm, &sp.change, None);
+        // it stands where the braking ends: every certification from now on sees it there
+        let (phi, ..) = sp.stop.eval(sp.stop.braked());
+        let p = &plan.arms[arm][task];
+        let q = p.path.posture(((phi - p.start) / p.t_f).clamp(0.0, 1.0));
+        plan.stand(arm, Some(q));
+        self.braking[arm] = Some(task);
+        let text = format!(
+            "held: {}/{} brakes on its path from {:.3} s ({:.3} s at {:.1} /s{}), the world's stop law",
+            self.names[arm],
+            task + 1,
+            sp.stop.t0,
+            sp.window,
+            sp.rate,
+            sp.peak
+                .map(|p| format!(", peak torque {:.0} % of its limit", 100.0 * p))
+                .unwrap_or_default()
+        );
+        let record = StopRecord {
+            task: format!("{}/{}", self.names[arm], task + 1),
+            rate: sp.rate,
+            braking: [sp.stop.t0, sp.stop.braked()],
+            rising: None,
+            peak_torque: sp.peak,
+            torque_limited: sp.limited,
+        };
+        self.begun.push((arm, sp.change, t, text, record));
+        Ok(())
+    }
+
+    /// `plan` with every other arm that stands on an open stop risen as last assumed (its
+    /// partners were re-timed for that): the re-timing propagates through finite arrivals.
+    fn assuming(&self, plan: &Plan, t: f64, cause: &Cause) -> Plan {
+        let mut basis = plan.clone();
+        let own = match cause {
+            Cause::Stop { arm, .. } | Cause::Assume { arm, .. } => Some(*arm),
+            _ => None,
+        };
+        for (arm, task) in self.braking.iter().enumerate() {
+            if let Some(task) = *task
+                && Some(arm) != own
+            {
+                let go = Retime::Go {
+                    task,
+                    at: self.assumed[arm].max(t),
+                };
+                basis.apply(arm, &go, None);
+            }
+        }
+        basis
+    }
+
+    /// Applies each arm's changes to its mirrored controller; an arm whose changes its
+    /// controller refuses keeps its previous timing (its changes are dropped from the
+    /// outcome), named as `(arm, task, why)`. So no re-timing handed to the command source
+    /// can end the run.
+    fn validate(&mut self, outcome: &mut online::Outcome) -> Vec<(usize, usize, String)> {
+        let Some(mirror) = self.mirror.as_mut() else {
+            return Vec::new();
+        };
+        let mut refused = Vec::new();
+        for (arm, ctrl) in mirror.iter_mut().enumerate() {
+            let mine: Vec<Retime> = outcome
+                .changes
+                .iter()
+                .filter(|c| c.0 == arm)
+                .map(|c| c.1)
+                .collect();
+            if mine.is_empty() {
+                continue;
+            }
+            let mut trial = ctrl.clone();
+            match trial.retime(&mine) {
+                Ok(()) => *ctrl = trial,
+                Err(e) => {
+                    outcome.changes.retain(|c| c.0 != arm);
+                    outcome.paths.retain(|p| p.0 != arm);
+                    refused.push((
+                        arm,
+                        mine[0].task(),
+                        format!("not applied, the arm keeps its timing: {e}"),
+                    ));
+                }
+            }
+        }
+        refused
     }
 
     /// The task of `arm` under way at `t`, if any.
@@ -535,6 +1031,35 @@ impl Retimer {
     fn own_arm(&self, now: f64, cause: &Cause) -> online::Outcome {
         let dt = self.dt;
         let snap = |t: f64| (t / dt - 1e-9).ceil() * dt;
+        if let Cause::Stop { arm, task, change } | Cause::Assume { arm, task, change } = cause {
+            let mut out = online::Outcome::default();
+            if matches!(cause, Cause::Stop { .. }) {
+                out.changes.push((*arm, *change));
+            }
+            let mut plan = self.plan.clone();
+            let mut free = match plan.as_mut() {
+                Some(p) => {
+                    p.apply(*arm, change, None);
+                    p.arms[*arm][*task].arrival
+                }
+                None => return out,
+            };
+            for (k, &(start, t_f, _)) in self.timing[*arm].iter().enumerate().skip(task + 1) {
+                let s = start.max(snap(free + self.holds[*arm][k - 1]));
+                free = s + t_f;
+                if s != start {
+                    out.changes.push((
+                        *arm,
+                        Retime::Restart {
+                            task: k,
+                            start: s,
+                            t_f,
+                        },
+                    ));
+                }
+            }
+            return out;
+        }
         let (arm, first, start0, tf0, resume) = match cause {
             Cause::LateStart {
                 arm,
@@ -565,6 +1090,7 @@ impl Retimer {
                 let tf = snap(min_t_f.max(self.timing[*arm][*task].2 - now));
                 (*arm, *task, now, Some(tf), Some((*residual, *rate)))
             }
+            Cause::Stop { .. } | Cause::Assume { .. } => return online::Outcome::default(),
         };
         let mut out = online::Outcome::default();
         let mut free = f64::NEG_INFINITY;

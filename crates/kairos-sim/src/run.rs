@@ -61,6 +61,9 @@ pub enum RunError {
     /// An arm process faulted.
     #[error("{0}")]
     Fault(Fault),
+    /// Real time could not hold its rate.
+    #[error("real time cannot keep up: {0}")]
+    Behind(String),
     /// The arm processes could not be started.
     #[error("runtime: {0}")]
     Spawn(#[source] kairos_runtime::SpawnError),
@@ -93,6 +96,8 @@ pub enum Stop {
     Fault(Fault),
     /// A signal (SIGINT, SIGTERM) asked for a clean stop.
     Signal(i32),
+    /// Real time could not hold its rate (the world's rule): the cause and the fix.
+    Behind(String),
 }
 
 /// A finished run: its summary and, if it stopped early, why.
@@ -276,26 +281,33 @@ fn saturate(scenario: &Scenario, arm: usize, tau: &mut JVec) {
     }
 }
 
-/// The source's law, with paused arms on the hold law and the arms the source holds
-/// saturated at their limits (continuous coupling).
+/// The source's law, with paused arms on the hold law and the arms the source holds on the
+/// re-timer's stop law where they brake on their path, saturated at their limits
+/// (continuous coupling).
 struct Paused<'a> {
     source: &'a mut dyn CommandSource,
-    paused: &'a [bool],
+    retimer: &'a Retimer,
     holds: &'a [ArmHold],
     scenario: &'a Scenario,
 }
 
 impl TorqueLaw for Paused<'_> {
     fn torque(&mut self, arm: usize, t: f64, state: &JointState) -> Result<JVec, PlantError> {
-        if self.paused.get(arm).copied().unwrap_or(false) {
+        if self.retimer.paused().get(arm).copied().unwrap_or(false) {
             return Ok(pause_torque(self.scenario, arm, state));
         }
-        let mut tau = self.source.torque(arm, t, state)?;
-        if self
+        let held = self
             .holds
             .get(arm)
-            .is_some_and(|h| *h != ArmHold::Commanded)
-        {
+            .is_some_and(|h| *h != ArmHold::Commanded);
+        let braked = held
+            .then(|| self.retimer.brake_torque(arm, t, state))
+            .flatten();
+        let mut tau = match braked {
+            Some(tau) => tau,
+            None => self.source.torque(arm, t, state)?,
+        };
+        if held {
             saturate(self.scenario, arm, &mut tau);
         }
         Ok(tau)
@@ -322,6 +334,7 @@ impl Loop<'_> {
                 message,
             },
             SourceError::Fault(f) => RunError::Fault(f),
+            SourceError::Behind(m) => RunError::Behind(m),
             SourceError::Runtime(e) => RunError::Runtime(e),
         }
     }
@@ -336,7 +349,10 @@ impl Loop<'_> {
         let dt = scenario.dt;
         let models: Vec<_> = scenario.arms.iter().map(|a| &a.arm).collect();
         let mut monitors = Monitors::new(scenario, self.timing);
-        let ticks = self.timing.ticks();
+        // a run whose file gives no duration ends SETTLE_TIME after its last arrival — the
+        // re-timed one, if a disturbance or a hold moved it later (within the tick bound)
+        let mut ticks = self.timing.ticks();
+        let extend = !scenario.duration_given;
         let n = models.len();
         let mut taus = vec![JVec::zeros(); n];
         let mut commands: Vec<Command> = vec![kairos_runtime::msg::idle_command(); n];
@@ -344,9 +360,10 @@ impl Loop<'_> {
         let mut samples = Vec::with_capacity(n);
         let mut points = vec![Vec::new(); n];
         let mut stopped = None;
-        let mut last_tick = 0;
+        let mut last_tick;
         let mut holds = Vec::new();
-        for tick in 0..=ticks {
+        let mut tick = 0;
+        loop {
             last_tick = tick;
             if let Some(sig) = self
                 .signal
@@ -371,6 +388,10 @@ impl Loop<'_> {
                 source
                     .retime(tick, self.retimer.version(), &step.changes)
                     .map_err(|e| self.source_error(e))?;
+                if extend && let Some(end) = self.retimer.latest_arrival() {
+                    let want = ((end + kairos_scenario::SETTLE_TIME) / dt - 1e-9).ceil() as u64;
+                    ticks = ticks.max(want.min(scenario.max_ticks()));
+                }
                 for (arm, change) in &step.changes {
                     let k = change.task();
                     if let (Some((start, t_f)), Some(arrival)) =
@@ -386,6 +407,10 @@ impl Loop<'_> {
                     stopped = Some(Stop::Fault(f));
                     break;
                 }
+                Err(SourceError::Behind(m)) => {
+                    stopped = Some(Stop::Behind(m));
+                    break;
+                }
                 Err(e) => return Err(self.source_error(e)),
             }
             for (i, &held) in self.retimer.paused().iter().enumerate() {
@@ -395,9 +420,13 @@ impl Loop<'_> {
             }
             holds.clear();
             holds.extend_from_slice(source.holds());
-            // the world's hold law, too, gets no more than the drives can give
-            for (i, h) in holds.iter().enumerate().take(n) {
-                if *h != ArmHold::Commanded {
+            // an arm the world holds brakes on its planned path where it can (the re-timer's
+            // stop law), and the world's law, too, gets no more than the drives can give
+            for (i, &h) in holds.iter().enumerate().take(n) {
+                if h != ArmHold::Commanded {
+                    if let Some(tau) = self.retimer.hold_law(t, i, &states[i], h) {
+                        commands[i].tau = tau;
+                    }
                     saturate(scenario, i, &mut commands[i].tau);
                 }
             }
@@ -431,7 +460,7 @@ impl Loop<'_> {
                 faults: source.faults(),
                 retimes: &step.records,
             });
-            if tick == ticks {
+            if tick >= ticks {
                 break;
             }
             let stepped = match self.coupling {
@@ -442,7 +471,7 @@ impl Loop<'_> {
                 {
                     plant.step(&mut Paused {
                         source: &mut *source,
-                        paused: self.retimer.paused(),
+                        retimer: &self.retimer,
                         holds: &holds,
                         scenario,
                     })
@@ -459,6 +488,7 @@ impl Loop<'_> {
                     None => Err(RunError::Plant { tick, error }),
                 };
             }
+            tick += 1;
         }
         let crate::tick::Findings {
             arms,

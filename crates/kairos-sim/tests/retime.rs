@@ -1,4 +1,4 @@
-//! Online re-timing (issue 13): disturbances in scenarios, the time warp keeping its path,
+//! Online re-timing (issues 13 and 21): disturbances in scenarios, the time warp keeping its path,
 //! the re-timer keeping sync groups together and clearances certified.
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
@@ -118,19 +118,6 @@ fn handover_with_a_late_start_arrives_together_with_re_timing_and_the_delay_apar
     assert!(on.retimes[0].notes.is_empty(), "{:?}", on.retimes[0].notes);
 }
 
-/// Cubic Hermite interpolation of a trace's joint angles at time `t`.
-fn q_at(trace: &kairos_sim::trace::ArmTrace, dt: f64, t: f64) -> JVec {
-    let x = t / dt;
-    let k = (x.floor() as usize).min(trace.samples.len() - 2);
-    let s = x - k as f64;
-    let (a, b) = (&trace.samples[k].state, &trace.samples[k + 1].state);
-    let (s2, s3) = (s * s, s * s * s);
-    a.q * (2.0 * s3 - 3.0 * s2 + 1.0)
-        + a.qd * ((s3 - 2.0 * s2 + s) * dt)
-        + b.q * (-2.0 * s3 + 3.0 * s2)
-        + b.qd * ((s3 - s2) * dt)
-}
-
 /// The paper arm (case 3) warped from 1.5 s to arrive at 5.6 s instead of 5 s: the largest
 /// joint and end-effector distance from the unwarped run at equal planned time, over the
 /// warped motion.
@@ -171,7 +158,7 @@ fn warped_path_deviation(coupling: &str, dt: f64) -> (f64, f64) {
             break;
         }
         let (phi, ..) = map.eval(sample.t);
-        let qa = q_at(&plain.arms[0], dt, phi);
+        let qa = common::q_at(&plain.arms[0], dt, phi);
         dq = dq.max((sample.state.q - qa).amax());
         dx = dx.max((arm.end_effector(&sample.state.q) - arm.end_effector(&qa)).norm());
     }
@@ -372,31 +359,54 @@ fn bad_disturbances_are_located_one_line_errors() {
     );
 }
 
-/// The in-process controllers with arm `arm` held by the hold law from tick `from` — as the
-/// world holds an arm that misses its deadlines — until tick `to` (`None`: to the end, as a
-/// faulted arm with `--on-fault hold`), reported through `holds` as the world reports it:
+/// The in-process controllers with arms held by the hold law over tick spans `[from, to)`
+/// — as the world holds an arm that misses its deadlines; `to = u64::MAX`: to the end, as a
+/// faulted arm with `--on-fault hold` — reported through `holds` as the world reports it:
 /// held, then back for one more held tick, then its own commands again.
 struct Holding {
     inner: Local,
-    arm: usize,
-    from: u64,
-    to: Option<u64>,
+    /// Per arm, its held spans in order.
+    spans: Vec<Vec<(u64, u64)>>,
     dt: f64,
-    model: kairos_model::Arm,
+    models: Vec<kairos_model::Arm>,
     holds: Vec<ArmHold>,
 }
 
 impl Holding {
     fn new(s: &Scenario, timing: &Timing, arm: usize, from: u64, to: Option<u64>) -> Self {
+        let mut spans = vec![Vec::new(); s.arms.len()];
+        spans[arm].push((from, to.unwrap_or(u64::MAX)));
+        Self::spans(s, timing, spans)
+    }
+
+    fn spans(s: &Scenario, timing: &Timing, spans: Vec<Vec<(u64, u64)>>) -> Self {
         Self {
             inner: Local::new(s, timing).unwrap(),
-            arm,
-            from,
-            to,
+            spans,
             dt: s.dt,
-            model: s.arms[arm].arm.clone(),
+            models: s.arms.iter().map(|a| a.arm.clone()).collect(),
             holds: vec![ArmHold::Commanded; s.arms.len()],
         }
+    }
+
+    /// Random spans per arm from `seed`: holds of 1 tick to 1.5 s, gaps of 1 tick (back to
+    /// back) to 1 s, over `ticks`.
+    fn random(s: &Scenario, timing: &Timing, seed: u64) -> Self {
+        let ticks = timing.ticks();
+        let mut rng = kairos_test_support::rng::Rng(seed);
+        let spans = (0..s.arms.len())
+            .map(|_| {
+                let mut out = Vec::new();
+                let mut t = (rng.range(0.0, 0.3) * ticks as f64) as u64;
+                while t < ticks {
+                    let len = 1 + (rng.uniform().powi(2) * 1500.0) as u64;
+                    out.push((t, t + len));
+                    t += len + 1 + (rng.uniform().powi(3) * 1000.0) as u64;
+                }
+                out
+            })
+            .collect();
+        Self::spans(s, timing, spans)
     }
 }
 
@@ -420,16 +430,18 @@ impl CommandSource for Holding {
         out: &mut [kairos_control::Command],
     ) -> Result<(), SourceError> {
         self.inner.commands(tick, t, states, out)?;
-        let held = tick >= self.from && self.to.is_none_or(|to| tick < to);
-        let h = match held {
-            true => ArmHold::Held,
-            false if self.to == Some(tick) => ArmHold::Back,
-            false => ArmHold::Commanded,
-        };
-        if h != ArmHold::Commanded {
-            out[self.arm].tau = hold_torque(&self.model, &states[self.arm], self.dt);
+        for (arm, spans) in self.spans.iter().enumerate() {
+            let held = spans.iter().any(|&(a, b)| (a..b).contains(&tick));
+            let h = match (held, self.holds[arm]) {
+                (true, _) => ArmHold::Held,
+                (false, ArmHold::Held) => ArmHold::Back,
+                (false, _) => ArmHold::Commanded,
+            };
+            if h != ArmHold::Commanded {
+                out[arm].tau = hold_torque(&self.models[arm], &states[arm], self.dt);
+            }
+            self.holds[arm] = h;
         }
-        self.holds[self.arm] = h;
         Ok(())
     }
 
@@ -480,12 +492,15 @@ fn an_arm_held_by_the_runtime_is_waited_for_by_its_partner() {
     assert!(off.sync[0].sync_error >= hold - s.dt, "{:?}", off.sync);
     assert_safe(&s, &on);
     let causes: Vec<&str> = on.retimes.iter().map(|r| r.cause.as_str()).collect();
-    assert!(causes[0].starts_with("held: right"), "{causes:?}");
+    // the world's stop law begins at the first held tick: right brakes on its path
     assert!(
-        on.retimes[0]
-            .moved
+        causes[0].starts_with("held: right/1 brakes on its path"),
+        "{causes:?}"
+    );
+    assert!(
+        on.retimes
             .iter()
-            .any(|m| m.arm == "left" && m.how == "warp")
+            .any(|r| r.moved.iter().any(|m| m.arm == "left" && m.how == "warp"))
     );
     // re-timed again while the hold lasted, then once when right came back
     assert!(causes.len() >= 3, "{causes:?}");
@@ -493,7 +508,7 @@ fn an_arm_held_by_the_runtime_is_waited_for_by_its_partner() {
         causes
             .last()
             .unwrap()
-            .starts_with("back: right restarts task 1"),
+            .starts_with("back: right rises on its path"),
         "{causes:?}"
     );
     let (left, right) = (&on.arms[0].tasks[0], &on.arms[1].tasks[0]);
@@ -508,9 +523,17 @@ fn an_arm_held_by_the_runtime_is_waited_for_by_its_partner() {
             .fold(0.0, f64::max)
     };
     let (planned, actual) = (3.334, makespan(&on));
-    println!("makespan {planned} s planned, {actual} s after the hold");
+    // back at 0.8 s, it rises on its path again no earlier than its partner was re-timed
+    // for (at most one horizon later); the stop's braking and rising windows add the rest
+    let restart = on.retimes.last().unwrap().time;
+    assert!(restart >= 0.8, "{restart}");
+    let stop = on.retimes[0].stop.as_ref().expect("the world's stop law");
+    let window = stop.braking[1] - stop.braking[0];
+    println!(
+        "makespan {planned} s planned, {actual} s after the hold (back at {restart} s, windows {window:.3} s)"
+    );
     assert!(
-        actual <= planned + hold + HOLD_HORIZON + 2.0 * s.dt,
+        actual <= planned + (restart - 0.4) + HOLD_HORIZON + 2.0 * window + 2.0 * s.dt,
         "{actual}"
     );
 }
@@ -537,12 +560,15 @@ fn a_partner_keeps_waiting_for_an_arm_held_to_the_end() {
     // still waiting when the run ends: its arrival is never sampled
     assert!(left.arrival > end, "{left:?}");
     assert!(left.arrival_error.is_nan(), "{left:?}");
-    // the hold was assumed to last as long again as it had (at least `HOLD_HORIZON`, 0.5 s),
-    // re-timed when half of that had passed: at 0.40, 0.65, 0.90, 1.15, 1.53, 2.09, 2.93,
-    // 4.20 s (the handover's run lasts 4.33 s)
+    // right brakes on its path from its first held tick (0.400 s); the hold was assumed to
+    // last as long again as it had (at least `HOLD_HORIZON`, 0.5 s), re-timed when half of
+    // that had passed: at 0.40, 0.65, 0.90, 1.15, 1.53, 2.09, 2.93, 4.20 s (the run lasts
+    // 4.33 s: a hold of unknown length does not extend it)
     assert_eq!(HOLD_HORIZON, 0.5);
     let times: Vec<f64> = on.retimes.iter().map(|r| r.time).collect();
-    let expected = [0.401, 0.651, 0.901, 1.151, 1.526, 2.089, 2.933, 4.199];
+    let expected = [
+        0.400, 0.401, 0.651, 0.901, 1.151, 1.526, 2.089, 2.933, 4.199,
+    ];
     assert_eq!(times.len(), expected.len(), "{times:?}");
     for (t, e) in times.iter().zip(expected) {
         assert!((t - e).abs() < 1e-9, "{times:?}");
@@ -563,8 +589,7 @@ fn a_hold_by_the_runtime_inside_a_scenario_pause_leaves_the_pause_in_charge() {
     // right paused by the scenario 0.4 → 0.8 s, and held by the runtime 0.5 → 0.6 s inside
     // it: the runtime's hold and its end change nothing, the pause's resume restarts the
     // motion, and the pair still arrives together, every task at its goal
-    const PAUSE: &str =
-        "\n[[disturbances]]\nkind = \"pause\"\narm = \"right\"\nat = 0.4\nduration = 0.4\n";
+    const PAUSE: &str = "\n[[disturbances]]\nkind = \"pause\"\narm = \"right\"\nat = 0.4\nduration = 0.4\nmode = \"hold\"\n";
     let (s, both) = run_held_with(PAUSE, 500, Some(600), true);
     let (_, pause) = run_held_with(PAUSE, 10_000, Some(10_000), true);
     let causes: Vec<&str> = both.retimes.iter().map(|r| r.cause.as_str()).collect();
@@ -577,4 +602,151 @@ fn a_hold_by_the_runtime_inside_a_scenario_pause_leaves_the_pause_in_charge() {
     assert_eq!(both.retimes.len(), pause.retimes.len(), "{causes:?}");
     assert!(both.sync[0].sync_error <= s.dt + 1e-12, "{:?}", both.sync);
     assert_safe(&s, &both);
+}
+
+/// The re-timer under random runtime holds (issue 21): whatever the holds do — sustained,
+/// back to back, several arms at once, an arm held while its partner is re-timed — every
+/// re-timing handed to the controllers is valid (the in-process controllers refuse an
+/// invalid one, and the run would end), the run ends with its summary, and no figure in it
+/// is NaN. The holds come from a fake source (no clock): the same pattern every run.
+/// Every number in a JSON value is finite (serde writes NaN as `null`: a `null` figure is
+/// one the summary could not give, which only `arrival_error` of a task that never arrived
+/// may be, with its `distance_left` beside it).
+fn check_figures(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
+    match v {
+        serde_json::Value::Object(m) => {
+            for (k, x) in m {
+                let p = format!("{path}.{k}");
+                if x.is_null() && k == "arrival_error" && !m["distance_left"].is_number() {
+                    bad.push(format!("{p}: null without distance_left"));
+                }
+                check_figures(x, &p, bad);
+            }
+        }
+        serde_json::Value::Array(a) => {
+            for (i, x) in a.iter().enumerate() {
+                check_figures(x, &format!("{path}[{i}]"), bad);
+            }
+        }
+        serde_json::Value::Number(n) if !n.as_f64().is_some_and(f64::is_finite) => {
+            bad.push(format!("{path}: {n}"))
+        }
+        _ => {}
+    }
+}
+
+#[test]
+fn random_holds_never_end_a_run_and_every_re_timing_applied_is_valid() {
+    let mut retimings = 0;
+    let mut refused = 0;
+    for (k, rel) in ["cell/four-arms.toml", "cell/handover.toml"]
+        .iter()
+        .enumerate()
+    {
+        let path = scenario_path(rel);
+        let s = Scenario::parse(&path, std::fs::read_to_string(&path).unwrap()).unwrap();
+        let resolved = kairos_sim::resolve(&s).unwrap_or_else(|e| panic!("{e}"));
+        for seed in 0..12 {
+            let mut source = Holding::random(
+                &s,
+                &resolved.timing,
+                kairos_test_support::rng::mix(21, seed + 100 * k as u64),
+            );
+            let ended = Run::new(&s, &resolved.timing)
+                .schedule(resolved.schedule.as_ref())
+                .source(&mut source)
+                .execute()
+                .unwrap_or_else(|e| panic!("{rel}, seed {seed}: {e}"));
+            let summary = ended.summary;
+            // ran to its end: the planned one, or later where the re-timed last arrival
+            // (plus the settling second) moved it
+            assert!(
+                summary.ticks >= resolved.timing.ticks(),
+                "{rel}, seed {seed}"
+            );
+            assert!(summary.ticks <= s.max_ticks(), "{rel}, seed {seed}");
+            retimings += summary.retimes.len();
+
+            refused += summary
+                .retimes
+                .iter()
+                .flat_map(|r| &r.notes)
+                .filter(|n| n.kind == "refused")
+                .count();
+            let json = serde_json::to_value(&summary).unwrap();
+            let mut bad = Vec::new();
+            check_figures(&json, "summary", &mut bad);
+            assert!(bad.is_empty(), "{rel}, seed {seed}: {bad:?}");
+            for a in &summary.arms {
+                for t in &a.tasks {
+                    assert_eq!(t.arrival_error.is_nan(), t.distance_left.is_some(), "{t:?}");
+                }
+            }
+        }
+    }
+    println!("{retimings} re-timings, {refused} refused (named in the summary)");
+    assert!(retimings > 50, "the holds were followed: {retimings}");
+}
+
+/// An arm the runtime holds mid-motion (right, 0.4 s to 0.8 s, as for deadline misses):
+/// without a schedule to brake along, the world's hold law stops it where it is and it
+/// coasts off its path; with one, the world's stop law brakes it along its planned path.
+/// The largest joint distance from its unheld path while held, in README.
+#[test]
+fn a_held_arm_brakes_on_its_planned_path_where_the_hold_law_left_it() {
+    let path = scenario_path("cell/handover.toml");
+    let text =
+        std::fs::read_to_string(&path)
+            .unwrap()
+            .replacen("name = ", "duration = 6.0\nname = ", 1);
+    let s = Scenario::parse(&path, text).unwrap_or_else(|e| panic!("{e}"));
+    let resolved = kairos_sim::resolve(&s).unwrap_or_else(|e| panic!("{e}"));
+    let record = |schedule: bool, held: bool| {
+        let mut rec = Recorder::new(&s, &resolved.timing);
+        let (from, to) = if held {
+            (400, Some(800))
+        } else {
+            (u64::MAX, None)
+        };
+        let mut source = Holding::new(&s, &resolved.timing, 1, from, to);
+        let ended = Run::new(&s, &resolved.timing)
+            .schedule(if schedule {
+                resolved.schedule.as_ref()
+            } else {
+                None
+            })
+            .source(&mut source)
+            .observer(&mut rec)
+            .execute()
+            .unwrap_or_else(|e| panic!("{e}"));
+        (ended.summary, rec.0)
+    };
+    let (_, plain) = record(true, false);
+    let off_path = |trace: &Trace| {
+        trace.arms[1]
+            .samples
+            .iter()
+            .filter(|x| (0.4..0.8).contains(&x.t))
+            .map(|x| common::to_curve(&plain.arms[1], s.dt, &x.state.q, x.t, 0.6))
+            .fold(0.0, f64::max)
+    };
+    let (law, law_trace) = record(false, true);
+    let (brake, brake_trace) = record(true, true);
+    let (before, after) = (off_path(&law_trace), off_path(&brake_trace));
+    println!(
+        "held right, largest distance from its path: hold law {before:.2e} rad, on-path brake {after:.2e} rad"
+    );
+    assert!(
+        brake.retimes[0]
+            .cause
+            .starts_with("held: right/1 brakes on its path")
+    );
+    assert!(law.retimes.is_empty() || !law.retimes[0].cause.contains("brakes on its path"));
+    // the sampled law's own drift from the unheld run is below 1e-3 rad; the hold law
+    // leaves the path by its coasting
+    assert!(after < 1e-3, "{after}");
+    assert!(before > 10.0 * after, "{before} vs {after}");
+    for p in &brake.clearance {
+        assert_eq!(p.contacts, 0, "{}", p.pair);
+    }
 }

@@ -13,8 +13,37 @@
 //!   machine stalled does not make its arms look hung.
 //! - A world stall: the world woke more than a period late, or its own wait loop stood
 //!   still for more than half a period. The misses of such a tick are counted apart.
+//! - **Behind**: the run cannot hold its rate when, over the last second
+//!   ([`BEHIND_WINDOW`] of ticks), more than [`BEHIND_SHARE`] of the ticks were short — at
+//!   least two arms (every arm, for a one-arm cell) missed their deadline outside a world
+//!   stall — or when the world woke later than `hang_timeout`. One arm's misses are that
+//!   arm's business (held, re-timed around, or hung); many arms missing together is the
+//!   machine, and the world ends the run saying so.
 
 use std::time::{Duration, Instant};
+
+/// The span over which the share of short ticks is counted [s].
+pub const BEHIND_WINDOW: f64 = 1.0;
+
+/// The share of short ticks over [`BEHIND_WINDOW`] at which a run is behind.
+pub const BEHIND_SHARE: f64 = 0.1;
+
+/// Why a real-time run cannot hold its rate.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Behind {
+    /// `short` of the last `window` ticks had several arms missing.
+    Misses {
+        /// Short ticks in the window.
+        short: usize,
+        /// Ticks in the window.
+        window: usize,
+    },
+    /// The world woke this late (past the hang timeout).
+    Late {
+        /// How late.
+        late: Duration,
+    },
+}
 
 /// The real-time policy of one run.
 #[derive(Debug, Clone)]
@@ -26,6 +55,12 @@ pub(crate) struct RealTime {
     t0: Option<Instant>,
     arms: Vec<Silence>,
     world_stalls: u64,
+    /// The last [`BEHIND_WINDOW`] of ticks: whether each was short (a ring).
+    window: Vec<bool>,
+    /// Ticks recorded so far (the ring is full from `window.len()` on).
+    seen: usize,
+    /// Short ticks in the ring.
+    short: usize,
 }
 
 /// One arm's silence and misses.
@@ -87,7 +122,29 @@ impl RealTime {
             t0: None,
             arms: vec![silence; arms],
             world_stalls: 0,
+            window: vec![false; ((BEHIND_WINDOW * rate_hz).round() as usize).max(1)],
+            seen: 0,
+            short: 0,
         }
+    }
+
+    /// The end of a tick: `missed` arms missed its deadline, the world woke `wake.late`
+    /// (`stalled` from [`Self::stalled`]); `Some` once the run is behind (see the module).
+    pub fn behind(&mut self, missed: usize, stalled: bool, wake: &Wake) -> Option<Behind> {
+        if wake.late > self.hang_timeout {
+            return Some(Behind::Late { late: wake.late });
+        }
+        let short = !stalled && missed >= self.arms.len().min(2);
+        let n = self.window.len();
+        let slot = self.seen % n;
+        self.short -= usize::from(self.window[slot]);
+        self.window[slot] = short;
+        self.short += usize::from(short);
+        self.seen += 1;
+        (self.seen >= n && self.short as f64 > BEHIND_SHARE * n as f64).then_some(Behind::Misses {
+            short: self.short,
+            window: n,
+        })
     }
 
     /// Tick 0's start, once the first tick began.
@@ -175,6 +232,50 @@ impl RealTime {
 mod tests {
     use super::*;
     use crate::clock::{Clock, FakeClock};
+
+    #[test]
+    fn a_run_is_behind_when_many_arms_miss_for_a_tenth_of_a_second_not_when_one_does() {
+        let now = Instant::now();
+        let wake = |late_ms: u64| Wake {
+            late: Duration::from_millis(late_ms),
+            late_by_a_period: late_ms > 1,
+            deadline: now,
+        };
+        let mut rt = RealTime::new(1000.0, 3, Duration::from_millis(100), 4, now);
+        // one arm missing every tick: its own business
+        for _ in 0..3000 {
+            assert_eq!(rt.behind(1, false, &wake(0)), None);
+        }
+        // two arms missing, 10 % of a second: not yet; one more tick: behind
+        let mut rt = RealTime::new(1000.0, 3, Duration::from_millis(100), 4, now);
+        for k in 0..1000 {
+            let missed = if k % 10 == 1 { 2 } else { 0 };
+            assert_eq!(rt.behind(missed, false, &wake(0)), None, "tick {k}");
+        }
+        assert_eq!(
+            rt.behind(3, false, &wake(0)),
+            Some(Behind::Misses {
+                short: 101,
+                window: 1000
+            })
+        );
+        // misses in world stalls are the machine stalling the world, counted apart
+        let mut rt = RealTime::new(1000.0, 3, Duration::from_millis(100), 4, now);
+        for _ in 0..2000 {
+            assert_eq!(rt.behind(4, true, &wake(50)), None);
+        }
+        // a world later than the hang timeout: behind at once
+        assert_eq!(
+            rt.behind(0, true, &wake(150)),
+            Some(Behind::Late {
+                late: Duration::from_millis(150)
+            })
+        );
+        // a one-arm cell: its arm missing is every arm missing
+        let mut rt = RealTime::new(1000.0, 3, Duration::from_millis(100), 1, now);
+        let fired = (0..1000).position(|_| rt.behind(1, false, &wake(0)).is_some());
+        assert_eq!(fired, Some(999));
+    }
 
     const MS: Duration = Duration::from_millis(1);
 

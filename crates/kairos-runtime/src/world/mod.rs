@@ -52,7 +52,7 @@ use crate::msg::{CommandMsg, Header, Kind, StateMsg};
 use crate::os;
 use crate::wait::{Pacer, Step, block_on};
 use crate::{ArmHold, CommandSource, SourceError};
-use deadline::{Miss, RealTime};
+use deadline::{Behind, Miss, RealTime};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
@@ -578,7 +578,36 @@ impl<C: Clock> Remote<C> {
             out[i] = self.hold(i, &states[i]);
             self.holds[i] = ArmHold::Held;
         }
+        let missed = self.missed.iter().filter(|&&m| m).count();
+        if let Some(behind) = rt.behind(missed, stalled, &wake) {
+            return Err(SourceError::Behind(self.behind_message(behind, tick)));
+        }
         Ok(())
+    }
+
+    /// The cause and the fix of a real-time run that cannot keep up, in words.
+    fn behind_message(&self, behind: Behind, tick: u64) -> String {
+        let rate = match self.opts.mode {
+            Mode::RealTime { rate_hz, .. } => rate_hz,
+            Mode::LockStep { .. } => 0.0,
+        };
+        let cause = match behind {
+            Behind::Misses { short, window } => format!(
+                "at tick {tick}, {short} of the last {window} ticks ({:.0} %) had two or more arms miss their deadline",
+                100.0 * short as f64 / window as f64
+            ),
+            Behind::Late { late } => format!(
+                "at tick {tick} the world woke {:.1} ms late, past the hang timeout",
+                late.as_secs_f64() * 1e3
+            ),
+        };
+        let processes = self.arms.len() + 1;
+        let cores = crate::wait::cores();
+        format!(
+            "{cause}: {} arm process(es) + the world = {processes} on {cores} core(s), --wait {}, {rate} Hz; use --wait block (it frees the cores an arm waits on), fewer arms per host, or a lower --realtime rate",
+            self.arms.len(),
+            self.opts.wait.name()
+        )
     }
 
     fn stats(&self, wall: Duration) -> RuntimeStats {
@@ -627,11 +656,10 @@ impl<C: Clock> Remote<C> {
 
 /// Adds `change` to an arm's pending re-timings so that applying them in order still gives
 /// what applying every change would: a restart (or resume) of a task sets its whole timing,
-/// so it replaces that task's earlier changes; a warp composes with what came before, so it
-/// is appended.
+/// so it replaces that task's earlier changes; a warp, a stop or a go composes with what
+/// came before, so it is appended.
 fn merge(pending: &mut Vec<kairos_control::Retime>, change: kairos_control::Retime) {
-    use kairos_control::Retime;
-    if matches!(change, Retime::Restart { .. } | Retime::Resume { .. }) {
+    if !change.composes() {
         pending.retain(|c| c.task() != change.task());
     }
     pending.push(change);

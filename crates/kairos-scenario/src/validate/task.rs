@@ -160,6 +160,7 @@ pub(super) fn disturbance(
             c.unused(&format!("{p}.arm"), d.arm.is_some(), why)?;
             c.unused(&format!("{p}.at"), d.at.is_some(), why)?;
             c.unused(&format!("{p}.duration"), d.duration.is_some(), why)?;
+            c.unused(&format!("{p}.mode"), d.mode.is_some(), why)?;
             need("task", d.task.is_some())?;
             need("delay", d.delay.is_some())?;
             let (arm, task) = task_ref(
@@ -186,7 +187,12 @@ pub(super) fn disturbance(
             )?;
             let at = c.non_negative(&format!("{p}.at"), d.at.unwrap_or(0.0))?;
             let duration = c.positive(&format!("{p}.duration"), d.duration.unwrap_or(0.0))?;
-            Ok(Disturbance::Pause { arm, at, duration })
+            Ok(Disturbance::Pause {
+                arm,
+                at,
+                duration,
+                mode: d.mode.unwrap_or_default(),
+            })
         }
     }
 }

@@ -292,15 +292,17 @@ impl LogObserver {
             None => "completed with faults",
             Some(Stop::Fault(_)) => "stopped by a fault",
             Some(Stop::Signal(_)) => "interrupted",
+            Some(Stop::Behind(_)) => "stopped: real time behind",
         };
         if let Some(stop) = stopped {
             let message = match stop {
                 Stop::Fault(f) => format!("run stopped: {f}"),
                 Stop::Signal(s) => format!("run interrupted by signal {s}"),
+                Stop::Behind(m) => format!("run stopped: real time cannot keep up: {m}"),
             };
             let arm = match stop {
                 Stop::Fault(f) => Some(f.index),
-                Stop::Signal(_) => None,
+                Stop::Signal(_) | Stop::Behind(_) => None,
             };
             if let Stop::Fault(f) = stop
                 && self.faults_seen < summary.faults.len()

@@ -22,3 +22,42 @@ pub fn run_as_written(s: &Scenario) -> (Summary, Trace) {
     let timing = Timing::as_written(s).unwrap_or_else(|e| panic!("{e}"));
     kairos_sim::run_recorded(s, &timing).unwrap_or_else(|e| panic!("{e}"))
 }
+
+/// Cubic Hermite interpolation of a trace's joint angles at time `t` (from its samples'
+/// angles and rates, `dt` apart): O(dt⁴), so two runs compare at any time, not only at ticks.
+pub fn q_at(trace: &kairos_sim::trace::ArmTrace, dt: f64, t: f64) -> kairos_model::JVec {
+    let x = t / dt;
+    let k = (x.floor() as usize).min(trace.samples.len() - 2);
+    let s = x - k as f64;
+    let (a, b) = (&trace.samples[k].state, &trace.samples[k + 1].state);
+    let (s2, s3) = (s * s, s * s * s);
+    a.q * (2.0 * s3 - 3.0 * s2 + 1.0)
+        + a.qd * ((s3 - 2.0 * s2 + s) * dt)
+        + b.q * (-2.0 * s3 + 3.0 * s2)
+        + b.qd * ((s3 - s2) * dt)
+}
+
+/// The distance of `q` from the curve `plain` near its planned time `phi`: the smallest
+/// joint-space distance to the interpolated curve within ±`span` s of it (golden section
+/// on the distance, which is unimodal that close).
+pub fn to_curve(
+    plain: &kairos_sim::trace::ArmTrace,
+    dt: f64,
+    q: &kairos_model::JVec,
+    phi: f64,
+    span: f64,
+) -> f64 {
+    let d = |t: f64| (q - q_at(plain, dt, t)).norm();
+    let (mut a, mut b) = ((phi - span).max(0.0), phi + span);
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut e) = (b - g * (b - a), a + g * (b - a));
+    for _ in 0..80 {
+        if d(c) < d(e) {
+            b = e;
+        } else {
+            a = c;
+        }
+        (c, e) = (b - g * (b - a), a + g * (b - a));
+    }
+    d(0.5 * (a + b))
+}
