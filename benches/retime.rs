@@ -181,6 +181,12 @@ fn percentiles() {
     println!(
         "on-path pause (stop planned, cell re-timed), 4-arm cell: p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms (target p99 <= 1 ms)"
     );
+    let (p50, p99, max) = time(&|| {
+        black_box(kairos_schedule::stop::plan_stop(&c.problem, &c.plan, 0, 1, 1.2, Some(0.4)).ok());
+    });
+    println!(
+        "  of which the stop planned (its braking rate by bisection): p50 {p50:.3} ms, p99 {p99:.3} ms, max {max:.3} ms"
+    );
     let (now, plan, cause) = held(&c);
     let (p50, p99, max) = time(&|| {
         black_box(online::retime(&c.problem, &plan, now, &cause));

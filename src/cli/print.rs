@@ -103,7 +103,7 @@ pub fn summary(s: &Summary) {
                 .time_within_1mm
                 .map_or_else(|| "never".to_owned(), |v| format!("{v:.3}"));
             outln!(
-                "  {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>12} {:>10} {:>5.3}@{:<5.3} {:>12.3e} {:>10.4} {:>10.4}",
+                "  {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>12} {:>10} {:>5.3}@{:<5.3} {:>12.3e} {:>10} {:>10}",
                 k + 1,
                 format!("({:.3}, {:.3})", t.goal[0], t.goal[1]),
                 t.start,
@@ -114,8 +114,8 @@ pub fn summary(s: &Summary) {
                 t.peak_speed,
                 t.peak_speed_time,
                 t.max_joint_speed_after,
-                t.subtask_start,
-                t.subtask_end
+                figure_cell(t.subtask_start, 4),
+                figure_cell(t.subtask_end, 4)
             );
         }
         for (k, t) in arm.tasks.iter().enumerate() {
@@ -281,5 +281,14 @@ fn error_cell(e: f64) -> String {
         format!("{e:.3e}")
     } else {
         "not arrived".to_owned()
+    }
+}
+
+/// A figure with `digits` decimals, or "-" for one the run never reached (NaN in memory).
+fn figure_cell(v: f64, digits: usize) -> String {
+    if v.is_finite() {
+        format!("{v:.digits$}")
+    } else {
+        "-".to_owned()
     }
 }

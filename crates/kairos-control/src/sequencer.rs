@@ -106,8 +106,8 @@ pub enum Retime {
         /// Start of the rise [s], if known.
         resume: Option<f64>,
     },
-    /// Task `task`, standing on an open stop, rises back to speed from `at` (or from the end
-    /// of its braking, if later).
+    /// Task `task`, standing on an open stop, rises back to speed from `at` (braking or
+    /// not: the rise's term begins there, deep, and adds to what is left of the braking).
     Go {
         /// Task index (from 0).
         task: usize,
@@ -361,6 +361,14 @@ impl ArmController {
             // after a motion standing on an open stop the next tasks wait for its `Go`
             // (`active` does not pass a motion that has not arrived)
             if free_at == f64::INFINITY {
+                if !p.task.start.is_finite() {
+                    return Err(ControlError::Parameter {
+                        field: "start",
+                        value: p.task.start,
+                        reason: "a re-timed task must start at a finite time",
+                    }
+                    .into());
+                }
                 continue;
             }
             if !(p.task.start.is_finite() && p.task.start >= free_at - START_SLACK) {

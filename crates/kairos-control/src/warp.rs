@@ -50,7 +50,7 @@
 //! - `k` (from the torque limits) sets the deceleration at speed, `0.27 k r0` at its peak;
 //!   below a few per cent of the speed the torque braking takes is small and the tail
 //!   decays at `K` (the sampled damping's stability bound): the window is about
-//!   `6.3/k + 0.07 s` instead of `24.2/k`;
+//!   `4/k + 0.4 s` instead of `19.1/k` (`STOP_DEPTH/k`, one stage);
 //! - the floor is what keeps the stop on its path: in virtual time the arm's state is
 //!   `(q, q̇/a)`, so the motion's direction lives in `q̇` while it stands; at a rate of zero
 //!   the measured `q̇` would be all round-off and the resume would pick a direction of its
@@ -163,7 +163,7 @@ impl Profile {
             } else {
                 hi = mid;
             }
-            if hi - lo <= 1e-15 * hi {
+            if hi - lo <= 1e-14 * hi {
                 break;
             }
         }
@@ -222,6 +222,8 @@ pub struct Stop {
     pub resume: Option<f64>,
     /// Where the rise's term begins [s].
     rise_from: f64,
+    /// `F(t_e − rise_from)`, the rise's term's integral to its start (0 while open).
+    f_from: f64,
     profile: Profile,
 }
 
@@ -252,6 +254,16 @@ impl Stop {
         self.before(t)
     }
 
+    /// `F(t_e − rise_from)` (0 while the stop stands open).
+    fn rise_integral(&self) -> f64 {
+        let te = self.window_end();
+        if te.is_finite() {
+            self.profile.eval(te - self.rise_from).0
+        } else {
+            0.0
+        }
+    }
+
     /// `(φ, φ', φ'')` at `t0 ≤ t ≤ t_e` by the braking and rising terms.
     #[inline]
     fn before(&self, t: f64) -> (f64, f64, f64) {
@@ -263,8 +275,7 @@ impl Stop {
         let te = self.window_end();
         if te.is_finite() && t >= self.rise_from {
             let (fr, vr, dr) = self.profile.eval(te - t);
-            let (f_from, ..) = self.profile.eval(te - self.rise_from);
-            phi += r0 * c * (f_from - fr);
+            phi += r0 * c * (self.f_from - fr);
             v += c * vr;
             d -= c * dr;
         }
@@ -498,6 +509,20 @@ impl TimeMap {
         tail: f64,
         resume: Option<f64>,
     ) -> Result<Stop, WarpError> {
+        if !(k > 0.0 && k.is_finite() && tail.is_finite()) {
+            return Err(WarpError::BadStop { t0, k });
+        }
+        self.stop_with(t0, Profile::new(k, tail), resume)
+    }
+
+    /// [`TimeMap::stop_at`] with its profile made already.
+    pub fn stop_with(
+        &self,
+        t0: f64,
+        profile: Profile,
+        resume: Option<f64>,
+    ) -> Result<Stop, WarpError> {
+        let (k, tail) = (profile.k, profile.tail);
         if t0 < self.busy_until() {
             return Err(WarpError::Overlap {
                 t0,
@@ -521,11 +546,14 @@ impl TimeMap {
             tail,
             resume,
             rise_from: t0,
-            profile: Profile::new(k, tail),
+            f_from: 0.0,
+            profile,
         };
         if !(r0 > 0.0 && resume.is_none_or(|r| r >= stop.braked())) {
             return Err(WarpError::BadStop { t0, k });
         }
+        let mut stop = stop;
+        stop.f_from = stop.rise_integral();
         Ok(stop)
     }
 
@@ -553,6 +581,7 @@ impl TimeMap {
                 let from = at + s.profile.deep - s.window();
                 s.resume = Some(from);
                 s.rise_from = at;
+                s.f_from = s.rise_integral();
                 Ok(from)
             }
             _ => Err(WarpError::NotStopped { at }),
@@ -739,7 +768,9 @@ mod tests {
         ));
         // told early: the rise begins at once, deep, and ends a little over a window later
         let from = m.go(1.01).unwrap();
-        assert!(from > 1.01 && from + stop.window() > 1.01 + stop.window());
+        // the rising window begins a little later than the rise's deep start
+        assert!(from > 1.01, "{from}");
+        assert!(m.arrival_for(3.0) > 1.01 + stop.window());
         assert!(matches!(m.go(3.0), Err(WarpError::NotStopped { .. })));
         assert!(m.arrival_for(3.0).is_finite());
     }

@@ -144,7 +144,8 @@ pub enum Disturbance {
 pub use raw::PauseMode;
 
 /// Simulated time an on-path pause adds beyond its `duration`: its braking and rising
-/// windows (`2 · 24.6 / k`, 2 s down to a braking rate of 24.6 /s) [s].
+/// windows (twice `kairos_control::warp::Profile::window`: 2 s down to a braking rate of
+/// about 5 /s) [s].
 pub const STOP_ALLOWANCE: f64 = 2.0;
 
 impl Disturbance {

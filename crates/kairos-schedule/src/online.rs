@@ -601,6 +601,7 @@ fn warp_window(
     }
     let planned = p.start + p.t_f;
     let mut chosen = None;
+    let mut mdq = Vec::new();
     for w in [1.0, 2.0, 4.0, 8.0].map(|m| m * first) {
         if w > room {
             break;
@@ -611,7 +612,7 @@ fn warp_window(
         }
         trial.arrival = arrival;
         chosen = Some(w);
-        if blend_torque(problem, arm, task, &trial, now).is_none() {
+        if blend_torque(problem, arm, task, &trial, now, &mut mdq).is_none() {
             break;
         }
     }
@@ -730,16 +731,25 @@ fn warp_torque(
     task: usize,
     now: f64,
 ) -> Option<String> {
-    blend_torque(problem, arm, task, &plan.arms[arm][task], now)
+    blend_torque(
+        problem,
+        arm,
+        task,
+        &plan.arms[arm][task],
+        now,
+        &mut Vec::new(),
+    )
 }
 
 /// [`warp_torque`] of one planned task (its last piece a blend).
+/// `mdq`: `M(Q) Q'` per path sample where computed already (shared by the windows tried).
 fn blend_torque(
     problem: &Problem,
     arm: usize,
     task: usize,
     p: &PlanTask,
     now: f64,
+    mdq: &mut Vec<Option<JVec>>,
 ) -> Option<String> {
     let a = &problem.arms[arm];
     let lim = a.tau_max? * (1.0 - TORQUE_RESERVE);
@@ -753,6 +763,9 @@ fn blend_torque(
         (u * path.intervals() as f64).round() as usize
     };
     let samples: Vec<_> = path.samples().collect();
+    if mdq.len() != samples.len() {
+        *mdq = vec![None; samples.len()];
+    }
     let check = |tau: &JVec, t: f64| -> Option<String> {
         (0..n).find(|&j| tau[j].abs() > lim[j]).map(|j| {
             format!(
@@ -767,9 +780,10 @@ fn blend_torque(
     let mut t = seg.t0.max(now);
     while t < seg.window_end() && t < p.arrival {
         let (phi, d1, d2) = p.map.eval(t);
-        let (_, q, dq, inertial, gravity) = samples[k_of(phi)];
-        let mass = a.arm.dynamics(q, &JVec::zeros()).mass;
-        let tau = inertial * (d1 * d1 / (p.t_f * p.t_f)) + gravity + mass * dq * (d2 / p.t_f);
+        let k = k_of(phi);
+        let (_, q, dq, inertial, gravity) = samples[k];
+        let m = *mdq[k].get_or_insert_with(|| a.arm.dynamics(q, &JVec::zeros()).mass * dq);
+        let tau = inertial * (d1 * d1 / (p.t_f * p.t_f)) + gravity + m * (d2 / p.t_f);
         if let Some(why) = check(&tau, t) {
             return Some(why);
         }

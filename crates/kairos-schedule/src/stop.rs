@@ -13,11 +13,11 @@ use crate::assign::TORQUE_RESERVE;
 use crate::online::{Plan, PlanTask};
 use crate::problem::Problem;
 use kairos_control::Retime;
-use kairos_control::warp::{CAP_GUARD, Stop, cap_distance};
+use kairos_control::warp::{CAP_GUARD, Profile, Stop, cap_distance};
 use kairos_model::JVec;
 
 /// The fastest braking rate, and the rate of a stop's tail, as `k dt`: the damping rate
-/// `φ''/φ'` the integrator must follow while the arm's speed falls by eight orders. Its
+/// `φ''/φ'` the integrator must follow while the arm's speed falls by six orders. Its
 /// accuracy sets how well the resumed motion keeps its path (measured on the handover cell,
 /// continuous coupling, a pause at peak speed: `K dt` = 0.05 leaves it 2.7e-10 rad from its
 /// unpaused path, 0.1 5.8e-9 rad, 0.25 1.2e-7 rad).
@@ -31,7 +31,7 @@ pub const MIN_STOP_RATE: f64 = 1.0;
 pub const PEAK_ALLOWED: f64 = 1.0 - 0.5 * TORQUE_RESERVE;
 
 /// Samples of the braking (and of the rise) at which the torque is checked.
-const TORQUE_SAMPLES: usize = 200;
+const TORQUE_SAMPLES: usize = 100;
 
 /// The fastest braking rate for control period `dt` [1/s] ([`STOP_RATE_DT`]` / dt`).
 pub fn max_stop_rate(dt: f64) -> f64 {
@@ -102,22 +102,26 @@ pub fn plan_stop(
     let guard = CAP_GUARD * cap_distance(&a.controller);
     let tail = max_stop_rate(dt);
     let build = |k: f64| -> Result<Stop, StopRefusal> {
-        let probe = p.map.stop_at(t0, k, tail, None)?;
+        let profile = Profile::new(k, tail);
+        let braked = t0 + profile.window();
         Ok(p.map
-            .stop_at(t0, k, tail, Some(probe.braked() + stand.unwrap_or(0.0)))?)
+            .stop_with(t0, profile, Some(braked + stand.unwrap_or(0.0)))?)
     };
     // the largest rate within the torque limits (the torque grows with the rate)
     let k_max = max_stop_rate(dt);
     let (k, peak, limited) = match a.tau_max {
         None => (k_max, None, false),
         Some(lim) => {
-            let peak_at = |k: f64| build(k).map(|s| peak(problem, arm, p, &lim, &s));
+            // `M(Q) Q'` per path sample, computed once for all the rates tried
+            let mut along = Along::new(p);
+            let mut peak_at = |k: f64| build(k).map(|s| along.peak(problem, arm, p, &lim, &s));
             let top = peak_at(k_max)?;
             if top <= PEAK_ALLOWED {
                 (k_max, Some(top), false)
             } else {
                 let (mut lo, mut hi, mut at_lo) = (MIN_STOP_RATE, k_max, peak_at(MIN_STOP_RATE)?);
                 if at_lo <= PEAK_ALLOWED {
+                    // to 1/2¹² of the range: about a hundredth of a 1/s
                     for _ in 0..30 {
                         let mid = 0.5 * (lo + hi);
                         let f = peak_at(mid)?;
@@ -167,28 +171,49 @@ pub fn plan_stop(
     })
 }
 
-/// The largest `|τ_j| / lim_j` of the stop's braking and rise along the path.
-fn peak(problem: &Problem, arm: usize, p: &PlanTask, lim: &JVec, stop: &Stop) -> f64 {
-    let a = &problem.arms[arm];
-    let n = a.arm.dof();
-    let samples: Vec<_> = p.path.samples().collect();
-    let last = samples.len() - 1;
-    let w = stop.window();
-    let rise = stop.resume.unwrap_or(stop.braked());
-    let mut worst = 0.0_f64;
-    for (from, _) in [(stop.t0, 0), (rise, 1)] {
-        for i in 0..=TORQUE_SAMPLES {
-            let t = from + w * i as f64 / TORQUE_SAMPLES as f64;
-            let (phi, d1, d2) = stop.eval(t);
-            let u = ((phi - p.start) / p.t_f).clamp(0.0, 1.0);
-            let k = ((u * last as f64).round() as usize).min(last);
-            let (_, q, dq, inertial, gravity) = samples[k];
-            let mass = a.arm.dynamics(q, &JVec::zeros()).mass;
-            let tau = inertial * (d1 * d1 / (p.t_f * p.t_f)) + gravity + mass * dq * (d2 / p.t_f);
-            for j in 0..n {
-                worst = worst.max(tau[j].abs() / lim[j]);
+/// A motion's path samples with `M(Q) Q'` computed where a stop's torque needs it.
+struct Along<'a> {
+    samples: Vec<(f64, &'a JVec, &'a JVec, &'a JVec, &'a JVec)>,
+    mdq: Vec<Option<JVec>>,
+}
+
+impl<'a> Along<'a> {
+    fn new(p: &'a PlanTask) -> Self {
+        let samples: Vec<_> = p.path.samples().collect();
+        let mdq = vec![None; samples.len()];
+        Self { samples, mdq }
+    }
+
+    /// The largest `|τ_j| / lim_j` of the stop's braking and rise along the path.
+    fn peak(
+        &mut self,
+        problem: &Problem,
+        arm: usize,
+        p: &PlanTask,
+        lim: &JVec,
+        stop: &Stop,
+    ) -> f64 {
+        let a = &problem.arms[arm];
+        let n = a.arm.dof();
+        let last = self.samples.len() - 1;
+        let w = stop.window();
+        let rise = stop.resume.unwrap_or(stop.braked());
+        let mut worst = 0.0_f64;
+        for from in [stop.t0, rise] {
+            for i in 0..=TORQUE_SAMPLES {
+                let t = from + w * i as f64 / TORQUE_SAMPLES as f64;
+                let (phi, d1, d2) = stop.eval(t);
+                let u = ((phi - p.start) / p.t_f).clamp(0.0, 1.0);
+                let k = ((u * last as f64).round() as usize).min(last);
+                let (_, q, dq, inertial, gravity) = self.samples[k];
+                let mdq =
+                    *self.mdq[k].get_or_insert_with(|| a.arm.dynamics(q, &JVec::zeros()).mass * dq);
+                let tau = inertial * (d1 * d1 / (p.t_f * p.t_f)) + gravity + mdq * (d2 / p.t_f);
+                for j in 0..n {
+                    worst = worst.max(tau[j].abs() / lim[j]);
+                }
             }
         }
+        worst
     }
-    worst
 }

@@ -527,7 +527,12 @@ impl Retimer {
                 at,
                 duration,
                 mode,
-            } => match (mode, self.on_path(t, arm, duration)) {
+            } => match (
+                mode,
+                (mode == PauseMode::OnPath)
+                    .then(|| self.on_path(t, arm, duration))
+                    .flatten(),
+            ) {
                 (PauseMode::OnPath, Some((cause, text, record))) => {
                     stop = record;
                     (cause, text)
@@ -679,6 +684,30 @@ impl Retimer {
             });
         }
         let refused = self.validate(&mut outcome);
+        // the partners were re-timed for the rise assumed, delayed by what certifying took
+        if let Cause::Assume {
+            arm,
+            change: Retime::Go { at, .. },
+            ..
+        } = &cause
+        {
+            self.assumed[*arm] = at + outcome.extra;
+        }
+        // the stop as made (certifying may have stood it longer), or none if not made
+        let stop = stop
+            .filter(|_| {
+                outcome
+                    .changes
+                    .iter()
+                    .any(|(_, c)| matches!(c, Retime::Stop { .. }))
+            })
+            .map(|mut r| {
+                if let Some(w) = r.rising.as_mut() {
+                    w[0] += outcome.extra;
+                    w[1] += outcome.extra;
+                }
+                r
+            });
         // back and risen: it braked on its path no longer
         if let Cause::Stop {
             arm,
@@ -791,8 +820,7 @@ impl Retimer {
         let (problem, plan) = (self.problem.as_ref()?, self.plan.as_ref()?);
         let name = &self.names[arm];
         let line = &self.timing[arm];
-        let later = |task: usize, earliest: f64, text: String| {
-            let next = task + 1;
+        let later = |next: usize, earliest: f64, text: String| {
             let cause = match line.get(next) {
                 Some(m) if m.0 < earliest => Cause::LateStart {
                     arm,
@@ -812,7 +840,7 @@ impl Retimer {
             // standing already: its next task waits out the pause
             let next = line.iter().position(|m| m.0 > t).unwrap_or(line.len());
             return later(
-                next.wrapping_sub(1),
+                next,
                 t + duration,
                 format!(
                     "pause: {name} stands from {t:.3} s for {duration} s (no motion under way)"
@@ -854,7 +882,7 @@ impl Retimer {
             Err(why) => {
                 let arrival = line[task].2;
                 later(
-                    task,
+                    task + 1,
                     arrival + duration,
                     format!(
                         "pause: {name}/{} {why}: it arrives at {arrival:.3} s and stands at its goal for {duration} s",
@@ -983,16 +1011,17 @@ impl Retimer {
         basis
     }
 
-    /// Applies each arm's changes to its mirrored controller; an arm whose changes its
-    /// controller refuses keeps its previous timing (its changes are dropped from the
-    /// outcome), named as `(arm, task, why)`. So no re-timing handed to the command source
-    /// can end the run.
+    /// Applies each arm's changes to its mirrored controller; if a controller would refuse
+    /// its arm's changes, no arm's are applied (they were propagated and certified together)
+    /// and the cell keeps its timing, the refusal named as `(arm, task, why)`. So no
+    /// re-timing handed to the command source can end the run.
     fn validate(&mut self, outcome: &mut online::Outcome) -> Vec<(usize, usize, String)> {
         let Some(mirror) = self.mirror.as_mut() else {
             return Vec::new();
         };
         let mut refused = Vec::new();
-        for (arm, ctrl) in mirror.iter_mut().enumerate() {
+        let mut trials = Vec::new();
+        for (arm, ctrl) in mirror.iter().enumerate() {
             let mine: Vec<Retime> = outcome
                 .changes
                 .iter()
@@ -1004,17 +1033,22 @@ impl Retimer {
             }
             let mut trial = ctrl.clone();
             match trial.retime(&mine) {
-                Ok(()) => *ctrl = trial,
-                Err(e) => {
-                    outcome.changes.retain(|c| c.0 != arm);
-                    outcome.paths.retain(|p| p.0 != arm);
-                    refused.push((
-                        arm,
-                        mine[0].task(),
-                        format!("not applied, the arm keeps its timing: {e}"),
-                    ));
-                }
+                Ok(()) => trials.push((arm, trial)),
+                Err(e) => refused.push((
+                    arm,
+                    mine[0].task(),
+                    format!("not applied, the cell keeps its timing: {e}"),
+                )),
             }
+        }
+        // the others' changes were propagated and certified with the refused ones: all or none
+        if refused.is_empty() {
+            for (arm, trial) in trials {
+                mirror[arm] = trial;
+            }
+        } else {
+            outcome.changes.clear();
+            outcome.paths.clear();
         }
         refused
     }

@@ -384,14 +384,17 @@ impl Loop<'_> {
                 self.retimer
                     .tick(scenario, tick, t, &states, &holds, source.faults())
             };
+            if extend
+                && !step.records.is_empty()
+                && let Some(end) = self.retimer.latest_arrival()
+            {
+                let want = ((end + kairos_scenario::SETTLE_TIME) / dt - 1e-9).ceil() as u64;
+                ticks = ticks.max(want.min(scenario.max_ticks()));
+            }
             if !step.changes.is_empty() {
                 source
                     .retime(tick, self.retimer.version(), &step.changes)
                     .map_err(|e| self.source_error(e))?;
-                if extend && let Some(end) = self.retimer.latest_arrival() {
-                    let want = ((end + kairos_scenario::SETTLE_TIME) / dt - 1e-9).ceil() as u64;
-                    ticks = ticks.max(want.min(scenario.max_ticks()));
-                }
                 for (arm, change) in &step.changes {
                     let k = change.task();
                     if let (Some((start, t_f)), Some(arrival)) =

@@ -609,27 +609,41 @@ fn a_hold_by_the_runtime_inside_a_scenario_pause_leaves_the_pause_in_charge() {
 /// re-timing handed to the controllers is valid (the in-process controllers refuse an
 /// invalid one, and the run would end), the run ends with its summary, and no figure in it
 /// is NaN. The holds come from a fake source (no clock): the same pattern every run.
-/// Every number in a JSON value is finite (serde writes NaN as `null`: a `null` figure is
-/// one the summary could not give, which only `arrival_error` of a task that never arrived
-/// may be, with its `distance_left` beside it).
+/// Every figure of a summary is a finite number: serde writes NaN as `null`, so a `null`
+/// is a figure the summary could not give — allowed only where the field says so (an
+/// optional figure, or the figures of a task the run ended before it reached — its
+/// arrival, its subtask's values — `distance_left` beside them).
 fn check_figures(v: &serde_json::Value, path: &str, bad: &mut Vec<String>) {
+    const OPTIONAL: [&str; 5] = [
+        "time_within_1mm",
+        "arrival_tolerance",
+        "arrived",
+        "peak_torque",
+        "schedule",
+    ];
     match v {
         serde_json::Value::Object(m) => {
+            let unreached = m
+                .get("distance_left")
+                .is_some_and(serde_json::Value::is_number);
             for (k, x) in m {
                 let p = format!("{path}.{k}");
-                if x.is_null() && k == "arrival_error" && !m["distance_left"].is_number() {
-                    bad.push(format!("{p}: null without distance_left"));
+                let allowed = OPTIONAL.contains(&k.as_str())
+                    || (unreached
+                        && ["arrival_error", "subtask_start", "subtask_end"].contains(&k.as_str()));
+                if x.is_null() && !allowed {
+                    bad.push(format!("{p}: null"));
                 }
                 check_figures(x, &p, bad);
             }
         }
         serde_json::Value::Array(a) => {
             for (i, x) in a.iter().enumerate() {
+                if x.is_null() {
+                    bad.push(format!("{path}[{i}]: null"));
+                }
                 check_figures(x, &format!("{path}[{i}]"), bad);
             }
-        }
-        serde_json::Value::Number(n) if !n.as_f64().is_some_and(f64::is_finite) => {
-            bad.push(format!("{path}: {n}"))
         }
         _ => {}
     }
@@ -686,6 +700,8 @@ fn random_holds_never_end_a_run_and_every_re_timing_applied_is_valid() {
     }
     println!("{retimings} re-timings, {refused} refused (named in the summary)");
     assert!(retimings > 50, "the holds were followed: {retimings}");
+    // every re-timing the propagation made was valid for the controllers
+    assert_eq!(refused, 0);
 }
 
 /// An arm the runtime holds mid-motion (right, 0.4 s to 0.8 s, as for deadline misses):
