@@ -1,5 +1,5 @@
-//! The optimiser measured against the greedy on seeded random cells (README, "The
-//! optimiser"): `cargo run --release --example optimiser_suite -- suite [CELLS]` prints the
+//! The optimiser measured against the greedy on seeded random cells (docs/optimiser.md,
+//! "Figures"): `cargo run --release --example optimiser_suite -- suite [CELLS]` prints the
 //! table of greedy / optimal, optimal / collision-free bound, proofs and their time, and
 //! runs every optimal schedule in-process at 1 ms (contacts, margin, limits, sync);
 //! `… -- anytime [CELLS]` prints the gap against time of 8 arms × 3 tasks (10 s each) as

@@ -113,7 +113,7 @@ fn continuous_coupling_is_scheduled_for_its_own_execution() {
     s.coupling = kairos_scenario::Coupling::Continuous;
     let (timing, _) = common::scheduled(&s);
     let summary = run(&s, &timing);
-    assert_eq!(summary.coupling, "continuous");
+    assert_eq!(summary.coupling, kairos_scenario::Coupling::Continuous);
     assert!(min_clearance(&summary) >= s.margin);
     for (spec, arm) in s.arms.iter().zip(&summary.arms) {
         let lim = spec.tau_max.expect("limits");

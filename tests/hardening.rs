@@ -1,5 +1,5 @@
-//! Hostile inputs (issue 12): files whose counts would exhaust memory or time, absurd but
-//! finite numbers, special files, a run that misses its goal, a closed stdout. Each is
+//! Hostile inputs (issue 12; the outputs' half, issue 22, is `tests/outputs.rs`): files
+//! whose counts would exhaust memory or time, absurd but finite numbers, special files, a run that misses its goal, a closed stdout. Each is
 //! refused where it enters, with exit 2 and one located line, or reported as what it is —
 //! never a panic, an abort, a hang or a success.
 
@@ -467,22 +467,25 @@ fn a_task_that_misses_its_arrival_tolerance_fails_the_run_with_exit_4() {
     assert_eq!(task["arrival_tolerance"], 1e-6);
     assert_eq!(task["arrived"], true);
     // On rapier its own default.
-    let summary = dir.join("rapier.json");
-    let (code, _, err) = kairos_texts(&[
-        "run",
-        scenario_path("paper/case1.toml").to_str().unwrap(),
-        "--in-process",
-        "--no-log",
-        "--plant",
-        "rapier",
-        "--summary",
-        summary.to_str().unwrap(),
-    ]);
-    assert_eq!(code, 0, "{err}");
-    assert_eq!(
-        json(&summary)["arms"][0]["tasks"][0]["arrival_tolerance"],
-        1e-5
-    );
+    #[cfg(feature = "rapier")]
+    {
+        let summary = dir.join("rapier.json");
+        let (code, _, err) = kairos_texts(&[
+            "run",
+            scenario_path("paper/case1.toml").to_str().unwrap(),
+            "--in-process",
+            "--no-log",
+            "--plant",
+            "rapier",
+            "--summary",
+            summary.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert_eq!(
+            json(&summary)["arms"][0]["tasks"][0]["arrival_tolerance"],
+            1e-5
+        );
+    }
     // Below what the plant can reach (it reaches 1.6e-14 m): a miss, reported and failing
     // the run after every output is written.
     let tight = write(
@@ -554,7 +557,7 @@ fn a_task_that_misses_its_arrival_tolerance_fails_the_run_with_exit_4() {
     );
     let (code, _, err) = kairos_texts(&["run", &strict, "--in-process", "--no-log"]);
     assert_eq!(code, 4, "{err}");
-    // The linear closed loop predicts 0.519 m (README).
+    // The linear closed loop predicts 0.519 m (docs/method.md).
     assert!(
         err.contains("arrival error 5.1") && err.contains("over its tolerance 1e-2 m"),
         "{err}"

@@ -6,11 +6,14 @@
 mod common;
 
 use common::{kairos_texts, shipped};
-use kairos_log::{ArmState, LogFile};
+#[cfg(feature = "multi-process")]
+use kairos_log::ArmState;
+use kairos_log::LogFile;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
-use std::time::Duration;
+use std::process::Command;
+#[cfg(feature = "multi-process")]
+use std::{process::Stdio, time::Duration};
 
 /// `kairos log recover INPUT OUTPUT`.
 fn recover_cli(input: &Path, output: &Path) -> (i32, String, String) {
@@ -104,7 +107,13 @@ fn a_log_read_back_recomputes_the_runs_own_summary() {
     // Records written first / last.
     let run_meta = file.metadata("run").unwrap();
     assert_eq!(run_meta["scenario"], "four-arms");
-    assert_eq!(run_meta["mode"], "lock-step");
+    // A run is multi-process (lock-step) unless this build has no multi-process runtime.
+    let mode = if cfg!(feature = "multi-process") {
+        "lock-step"
+    } else {
+        "in-process"
+    };
+    assert_eq!(run_meta["mode"], mode);
     assert_eq!(file.metadata("results").unwrap()["status"], "completed");
     let scenario = file.attachment("four-arms.toml").unwrap();
     assert_eq!(
@@ -119,7 +128,9 @@ fn a_log_read_back_recomputes_the_runs_own_summary() {
 fn a_disturbed_runs_log_recomputes_its_re_timed_summary_and_logs_each_re_timing() {
     let dir = common::scratch("log-retime");
     for rel in ["cell/handover-late.toml", "cell/four-arms-pause.toml"] {
-        let (log, summary) = run_logged(&dir, &shipped(rel), &["--in-process"]);
+        // a log is never replaced: each run its own directory
+        let each = dir.join(rel.replace('/', "-"));
+        let (log, summary) = run_logged(&each, &shipped(rel), &["--in-process"]);
         let run = json(&summary);
         let file = LogFile::open(&log).unwrap();
         let ours = serde_json::to_value(kairos_sim::runlog::recompute(&file).unwrap()).unwrap();
@@ -174,6 +185,7 @@ fn the_python_reader_validates_every_message_and_reads_the_records() {
 }
 
 #[test]
+#[cfg(feature = "multi-process")]
 fn multi_process_and_in_process_logs_hold_identical_messages() {
     let dir = common::scratch("log-ident");
     let s = shipped("cell/handover.toml");
@@ -239,6 +251,7 @@ fn every_log_compression_is_read_by_inspect_recover_and_python() {
 }
 
 /// A long real-time run: (child, log path).
+#[cfg(feature = "multi-process")]
 fn start_long(dir: &Path) -> (std::process::Child, PathBuf) {
     let text = std::fs::read_to_string(shipped("cell/handover.toml")).unwrap();
     let text = text.replacen("dt = 0.001", "dt = 0.001\nduration = 600.0", 1);
@@ -262,6 +275,7 @@ fn start_long(dir: &Path) -> (std::process::Child, PathBuf) {
     (child, log)
 }
 
+#[cfg(feature = "multi-process")]
 fn partial(log: &Path) -> PathBuf {
     let mut p = log.as_os_str().to_owned();
     p.push(".partial");
@@ -269,6 +283,7 @@ fn partial(log: &Path) -> PathBuf {
 }
 
 /// Waits until the run has flushed at least `bytes` of log.
+#[cfg(feature = "multi-process")]
 fn wait_for_log(log: &Path, bytes: u64) {
     let p = partial(log);
     for _ in 0..6000 {
@@ -281,6 +296,7 @@ fn wait_for_log(log: &Path, bytes: u64) {
 }
 
 #[test]
+#[cfg(feature = "multi-process")]
 fn a_killed_run_leaves_a_partial_log_that_recovers_up_to_the_last_flush() {
     let dir = common::scratch("log-crash");
     let (mut child, log) = start_long(&dir);
@@ -354,6 +370,7 @@ fn a_killed_run_leaves_a_partial_log_that_recovers_up_to_the_last_flush() {
 }
 
 #[test]
+#[cfg(feature = "multi-process")]
 fn sigterm_finishes_a_valid_log() {
     let dir = common::scratch("log-term");
     let (child, log) = start_long(&dir);
@@ -427,8 +444,9 @@ fn bad_logs_are_refused_with_exit_2_and_nothing_written() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// An output path that cannot be written is refused before any work (exit 2), naming it.
 #[test]
-fn recover_exits_1_when_its_output_cannot_be_written() {
+fn recover_refuses_an_output_that_cannot_be_written() {
     let dir = common::scratch("log-recover-out");
     let (log, _) = run_logged(&dir, &shipped("paper/case1.toml"), &[]);
     // A regular file as the output's parent: no directory can be made there, even by root
@@ -437,11 +455,15 @@ fn recover_exits_1_when_its_output_cannot_be_written() {
     std::fs::write(&file, "").unwrap();
     let out = file.join("out.mcap");
     let (code, _, err) = recover_cli(&log, &out);
-    assert_eq!(code, 1, "{err}");
+    assert_eq!(code, 2, "{err}");
     assert!(
-        err.contains(file.to_str().unwrap()),
+        err.contains(&format!(
+            "{} is a regular file, not a directory",
+            file.display()
+        )),
         "names the path: {err}"
     );
+    assert!(!out.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

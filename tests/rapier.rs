@@ -3,6 +3,7 @@
 //! written collides on both plants — capsules overlap on the exact plant, bodies push each
 //! other on rapier —, multi-process runs equal in-process ones, and bad plant settings are
 //! refused with a located error.
+#![cfg(feature = "rapier")]
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 mod common;
@@ -323,8 +324,15 @@ fn a_real_time_run_steps_rapier_too() {
     assert!(code == 0 || code == 4 || code == 5, "exit {code}: {err}");
     let v: Value = serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap();
     assert_eq!(v["runtime"]["mode"], "realtime");
-    // Paced by the wall clock on a busy machine, misses may replace commands: only that
-    // every tick ran is certain.
-    assert_eq!(v["ticks"].as_u64(), Some(4334));
+    // Paced by the wall clock on a busy machine, misses may replace commands: every planned
+    // tick ran, and more only where the runtime held an arm long enough for the re-timer
+    // to move its arrivals (the run then extends to the re-timed last arrival).
+    let ticks = v["ticks"].as_u64().unwrap();
+    let retimed = v["retimes"].as_array().is_some_and(|r| !r.is_empty());
+    assert!(
+        ticks == 4334 || (ticks > 4334 && retimed),
+        "{ticks} ticks, retimes {}",
+        v["retimes"]
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

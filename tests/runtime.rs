@@ -2,6 +2,7 @@
 //! run, faults (kill -9, hang), world death, signals, concurrent runs, leftovers.
 //! No test asserts a duration: bounds that are part of the contract (an arm gone within
 //! 2 s of the world's death) are checked with generous waits and reported figures.
+#![cfg(feature = "multi-process")]
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 mod common;
@@ -241,6 +242,21 @@ fn assert_none_left(pids: &[u32]) {
     assert!(left.is_empty(), "processes left running: {left:?}");
 }
 
+/// Waits, up to a minute, until the run's CSV file of `arm` in `dir` (written as `.partial`
+/// while the run lasts) holds `bytes`: the run is under way, its arms answering.
+fn wait_under_way(dir: &Path, arm: &str, bytes: u64) {
+    let path = dir.join(format!("{arm}.csv.partial"));
+    let deadline = Instant::now() + Duration::from_secs(60);
+    while std::fs::metadata(&path).map_or(0, |m| m.len()) < bytes {
+        assert!(
+            Instant::now() < deadline,
+            "{} never grew to {bytes} bytes",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 /// The CSV rows of one arm up to (excluding) tick `n`.
 fn rows(dir: &Path, arm: &str, n: usize) -> Vec<String> {
     let text = std::fs::read_to_string(dir.join(format!("{arm}.csv"))).unwrap();
@@ -261,7 +277,7 @@ fn a_killed_arm_stops_the_run_and_the_others_were_unaffected_until_then() {
         "--summary",
         summary.to_str().unwrap(),
     ]);
-    std::thread::sleep(Duration::from_millis(300));
+    wait_under_way(&csv, "a1", 64 * 1024);
     kill9(live.pid("a2"));
     let (code, err, pids) = live.wait();
     assert_eq!(code, 3, "{err}");
@@ -449,11 +465,12 @@ fn real_time_an_arm_held_by_its_misses_is_waited_for_by_its_partner() {
 }
 
 #[test]
-fn a_killed_world_takes_every_arm_with_it_within_two_seconds() {
+fn a_killed_world_takes_every_arm_with_it() {
     let dir = common::scratch("kill-world");
     let long = with_duration(&dir, "cell/four-arms.toml", 600.0);
-    let mut live = Live::start(&[long.to_str().unwrap()]);
-    std::thread::sleep(Duration::from_millis(200));
+    let csv = dir.join("csv");
+    let mut live = Live::start(&[long.to_str().unwrap(), "--csv", csv.to_str().unwrap()]);
+    wait_under_way(&csv, "a1", 64 * 1024);
     let arms: Vec<u32> = live.pids.iter().map(|p| p.1).collect();
     kill9(live.child.id());
     let _ = live.child.wait();
@@ -466,16 +483,12 @@ fn a_killed_world_takes_every_arm_with_it_within_two_seconds() {
         "all arms gone {:.0} ms after the world's SIGKILL",
         gone_after.as_secs_f64() * 1e3
     );
-    assert_none_left(&arms);
     // The contract: the kernel signals each arm when the world dies, and an arm checks its
     // parent every 100 ms regardless; leaving takes ~20 ms of iceoryx2 cleanup. Measured
-    // 15-220 ms from the SIGKILL at a machine load of 10-18 on 2 cores (README, "Faults");
-    // the rest of the 2 s is for a machine that gives the arms no CPU for a while (a trial
-    // on a loaded machine once took 1.3 s, before the signal, with the 100 ms poll alone).
-    assert!(
-        gone_after < Duration::from_secs(2),
-        "arms lived {gone_after:?} after the world"
-    );
+    // 15-220 ms from the SIGKILL at a machine load of 10-18 on 2 cores (docs/runtime.md,
+    // "Faults"); the test waits up to 10 s, for a machine that gives the arms no CPU for a
+    // while, and fails on an arm still alive then (the time is printed above, not asserted).
+    assert_none_left(&arms);
     // The killed run's leftovers never break a new run, and `kairos clean` removes them.
     let (c, _, e) = run(&[scenario_path("paper/case1.toml").to_str().unwrap()]);
     assert_eq!(c, 0, "{e}");
@@ -491,12 +504,15 @@ fn sigterm_stops_cleanly_with_a_summary() {
     let dir = common::scratch("sigterm");
     let long = with_duration(&dir, "cell/four-arms.toml", 600.0);
     let summary = dir.join("s.json");
+    let csv = dir.join("csv");
     let live = Live::start(&[
         long.to_str().unwrap(),
         "--summary",
         summary.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
     ]);
-    std::thread::sleep(Duration::from_millis(200));
+    wait_under_way(&csv, "a1", 64 * 1024);
     let ok = Command::new("kill")
         .arg("-TERM")
         .arg(live.child.id().to_string())

@@ -1,4 +1,4 @@
-//! Cells of the 10 000-cell soak (`scenarios/sweeps/soak-10000.toml`, README "Soak") kept
+//! Cells of the 10 000-cell soak (`scenarios/sweeps/soak-10000.toml`, docs/soak.md) kept
 //! as tests, scheduled and run in-process with the checks the soak makes of every row: no
 //! contact, the margin kept, every figure finite, no torque above its limit, every arrival
 //! on its goal.
@@ -63,7 +63,7 @@ fn the_slowest_cell_of_the_soak_is_refused_as_a_fold() {
 #[test]
 fn the_slowest_cell_of_the_soak_is_refused_as_singular_with_links_in_parallel_planes() {
     // Without self-collision the cell is the soak's: arm a0's second task used to be
-    // retimed from 3.8 s to 302 s by the certification's re-planning (README, "Soak": the
+    // retimed from 3.8 s to 302 s by the certification's re-planning (docs/soak.md: the
     // makespan outliers). Its sampled execution leaves the planned path near the singular
     // posture (0.88 rad at its shortest duration, 4.4x its torque limit): refused, located.
     let path = root().join("tests/soak/cell-280.toml");

@@ -4,6 +4,7 @@
 //! every one must answer exactly what the controllers compute, per tick and per integrator
 //! stage, report a failing controller as that arm's error at that tick, and run a cell to the
 //! same summary.
+#![cfg(feature = "multi-process")]
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 mod common;
@@ -108,7 +109,7 @@ fn sampled_commands_are_exactly_the_controllers() {
     let n = s.arms.len();
     for kind in KINDS {
         with_source(kind, &s, &timing, |source| {
-            let mut out = vec![kairos_runtime::msg::idle_command(); n];
+            let mut out = vec![Command::idle(); n];
             // Ticks spread over the whole run: before, during and after every motion.
             for tick in (0..timing.ticks()).step_by(97) {
                 let t = tick as f64 * s.dt;
@@ -137,7 +138,7 @@ fn stage_torques_are_exactly_the_controllers() {
     let n = s.arms.len();
     for kind in KINDS {
         with_source(kind, &s, &timing, |source| {
-            let mut out = vec![kairos_runtime::msg::idle_command(); n];
+            let mut out = vec![Command::idle(); n];
             for tick in (0..timing.ticks()).step_by(211) {
                 let t = tick as f64 * s.dt;
                 let states = states_at(&s, tick);
@@ -163,7 +164,7 @@ fn a_failing_controller_is_that_arms_error_at_that_tick() {
     let n = s.arms.len();
     for kind in KINDS {
         with_source(kind, &s, &timing, |source| {
-            let mut out = vec![kairos_runtime::msg::idle_command(); n];
+            let mut out = vec![Command::idle(); n];
             let mut states: Vec<JointState> =
                 s.arms.iter().map(|a| JointState::at_rest(a.q0)).collect();
             source.commands(0, 0.0, &states, &mut out).unwrap();

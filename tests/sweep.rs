@@ -281,7 +281,7 @@ fn bad_sweep_files_are_located_one_line_errors() {
             &axis("dt", "values = [0.001]"),
             &["--shard", "3/3"]
         ),
-        "kairos: bad.toml:1:1: --shard: shard 3 out of range: the shards are 0 to 2"
+        "kairos: --shard: shard 3 out of range: the shards are 0 to 2"
     );
     assert_eq!(
         bad("base", "base = \"nope/missing.toml\"\n", &[]),

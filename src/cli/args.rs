@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use kairos_log::LogCompression;
+#[cfg(feature = "multi-process")]
 use kairos_runtime::{OnFault, WaitStrategy};
 use kairos_scenario::{Coupling, PlantKind};
 use std::path::PathBuf;
@@ -25,6 +26,7 @@ pub enum Command {
     /// built-in default cell (scenarios/cell/handover.toml).
     Run(RunArgs),
     /// One arm's controller process (started by `kairos run`; reads its setup on stdin).
+    #[cfg(feature = "multi-process")]
     #[command(hide = true)]
     Arm {
         /// The arm's name (for `ps`; the setup says which arm it is).
@@ -45,12 +47,14 @@ pub enum Command {
         #[command(subcommand)]
         what: LogWhat,
     },
-    /// Measure the multi-process runtime on this machine (see README, performance).
+    /// Measure the multi-process runtime on this machine (see docs/performance.md).
+    #[cfg(feature = "multi-process")]
     Bench {
         #[command(subcommand)]
         what: BenchWhat,
     },
     /// Remove the iceoryx2 leftovers of killed kairos runs (runs still alive are kept).
+    #[cfg(feature = "multi-process")]
     Clean {
         /// Also remove runs whose files changed in the last 10 s (none may be starting).
         #[arg(long)]
@@ -150,6 +154,9 @@ pub enum LogWhat {
         input: PathBuf,
         /// The file to write.
         output: PathBuf,
+        /// Replace a file at OUTPUT (a log is never replaced otherwise).
+        #[arg(long)]
+        force: bool,
     },
 }
 
@@ -256,8 +263,8 @@ pub struct RunArgs {
     #[arg(long)]
     pub in_process: bool,
     /// How processes wait for each other's samples; `auto`: hybrid in lock-step; in real
-    /// time yield when every process has a core to spare, else block (README, "Real time
-    /// under load"); the run prints which and why.
+    /// time yield when every process has a core to spare, else block (docs/performance.md,
+    /// "Real time under load"); the run prints which and why.
     #[arg(long, value_enum, default_value_t = RunWait::Auto)]
     pub wait: RunWait,
     /// Pace the run by the wall clock at HZ ticks per second (default 1/dt); commands that
@@ -287,6 +294,9 @@ pub struct RunArgs {
     /// Do not write a log.
     #[arg(long)]
     pub no_log: bool,
+    /// Replace a finished log at the --log path (a log is never replaced otherwise).
+    #[arg(long)]
+    pub force: bool,
     /// Flush the log every S seconds of simulated time (a killed run loses at most that).
     #[arg(long, value_name = "S", default_value_t = 0.5)]
     pub log_flush: f64,
@@ -333,6 +343,7 @@ impl Default for RunArgs {
             inject_stall: Vec::new(),
             log: None,
             no_log: false,
+            force: false,
             log_flush: 0.5,
             scene_rate: 50.0,
             clearance_rate: 50.0,
@@ -375,6 +386,7 @@ pub enum WaitArg {
     Hybrid,
 }
 
+#[cfg(feature = "multi-process")]
 impl From<WaitArg> for WaitStrategy {
     fn from(w: WaitArg) -> Self {
         match w {
@@ -401,6 +413,7 @@ pub enum RunWait {
     Hybrid,
 }
 
+#[cfg(feature = "multi-process")]
 impl RunWait {
     /// The strategy for a run of `arms` arm processes, real-time paced or not, on this
     /// machine's cores; with the reason when it was chosen for the user (`auto`).
@@ -455,6 +468,7 @@ pub enum OnFaultArg {
     Hold,
 }
 
+#[cfg(feature = "multi-process")]
 impl From<OnFaultArg> for OnFault {
     fn from(f: OnFaultArg) -> Self {
         match f {
@@ -527,6 +541,14 @@ pub enum SweepWhat {
         /// Where the merged sweep goes.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+    },
+    /// Print the scenario of one variant (row INDEX) as the sweep ran it, from the inputs
+    /// its directory keeps: `kairos run` of it reproduces the row's figures.
+    Show {
+        /// The sweep's output directory.
+        dir: PathBuf,
+        /// The row's index (the `index` column of results.csv).
+        index: u64,
     },
     /// Print a finished sweep's report: rows by status, and per metric min / median / p95
     /// / max, overall and by each axis value (also printed at the end of every sweep).

@@ -123,7 +123,7 @@ fn rate(x: f64) -> String {
 }
 
 impl IpcBench {
-    /// The figures as markdown tables, ready to paste into README: lock-step throughput,
+    /// The figures as markdown tables, ready to paste into docs/performance.md: lock-step throughput,
     /// real-time misses per strategy, and per arm count the strategy that missed least
     /// beside the default `kairos run` takes on this machine.
     pub fn markdown(&self) -> String {
@@ -255,7 +255,7 @@ fn run_logged(
             &timing,
             schedule.as_ref(),
             &kairos_sim::runlog::RunInfo {
-                mode: mode.name().into(),
+                mode: mode.run_mode(),
                 plant: s.plant,
                 wait: wait.name().into(),
                 wait_reason: None,
@@ -494,7 +494,7 @@ fn load_note() -> String {
     }
 }
 
-/// The rows as the README's log-cost table (Markdown): one line per compression.
+/// The rows as docs/performance.md's log-cost table (Markdown): one line per compression.
 pub fn log_table(rows: &[LogRow], o: &LogBenchOptions) -> String {
     let mut t = format!(
         "| compression | bytes per arm-tick | messages/s | lock-step {} arms, ticks/s without / with the log | overhead (target ≤ 25 %) | real time 1 kHz, {} arms, {} s: misses without / with |\n| --- | --- | --- | --- | --- | --- |\n",
@@ -691,8 +691,7 @@ fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
     if let Some(p) = json {
         let text = serde_json::to_string_pretty(&result)
             .map_err(|e| Failure::run(format!("bench: {e}")))?;
-        write_file(&p, &(text + "\n"))
-            .map_err(|e| Failure::run(format!("{}: cannot write: {e}", p.display())))?;
+        write_file("bench", &p, &(text + "\n"))?;
     }
     Ok(())
 }

@@ -118,14 +118,22 @@ pub fn schema(
         (Some(SchemaWhich::Scenario), None) => print!("{}", scenario()),
         (Some(SchemaWhich::Sweep), None) => print!("{}", sweep()),
         (None, Some(dir)) => {
-            for (name, text) in [
+            let files = [
                 (kairos_scenario::schema::SCENARIO_SCHEMA_FILE, scenario()),
                 (kairos_sweep::file::SWEEP_SCHEMA_FILE, sweep()),
-            ] {
+            ];
+            let names = files.iter().map(|(n, _)| (*n).to_owned()).collect();
+            super::paths::check(kairos_files::Plan::new().dir("--write", dir, names))?;
+            let mut failed = Vec::new();
+            for (name, text) in files {
                 let p = dir.join(name);
-                write_file(&p, &text)
-                    .map_err(|e| Failure::run(format!("{}: cannot write: {e}", p.display())))?;
-                outln!("{}", p.display());
+                match write_file("schema", &p, &text) {
+                    Ok(()) => outln!("{}", p.display()),
+                    Err(f) => failed.push(f.message),
+                }
+            }
+            if !failed.is_empty() {
+                return Err(Failure::run(failed.join("; ")));
             }
         }
         _ => {

@@ -4,11 +4,14 @@
 #[macro_use]
 mod out;
 mod args;
+#[cfg(feature = "multi-process")]
 mod bench;
 mod check;
 mod paths;
 mod plot;
 mod print;
+mod processes;
+mod progress;
 mod report;
 mod run;
 mod sweep;
@@ -16,7 +19,6 @@ mod tools;
 
 use args::{Cli, Command, LogWhat};
 use clap::Parser;
-use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// A failure and the exit code it maps to: 2 for bad input, 1 for a failed run or output,
@@ -44,15 +46,29 @@ impl Failure {
 /// Parses the command line, runs the subcommand, maps its failure to an exit code.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // A file over the size limit (`ulimit -f`) is a write error naming the file (EFBIG),
+    // not a death by SIGXFSZ that leaves every other output unwritten.
+    let _ = signal_hook::flag::register(
+        signal_hook::consts::SIGXFSZ,
+        std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false)),
+    );
     let result = match cli.command {
         Command::Run(args) => run::run(&args),
+        #[cfg(feature = "multi-process")]
         Command::Arm { .. } => tools::arm(),
+        #[cfg(feature = "multi-process")]
         Command::Clean { now } => tools::clean(now),
+        #[cfg(feature = "multi-process")]
         Command::Bench { what } => bench::command(what),
         Command::Inspect { log, json } => tools::inspect(&log, json),
         Command::Log {
-            what: LogWhat::Recover { input, output },
-        } => tools::recover(&input, &output),
+            what:
+                LogWhat::Recover {
+                    input,
+                    output,
+                    force,
+                },
+        } => tools::recover(&input, &output, force),
         Command::Sweep(args) => sweep::command(&args),
         Command::Check { files } => check::check(&files),
         Command::Schema { which, write } => check::schema(which, write.as_deref()),
@@ -90,7 +106,8 @@ pub fn main() -> ExitCode {
 }
 
 /// The running `kairos` executable (spawned again as `kairos arm`).
-fn kairos_exe() -> Result<PathBuf, Failure> {
+#[cfg(feature = "multi-process")]
+fn kairos_exe() -> Result<std::path::PathBuf, Failure> {
     std::env::current_exe()
         .map_err(|e| Failure::run(format!("cannot find the kairos executable: {e}")))
 }

@@ -1,5 +1,10 @@
-//! Where outputs go: the default log path, output files with their directories.
+//! Where outputs go and how they are written: the default log path; every command's
+//! outputs planned and checked together before any work (`kairos_files::Plan`: overlap,
+//! kind of file, writability, free space — a refusal is bad input, exit 2), each written
+//! whole (`.partial`, synced, renamed) with its failure named by path and errno (exit 1).
 
+use super::Failure;
+use kairos_files::{Checked, Plan};
 use std::path::{Path, PathBuf};
 
 /// `runs/<scenario>-<UTC time>.mcap` (`$KAIROS_RUNS_DIR` instead of `runs` if set), not
@@ -30,17 +35,33 @@ pub fn default_log_path(scenario: &str) -> PathBuf {
         std::env::var_os("KAIROS_RUNS_DIR").map_or_else(|| PathBuf::from("runs"), PathBuf::from);
     let mut path = dir.join(format!("{safe}-{stamp}.mcap"));
     let mut k = 1;
-    while path.exists() || path.with_extension("mcap.partial").exists() {
+    while path.exists() || kairos_files::partial_path(&path).exists() {
         path = dir.join(format!("{safe}-{stamp}-{k}.mcap"));
         k += 1;
     }
     path
 }
 
-/// Writes an output file, creating its directory if needed.
-pub fn write_file(path: &Path, text: &str) -> std::io::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir)?;
+/// Checks a command's outputs before it does anything; what the check resolved (a
+/// symlink written through to its target) is said on stderr.
+pub fn check(plan: &Plan) -> Result<Checked, Failure> {
+    let checked = plan.check().map_err(Failure::input)?;
+    for n in &checked.notes {
+        errln!("kairos: {n}");
     }
-    std::fs::write(path, text)
+    Ok(checked)
+}
+
+/// Checks one output file alone; returns where it is written.
+pub fn check_file(flag: &str, path: &Path) -> Result<PathBuf, Failure> {
+    let checked = check(Plan::new().file(flag, path))?;
+    Ok(checked.target(flag).unwrap_or(path).to_owned())
+}
+
+/// Writes an output file whole (creating its directory if needed); `what` names it in
+/// the failure (`summary: o/s.json: cannot write: No space left on device (ENOSPC, …)`).
+pub fn write_file(what: &str, path: &Path, text: &str) -> Result<(), Failure> {
+    kairos_files::write_atomic(path, text.as_bytes())
+        .map(|_| ())
+        .map_err(|e| Failure::run(format!("{what}: {e}")))
 }

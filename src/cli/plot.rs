@@ -37,18 +37,25 @@ pub fn write_run_figures(
     dir: &Path,
     format: Format,
 ) -> Result<(), Failure> {
-    let fail = |e: kairos_plot::PlotError| {
-        Failure::run(format!("{}: cannot write figures: {e}", dir.display()))
-    };
-    let mut files = kairos_plot::figures(scenario, trace, dir, format).map_err(fail)?;
-    let clearance = kairos_plot::smallest_clearance(scenario, trace);
-    let mut chart = kairos_plot::gantt_of_run(scenario, timing, schedule, clearance);
-    chart.self_clearance = kairos_plot::smallest_self_clearance(scenario, trace);
-    files.push(kairos_plot::gantt(dir, &chart, format).map_err(fail)?);
+    let fail = |e: &kairos_plot::PlotError| format!("{}: cannot write figures: {e}", dir.display());
+    // every figure attempted; each failure named
+    let (files, errors) = kairos_plot::figures_each(scenario, trace, dir, format);
+    let mut failed: Vec<String> = errors.iter().map(fail).collect();
     for f in files {
         outln!("figure: {}", f.display());
     }
-    Ok(())
+    let clearance = kairos_plot::smallest_clearance(scenario, trace);
+    let mut chart = kairos_plot::gantt_of_run(scenario, timing, schedule, clearance);
+    chart.self_clearance = kairos_plot::smallest_self_clearance(scenario, trace);
+    match kairos_plot::gantt(dir, &chart, format) {
+        Ok(f) => outln!("figure: {}", f.display()),
+        Err(e) => failed.push(fail(&e)),
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::run(failed.join("; ")))
+    }
 }
 
 /// `kairos plot INPUT --out DIR`: a log's figures from the log alone, or a scenario run now
@@ -66,6 +73,11 @@ pub fn command(input: &Path, out: &Path, format: FormatArg) -> Result<(), Failur
     }
     let log = LogFile::open(input).map_err(Failure::input)?;
     let logged = kairos_sim::runlog::load(&log).map_err(Failure::input)?;
+    let names = kairos_plot::run_figure_files(&logged.scenario, format.into(), false);
+    let out = &super::paths::check(kairos_files::Plan::new().dir("--out", out, names))?
+        .target("--out")
+        .unwrap_or(out)
+        .to_owned();
     if logged.truncated {
         errln!(
             "kairos: {}: the log ends inside a tick; plotting its {} complete tick(s)",
@@ -128,6 +140,7 @@ pub fn schedule_chart(
 /// `kairos foxglove-layout INPUT --out FILE`: the layout for a scenario's logs (a log's own
 /// scenario when INPUT is a log).
 pub fn layout(input: &Path, out: &Path) -> Result<(), Failure> {
+    let target = super::paths::check_file("--out", out)?;
     let scenario = if is_log(input) {
         let log = LogFile::open(input).map_err(Failure::input)?;
         kairos_sim::runlog::load(&log)
@@ -139,8 +152,7 @@ pub fn layout(input: &Path, out: &Path) -> Result<(), Failure> {
     let layout = kairos_log::foxglove_layout(&kairos_sim::runlog::layout_spec(&scenario));
     let text =
         serde_json::to_string_pretty(&layout).map_err(|e| Failure::run(format!("layout: {e}")))?;
-    write_file(out, &(text + "\n"))
-        .map_err(|e| Failure::run(format!("{}: cannot write the layout: {e}", out.display())))?;
+    write_file("layout", &target, &(text + "\n"))?;
     outln!("layout: {}", out.display());
     Ok(())
 }

@@ -80,7 +80,7 @@ pub fn summary(s: &Summary) {
         s.scenario,
         s.ticks,
         s.dt,
-        s.coupling
+        s.coupling.name()
     );
     for arm in &s.arms {
         outln!("arm {}", arm.name);
@@ -133,7 +133,7 @@ pub fn summary(s: &Summary) {
     if let Some(rt) = &s.runtime {
         outln!(
             "runtime: {} ({} wait, {}), {:.0} ticks/s; world stalls {}, world wake-up lateness max {:.0} µs",
-            rt.mode,
+            rt.mode.name(),
             rt.wait,
             rt.scheduling,
             rt.ticks_per_s,
@@ -271,7 +271,12 @@ pub fn inspection(path: &Path, ins: &Inspection) {
     match ins.matches_run_summary {
         Some(true) => outln!("  matches the run's own summary: yes"),
         Some(false) => outln!("  matches the run's own summary: NO"),
-        None => outln!("  no run summary in the log (crashed run?)"),
+        None if kairos_files::in_use(path) => {
+            outln!("  no run summary in the log yet (unfinished: a run is still writing it)")
+        }
+        None => outln!(
+            "  no run summary in the log (unfinished: its writer stopped before finishing it)"
+        ),
     }
 }
 

@@ -8,20 +8,43 @@ use std::path::Path;
 
 /// Reads `dir`, prints its report, writes the JSON and the figures when asked.
 pub fn show(dir: &Path, plot: Option<&Path>, json: Option<&Path>) -> Result<(), Failure> {
+    let mut plan = kairos_files::Plan::new();
+    // the sweep's own files are not to be overwritten by the report's (the directory is
+    // only read: it need not be writable)
+    plan.keep(
+        "DIR",
+        dir,
+        kairos_sweep::output::FILES.map(str::to_owned).to_vec(),
+    );
+    if let Some(p) = json {
+        plan.file("--json", p);
+    }
+    if let Some(d) = plot {
+        plan.dir("--plot", d, Vec::new());
+    }
+    let checked = super::paths::check(&plan)?;
     let data = Data::read(dir).map_err(super::sweep::output_failure)?;
     let report = data.report();
     out!("{}", text(&report));
-    if let Some(path) = json {
-        report
-            .write_json(path)
-            .map_err(super::sweep::output_failure)?;
-        outln!("report: {}", path.display());
+    // both outputs attempted, each failure named
+    let mut failed = Vec::new();
+    if let (Some(given), Some(path)) = (json, checked.target("--json")) {
+        match report.write_json(path) {
+            Ok(()) => outln!("report: {}", given.display()),
+            Err(e) => failed.push(format!("report: {e}")),
+        }
     }
-    if let Some(out) = plot {
-        let n = figures(&data, out)?;
-        outln!("{n} figure(s): {}", out.display());
+    if let Some(out) = checked.target("--plot") {
+        match figures(&data, out) {
+            Ok(n) => outln!("{n} figure(s): {}", out.display()),
+            Err(f) => failed.push(f.message),
+        }
     }
-    Ok(())
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::run(failed.join("; ")))
+    }
 }
 
 /// Writes the figures of `data` into `out`; returns how many files.
@@ -97,6 +120,9 @@ fn stats_line(indent: &str, name: &str, s: &Stats) -> String {
     )
 }
 
+/// The most values of an axis the printed report lists (each with its table).
+const MAX_GROUPS: usize = 20;
+
 /// The report as printed.
 fn text(r: &kairos_sweep::Report) -> String {
     let mut t = format!(
@@ -119,19 +145,35 @@ fn text(r: &kairos_sweep::Report) -> String {
     }
     for a in &r.axes {
         t.push_str(&format!("by {}:\n", a.axis));
-        for g in &a.groups {
-            t.push_str(&format!("  = {}: {}\n", g.value, status_line(&g.status)));
-            t.push_str(&header("    "));
-            // a metric no row has (a single arm's clearance) only clutters the groups
-            for name in REPORT_METRICS.iter().filter(|n| {
-                r.metrics
-                    .get(**n)
-                    .is_some_and(|s| s.count + s.non_finite > 0)
-            }) {
-                if let Some(s) = g.metrics.get(*name) {
-                    t.push_str(&stats_line("    ", name, s));
+        // A value of one row is that row (results.csv has it): no table of its own; and
+        // an axis of more values than a screen holds is left to the JSON report.
+        let (listed, single): (Vec<_>, Vec<_>) = a.groups.iter().partition(|g| g.status.rows != 1);
+        if listed.len() > MAX_GROUPS {
+            t.push_str(&format!(
+                "  {} value(s) of several rows each: more than {MAX_GROUPS}, not listed (the --json report has every one)\n",
+                listed.len()
+            ));
+        } else {
+            for g in listed {
+                t.push_str(&format!("  = {}: {}\n", g.value, status_line(&g.status)));
+                t.push_str(&header("    "));
+                // a metric no row has (a single arm's clearance) only clutters the groups
+                for name in REPORT_METRICS.iter().filter(|n| {
+                    r.metrics
+                        .get(**n)
+                        .is_some_and(|s| s.count + s.non_finite > 0)
+                }) {
+                    if let Some(s) = g.metrics.get(*name) {
+                        t.push_str(&stats_line("    ", name, s));
+                    }
                 }
             }
+        }
+        if !single.is_empty() {
+            t.push_str(&format!(
+                "  {} value(s) of one row each: not listed (each is its row of results.csv)\n",
+                single.len()
+            ));
         }
     }
     t

@@ -2,22 +2,19 @@
 //! pipeline, print, write.
 
 use super::args::{MethodArgs, RunArgs};
-use super::paths::{default_log_path, write_file};
-use super::{Failure, kairos_exe, print};
+use super::paths::{check, default_log_path, write_file};
+use super::processes;
+use super::{Failure, print};
+use kairos_contract::CommandSource;
 use kairos_log::{CreateError, LogOptions};
-use kairos_runtime::CommandSource;
-use kairos_runtime::arm::Injected;
-use kairos_runtime::{Mode, WorldOptions};
 use kairos_scenario::{Coupling, PlantKind, PlantSpec, Scenario, ScheduleMethod};
 use kairos_sim::csv::CsvWriter;
-use kairos_sim::multi::{ArmProcesses, MultiOptions};
 use kairos_sim::runlog::{LogObserver, RunInfo, StartError};
 use kairos_sim::{Fanout, Local, Recorder, Run, RunError, Stop, Timing};
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
-use std::time::Duration;
 
 /// The built-in default cell: a synchronised handover between two arms.
 const DEFAULT_CELL: &str = include_str!("../../scenarios/cell/handover.toml");
@@ -44,10 +41,19 @@ pub fn schedule_only(
     format: kairos_plot::Format,
 ) -> Result<(), Failure> {
     let (mut scenario, _) = load(Some(path))?;
+    let mut plan = kairos_files::Plan::new();
+    if let Some(p) = json {
+        plan.file("--json", p);
+    }
+    if let Some(d) = plot {
+        plan.dir("--plot", d, vec![format!("gantt.{}", format.extension())]);
+    }
+    let targets = check(&plan)?;
     let stop = apply_method(&mut scenario, method)?;
-    let Some(schedule) =
-        kairos_sim::timing::schedule_until(&scenario, stop).map_err(Failure::input)?
-    else {
+    let spinner = super::progress::Spinner::start(scheduling(&scenario));
+    let scheduled = kairos_sim::timing::schedule_until(&scenario, stop).map_err(Failure::input);
+    drop(spinner);
+    let Some(schedule) = scheduled? else {
         return Err(Failure::input(format!(
             "{}: an arm uses the apf controller, which cannot be retimed: nothing to schedule",
             path.display()
@@ -79,8 +85,11 @@ pub fn schedule_only(
         };
         let text = serde_json::to_string_pretty(&explained)
             .map_err(|e| Failure::run(format!("schedule: {e}")))?;
-        write_file(out, &(text + "\n"))
-            .map_err(|e| Failure::run(format!("{}: cannot write schedule: {e}", out.display())))?;
+        write_file(
+            "schedule",
+            targets.target("--json").unwrap_or(out),
+            &(text + "\n"),
+        )?;
         outln!("schedule: {}", out.display());
     }
     if let Some(dir) = plot {
@@ -88,97 +97,6 @@ pub fn schedule_only(
         outln!("figure: {}", file.display());
     }
     Ok(())
-}
-
-/// The multi-process options of `kairos run`, checked, and why the wait strategy was
-/// chosen when `--wait` was not given.
-fn multi_options(
-    args: &RunArgs,
-    scenario: &Scenario,
-) -> Result<(MultiOptions, Option<String>), Failure> {
-    let (wait, wait_reason) = args
-        .wait
-        .strategy(args.realtime.is_some(), scenario.arms.len());
-    let (processes, cores) = (scenario.arms.len() + 1, kairos_runtime::cores());
-    if args.realtime.is_some() && wait == kairos_runtime::WaitStrategy::Poll && processes > cores {
-        return Err(Failure::input(format!(
-            "--wait poll in real time: {} arm process(es) + the world = {processes} spinning processes on {cores} core(s); a spinner keeps its core until the kernel preempts it, so the others miss their deadlines (4 arms on 2 cores missed 167 227 of 240 000 in 60 s). Use --wait block (the default here) or run at most {} arm(s) per host",
-            scenario.arms.len(),
-            cores.saturating_sub(1)
-        )));
-    }
-    if args.timeout_ms == 0 || args.hang_timeout_ms == 0 {
-        return Err(Failure::input(
-            "--timeout-ms and --hang-timeout-ms must be positive",
-        ));
-    }
-    let mode = match args.realtime {
-        None => Mode::LockStep {
-            timeout: Duration::from_millis(args.timeout_ms),
-        },
-        Some(rate) => {
-            let rate_hz = rate.unwrap_or(1.0 / scenario.dt);
-            if !(rate_hz > 0.0 && rate_hz.is_finite() && rate_hz <= 100_000.0) {
-                return Err(Failure::input(format!(
-                    "--realtime {rate_hz}: the rate must be a positive number of ticks per second, at most 100000"
-                )));
-            }
-            if scenario.coupling == Coupling::Continuous {
-                return Err(Failure::input(
-                    "--realtime: continuous coupling asks the arms four times per tick, which a paced run cannot; use --coupling sampled",
-                ));
-            }
-            Mode::RealTime {
-                rate_hz,
-                hold_last: args.hold_last,
-                hang_timeout: Duration::from_millis(args.hang_timeout_ms),
-            }
-        }
-    };
-    let on_fault = args.on_fault.into();
-    let mut inject = Vec::new();
-    for spec in &args.inject_hang {
-        let (name, tick) = spec
-            .split_once('@')
-            .ok_or_else(|| Failure::input(format!("--inject-hang {spec}: expected NAME@TICK")))?;
-        let i = scenario
-            .arms
-            .iter()
-            .position(|a| a.name == name)
-            .ok_or_else(|| Failure::input(format!("--inject-hang {spec}: no arm {name}")))?;
-        let tick = tick
-            .parse()
-            .map_err(|_| Failure::input(format!("--inject-hang {spec}: bad tick")))?;
-        inject.push((i, Injected::HangAt(tick)));
-    }
-    for spec in &args.inject_stall {
-        let bad = || Failure::input(format!("--inject-stall {spec}: expected NAME@TICK+MS"));
-        let (name, rest) = spec.split_once('@').ok_or_else(bad)?;
-        let (tick, ms) = rest.split_once('+').ok_or_else(bad)?;
-        let i = scenario
-            .arms
-            .iter()
-            .position(|a| a.name == name)
-            .ok_or_else(|| Failure::input(format!("--inject-stall {spec}: no arm {name}")))?;
-        let (Ok(tick), Ok(ms)) = (tick.parse(), ms.parse()) else {
-            return Err(bad());
-        };
-        inject.push((i, Injected::StallAt { tick, ms }));
-    }
-    let exe = kairos_exe()?;
-    let opts = MultiOptions {
-        world: WorldOptions {
-            wait,
-            mode,
-            on_fault,
-            startup_timeout: Duration::from_secs(30),
-            dt: scenario.dt,
-            readmit: kairos_sim::timing::problem(scenario).is_some(),
-        },
-        exe,
-        inject,
-    };
-    Ok((opts, wait_reason))
 }
 
 /// Applies `--optimize` and `--time-limit` to the scenario's `[schedule]`; with the
@@ -236,19 +154,23 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             scenario.plant.kind.name()
         )));
     }
-    if args.in_process
+    // Without the multi-process runtime in this build, every run is in-process.
+    let in_process = args.in_process || !processes::BUILT;
+    if in_process
         && (args.realtime.is_some()
             || !args.inject_hang.is_empty()
             || !args.inject_stall.is_empty())
     {
-        return Err(Failure::input(
-            "--realtime and fault injection need the multi-process runtime (drop --in-process)",
-        ));
+        return Err(Failure::input(if args.in_process {
+            "--realtime and fault injection need the multi-process runtime (drop --in-process)"
+        } else {
+            "--realtime and fault injection need the multi-process runtime, which this build of kairos leaves out (built without the cargo feature `multi-process`)"
+        }));
     }
-    let (multi, wait_reason) = if args.in_process {
+    let (multi, wait_reason) = if in_process {
         (None, None)
     } else {
-        let (m, why) = multi_options(args, &scenario)?;
+        let (m, why) = processes::options(args, &scenario)?;
         (Some(m), why)
     };
     for (flag, v, max) in [
@@ -262,12 +184,14 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             )));
         }
     }
-    if let Some(p) = args.log.as_deref().filter(|p| p.is_dir()) {
-        return Err(Failure::input(format!(
-            "--log {}: is a directory",
-            p.display()
-        )));
-    }
+    // Every output checked before anything is scheduled or run; again with the run's
+    // length known (the free space the CSV files need).
+    let log_path = (!args.no_log).then(|| {
+        args.log
+            .clone()
+            .unwrap_or_else(|| default_log_path(&scenario.name))
+    });
+    plan_outputs(args, &scenario, log_path.as_deref(), None)?;
     // Scheduled for the coupling it will run with: the scheduler certifies that execution.
     let kairos_sim::Resolved { timing, schedule } = if args.as_written {
         kairos_sim::Resolved {
@@ -275,27 +199,28 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             schedule: None,
         }
     } else {
+        let _spinner = super::progress::Spinner::start(scheduling(&scenario));
         kairos_sim::timing::resolve_until(&scenario, stop).map_err(Failure::input)?
     };
     if let Some(sch) = &schedule {
         print::schedule(&scenario, sch);
     }
+    let ticks = (timing.duration / scenario.dt).ceil() as u64;
+    let out = plan_outputs(args, &scenario, log_path.as_deref(), Some(ticks))?;
     let mut plant =
         kairos_sim::plant(&scenario, scenario.plant).map_err(|e| run_failure(path, e))?;
     scenario
         .coupling
         .check(&*plant)
         .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
-    let mut csv = match args.csv.as_deref() {
+    let mut csv = match out.csv.as_deref() {
         Some(dir) => {
             let arms: Vec<_> = scenario
                 .arms
                 .iter()
                 .map(|a| (a.name.clone(), a.arm.dof()))
                 .collect();
-            Some(CsvWriter::create(dir, &arms).map_err(|e| {
-                Failure::run(format!("{}: cannot write CSV files: {e}", dir.display()))
-            })?)
+            Some(CsvWriter::create(dir, &arms).map_err(|e| Failure::run(format!("csv: {e}")))?)
         }
         None => None,
     };
@@ -303,9 +228,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         .plot
         .as_deref()
         .map(|_| Recorder::new(&scenario, &timing));
-    let mut log = if args.no_log {
-        None
-    } else {
+    let mut log = if let Some(log_path) = out.log.as_deref() {
         let options = LogOptions {
             flush_interval: args.log_flush,
             scene_rate: args.scene_rate,
@@ -313,23 +236,18 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             compression: args.log_compression.into(),
             ..LogOptions::default()
         };
-        let log_path = args
-            .log
-            .clone()
-            .unwrap_or_else(|| default_log_path(&scenario.name));
         let info = RunInfo {
-            mode: match &multi {
-                None => "in-process".into(),
-                Some(m) => m.world.mode.name().into(),
-            },
+            mode: multi
+                .as_ref()
+                .map_or(kairos_contract::RunMode::InProcess, processes::run_mode),
             plant: scenario.plant,
             wait: multi
                 .as_ref()
-                .map_or_else(|| "none".into(), |m| m.world.wait.name().into()),
+                .map_or_else(|| "none".into(), |m| processes::wait_name(m).into()),
             wait_reason: wait_reason.clone(),
         };
         let obs = LogObserver::create(
-            &log_path,
+            log_path,
             &options,
             &scenario,
             &timing,
@@ -341,6 +259,8 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             e => Failure::run(e),
         })?;
         Some(obs)
+    } else {
+        None
     };
     let flag = stop_flag()?;
     let mut observer = Fanout::default();
@@ -353,27 +273,16 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     if let Some(l) = log.as_mut() {
         observer.0.push(l);
     }
+    let mut ticks_bar = super::progress::Ticks::new(ticks);
+    if let Some(b) = ticks_bar.as_mut() {
+        observer.0.push(b);
+    }
     let mut arms = match &multi {
         None => None,
-        Some(opts) => {
-            let arms =
-                ArmProcesses::start(&scenario, &timing, opts).map_err(|e| run_failure(path, e))?;
-            let list: Vec<String> = arms
-                .pids()
-                .iter()
-                .map(|(n, p)| format!("{n} pid {p}"))
-                .collect();
-            errln!(
-                "kairos: run {}, world pid {}, {} arm process(es): {}",
-                arms.prefix(),
-                std::process::id(),
-                list.len(),
-                list.join(", ")
-            );
-            let why = wait_reason.as_deref().unwrap_or("given by --wait");
-            errln!("kairos: wait {}: {why}", opts.world.wait.name());
-            Some(arms)
-        }
+        Some(opts) => Some(
+            processes::start(&scenario, &timing, opts, wait_reason.as_deref())
+                .map_err(|e| run_failure(path, e))?,
+        ),
     };
     let mut local;
     let source: &mut dyn CommandSource = match arms.as_mut() {
@@ -392,64 +301,105 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         .observer(&mut observer)
         .stop_on(&flag)
         .execute();
+    // The arm processes stop and are reaped here (nothing to stop without the runtime).
+    #[allow(clippy::drop_non_drop)]
     drop(arms);
-    let ended = ended.map_err(|e| run_failure(path, e))?;
+    drop(ticks_bar);
+    let ended = match ended {
+        Ok(e) => e,
+        Err(e) => {
+            // the rows up to the failure are what shows it: the CSV files are kept
+            // (complete up to there); the log is closed as aborted when dropped
+            let mut message = run_failure(path, e).message;
+            if let (Some(c), Some(dir)) = (csv, args.csv.as_deref()) {
+                let (files, errors) = c.finish();
+                if !files.is_empty() {
+                    message.push_str(&format!(
+                        "; csv: {} file(s) in {} up to the failure",
+                        files.len(),
+                        dir.display()
+                    ));
+                }
+                for e in errors {
+                    message.push_str(&format!("; csv: {e}"));
+                }
+            }
+            return Err(Failure::run(message));
+        }
+    };
     let mut summary = ended.summary;
     summary.schedule = schedule.as_ref().map(Into::into);
     summary.shortfalls = kairos_sim::certificate::shortfalls(&scenario, &summary);
     print::summary(&summary);
-    if let Some(p) = args.summary.as_deref() {
+    // Every output is attempted, whatever failed before it; each failure is named.
+    let mut failed: Vec<String> = Vec::new();
+    if let (Some(given), Some(p)) = (args.summary.as_deref(), out.summary.as_deref()) {
         let json = serde_json::to_string_pretty(&summary)
             .map_err(|e| Failure::run(format!("summary: {e}")))?;
-        write_file(p, &(json + "\n"))
-            .map_err(|e| Failure::run(format!("{}: cannot write summary: {e}", p.display())))?;
-        outln!("summary: {}", p.display());
-    }
-    if let (Some(c), Some(dir)) = (csv, args.csv.as_deref()) {
-        let files = c
-            .finish()
-            .map_err(|e| Failure::run(format!("{}: cannot write CSV files: {e}", dir.display())))?;
-        outln!("csv: {} file(s) in {}", files.len(), dir.display());
-    }
-    if let (Some(rec), Some(dir)) = (recorder, args.plot.as_deref()) {
-        // The schedule as the log records it, so `kairos plot LOG` draws the same chart.
-        let record = schedule.as_ref().map(|sch| {
-            kairos_sim::report::finite(kairos_sim::report::schedule_record(&scenario, sch))
-        });
-        super::plot::write_run_figures(
-            &scenario,
-            &timing,
-            record.as_ref(),
-            &rec.0,
-            dir,
-            args.plot_format.into(),
-        )?;
-        if !scenario.disturbances.is_empty() {
-            let on = args.retime == super::args::OnOff::On;
-            let other = retime_counterpart(&scenario, &timing, schedule.as_ref(), !on)
-                .map_err(|e| run_failure(path, e))?;
-            let mine: Vec<Vec<f64>> = arrivals(&summary);
-            let theirs: Vec<Vec<f64>> = arrivals(&other.0);
-            let (with, without) = if on {
-                ((&rec.0, &mine[..]), (&other.1, &theirs[..]))
-            } else {
-                ((&other.1, &theirs[..]), (&rec.0, &mine[..]))
-            };
-            let f =
-                kairos_plot::retime_figure(&scenario, with, without, dir, args.plot_format.into())
-                    .map_err(|e| {
-                        Failure::run(format!("{}: cannot write figures: {e}", dir.display()))
-                    })?;
-            outln!("figure: {}", f.display());
+        match write_file("summary", p, &(json + "\n")) {
+            Ok(()) => outln!("summary: {}", given.display()),
+            Err(f) => failed.push(f.message),
         }
     }
-    // The log last: a log that cannot be written must not cost the other outputs.
-    if let Some(l) = log {
-        let written = l
-            .finish(&summary, ended.stopped.as_ref())
-            .map_err(|e| Failure::run(format!("log: {e}")))?;
-        outln!("log: {}", written.display());
+    if let (Some(c), Some(dir)) = (csv, args.csv.as_deref()) {
+        let (files, errors) = c.finish();
+        if errors.is_empty() {
+            outln!("csv: {} file(s) in {}", files.len(), dir.display());
+        }
+        failed.extend(errors.iter().map(|e| format!("csv: {e}")));
     }
+    if let (Some(rec), Some(dir)) = (recorder, out.plot.as_deref())
+        && let Err(f) = run_figures(
+            path,
+            args,
+            (&scenario, &timing, schedule.as_ref()),
+            &summary,
+            &rec,
+            dir,
+        )
+    {
+        failed.push(f.message);
+    }
+    // The log last: the other outputs are written whatever becomes of it.
+    if let Some(l) = log {
+        match l.finish(&summary, ended.stopped.as_ref()) {
+            Ok(written) => outln!("log: {}", written.display()),
+            Err(e) => {
+                let partial = out.log.as_deref().map(kairos_files::partial_path);
+                let kept = match partial.filter(|p| p.exists()) {
+                    Some(p) => format!(
+                        " (what was written is kept in {}: `kairos log recover` makes a log of it)",
+                        p.display()
+                    ),
+                    None => String::new(),
+                };
+                failed.push(format!("log: {e}{kept}"));
+            }
+        }
+    }
+    let verdict = verdict(path, &summary, ended.stopped.as_ref());
+    if failed.is_empty() {
+        return verdict;
+    }
+    let run = match verdict {
+        Ok(()) => "the run itself succeeded".to_owned(),
+        Err(f) => format!("the run itself: exit {}, {}", f.code, f.message),
+    };
+    Err(Failure::run(format!(
+        "{}: {} output(s) could not be written (nothing incomplete is left under a final name): {}; {run}",
+        path.display(),
+        failed.len(),
+        failed.join("; ")
+    )))
+}
+
+/// The run's own exit: 0, or its failure (5 a limit broken, 4 an arrival missed, 3 a
+/// fault, 1 real time behind, 128 + a signal).
+fn verdict(
+    path: &Path,
+    summary: &kairos_sim::Summary,
+    stopped: Option<&Stop>,
+) -> Result<(), Failure> {
     let misses = summary.misses();
     let failure = |code: u8, what: &str, items: &[String]| Failure {
         code,
@@ -463,7 +413,7 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
     fn listed<T: ToString>(items: &[T]) -> Vec<String> {
         items.iter().map(ToString::to_string).collect()
     }
-    match ended.stopped {
+    match stopped {
         None if summary.faults.is_empty() && misses.is_empty() && summary.violations.is_empty() => {
             Ok(())
         }
@@ -504,6 +454,112 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             ),
         }),
     }
+}
+
+/// What the progress spinner says while a cell is scheduled.
+fn scheduling(scenario: &Scenario) -> String {
+    let tasks: usize = scenario.arms.iter().map(|a| a.tasks.len()).sum();
+    format!("scheduling {} arm(s), {tasks} task(s)", scenario.arms.len())
+}
+
+/// Where `kairos run` writes: each output as the check resolved it.
+struct Outputs {
+    summary: Option<PathBuf>,
+    csv: Option<PathBuf>,
+    plot: Option<PathBuf>,
+    log: Option<PathBuf>,
+}
+
+/// Plans and checks the outputs of `kairos run` (all of them together: no two overlap,
+/// each writable, a finished log not replaced without `--force`); with `ticks`, also that
+/// the free space holds the CSV files' smallest possible size.
+fn plan_outputs(
+    args: &RunArgs,
+    scenario: &Scenario,
+    log: Option<&Path>,
+    ticks: Option<u64>,
+) -> Result<Outputs, Failure> {
+    let mut plan = kairos_files::Plan::new();
+    if let Some(p) = &args.summary {
+        plan.file("--summary", p);
+    }
+    if let Some(d) = &args.csv {
+        let names = scenario
+            .arms
+            .iter()
+            .map(|a| kairos_sim::csv::file_name(&a.name))
+            .collect();
+        plan.dir("--csv", d, names);
+        if let Some(t) = ticks {
+            let per_tick: u64 = scenario
+                .arms
+                .iter()
+                .map(|a| kairos_sim::csv::min_row_bytes(a.arm.dof()))
+                .sum();
+            plan.need("--csv", per_tick.saturating_mul(t));
+        }
+    }
+    if let Some(d) = &args.plot {
+        let retime = !scenario.disturbances.is_empty();
+        let names = kairos_plot::run_figure_files(scenario, args.plot_format.into(), retime);
+        plan.dir("--plot", d, names);
+    }
+    if let Some(p) = log {
+        plan.record("--log", p, args.force);
+    }
+    let checked = if ticks.is_some() {
+        plan.check().map_err(Failure::input)?
+    } else {
+        check(&plan)?
+    };
+    let target = |flag| checked.target(flag).map(Path::to_path_buf);
+    Ok(Outputs {
+        summary: target("--summary"),
+        csv: target("--csv"),
+        plot: target("--plot"),
+        log: target("--log"),
+    })
+}
+
+/// `kairos run --plot DIR`: the run's figures, and with disturbances the re-timing figure
+/// (against the same run re-timed the other way, in this process).
+fn run_figures(
+    path: &Path,
+    args: &RunArgs,
+    (scenario, timing, schedule): (&Scenario, &Timing, Option<&kairos_schedule::Schedule>),
+    summary: &kairos_sim::Summary,
+    rec: &Recorder,
+    dir: &Path,
+) -> Result<(), Failure> {
+    // The schedule as the log records it, so `kairos plot LOG` draws the same chart.
+    let record = schedule
+        .map(|sch| kairos_sim::report::finite(kairos_sim::report::schedule_record(scenario, sch)));
+    super::plot::write_run_figures(
+        scenario,
+        timing,
+        record.as_ref(),
+        &rec.0,
+        dir,
+        args.plot_format.into(),
+    )?;
+    if !scenario.disturbances.is_empty() {
+        let on = args.retime == super::args::OnOff::On;
+        let other = retime_counterpart(scenario, timing, schedule, !on)
+            .map_err(|e| run_failure(path, e))?;
+        let mine: Vec<Vec<f64>> = arrivals(summary);
+        let theirs: Vec<Vec<f64>> = arrivals(&other.0);
+        let (with, without) = if on {
+            ((&rec.0, &mine[..]), (&other.1, &theirs[..]))
+        } else {
+            ((&other.1, &theirs[..]), (&rec.0, &mine[..]))
+        };
+        let f = kairos_plot::retime_figure(scenario, with, without, dir, args.plot_format.into())
+            .map_err(|e| {
+            Failure::run(format!("{}: cannot write figures: {e}", dir.display()))
+        })?;
+        outln!("figure: {}", f.display());
+    }
+    Ok(())
 }
 
 fn run_failure(path: &Path, e: RunError) -> Failure {

@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 pub fn command(args: &SweepArgs) -> Result<(), Failure> {
     match (&args.what, &args.sweep) {
         (Some(SweepWhat::Merge { dirs, out }), _) => merge(dirs, out),
+        (Some(SweepWhat::Show { dir, index }), _) => show(dir, *index),
         (Some(SweepWhat::Report { dir, plot, json }), _) => {
             super::report::show(dir, plot.as_deref(), json.as_deref())
         }
@@ -26,11 +27,9 @@ pub(super) fn output_failure(e: OutputError) -> Failure {
 }
 
 /// The shard from `--shard I/N`, else a Slurm array job, else a Kubernetes Indexed Job;
-/// errors in the sweep file's one-line format (the command line has no line: 1:1).
-fn shard(args: &SweepArgs, file: &Path) -> Result<Option<Shard>, Failure> {
-    let bad = |field: &str, reason: String| {
-        Failure::input(format!("{}:1:1: {field}: {reason}", file.display()))
-    };
+/// an error names the flag or the environment variable (not a place in the sweep file).
+fn shard(args: &SweepArgs) -> Result<Option<Shard>, Failure> {
+    let bad = |field: &str, reason: String| Failure::input(format!("{field}: {reason}"));
     let env = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
     let num = |field: &str, v: &str| {
         v.trim()
@@ -94,7 +93,7 @@ fn shard(args: &SweepArgs, file: &Path) -> Result<Option<Shard>, Failure> {
 
 fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
     let sweep = Sweep::load(file).map_err(Failure::input)?;
-    let shard = shard(args, file)?.filter(|s| s.count > 1);
+    let shard = shard(args)?.filter(|s| s.count > 1);
     let threads = match args.threads {
         Some(0) => return Err(Failure::input("--threads must be at least 1")),
         Some(n) => n,
@@ -108,6 +107,25 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
         Some(s) => out.join(format!("shard-{}", s.index)),
         None => out,
     };
+    // A directory another sweep is working in is refused for that, before its files are.
+    kairos_sweep::output::refuse_in_use(&dir).map_err(output_failure)?;
+    let mut plan = kairos_files::Plan::new();
+    plan.dir(
+        "--out",
+        &dir,
+        kairos_sweep::output::FILES.map(str::to_owned).to_vec(),
+    );
+    if args.logs {
+        plan.dir("--logs", &dir.join("logs"), Vec::new());
+    }
+    if let Some(p) = &args.json {
+        plan.file("--json", p);
+    }
+    if let Some(d) = &args.plot {
+        plan.dir("--plot", d, Vec::new());
+    }
+    let checked = super::paths::check(&plan)?;
+    let json = checked.target("--json").map(Path::to_path_buf);
     let flag = super::run::stop_flag()?;
     let opts = Options {
         threads,
@@ -123,6 +141,12 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
     let ended = kairos_sweep::execute(&sweep, &dir, opts, &flag, &|_| bar.inc(1))
         .map_err(output_failure)?;
     bar.finish_and_clear();
+    if let Some(owner) = &ended.took_over {
+        errln!(
+            "kairos: {}: took over the lock of {owner}, which had stopped",
+            dir.display()
+        );
+    }
     let part = shard.map_or_else(String::new, |s| format!(", shard {}/{}", s.index, s.count));
     outln!(
         "sweep {}: {}/{} variant(s){part} ({} resumed), {} thread(s): {}",
@@ -134,7 +158,11 @@ fn run(args: &SweepArgs, file: &Path) -> Result<(), Failure> {
         dir.display()
     );
     if ended.done > 0 {
-        super::report::show(&dir, args.plot.as_deref(), args.json.as_deref())?;
+        let shown = super::report::show(&dir, args.plot.as_deref(), json.as_deref());
+        // a signal's exit code outranks a report that could not be written
+        if let (Err(f), None) = (shown, ended.stopped) {
+            return Err(f);
+        }
     }
     match ended.stopped {
         None => Ok(()),
@@ -166,11 +194,27 @@ fn progress(sweep: &Sweep, shard: Option<Shard>) -> indicatif::ProgressBar {
 }
 
 fn merge(dirs: &[PathBuf], out: &Path) -> Result<(), Failure> {
-    let n = kairos_sweep::merge(dirs, out).map_err(output_failure)?;
+    let shards = kairos_sweep::output::shard_dirs(dirs).map_err(output_failure)?;
+    let mut plan = kairos_files::Plan::new();
+    plan.dir(
+        "--out",
+        out,
+        kairos_sweep::output::FILES.map(str::to_owned).to_vec(),
+    );
+    super::paths::check(&plan)?;
+    let n = kairos_sweep::merge(&shards, out).map_err(output_failure)?;
     outln!(
         "merged {} shard(s), {n} variant(s): {}",
-        dirs.len(),
+        shards.len(),
         out.display()
     );
+    Ok(())
+}
+
+/// `kairos sweep show DIR INDEX`: prints the scenario variant INDEX ran (`kairos run` of
+/// it gives the row's figures).
+fn show(dir: &Path, index: u64) -> Result<(), Failure> {
+    let text = kairos_sweep::output::show(dir, index).map_err(output_failure)?;
+    out!("{text}");
     Ok(())
 }

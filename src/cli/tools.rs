@@ -2,13 +2,14 @@
 
 use super::Failure;
 use super::print;
+#[cfg(feature = "multi-process")]
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::path::Path;
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
-use std::time::Duration;
+#[cfg(feature = "multi-process")]
+use std::{sync::Arc, sync::atomic::AtomicBool, time::Duration};
 
 /// `kairos arm`: serve one arm for the world that started this process.
+#[cfg(feature = "multi-process")]
 pub fn arm() -> Result<(), Failure> {
     // Ctrl-C (and `timeout`, systemd, `kill -TERM -PGID`) reach the whole process group;
     // the world stops the arms itself, after its own clean stop. SIGKILL still kills.
@@ -21,8 +22,16 @@ pub fn arm() -> Result<(), Failure> {
         .map_err(|e| Failure::run(format!("arm: {e}")))
 }
 
-pub fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
-    let r = kairos_log::recover(input, output).map_err(|e| {
+pub fn recover(input: &Path, output: &Path, force: bool) -> Result<(), Failure> {
+    let target = super::paths::check(
+        kairos_files::Plan::new()
+            .record("OUTPUT", output, force)
+            .own_temporary("OUTPUT"),
+    )?
+    .target("OUTPUT")
+    .unwrap_or(output)
+    .to_owned();
+    let r = kairos_log::recover(input, &target).map_err(|e| {
         if e.is_input_error() {
             Failure::input(e)
         } else {
@@ -58,6 +67,7 @@ pub fn recover(input: &Path, output: &Path) -> Result<(), Failure> {
     Ok(())
 }
 
+#[cfg(feature = "multi-process")]
 pub fn clean(now: bool) -> Result<(), Failure> {
     let min_age = if now {
         Duration::ZERO

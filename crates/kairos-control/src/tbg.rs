@@ -13,7 +13,7 @@ use std::f64::consts::FRAC_PI_2;
 ///
 /// Measured on the paper's case 3 (`RK4`, `dt = 1 ms`): a cap of 200 /s keeps the arrival
 /// error at the round-off level in both couplings, while `a·dt = 0.2` keeps the sampled
-/// (zero-order-hold) loop far inside its stability region. See the README's table.
+/// (zero-order-hold) loop far inside its stability region. See the table in docs/method.md.
 pub const DEFAULT_A_MAX: f64 = 200.0;
 
 /// A time-base generator for one motion of duration `t_f`.

@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 /// The operating system refused an operation on a file.
 #[derive(Debug, thiserror::Error)]
-#[error("{}: {op}: {source}", path.display())]
+#[error("{}: {op}: {}", path.display(), kairos_files::errno::describe(source))]
 pub struct IoFailure {
     /// The file.
     pub path: PathBuf,
@@ -58,7 +58,7 @@ impl McapFailure {
 /// says only "I/O error from writing, or reading a compression stream").
 fn mcap_text(e: &mcap::McapError) -> String {
     match e {
-        mcap::McapError::Io(io) => format!("{e}: {io}"),
+        mcap::McapError::Io(io) => format!("{e}: {}", kairos_files::errno::describe(io)),
         _ => e.to_string(),
     }
 }
@@ -144,6 +144,16 @@ pub enum CreateError {
 }
 
 impl CreateError {
+    /// Whether the operating system refused it (a disk, a permission, a quota): the
+    /// environment's failure, not the run's or its options'.
+    pub fn is_io(&self) -> bool {
+        match self {
+            Self::Io(_) => true,
+            Self::Mcap(e) => matches!(e.source, mcap::McapError::Io(_)),
+            _ => false,
+        }
+    }
+
     /// The file the error is about.
     pub fn path(&self) -> &Path {
         match self {
@@ -286,6 +296,18 @@ impl WriteError {
         }
     }
 
+    /// Whether the operating system refused it (a disk, a permission, a quota), looking
+    /// through the writer thread and a stopped log: the environment's failure, not a
+    /// record the log refused (a NaN sample, a bad time).
+    pub fn is_io(&self) -> bool {
+        match self.cause() {
+            Self::Io(_) => true,
+            Self::Mcap(e) => matches!(e.source, mcap::McapError::Io(_)),
+            Self::Stopped { first, .. } => first.is_io(),
+            _ => false,
+        }
+    }
+
     /// The error itself, looking through [`Thread`](Self::Thread).
     pub fn cause(&self) -> &WriteError {
         match self {
@@ -345,7 +367,7 @@ pub enum OpenError {
         len: u64,
     },
     /// The file has no footer (no end magic): the writer never finished it.
-    #[error("{}: not finished (crashed run?): no summary/footer; run `kairos log recover`", path.display())]
+    #[error("{}: unfinished: no summary/footer ({}); `kairos log recover` makes a valid log of what it holds", path.display(), if kairos_files::in_use(path) { "a run is still writing it" } else { "its writer stopped before finishing it" })]
     NotFinished {
         /// The file.
         path: PathBuf,

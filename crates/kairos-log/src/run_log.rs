@@ -113,11 +113,7 @@ fn arm_mut<'a>(
     })
 }
 
-fn partial_path(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".partial");
-    PathBuf::from(s)
-}
+use kairos_files::partial_path;
 
 impl RunLog {
     /// Creates the log at `path`, writing `<path>.partial` until [`finish`](Self::finish)
@@ -147,6 +143,15 @@ impl RunLog {
             .create_new(true)
             .open(&partial)
             .map_err(|e| IoFailure::new(&partial, "create (it must not exist yet)", e))?;
+        // Locked while written (released when the file closes, also by a kill): `inspect`
+        // and the next run can tell a live writer's file from a stopped one's.
+        // (a reader's brief shared lock can be in the way: a few tries)
+        for _ in 0..20 {
+            if file.try_lock().is_ok() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(5));
+        }
         // From here on an error removes the partial file again.
         let guard = RemoveOnError(Some(partial.clone()));
         let mut w = open_writer(file, &partial, options)?;

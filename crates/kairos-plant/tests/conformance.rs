@@ -3,7 +3,7 @@
 //! must not change the dynamics of an arm alone). Each kind states what its integrator
 //! predicts (order, whether it dissipates); the bodies check the plant against
 //! `kairos-model` and that prediction. Contacts, which only rapier has, follow at the end.
-
+#![cfg(feature = "rapier")]
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 mod common;

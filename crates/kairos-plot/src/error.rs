@@ -34,6 +34,9 @@ pub enum PlotError {
         #[source]
         source: std::io::Error,
     },
+    /// A figure's file could not be written.
+    #[error(transparent)]
+    Write(kairos_files::Failure),
     /// The embedded font could not be loaded.
     #[error("the embedded font could not be loaded")]
     Font,

@@ -72,69 +72,91 @@ pub fn figures(
     out: &Path,
     format: Format,
 ) -> Result<Vec<PathBuf>, PlotError> {
-    style::register_font()?;
-    std::fs::create_dir_all(out).map_err(|source| PlotError::Io {
-        path: out.to_path_buf(),
-        source,
-    })?;
+    let (written, errors) = figures_each(scenario, trace, out, format);
+    match errors.into_iter().next() {
+        Some(e) => Err(e),
+        None => Ok(written),
+    }
+}
 
+/// [`figures`], every figure attempted whatever failed before it: the files written and
+/// each failure.
+pub fn figures_each(
+    scenario: &Scenario,
+    trace: &Trace,
+    out: &Path,
+    format: Format,
+) -> (Vec<PathBuf>, Vec<PlotError>) {
+    let setup = || -> Result<Vec<&ArmSpec>, PlotError> {
+        style::register_font()?;
+        std::fs::create_dir_all(out).map_err(|source| PlotError::Io {
+            path: out.to_path_buf(),
+            source,
+        })?;
+        trace
+            .arms
+            .iter()
+            .enumerate()
+            .map(|(i, arm)| {
+                scenario
+                    .arms
+                    .iter()
+                    .find(|s| s.name == arm.name)
+                    .or_else(|| scenario.arms.get(i))
+                    .ok_or_else(|| PlotError::UnknownArm {
+                        name: arm.name.clone(),
+                        scenario: scenario.name.clone(),
+                    })
+            })
+            .collect()
+    };
+    let specs = match setup() {
+        Ok(s) => s,
+        Err(e) => return (Vec::new(), vec![e]),
+    };
     let beta = fig2_tbg::beta(scenario);
-    let specs = trace
-        .arms
-        .iter()
-        .enumerate()
-        .map(|(i, arm)| {
-            scenario
-                .arms
-                .iter()
-                .find(|s| s.name == arm.name)
-                .or_else(|| scenario.arms.get(i))
-                .ok_or_else(|| PlotError::UnknownArm {
-                    name: arm.name.clone(),
-                    scenario: scenario.name.clone(),
-                })
-        })
-        .collect::<Result<Vec<&ArmSpec>, PlotError>>()?;
-
-    let mut written = Vec::new();
+    let (mut written, mut errors) = (Vec::new(), Vec::new());
+    let mut keep = |r: Result<PathBuf, PlotError>| match r {
+        Ok(p) => written.push(p),
+        Err(e) => errors.push(e),
+    };
     if scenario.arms.len() > 1 || !scenario.obstacles.is_empty() {
         let cell = cell::CellView::new(scenario, trace, &specs);
-        written.push(render(out, "fig_cell", FIG_CELL_SIZE, format, &cell)?);
+        keep(render(out, "fig_cell", FIG_CELL_SIZE, format, &cell));
     }
-    written.push(render(
+    keep(render(
         out,
         "fig2_tbg",
         FIG2_SIZE,
         format,
         &fig2_tbg::Fig2(beta),
-    )?);
-
-    for (arm, spec) in trace.arms.iter().zip(specs) {
+    ));
+    let stems = arm_stems(trace.arms.iter().map(|a| a.name.as_str()));
+    for ((arm, spec), stem) in trace.arms.iter().zip(specs).zip(stems) {
         let view = view::ArmView::new(spec, arm, trace.dt);
-        let stem = file_stem(&arm.name);
-        written.push(render(
+        keep(render(
             out,
             &format!("fig3_{stem}"),
             FIG3_SIZE,
             format,
             &fig3_arm::Fig3(&view),
-        )?);
-        written.push(render(
+        ));
+        keep(render(
             out,
             &format!("fig4_{stem}"),
             FIG4_SIZE,
             format,
             &fig4_subtask::Fig4(&view),
-        )?);
-        written.push(render(
+        ));
+        keep(render(
             out,
             &format!("fig5_{stem}"),
             FIG5_SIZE,
             format,
             &fig5_motion::Fig5(&view),
-        )?);
+        ));
     }
-    Ok(written)
+    (written, errors)
 }
 
 /// Writes `fig_retime.<format>` into `out`: every arm's end-effector speed over a disturbed
@@ -158,6 +180,45 @@ pub fn retime_figure(
     );
     let fig = fig_retime::FigRetime { title, on, off };
     render(out, "fig_retime", FIG_RETIME_SIZE, format, &fig)
+}
+
+/// The files a run's figures take in their directory, in the order they are written: the
+/// cell figure (several arms or obstacles), Fig. 2, each arm's Fig. 3–5, the Gantt chart,
+/// and the re-timing figure when `retime` (a disturbed run). Planned before the run, so
+/// no other output can take their place.
+pub fn run_figure_files(scenario: &Scenario, format: Format, retime: bool) -> Vec<String> {
+    let ext = format.extension();
+    let mut stems = Vec::new();
+    if scenario.arms.len() > 1 || !scenario.obstacles.is_empty() {
+        stems.push("fig_cell".to_owned());
+    }
+    stems.push("fig2_tbg".to_owned());
+    for stem in arm_stems(scenario.arms.iter().map(|a| a.name.as_str())) {
+        for k in 3..=5 {
+            stems.push(format!("fig{k}_{stem}"));
+        }
+    }
+    stems.push("gantt".to_owned());
+    if retime {
+        stems.push("fig_retime".to_owned());
+    }
+    stems.into_iter().map(|s| format!("{s}.{ext}")).collect()
+}
+
+/// Each arm's file stem, unique: an arm whose name maps to an earlier arm's stem ("a b"
+/// and "a_b", or two names of non-ASCII letters) gets its index appended, so no figure
+/// replaces another's.
+fn arm_stems<'a>(names: impl Iterator<Item = &'a str>) -> Vec<String> {
+    let mut stems: Vec<String> = Vec::new();
+    for (i, n) in names.enumerate() {
+        let stem = file_stem(n);
+        if stems.contains(&stem) {
+            stems.push(format!("{stem}-{i}"));
+        } else {
+            stems.push(stem);
+        }
+    }
+    stems
 }
 
 /// A file-name-safe form of an arm name.

@@ -47,14 +47,42 @@ pub(crate) fn render(
     fig: &impl Figure,
 ) -> Result<PathBuf, PlotError> {
     let path = out.join(format!("{stem}.{}", format.extension()));
-    let drawn = match format {
-        Format::Png => paint(&BitMapBackend::new(&path, size).into_drawing_area(), fig),
-        Format::Svg => paint(&SVGBackend::new(&path, size).into_drawing_area(), fig),
-    };
-    drawn.map_err(|source| PlotError::Draw {
+    let draw_error = |source| PlotError::Draw {
         path: path.clone(),
         source,
-    })?;
+    };
+    // Drawn in memory, then written whole (`.partial`, renamed): a figure under its final
+    // name is never half a file.
+    let bytes = match format {
+        Format::Png => {
+            let mut rgb = vec![0_u8; size.0 as usize * size.1 as usize * 3];
+            paint(
+                &BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area(),
+                fig,
+            )
+            .map_err(draw_error)?;
+            let mut png = Vec::new();
+            image::ImageEncoder::write_image(
+                image::codecs::png::PngEncoder::new(&mut png),
+                &rgb,
+                size.0,
+                size.1,
+                image::ColorType::Rgb8,
+            )
+            .map_err(|e| draw_error(DrawError::Backend(Box::new(e))))?;
+            png
+        }
+        Format::Svg => {
+            let mut svg = String::new();
+            paint(
+                &SVGBackend::with_string(&mut svg, size).into_drawing_area(),
+                fig,
+            )
+            .map_err(draw_error)?;
+            svg.into_bytes()
+        }
+    };
+    kairos_files::write_atomic(&path, &bytes).map_err(PlotError::Write)?;
     Ok(path)
 }
 

@@ -188,7 +188,7 @@ impl CommandMsg {
 
     /// A sample without a command (hello, error), with a text cut to [`MESSAGE_LEN`] bytes.
     pub fn with_message(header: Header, text: &str) -> Self {
-        let mut m = Self::new(header, &idle_command());
+        let mut m = Self::new(header, &Command::idle());
         let mut n = text.len().min(MESSAGE_LEN);
         while !text.is_char_boundary(n) {
             n -= 1;
@@ -225,7 +225,7 @@ impl CommandMsg {
 
 impl Default for CommandMsg {
     fn default() -> Self {
-        Self::new(Header::new(0, Kind::Tick, 0, 0, 0, 0.0), &idle_command())
+        Self::new(Header::new(0, Kind::Tick, 0, 0, 0, 0.0), &Command::idle())
     }
 }
 
@@ -391,20 +391,6 @@ impl Default for RetimeMsg {
                 residual: [0.0; MAX_JOINTS],
             }; MAX_CHANGES],
         }
-    }
-}
-
-/// A zero command (no task, waiting).
-pub fn idle_command() -> Command {
-    Command {
-        tau: JVec::zeros(),
-        task: None,
-        phase: Phase::Waiting,
-        xi: 1.0,
-        s: 0.0,
-        a: 0.0,
-        zeta: 0.0,
-        subtask: 0.0,
     }
 }
 

@@ -1,6 +1,6 @@
 //! How a process waits for the sample it needs next.
 //!
-//! Measured on the 2-core target (see README): busy-polling five processes on two cores
+//! Measured on the 2-core target (see docs/performance.md): busy-polling five processes on two cores
 //! collapses to ~100 ticks/s (the spinners starve the process they wait for); blocking on an
 //! iceoryx2 event costs one wake-up (~15 µs on a VM) per sample; yielding keeps the cores
 //! busy but hands them over at once. `Hybrid` — yield for a short spin budget, then block —
@@ -78,7 +78,7 @@ pub fn cores() -> usize {
 }
 
 /// The default strategy for a run in real time or lock-step with `arms` arm processes on
-/// `cores` cores: the one that missed least where it was measured (README, "Real time under
+/// `cores` cores: the one that missed least where it was measured (docs/performance.md, "Real time under
 /// load"), a missed 1 ms deadline weighing far more than a few µs of median latency.
 ///
 /// - Lock-step has no deadline to miss: `hybrid`, within a few per cent of the fastest

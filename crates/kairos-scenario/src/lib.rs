@@ -26,7 +26,7 @@ use std::sync::Arc;
 /// Default minimum clearance between two bodies [m].
 pub const DEFAULT_MARGIN: f64 = 0.05;
 
-pub use kairos_plant::{Coupling, PlantKind, PlantSpec};
+pub use kairos_contract::{Coupling, PlantKind, PlantSpec};
 
 /// A file-name-safe form of a scenario or arm name (for output files): ASCII letters,
 /// digits, `-` and `_` are kept, every other character becomes `_`.

@@ -1,12 +1,24 @@
 //! The bounds a file's values must keep, checked where they enter (at load): counts that
 //! become allocations or loops (ticks, arms, tasks, bytes), and magnitudes beyond which a
 //! number describes no arm. Each bound is far above every shipped scenario and sweep; the
-//! README's "Hardening: input bounds" table gives the same figures and reasons.
+//! docs/hardening.md's "Hardening: input bounds" table gives the same figures and reasons.
 
 /// Largest scenario or sweep file read [bytes] (4 MiB). The largest shipped scenario is
 /// 3 KB; the largest the other bounds allow (64 arms of 8 links and 100 tasks, about
 /// 100 bytes a task) is under 1 MiB.
 pub const MAX_FILE_BYTES: u64 = 4 << 20;
+
+/// Most substeps per tick a file may ask for (a bound on the work per tick, not physics).
+pub const MAX_SUBSTEPS: i64 = 1000;
+
+/// Smallest accepted clearance margin [m] (the clearance certificate steps by a tenth of
+/// it, so a smaller margin is a longer certification, not a safer cell).
+pub const MIN_MARGIN: f64 = 1e-4;
+
+/// Largest `a_max · dt · max(k3, 1/k2)` accepted: keeps the sampled (zero-order-hold)
+/// hold loop well inside its stability region (≈ 2 for joint damping alone, ≈ 1 for the
+/// task-space PD).
+pub const MAX_SAMPLED_RATE: f64 = 0.5;
 
 /// Most ticks in one run, `duration / dt` (one million: 1 000 s at 1 ms, 40 times the
 /// finest shipped run, 24 000 ticks in the `coupling-dt` sweep). The run loop, the

@@ -9,8 +9,8 @@
 
 use crate::Coupling;
 use crate::schema;
+use kairos_contract::PlantKind;
 use kairos_model::{MAX_JOINTS, MIN_JOINTS};
-use kairos_plant::PlantKind;
 use schemars::JsonSchema;
 use serde::Deserialize;
 
@@ -19,8 +19,10 @@ use serde::Deserialize;
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
-    /// Scenario name (names the run's log and outputs).
-    #[schemars(length(min = 1))]
+    /// Scenario name (names the run's log and outputs): one line of printable text.
+    #[schemars(regex(
+        pattern = r"^[^\u0000-\u001f\u007f-\u009f]*[^\s\u0000-\u001f\u007f-\u009f][^\u0000-\u001f\u007f-\u009f]*$"
+    ))]
     pub name: String,
     /// Control period and plant step [s].
     #[schemars(extend("exclusiveMinimum" = 0.0))]
@@ -41,7 +43,7 @@ pub struct Scenario {
     /// (rapier2d multibodies with contacts), or a table with its options.
     pub plant: Option<Plant>,
     /// Minimum clearance between any two bodies [m] (at least 1e-4).
-    #[schemars(range(min = crate::validate::MIN_MARGIN), extend("default" = crate::DEFAULT_MARGIN))]
+    #[schemars(range(min = crate::limits::MIN_MARGIN), extend("default" = crate::DEFAULT_MARGIN))]
     pub margin: Option<f64>,
     /// Static obstacles.
     #[serde(default)]
@@ -170,8 +172,11 @@ pub struct Obstacle {
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Arm {
-    /// Arm name, unique in the scenario, without slashes (it names files and log topics).
-    #[schemars(regex(pattern = r"^[^/\\]*\S[^/\\]*$"))]
+    /// Arm name, unique in the scenario, without slashes or control characters (it names
+    /// files and log topics).
+    #[schemars(regex(
+        pattern = r"^[^/\\\u0000-\u001f\u007f-\u009f]*[^\s/\\\u0000-\u001f\u007f-\u009f][^/\\\u0000-\u001f\u007f-\u009f]*$"
+    ))]
     pub name: String,
     /// Base position (x, y) [m], world frame.
     #[schemars(length(equal = 2), extend("default" = [0.0, 0.0]))]

@@ -100,7 +100,7 @@ impl JsonSchema for raw::Plant {
     }
 
     fn json_schema(_: &mut SchemaGenerator) -> Schema {
-        let max = crate::validate::MAX_SUBSTEPS;
+        let max = crate::limits::MAX_SUBSTEPS;
         json_schema!({
             "description": "The physics plant: a name, or a table with its options.",
             "oneOf": [

@@ -240,6 +240,22 @@ pub struct Outcome {
     pub extra: f64,
 }
 
+impl Outcome {
+    /// Applies every change to `plan`, in order, a restarted task on its new path: the plan
+    /// as it runs after this re-timing (what the certification checks, and what the
+    /// re-timer keeps for the next disturbance).
+    pub fn apply_to(&self, plan: &mut Plan) {
+        for (arm, change) in &self.changes {
+            let path = self
+                .paths
+                .iter()
+                .find(|(a, k, _)| a == arm && *k == change.task())
+                .map(|(_, _, p)| p);
+            plan.apply(*arm, change, path);
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Status {
     Done,
@@ -295,14 +311,7 @@ pub fn retime(problem: &Problem, plan: &Plan, now: f64, cause: &Cause) -> Outcom
         }
         out.extra = extra;
         let mut trial = plan.clone();
-        for (arm, change) in &out.changes {
-            let path = out
-                .paths
-                .iter()
-                .find(|(a, k, _)| a == arm && *k == change.task())
-                .map(|(_, _, p)| p);
-            trial.apply(*arm, change, path);
-        }
+        out.apply_to(&mut trial);
         let Some(failure) = certify(problem, &trial, now, &out, cause) else {
             return out;
         };

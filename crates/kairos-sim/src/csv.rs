@@ -1,26 +1,49 @@
 //! One CSV file per arm: `t,x,y,vx,vy,q1..qn,qd1..qdn,tau1..taun,xi,s`, one row per tick.
+//! Each is written as `<arm>.csv.partial` while the run goes and renamed when complete
+//! (`kairos_files::Partial`): a file under its final name is never cut short.
 
 use crate::observer::Observer;
 use crate::trace::Sample;
-use std::fs::File;
+use kairos_files::{Failure, Partial};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+
+/// One arm's file: its writer, joints, and the first error writing it.
+#[derive(Debug)]
+struct ArmFile {
+    w: BufWriter<Partial>,
+    dof: usize,
+    error: Option<std::io::Error>,
+}
 
 /// Writes samples to `DIR/<arm name>.csv` as they come.
 #[derive(Debug)]
 pub struct CsvWriter {
-    files: Vec<(PathBuf, BufWriter<File>, usize)>,
-    error: Option<std::io::Error>,
+    files: Vec<ArmFile>,
+}
+
+/// The file name of an arm's CSV.
+pub fn file_name(arm: &str) -> String {
+    format!("{arm}.csv")
+}
+
+/// A lower bound of the bytes a CSV row of an arm with `dof` joints takes (every field
+/// at least a digit and its comma): what the free space must at least hold.
+pub fn min_row_bytes(dof: usize) -> u64 {
+    2 * (7 + 3 * dof as u64)
 }
 
 impl CsvWriter {
-    /// Creates `dir` if needed and one file per arm, with its header.
-    pub fn create(dir: &Path, arms: &[(String, usize)]) -> std::io::Result<Self> {
-        std::fs::create_dir_all(dir)?;
+    /// Creates `dir` if needed and one file per arm (as `.partial`), with its header.
+    ///
+    /// # Errors
+    /// A [`Failure`] naming the file and its errno when the directory or a file cannot be
+    /// created (or a live writer holds its `.partial`).
+    pub fn create(dir: &Path, arms: &[(String, usize)]) -> Result<Self, Failure> {
         let mut files = Vec::with_capacity(arms.len());
         for (name, dof) in arms {
-            let path = dir.join(format!("{name}.csv"));
-            let mut w = BufWriter::new(File::create(&path)?);
+            let path = dir.join(file_name(name));
+            let mut w = BufWriter::new(Partial::create(&path)?);
             let mut header = String::from("t,x,y,vx,vy");
             for prefix in ["q", "qd", "tau"] {
                 for i in 1..=*dof {
@@ -28,23 +51,35 @@ impl CsvWriter {
                 }
             }
             header.push_str(",xi,s");
-            writeln!(w, "{header}")?;
-            files.push((path, w, *dof));
+            let error = writeln!(w, "{header}").err();
+            files.push(ArmFile {
+                w,
+                dof: *dof,
+                error,
+            });
         }
-        Ok(Self { files, error: None })
+        Ok(Self { files })
     }
 
-    /// Flushes every file; reports the first write error, if any.
-    pub fn finish(mut self) -> std::io::Result<Vec<PathBuf>> {
-        if let Some(e) = self.error.take() {
-            return Err(e);
+    /// Completes every file that was written whole (flushed, synced, renamed onto its
+    /// final name); a file that failed is removed and its failure returned, named.
+    pub fn finish(self) -> (Vec<PathBuf>, Vec<Failure>) {
+        let (mut done, mut failed) = (Vec::new(), Vec::new());
+        for f in self.files {
+            let partial = f.w.get_ref().partial_path().to_owned();
+            if let Some(e) = f.error {
+                failed.push(Failure::new(&partial, "write", e));
+                continue;
+            }
+            match f.w.into_inner() {
+                Ok(p) => match p.commit() {
+                    Ok(path) => done.push(path),
+                    Err(e) => failed.push(e),
+                },
+                Err(e) => failed.push(Failure::new(&partial, "write", e.into_error())),
+            }
         }
-        let mut paths = Vec::with_capacity(self.files.len());
-        for (path, mut w, _) in self.files {
-            w.flush()?;
-            paths.push(path);
-        }
-        Ok(paths)
+        (done, failed)
     }
 }
 
@@ -60,13 +95,11 @@ fn row(w: &mut impl Write, s: &Sample, dof: usize) -> std::io::Result<()> {
 
 impl Observer for CsvWriter {
     fn observe(&mut self, arm: usize, sample: &Sample) {
-        if self.error.is_some() {
-            return;
-        }
-        if let Some((_, w, dof)) = self.files.get_mut(arm)
-            && let Err(e) = row(w, sample, *dof)
+        if let Some(f) = self.files.get_mut(arm)
+            && f.error.is_none()
+            && let Err(e) = row(&mut f.w, sample, f.dof)
         {
-            self.error = Some(e);
+            f.error = Some(e);
         }
     }
 }

@@ -8,9 +8,15 @@
 //! - [`timing`]: the scheduler's answer as a value ([`Timing`]); the scenario stays as
 //!   written;
 //! - [`run`]: the loop and its builder; [`local`]: the in-process command source;
-//!   [`multi`]: the arm processes (`kairos arm`) and their setup;
+//!   `multi`: the arm processes (`kairos arm`) and their setup;
 //! - [`observer`], [`tick`], [`metrics`], [`monitor`], [`violations`]: who watches a run and what the
 //!   summary is made of; [`trace`], [`csv`], [`runlog`], [`report`]: the outputs.
+//!
+//! # Features
+//! - `rapier` (default): the rapier2d plant; without it a scenario on `plant = "rapier"`
+//!   is refused at the plant ([`RunError::NotBuilt`]).
+//! - `multi-process` (default): `multi`, the arm processes over iceoryx2
+//!   (`kairos-runtime`); without it runs are in-process ([`Local`]) — the same arithmetic.
 #![warn(missing_docs)]
 
 pub mod certificate;
@@ -18,6 +24,7 @@ pub mod csv;
 pub mod local;
 pub mod metrics;
 pub mod monitor;
+#[cfg(feature = "multi-process")]
 pub mod multi;
 pub mod observer;
 pub mod plant;

@@ -3,13 +3,15 @@
 
 use crate::run::RunError;
 use crate::timing::Timing;
+use kairos_contract::{CommandSource, PlantError, SourceError, TorqueLaw};
 use kairos_control::{ArmController, Command};
 use kairos_model::{JVec, JointState};
-use kairos_plant::{PlantError, TorqueLaw};
-use kairos_runtime::{CommandSource, SourceError};
 use kairos_scenario::Scenario;
 
 /// The controllers of every arm of a scenario, for `timing`.
+///
+/// # Errors
+/// [`RunError::Setup`] naming the arm whose controller the scenario cannot build.
 pub fn controllers(scenario: &Scenario, timing: &Timing) -> Result<Vec<ArmController>, RunError> {
     scenario
         .arms
@@ -30,6 +32,9 @@ pub struct Local(pub Vec<ArmController>);
 
 impl Local {
     /// The controllers of `scenario` for `timing`.
+    ///
+    /// # Errors
+    /// Those of [`controllers`].
     pub fn new(scenario: &Scenario, timing: &Timing) -> Result<Self, RunError> {
         controllers(scenario, timing).map(Self)
     }

@@ -17,7 +17,7 @@ pub struct Summary {
     /// Plant steps taken.
     pub ticks: u64,
     /// Controller–plant coupling.
-    pub coupling: String,
+    pub coupling: kairos_contract::Coupling,
     /// The schedule the run executed and its references (absent for APF cells, which run
     /// with the file's timing).
     pub schedule: Option<ScheduleSummary>,
@@ -31,10 +31,10 @@ pub struct Summary {
     /// Multi-process runtime figures (latencies, misses): the only part of a summary that
     /// is not deterministic; absent for in-process runs.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub runtime: Option<kairos_runtime::RuntimeStats>,
+    pub runtime: Option<kairos_contract::RuntimeStats>,
     /// Arm processes that faulted.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub faults: Vec<kairos_runtime::Fault>,
+    pub faults: Vec<kairos_contract::Fault>,
     /// Where the run fell short of its schedule's certificate (a plant that is not the
     /// scheduler's model; absent when none).
     #[serde(skip_serializing_if = "Vec::is_empty")]

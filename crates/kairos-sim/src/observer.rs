@@ -3,7 +3,7 @@
 use crate::monitor::ClearanceMonitor;
 use crate::timing::Timing;
 use crate::trace::{ArmTrace, Sample, Trace};
-use kairos_runtime::Fault;
+use kairos_contract::Fault;
 use kairos_scenario::Scenario;
 
 /// Sees every arm's sample at every tick.
@@ -30,7 +30,7 @@ pub struct TickView<'a> {
     pub clearance: &'a ClearanceMonitor,
     /// The plant's contacts during the step that ended at this tick (rapier; the exact
     /// plant has none).
-    pub contacts: &'a [kairos_plant::Contact],
+    pub contacts: &'a [kairos_contract::Contact],
     /// Arms whose command missed this tick's deadline (real time).
     pub missed: &'a [bool],
     /// Every fault so far.

@@ -16,10 +16,14 @@ use crate::retimer::Retimer;
 use crate::tick::Monitors;
 use crate::timing::Timing;
 use crate::trace::Sample;
+use kairos_contract::{
+    ArmHold, CommandSource, Coupling, CouplingError, Fault, Held, Plant, PlantError, SourceError,
+    TorqueLaw, Transport,
+};
 use kairos_control::{Command, ControlError};
 use kairos_model::{JVec, JointState};
-use kairos_plant::{Coupling, CouplingError, Held, Plant, PlantError, RapierError, TorqueLaw};
-use kairos_runtime::{ArmHold, CommandSource, Fault, SourceError};
+#[cfg(feature = "rapier")]
+use kairos_plant::RapierError;
 use kairos_scenario::Scenario;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
@@ -36,7 +40,16 @@ pub enum RunError {
     },
     /// The rapier plant could not be built from the scenario.
     #[error("rapier plant: {0}")]
+    #[cfg(feature = "rapier")]
     Rapier(#[from] RapierError),
+    /// The scenario asks for a part this build leaves out (a cargo feature turned off).
+    #[error("{what} is not in this build of kairos (built without the cargo feature `{feature}`)")]
+    NotBuilt {
+        /// What was asked for.
+        what: &'static str,
+        /// The feature that builds it.
+        feature: &'static str,
+    },
     /// The plant cannot run the requested coupling.
     #[error("{0}")]
     Coupling(#[from] CouplingError),
@@ -66,6 +79,7 @@ pub enum RunError {
     Behind(String),
     /// The arm processes could not be started.
     #[error("runtime: {0}")]
+    #[cfg(feature = "multi-process")]
     Spawn(#[source] kairos_runtime::SpawnError),
     /// An arm process's setup could not be encoded.
     #[error("runtime: arm {arm}: setup: {source}")]
@@ -78,7 +92,7 @@ pub enum RunError {
     },
     /// The multi-process runtime failed during the run.
     #[error("runtime: {0}")]
-    Runtime(#[source] kairos_runtime::IpcError),
+    Runtime(#[source] Transport),
     /// The plant failed during the run.
     #[error("tick {tick}: {error}")]
     Plant {
@@ -209,6 +223,13 @@ impl<'a> Run<'a> {
 
     /// Runs to the end (or to a stop) and summarises. The source is finished (its
     /// processes stopped and reaped) whatever happens.
+    ///
+    /// # Errors
+    /// [`RunError`]: a controller that cannot be built or that refuses a state or a
+    /// re-timing (naming the arm and the tick), a coupling the plant cannot run, a plant
+    /// step that fails (a non-finite state), an arm process that faults under
+    /// `--on-fault stop`, the transport failing, real time that cannot keep up. A signal
+    /// is no error: the run ends with [`Ended::stopped`].
     pub fn execute(self) -> Result<Ended, RunError> {
         let mut own;
         let plant: &mut dyn Plant = match self.plant {
@@ -266,7 +287,7 @@ struct Loop<'a> {
 /// cannot give more; the stop then takes a little longer).
 fn pause_torque(scenario: &Scenario, arm: usize, state: &JointState) -> JVec {
     let a = &scenario.arms[arm];
-    let mut tau = kairos_runtime::hold::hold_torque(&a.arm, state, scenario.dt);
+    let mut tau = kairos_contract::hold::hold_torque(&a.arm, state, scenario.dt);
     saturate(scenario, arm, &mut tau);
     tau
 }
@@ -355,7 +376,7 @@ impl Loop<'_> {
         let extend = !scenario.duration_given;
         let n = models.len();
         let mut taus = vec![JVec::zeros(); n];
-        let mut commands: Vec<Command> = vec![kairos_runtime::msg::idle_command(); n];
+        let mut commands: Vec<Command> = vec![Command::idle(); n];
         let mut states = vec![JointState::at_rest(JVec::zeros()); n];
         let mut samples = Vec::with_capacity(n);
         let mut points = vec![Vec::new(); n];
@@ -505,7 +526,7 @@ impl Loop<'_> {
             scenario: scenario.name.clone(),
             dt,
             ticks: last_tick,
-            coupling: self.coupling.name().to_owned(),
+            coupling: self.coupling,
             schedule: None,
             clearance,
             arms,

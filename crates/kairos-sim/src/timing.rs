@@ -29,6 +29,9 @@ impl Timing {
 
     /// The file's own timing: every task at its `start` and `t_f`, the file's duration.
     /// A task whose `t_f` the file leaves to the scheduler is an error located at it.
+    ///
+    /// # Errors
+    /// A [`ScenarioError`] located at the first task without a `t_f`.
     pub fn as_written(s: &Scenario) -> Result<Self, ScenarioError> {
         for (i, a) in s.arms.iter().enumerate() {
             if let Some(k) = a.tasks.iter().position(|t| t.t_f.is_none()) {
@@ -50,6 +53,10 @@ impl Timing {
     /// file's), and a duration that covers the makespan — the file's if it gives one (an
     /// error if that ends before the last arrival), else the makespan plus the settle time
     /// rounded up to a tick.
+    ///
+    /// # Errors
+    /// A [`ScenarioError`] located at the file's `duration` when it ends before the last
+    /// arrival, or at a bound the duration breaks (ticks, arm-ticks).
     pub fn scheduled(s: &Scenario, schedule: &Schedule) -> Result<Self, ScenarioError> {
         let arms = s
             .arms
@@ -162,6 +169,10 @@ pub fn problem(s: &Scenario) -> Option<Problem> {
 /// Schedules a scenario (for the coupling it will run with: the scheduler certifies that
 /// execution). Scheduling errors are located in the scenario file (they are the file's
 /// fault: exit code 2).
+///
+/// # Errors
+/// A [`ScenarioError`] located at the field that makes the cell unschedulable (a goal out
+/// of reach, a collision no timing avoids, a torque limit no duration meets).
 pub fn schedule(s: &Scenario) -> Result<Option<Schedule>, ScenarioError> {
     schedule_until(s, None)
 }
@@ -188,6 +199,9 @@ pub fn schedule_until(
 }
 
 /// The timing a run of `s` executes: scheduled for a TBG cell, the file's for an APF one.
+///
+/// # Errors
+/// Those of [`schedule`] and of [`Timing::scheduled`] or [`Timing::as_written`].
 pub fn resolve(s: &Scenario) -> Result<Resolved, ScenarioError> {
     resolve_until(s, None)
 }

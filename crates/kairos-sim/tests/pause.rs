@@ -120,7 +120,12 @@ fn an_on_path_pause_keeps_the_paused_arm_on_its_path_and_its_partner_in_sync() {
 #[test]
 fn an_on_path_pause_with_sampled_coupling_stays_within_the_sampling_deviation() {
     let continuous = run(&cell("continuous", EXACT, "")).1;
-    for plant in [EXACT, "\"rapier\""] {
+    let plants: &[&str] = if cfg!(feature = "rapier") {
+        &[EXACT, "\"rapier\""]
+    } else {
+        &[EXACT]
+    };
+    for &plant in plants {
         let plain = cell("sampled", plant, "");
         let (base, plain_trace, _) = run(&plain);
         // the sampling's own deviation: the unpaused sampled run from the continuous one

@@ -3,11 +3,12 @@
 //! step per tick): the end-effector path converges to the exact one at first order in the
 //! substep length, while the arrival itself stays at the round-off floor on every plant.
 //!
-//! `cargo test -p kairos-sim --test rapier_paper -- --nocapture` prints the README's table.
+//! `cargo test -p kairos-sim --test rapier_paper -- --nocapture` prints the table of docs/rapier.md.
 //!
 //! Every figure here is a deterministic function of the scenario and the code (no timing,
 //! no threads inside a run), so the bounds guard the numbers, not the machine: their margins
 //! only absorb round-off differences across compilers and platforms (libm's `sin`/`cos`).
+#![cfg(feature = "rapier")]
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 mod common;
@@ -146,40 +147,47 @@ fn rapier(case: usize) -> Vec<&'static Figures> {
         .collect()
 }
 
+/// The table of docs/rapier.md is what this file computes: every row, digit for digit (the
+/// runs are deterministic), so a change to the plant or the controller that moves a figure
+/// fails here until the documentation says the new figure.
 #[test]
-fn prints_the_readme_table() {
-    println!(
-        "| case | plant | substeps | substep h | arrival error at t_f | at t_f + 0.5 s | max ‖q̇‖ after t_f | max path distance to exact | ratio to the row above | distance / h | at t |"
-    );
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+fn the_documented_table_is_the_computed_one() {
+    let mut rows = Vec::new();
     let mut previous: Option<&Figures> = None;
     for f in table() {
-        let (plant, substeps) = match f.substeps {
-            None => ("exact (RK4)", "1".to_owned()),
-            Some(n) => ("rapier", n.to_string()),
-        };
-        let ratio = match (previous, f.substeps) {
-            (Some(p), Some(_)) if p.substeps.is_some() => format!("{:.3}", p.path / f.path),
-            _ => "—".to_owned(),
-        };
-        let (path, per_h, at) = match f.substeps {
-            None => ("(reference)".to_owned(), "—".to_owned(), "—".to_owned()),
-            Some(_) => (
-                format!("{:.3e} m", f.path),
-                format!("{:.3} m/s", f.path / f.h()),
-                format!("{:.2} s", f.path_at),
-            ),
-        };
-        println!(
-            "| {} | {plant} | {substeps} | {} µs | {:.1e} m | {:.1e} m | {:.1e} rad/s | {path} | {ratio} | {per_h} | {at} |",
-            f.case,
-            f.h() * 1e6,
-            f.arrival,
-            f.after,
-            f.qd_after,
+        let errors = format!(
+            "{:.1e} / {:.1e} m | {:.1e} rad/s",
+            f.arrival, f.after, f.qd_after
         );
+        rows.push(match f.substeps {
+            None => format!("| {} | exact | {errors} | (reference) | |", f.case),
+            Some(n) => {
+                let mm = f.path * 1e3;
+                match previous.filter(|p| p.substeps.is_some()) {
+                    None => format!(
+                        "| {} | rapier {n} | {errors} | {mm:.3} mm at {:.2} s | |",
+                        f.case, f.path_at
+                    ),
+                    Some(p) => format!(
+                        "| {} | rapier {n} | {errors} | {mm:.3} mm | {:.2} |",
+                        f.case,
+                        p.path / f.path
+                    ),
+                }
+            }
+        });
         previous = Some(f);
     }
+    let doc = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/rapier.md"),
+    )
+    .unwrap();
+    let missing: Vec<&String> = rows.iter().filter(|r| !doc.contains(r.as_str())).collect();
+    assert!(
+        missing.is_empty(),
+        "docs/rapier.md lacks these computed rows:\n{}",
+        rows.join("\n")
+    );
 }
 
 /// First order: the distance is `C h + O(h²)`, so ×4 substeps divides it by

@@ -4,10 +4,10 @@
 
 mod common;
 
+use kairos_contract::hold::hold_torque;
+use kairos_contract::{ArmHold, CommandSource, SourceError};
 use kairos_control::Retime;
 use kairos_model::JVec;
-use kairos_runtime::hold::hold_torque;
-use kairos_runtime::{ArmHold, CommandSource, SourceError};
 use kairos_scenario::Scenario;
 use kairos_sim::metrics::Summary;
 use kairos_sim::observer::Recorder;
@@ -707,7 +707,7 @@ fn random_holds_never_end_a_run_and_every_re_timing_applied_is_valid() {
 /// An arm the runtime holds mid-motion (right, 0.4 s to 0.8 s, as for deadline misses):
 /// without a schedule to brake along, the world's hold law stops it where it is and it
 /// coasts off its path; with one, the world's stop law brakes it along its planned path.
-/// The largest joint distance from its unheld path while held, in README.
+/// The largest joint distance from its unheld path while held, in docs/retiming.md.
 #[test]
 fn a_held_arm_brakes_on_its_planned_path_where_the_hold_law_left_it() {
     let path = scenario_path("cell/handover.toml");

@@ -25,7 +25,7 @@ pub struct Options {
 }
 
 /// What a sweep run did.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Finished {
     /// Variants this shard holds.
     pub total: u64,
@@ -35,6 +35,9 @@ pub struct Finished {
     pub resumed: u64,
     /// A stop signal ended it early: the signal's number.
     pub stopped: Option<usize>,
+    /// The owner of a lock this sweep took over (a sweep that had stopped without
+    /// releasing it), as its lock file named it.
+    pub took_over: Option<String>,
 }
 
 /// Runs the variants of `shard` not yet in `dir`; `each` sees every new row (progress).
@@ -54,7 +57,8 @@ pub fn execute(
         bases: sweep.bases.len(),
         shard,
     };
-    std::fs::create_dir_all(dir).map_err(crate::output::io(dir))?;
+    // One process at a time in a directory: a second sweep or resume is refused.
+    let lock = crate::output::lock(dir)?;
     let logs = opts.logs.then(|| dir.join("logs"));
     if let Some(l) = &logs {
         std::fs::create_dir_all(l).map_err(crate::output::io(l))?;
@@ -84,6 +88,7 @@ pub fn execute(
         Default::default()
     };
     manifest.write(dir)?;
+    crate::output::write_inputs(dir, &sweep.inputs)?;
     let mine = |i: &u64| shard.is_none_or(|s| i % s.count == s.index);
     let (rows, wall): (
         std::collections::BTreeMap<_, _>,
@@ -119,10 +124,24 @@ pub fn execute(
                     let Some(&i) = todo.get(k) else { return };
                     let t0 = Instant::now();
                     let log = logs.as_ref().map(|l| l.join(format!("variant-{i}.mcap")));
-                    let Some(row) = row::run(sweep, &sweep.variant(i), stop, log.as_deref()) else {
-                        return;
+                    let row = match row::run(sweep, &sweep.variant(i), stop, log.as_deref()) {
+                        Ok(Some(row)) => row,
+                        Ok(None) => return,
+                        // the environment failed (a log that cannot be written): the
+                        // sweep stops; the variant is not a row, --resume runs it again
+                        Err(e) => {
+                            if let Ok(mut f) = failure.lock() {
+                                f.get_or_insert(e);
+                            }
+                            return;
+                        }
                     };
                     let wall_s = t0.elapsed().as_secs_f64();
+                    // after a failure nothing more is journaled: the rows kept are
+                    // those before it
+                    if failure.lock().is_ok_and(|f| f.is_some()) {
+                        return;
+                    }
                     let written = match journal.lock() {
                         Ok(mut j) => j.add(dir, &row, wall_s),
                         Err(_) => return,
@@ -139,7 +158,12 @@ pub fn execute(
         }
     });
     if let Some(e) = failure.into_inner().ok().flatten() {
-        return Err(e);
+        let kept = journal.lock().map_or(0, |j| j.rows) as u64;
+        return Err(OutputError::Stopped {
+            cause: Box::new(e),
+            done: kept,
+            total,
+        });
     }
     drop(journal);
     let (rows, wall) = done(dir)?;
@@ -156,5 +180,6 @@ pub fn execute(
         done: rows.len() as u64,
         resumed,
         stopped: (sig != 0).then_some(sig),
+        took_over: lock.stale.clone(),
     })
 }

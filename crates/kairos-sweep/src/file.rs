@@ -178,6 +178,20 @@ pub struct Sweep {
     pub seed: u64,
     /// FNV-1a of the sweep file and the base files: shards of one sweep share it.
     pub hash: String,
+    /// What it was loaded from (kept in its directory: `kairos sweep show`).
+    pub inputs: Inputs,
+}
+
+/// The texts a sweep was loaded from: the sweep file and each file base (a `[cells]`
+/// sweep's cells are drawn again from the file). Enough to load the same sweep anywhere.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Inputs {
+    /// The sweep file's path as given.
+    pub path: PathBuf,
+    /// Its text.
+    pub text: String,
+    /// Each base file's path (relative to the sweep file's directory, joined) and text.
+    pub bases: Vec<(PathBuf, String)>,
 }
 
 /// One point of a sweep.
@@ -203,7 +217,29 @@ pub struct WriteError(String);
 impl Sweep {
     /// Reads and checks a sweep file; base paths are relative to its directory.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
-        let source = Source::read(path)?;
+        Self::load_with(Source::read(path)?, path, &|p| {
+            kairos_scenario::read_text(p)
+        })
+    }
+
+    /// The sweep of recorded inputs (as [`Sweep::load`] read them): the same variants.
+    pub fn from_inputs(inputs: &Inputs) -> Result<Self, ScenarioError> {
+        let source = Source::new(&inputs.path, inputs.text.clone())?;
+        Self::load_with(source, &inputs.path, &|p| {
+            inputs
+                .bases
+                .iter()
+                .find(|(b, _)| b == p)
+                .map(|(_, t)| t.clone())
+                .ok_or_else(|| ScenarioError::io(p, &std::io::ErrorKind::NotFound.into()))
+        })
+    }
+
+    fn load_with(
+        source: Source,
+        path: &Path,
+        read_base: &dyn Fn(&Path) -> Result<String, ScenarioError>,
+    ) -> Result<Self, ScenarioError> {
         let top: Table = toml::from_str(source.text()).unwrap_or_default();
         if top.contains_key("cells") {
             if top.contains_key("base") {
@@ -212,7 +248,7 @@ impl Sweep {
             let raw: RawCellSweep = source.deserialize()?;
             let bases = crate::cells::bases(&source, path, raw.seed, raw.cells)?;
             let common = (raw.name, raw.seed, raw.repeats, raw.axes);
-            return Self::finish(source, path, common, bases);
+            return Self::finish(source, path, common, bases, false);
         }
         let raw: RawSweep = source.deserialize()?;
         let dir = path.parent().unwrap_or(Path::new(""));
@@ -244,7 +280,7 @@ impl Sweep {
         let mut bases = Vec::new();
         for (field, rel) in base_list {
             let bpath = dir.join(&rel);
-            let text = kairos_scenario::read_text(&bpath)
+            let text = read_base(&bpath)
                 .map_err(|e| source.error(&field, format!("{}: {}", bpath.display(), e.reason)))?;
             // The base must be a valid scenario itself; its errors point into its own file.
             Scenario::parse(&bpath, text.clone())?;
@@ -258,16 +294,17 @@ impl Sweep {
             });
         }
         let common = (raw.name, raw.seed, raw.repeats, raw.axes);
-        Self::finish(source, path, common, bases)
+        Self::finish(source, path, common, bases, true)
     }
 
     /// The checks and draws common to file bases and cells; `common` is the file's name,
-    /// seed, repeats and axes.
+    /// seed, repeats and axes; `file_bases`: the bases were read from files (not drawn).
     fn finish(
         source: Source,
         path: &Path,
         (name, seed, repeats, raw_axes): (Option<String>, u64, u64, Vec<RawAxis>),
         bases: Vec<Base>,
+        file_bases: bool,
     ) -> Result<Self, ScenarioError> {
         // The bases' texts too (a cell's is the generator's: a changed generator is
         // another sweep).
@@ -379,11 +416,35 @@ impl Sweep {
             check_axis(&source, i, &axis, &bases)?;
             axes.push(axis);
         }
+        if let Some(ch) = name
+            .as_deref()
+            .and_then(|n| n.chars().find(|c| c.is_control()))
+        {
+            return Err(source.error(
+                "name",
+                format!(
+                    "holds the control character {ch:?}: a name is one line of printable text (it names the sweep's directory)"
+                ),
+            ));
+        }
         let name = name.unwrap_or_else(|| {
             path.file_stem()
                 .map_or_else(|| "sweep".into(), |s| s.to_string_lossy().into_owned())
         });
+        let inputs = Inputs {
+            path: path.to_owned(),
+            text: source.text().to_owned(),
+            bases: if file_bases {
+                bases
+                    .iter()
+                    .map(|b| (b.path.clone(), b.text.clone()))
+                    .collect()
+            } else {
+                Vec::new()
+            },
+        };
         Ok(Self {
+            inputs,
             name,
             file: source.path().to_owned(),
             bases,

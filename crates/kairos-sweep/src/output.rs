@@ -21,6 +21,19 @@ pub const WALL: &str = "wall.csv";
 pub const MANIFEST: &str = "sweep.json";
 pub(crate) const JOURNAL: &str = "journal.jsonl";
 pub(crate) const JOURNAL_WALL: &str = "journal-wall.csv";
+/// The scenario inputs of the sweep (its file and bases' texts), for `kairos sweep show`.
+pub const INPUTS: &str = "inputs.json";
+/// Every file a sweep's directory holds (its logs aside, in `logs/`).
+pub const FILES: [&str; 8] = [
+    MANIFEST,
+    RESULTS,
+    TABLE,
+    WALL,
+    JOURNAL,
+    JOURNAL_WALL,
+    INPUTS,
+    LOCK,
+];
 
 /// Which part of a sweep a process runs: variant `i` belongs to shard `i mod count`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -52,16 +65,63 @@ pub struct Manifest {
 #[derive(Debug, thiserror::Error)]
 pub enum OutputError {
     /// Reading or writing a file.
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {}", path.display(), kairos_files::errno::describe(source))]
     Io {
         /// The file.
         path: PathBuf,
         /// The cause.
         source: std::io::Error,
     },
-    /// The directory, or shards given to merge, do not fit (bad input).
+    /// Writing a file whole failed (named with its errno).
+    #[error(transparent)]
+    Write(#[from] kairos_files::Failure),
+    /// The environment failed mid-sweep: the rows done are journaled, `--resume` runs
+    /// the rest.
+    #[error(
+        "sweep stopped: {cause}; {done} of {total} variant(s) done and kept: fix the cause and run it again with --resume"
+    )]
+    Stopped {
+        /// What failed.
+        cause: Box<OutputError>,
+        /// Rows journaled.
+        done: u64,
+        /// Rows of the shard.
+        total: u64,
+    },
+    /// A variant's run log could not be written (the message names the file and errno).
+    #[error("{0}")]
+    Log(String),
+    /// The directory, or shards given to merge, do not fit (bad input); or another
+    /// process works in it.
     #[error("{0}")]
     Refused(String),
+}
+
+/// The lock file of a sweep's directory while a process works in it.
+pub const LOCK: &str = "sweep.lock";
+
+/// Locks a sweep's directory (created if missing) for this process: a second sweep,
+/// resume or merge into it is refused, naming the owner.
+pub fn lock(dir: &Path) -> Result<kairos_files::DirLock, OutputError> {
+    kairos_files::DirLock::acquire(dir, LOCK).map_err(|e| match e {
+        kairos_files::LockError::Io(f) => OutputError::Write(f),
+        e => OutputError::Refused(e.to_string()),
+    })
+}
+
+/// Refuses a directory a live sweep holds, as [`lock`] would, before anything in it is
+/// checked or created: its owner is the reason (`in use by pid N`), not one of the files
+/// it is writing. Free (or no lock file): nothing is done, nothing created.
+///
+/// # Errors
+/// [`lock`]'s refusal of a directory in use.
+pub fn refuse_in_use(dir: &Path) -> Result<(), OutputError> {
+    if kairos_files::in_use(&dir.join(LOCK)) {
+        // its owner may have just finished: then the lock is free and this takes nothing
+        lock(dir).map(drop)
+    } else {
+        Ok(())
+    }
 }
 
 pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
@@ -90,13 +150,71 @@ impl Manifest {
     }
 }
 
-/// Writes `path.partial`, then renames it to `path`.
+/// Writes the sweep's inputs into its directory (what `kairos sweep show` loads).
+pub(crate) fn write_inputs(dir: &Path, inputs: &crate::file::Inputs) -> Result<(), OutputError> {
+    let text = serde_json::to_string(inputs).unwrap_or_default() + "\n";
+    write_atomic(&dir.join(INPUTS), text.as_bytes())
+}
+
+/// `kairos sweep show DIR INDEX`: the scenario of variant `index` of the sweep in `dir`,
+/// as the sweep ran it — from the inputs the directory keeps, refused if they are not the
+/// sweep's (its fingerprint differs) or the index is out of range. A comment header says
+/// which variant it is.
+pub fn show(dir: &Path, index: u64) -> Result<String, OutputError> {
+    let refuse = |m: String| Err(OutputError::Refused(m));
+    let Some(m) = Manifest::read(dir)? else {
+        return refuse(format!(
+            "{}: no {MANIFEST}: not a sweep's output",
+            dir.display()
+        ));
+    };
+    let p = dir.join(INPUTS);
+    let text = match std::fs::read_to_string(&p) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            return refuse(format!(
+                "{}: missing: this sweep was run by a kairos that did not keep its inputs",
+                p.display()
+            ));
+        }
+        Err(e) => return Err(io(&p)(e)),
+    };
+    let inputs: crate::file::Inputs = serde_json::from_str(&text)
+        .map_err(|e| OutputError::Refused(format!("{}: not a sweep's inputs: {e}", p.display())))?;
+    let sweep = crate::file::Sweep::from_inputs(&inputs)
+        .map_err(|e| OutputError::Refused(format!("{}: {e}", p.display())))?;
+    if sweep.hash != m.hash {
+        return refuse(format!(
+            "{}: its inputs (fingerprint {}) are not the sweep's ({})",
+            p.display(),
+            sweep.hash,
+            m.hash
+        ));
+    }
+    if index >= sweep.variants() {
+        return refuse(format!(
+            "INDEX {index}: the sweep has variants 0 to {}",
+            sweep.variants().saturating_sub(1)
+        ));
+    }
+    let v = sweep.variant(index);
+    let scenario = sweep
+        .text(&v)
+        .map_err(|e| OutputError::Refused(format!("variant {index}: {e}")))?;
+    let mut head = format!(
+        "# variant {index} of sweep {:?} ({}): base {}, repeat {}, seed {}\n",
+        sweep.name, sweep.hash, v.base.label, v.repeat, v.seed
+    );
+    for (a, val) in sweep.axes.iter().zip(&v.values) {
+        head.push_str(&format!("# {} = {val}\n", a.path));
+    }
+    Ok(head + &scenario)
+}
+
+/// Writes `path` whole (`path.partial`, synced, renamed).
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    let mut partial = path.as_os_str().to_owned();
-    partial.push(".partial");
-    let partial = PathBuf::from(partial);
-    std::fs::write(&partial, bytes).map_err(io(&partial))?;
-    std::fs::rename(&partial, path).map_err(io(path))
+    kairos_files::write_atomic(path, bytes)?;
+    Ok(())
 }
 
 /// The complete lines of a file by their leading number (a JSON row's `index`, a CSV
@@ -127,8 +245,10 @@ pub(crate) fn lines_by_index(
 /// Appends lines to the journal files.
 #[derive(Debug)]
 pub(crate) struct Journal {
-    rows: std::fs::File,
+    rows_file: std::fs::File,
     wall: std::fs::File,
+    /// Rows it holds.
+    pub(crate) rows: usize,
 }
 
 impl Journal {
@@ -141,32 +261,40 @@ impl Journal {
         let open =
             |name: &str, lines: &BTreeMap<u64, String>| -> Result<std::fs::File, OutputError> {
                 let p = dir.join(name);
-                let tmp = dir.join(format!("{name}.new"));
-                std::fs::write(&tmp, lines.values().map(String::as_str).collect::<String>())
-                    .map_err(io(&tmp))?;
-                std::fs::rename(&tmp, &p).map_err(io(&p))?;
+                let text: String = lines.values().map(String::as_str).collect();
+                write_atomic(&p, text.as_bytes())?;
                 std::fs::OpenOptions::new()
                     .append(true)
                     .open(&p)
                     .map_err(io(&p))
             };
         Ok(Self {
-            rows: open(JOURNAL, rows)?,
+            rows_file: open(JOURNAL, rows)?,
             wall: open(JOURNAL_WALL, wall)?,
+            rows: rows.len(),
         })
     }
 
-    /// One finished variant; each line is one write, so a kill cuts at most the last.
+    /// One finished variant; each line is one write, so a kill cuts at most the last,
+    /// and a write that fails (a full disk) is cut back off, so the next line starts on a
+    /// line of its own. The wall time first: a row is only journaled whole.
     pub(crate) fn add(&mut self, dir: &Path, row: &Row, wall_s: f64) -> Result<(), OutputError> {
-        let line = serde_json::to_string(row).unwrap_or_default() + "\n";
-        self.rows
-            .write_all(line.as_bytes())
-            .map_err(io(&dir.join(JOURNAL)))?;
         let w = format!("{},{wall_s}\n", row.index);
-        self.wall
-            .write_all(w.as_bytes())
-            .map_err(io(&dir.join(JOURNAL_WALL)))
+        append(&mut self.wall, w.as_bytes(), &dir.join(JOURNAL_WALL))?;
+        let line = serde_json::to_string(row).unwrap_or_default() + "\n";
+        append(&mut self.rows_file, line.as_bytes(), &dir.join(JOURNAL))?;
+        self.rows += 1;
+        Ok(())
     }
+}
+
+/// Appends `bytes` whole, or cuts the file back to where it was.
+fn append(file: &mut std::fs::File, bytes: &[u8], path: &Path) -> Result<(), OutputError> {
+    let before = file.metadata().map_err(io(path))?.len();
+    file.write_all(bytes).map_err(|e| {
+        let _ = file.set_len(before);
+        io(path)(e)
+    })
 }
 
 /// Lines of a file by variant index.
@@ -276,11 +404,52 @@ fn field(s: &str) -> String {
     }
 }
 
+/// The shard directories given: a directory that is no sweep's output but holds
+/// `shard-*` directories (where `--shard` wrote them) stands for those, in index order.
+pub fn shard_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>, OutputError> {
+    let mut out = Vec::new();
+    for d in dirs {
+        if !d.is_dir() {
+            out.push(d.clone());
+            continue;
+        }
+        // the shards inside, if any (also after a merge into this very directory)
+        let mut shards: Vec<(u64, PathBuf)> = std::fs::read_dir(d)
+            .map_err(io(d))?
+            .filter_map(Result::ok)
+            .filter_map(|e| {
+                let name = e.file_name().to_string_lossy().into_owned();
+                let i = name.strip_prefix("shard-")?.parse().ok()?;
+                Some((i, e.path()))
+            })
+            .filter(|(_, p)| p.join(MANIFEST).exists())
+            .collect();
+        if shards.is_empty() {
+            out.push(d.clone());
+        } else {
+            shards.sort();
+            out.extend(shards.into_iter().map(|(_, p)| p));
+        }
+    }
+    Ok(out)
+}
+
 /// `kairos sweep merge`: the shards' outputs combined into `out`, exactly the bytes of a
 /// one-machine run. Refuses shards of different sweeps, a missing, duplicated or
 /// unfinished shard.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u64, OutputError> {
+    let dirs = &shard_dirs(dirs)?;
     let refuse = |m: String| Err(OutputError::Refused(m));
+    let same = |a: &Path, b: &Path| match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if let Some(d) = dirs.iter().find(|d| same(d, out)) {
+        return refuse(format!(
+            "{}: a shard to merge: merge into another --out",
+            d.display()
+        ));
+    }
     let mut first: Option<Manifest> = None;
     let mut seen: BTreeMap<u64, PathBuf> = BTreeMap::new();
     let (mut rows, mut wall) = (BTreeMap::new(), BTreeMap::new());
@@ -361,8 +530,14 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u64, OutputError> {
         return refuse(format!("merge: shard {missing}/{count} is missing"));
     }
     m.shard = None;
-    std::fs::create_dir_all(out).map_err(io(out))?;
+    let _lock = lock(out)?;
     m.write(out)?;
+    // the shards' inputs are the sweep's (their fingerprints agree): the first one's
+    if let Some(first) = dirs.first()
+        && let Ok(text) = std::fs::read(first.join(INPUTS))
+    {
+        write_atomic(&out.join(INPUTS), &text)?;
+    }
     finish(out, &m, &rows, &wall)?;
     Ok(rows.len() as u64)
 }

@@ -8,7 +8,7 @@
 //! median of an even count is the mean of the two middle values; p95 is the nearest rank,
 //! the value at position ⌈0.95·n⌉ of the sorted values.
 
-use crate::output::{MANIFEST, Manifest, OutputError, RESULTS, WALL, io, lines_by_index};
+use crate::output::{MANIFEST, Manifest, OutputError, RESULTS, WALL, lines_by_index};
 use crate::row::{METRICS, Row, Status};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -354,7 +354,7 @@ impl Report {
         let text = serde_json::to_string_pretty(self)
             .map_err(|e| OutputError::Refused(format!("report: {e}")))?
             + "\n";
-        std::fs::write(path, text).map_err(io(path))
+        crate::output::write_atomic(path, text.as_bytes())
     }
 }
 

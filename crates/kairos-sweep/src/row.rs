@@ -3,9 +3,10 @@
 //! the only ones that vary).
 
 use crate::file::{Sweep, Variant};
+use crate::output::OutputError;
 use kairos_log::LogOptions;
 use kairos_scenario::Scenario;
-use kairos_sim::runlog::{LogObserver, RunInfo};
+use kairos_sim::runlog::{LogObserver, RunInfo, StartError};
 use kairos_sim::{Run, Summary};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicUsize;
@@ -291,13 +292,14 @@ pub struct Row {
 }
 
 /// Runs a variant, logging it to `log` if given (an MCAP run log, as `kairos run` writes);
-/// `None` when `stop` interrupted it (it is not done).
+/// `Ok(None)` when `stop` interrupted it (it is not done). A log that cannot be written is
+/// the environment's failure, not the variant's result: an error, never a row.
 pub fn run(
     sweep: &Sweep,
     v: &Variant<'_>,
     stop: &AtomicUsize,
     log: Option<&std::path::Path>,
-) -> Option<Row> {
+) -> Result<Option<Row>, OutputError> {
     let mut row = Row {
         index: v.index,
         base: (sweep.bases.len() > 1).then(|| v.base.label.clone()),
@@ -322,7 +324,7 @@ pub fn run(
     let mut fail = |status, reason: String| {
         row.status = status;
         row.reason = Some(reason);
-        Some(row.clone())
+        Ok(Some(row.clone()))
     };
     let text = match sweep.text(v) {
         Ok(t) => t,
@@ -347,11 +349,15 @@ pub fn run(
     let mut observer = match log {
         None => None,
         Some(path) => {
-            // A variant run again (`--resume`) replaces its earlier, unfinished log.
-            let _ = std::fs::remove_file(path);
-            let _ = std::fs::remove_file(path.with_extension("mcap.partial"));
+            // A variant run again (`--resume`) replaces its earlier, unfinished log (a
+            // regular file: anything else put there is left, and refused by the log)
+            for p in [path.to_path_buf(), kairos_files::partial_path(path)] {
+                if std::fs::symlink_metadata(&p).is_ok_and(|m| m.is_file()) {
+                    let _ = std::fs::remove_file(&p);
+                }
+            }
             let info = RunInfo {
-                mode: "in-process".into(),
+                mode: kairos_sim::runlog::RunMode::InProcess,
                 plant: scenario.plant,
                 wait: "none".into(),
                 wait_reason: None,
@@ -365,6 +371,10 @@ pub fn run(
                 &info,
             ) {
                 Ok(o) => Some(o),
+                // the disk, not the variant: the sweep stops (--resume runs it again)
+                Err(StartError::Create(e)) if e.is_io() => {
+                    return Err(OutputError::Log(e.to_string()));
+                }
                 Err(e) => return fail(Status::Failed, format!("log: {e}")),
             }
         }
@@ -386,10 +396,15 @@ pub fn run(
     if let Some(o) = observer
         && let Err(e) = o.finish(&summary, ended.stopped.as_ref())
     {
+        // the disk stops the sweep; a record the log refused (a diverged variant's NaN)
+        // is the variant's result
+        if e.is_io() {
+            return Err(OutputError::Log(e.to_string()));
+        }
         return fail(Status::Failed, format!("log: {e}"));
     }
     if ended.stopped.is_some() {
-        return None;
+        return Ok(None);
     }
     summary.runtime = None;
     // The optimiser's wall time is not a result: the tables stay deterministic.
@@ -398,7 +413,7 @@ pub fn run(
     }
     row.metrics = Metrics::of(&scenario, &summary);
     row.summary = serde_json::to_value(&summary).ok();
-    Some(row)
+    Ok(Some(row))
 }
 
 #[cfg(test)]

@@ -73,6 +73,22 @@ pub struct Command {
     pub subtask: f64,
 }
 
+impl Command {
+    /// A zero command (no task, waiting): what an arm is given before its first answer.
+    pub fn idle() -> Self {
+        Self {
+            tau: JVec::zeros(),
+            task: None,
+            phase: Phase::Waiting,
+            xi: 1.0,
+            s: 0.0,
+            a: 0.0,
+            zeta: 0.0,
+            subtask: 0.0,
+        }
+    }
+}
+
 /// The model terms both controllers need, evaluated once per call.
 pub(crate) struct Terms {
     pub d: Dynamics,

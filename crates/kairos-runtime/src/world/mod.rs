@@ -28,8 +28,9 @@
 
 //!
 //! # Files
-//! This file is the tick loop; beside it `options.rs` (mode, on-fault), `fault.rs` (what is
-//! reported), `stats.rs` (the runtime's figures), `deadline.rs` (the real-time policy),
+//! This file is the tick loop; beside it `options.rs` (mode, on-fault), `fault.rs` (exit
+//! statuses in words; the reported `Fault` is the contract's, `kairos-contract`), `stats.rs`
+//! (the latency histograms), `deadline.rs` (the real-time policy),
 //! `spawn.rs` (processes and handshake); the ports are created beside their service names
 //! in [`crate::ipc`].
 
@@ -39,10 +40,10 @@ mod options;
 mod spawn;
 mod stats;
 
-pub use fault::{Fault, FaultKind, describe};
+pub use fault::describe;
+pub use kairos_contract::{ArmStats, Fault, FaultKind, Latency, RuntimeStats};
 pub use options::{Mode, OnFault, REALTIME_PRIORITY, REALTIME_TIMER_SLACK_NS, WorldOptions};
 pub use spawn::{ArmSpawn, SpawnError};
-pub use stats::{ArmStats, Latency, RuntimeStats};
 
 use crate::clock::{Clock, SystemClock};
 use crate::error::IpcError;
@@ -56,9 +57,9 @@ use deadline::{Behind, Miss, RealTime};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
+use kairos_contract::{PlantError, TorqueLaw};
 use kairos_control::Command;
 use kairos_model::{Arm, JVec, JointState};
-use kairos_plant::{PlantError, TorqueLaw};
 use spawn::{handshake, kill_all};
 use stats::Histogram;
 use std::process::Child;
@@ -436,7 +437,7 @@ impl<C: Clock> Remote<C> {
     fn hold(&mut self, i: usize, state: &JointState) -> Command {
         let arm = &mut self.arms[i];
         arm.held_ticks += 1;
-        let mut c = arm.last.unwrap_or_else(crate::msg::idle_command);
+        let mut c = arm.last.unwrap_or_else(Command::idle);
         c.tau = hold_torque(&arm.model, state, self.opts.dt);
         c
     }
@@ -614,7 +615,7 @@ impl<C: Clock> Remote<C> {
         let wall_s = wall.as_secs_f64();
         let rt = self.realtime.as_ref();
         RuntimeStats {
-            mode: self.opts.mode.name().to_owned(),
+            mode: self.opts.mode.run_mode(),
             wait: self.opts.wait.name().to_owned(),
             scheduling: self.scheduling.0.clone(),
             rate_hz: match self.opts.mode {

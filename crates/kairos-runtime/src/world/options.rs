@@ -1,6 +1,7 @@
 //! The world's settings: how it paces the run and what a fault does.
 
 use crate::wait::WaitStrategy;
+use kairos_contract::RunMode;
 use serde::Serialize;
 use std::time::Duration;
 
@@ -24,12 +25,17 @@ pub enum Mode {
 }
 
 impl Mode {
+    /// The run's mode, as summaries and logs name it.
+    pub fn run_mode(&self) -> RunMode {
+        match self {
+            Self::LockStep { .. } => RunMode::LockStep,
+            Self::RealTime { .. } => RunMode::RealTime,
+        }
+    }
+
     /// Its name in summaries.
     pub fn name(&self) -> &'static str {
-        match self {
-            Self::LockStep { .. } => "lock-step",
-            Self::RealTime { .. } => "realtime",
-        }
+        self.run_mode().name()
     }
 }
 

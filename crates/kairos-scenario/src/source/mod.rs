@@ -47,7 +47,7 @@ pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
         }
         Some(io::Error::other(format!(
             "not a regular file ({})",
-            special_kind(&kind)
+            kairos_files::kind_words(&kind)
         )))
     };
     let meta = std::fs::metadata(path).map_err(fail)?;
@@ -76,22 +76,6 @@ pub fn read_text(path: &Path) -> Result<String, ScenarioError> {
         return Err(fail(too_large()));
     }
     String::from_utf8(bytes).map_err(|e| fail(io::Error::new(io::ErrorKind::InvalidData, e)))
-}
-
-/// What kind of special file it is, in words.
-fn special_kind(kind: &std::fs::FileType) -> &'static str {
-    use std::os::unix::fs::FileTypeExt;
-    if kind.is_fifo() {
-        "a FIFO"
-    } else if kind.is_char_device() {
-        "a character device"
-    } else if kind.is_block_device() {
-        "a block device"
-    } else if kind.is_socket() {
-        "a socket"
-    } else {
-        "a special file"
-    }
 }
 
 /// A scenario file's text, parsed once for span lookups.

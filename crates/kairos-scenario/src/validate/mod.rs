@@ -1,8 +1,8 @@
 //! Checks every value of a deserialised scenario and resolves defaults.
 
 use crate::limits::{
-    MAX_ANGLE, MAX_ARMS, MAX_GRAVITY, MAX_LENGTH, MAX_MAGNITUDE, MAX_OBSTACLES, MAX_TASKS, MIN_DT,
-    max_ticks, ticks_limit_words,
+    MAX_ANGLE, MAX_ARMS, MAX_GRAVITY, MAX_LENGTH, MAX_MAGNITUDE, MAX_OBSTACLES, MAX_SAMPLED_RATE,
+    MAX_SUBSTEPS, MAX_TASKS, MIN_DT, MIN_MARGIN, max_ticks, ticks_limit_words,
 };
 use crate::raw::{self, ControllerKind, SubtaskKind};
 use crate::{
@@ -19,16 +19,10 @@ use std::sync::Arc;
 
 /// Default capsule radius of a link [m].
 pub const DEFAULT_RADIUS: f64 = 0.05;
-/// Smallest accepted clearance margin [m].
-pub const MIN_MARGIN: f64 = 1e-4;
 /// Default weight of the clearance potential.
 pub const DEFAULT_CLEARANCE_GAIN: f64 = 0.01;
 /// Default influence distance of the clearance potential [m].
 pub const DEFAULT_INFLUENCE: f64 = 0.3;
-/// Largest `a_max · dt · max(k3, 1/k2)` accepted: keeps the sampled (zero-order-hold)
-/// hold loop well inside its stability region (≈ 2 for joint damping alone, ≈ 1 for the
-/// task-space PD).
-pub const MAX_SAMPLED_RATE: f64 = 0.5;
 
 mod controller;
 mod task;
@@ -213,6 +207,14 @@ pub fn scenario(source: Arc<Source>, raw: raw::Scenario) -> Result<Scenario> {
     };
     if raw.name.trim().is_empty() {
         return Err(c.err("name", "must not be empty"));
+    }
+    if let Some(ch) = raw.name.chars().find(|ch| ch.is_control()) {
+        return Err(c.err(
+            "name",
+            format!(
+                "holds the control character {ch:?}: a name is one line of printable text (it names the run's log and outputs)"
+            ),
+        ));
     }
     let dt = c.positive("dt", raw.dt)?;
     if dt < MIN_DT {
@@ -424,9 +426,6 @@ fn schedule_settings(
     }
     Ok(out)
 }
-
-/// Most substeps per tick a file may ask for (a bound on the work per tick, not physics).
-pub const MAX_SUBSTEPS: i64 = 1000;
 
 fn plant(c: &Check<'_>, raw: Option<&raw::Plant>, coupling: Coupling) -> Result<PlantSpec> {
     let Some(raw) = raw else {
@@ -647,6 +646,14 @@ fn arm(
         return Err(c.err(
             &format!("{p}.name"),
             "must be a non-empty name without slashes (it names files and channels)",
+        ));
+    }
+    if let Some(ch) = a.name.chars().find(|ch| ch.is_control()) {
+        return Err(c.err(
+            &format!("{p}.name"),
+            format!(
+                "holds the control character {ch:?}: a name is one line of printable text (it names files and channels)"
+            ),
         ));
     }
     c.count(

@@ -3,9 +3,9 @@
 //! an open stop — stands on it, and rises on it again when it is back (`Retimer::fire`).
 
 use super::{Retimer, StopRecord};
+use kairos_contract::ArmHold;
 use kairos_control::Retime;
 use kairos_model::{JVec, JointState};
-use kairos_runtime::ArmHold;
 use kairos_schedule::online::{Cause, Plan};
 
 /// A held arm farther than this from its planned path [rad] (any joint) is not braked on

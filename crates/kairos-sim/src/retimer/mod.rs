@@ -18,94 +18,22 @@
 //! hold start then).
 
 use crate::timing::Timing;
+use kairos_contract::hold::hold_rate;
+use kairos_contract::{ArmHold, Fault, FaultKind};
 use kairos_control::{Controller, Retime, TbgController};
 use kairos_model::{JVec, JointState};
-use kairos_runtime::hold::hold_rate;
-use kairos_runtime::{ArmHold, Fault, FaultKind};
 use kairos_scenario::{Disturbance, PauseMode, Scenario};
 use kairos_schedule::online::{self, Cause, Note, NoteKind, Plan};
 use kairos_schedule::{Path, Problem, Schedule, TORQUE_RESERVE, cap_limited, min_duration};
-use serde::Serialize;
 use std::sync::Arc;
 
 mod brake;
+mod own;
+mod record;
 
 pub use brake::OFF_PATH;
-
-/// One task's timing change in a re-timing.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct Moved {
-    /// Arm name.
-    pub arm: String,
-    /// Task (from 1, as in `arm/k`).
-    pub task: usize,
-    /// How: `warp` (the same path, a new rate), `shift` (starts later), `restart` (a new motion).
-    pub how: &'static str,
-    /// Start of its motion now [s].
-    pub start: f64,
-    /// Planned duration of its motion now [s] (a warp keeps it: only the rate changes).
-    pub t_f: f64,
-    /// Arrival before [s].
-    pub old_arrival: f64,
-    /// Arrival now [s].
-    pub new_arrival: f64,
-}
-
-/// What a re-timing could not keep (a deadline, a sync, a certificate).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RetimeNote {
-    /// When [s].
-    pub time: f64,
-    /// `deadline`, `sync` or `uncertified`.
-    pub kind: &'static str,
-    /// `arm/k`.
-    pub task: String,
-    /// Why.
-    pub reason: String,
-}
-
-/// An on-path stop, as planned (`kairos_schedule::stop`): its windows and its torque.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct StopRecord {
-    /// `arm/k`, the motion that stops.
-    pub task: String,
-    /// Braking rate [1/s] (the largest its torque limits allow, at most the stability bound).
-    pub rate: f64,
-    /// Braking window `[from, to]` [s].
-    pub braking: [f64; 2],
-    /// Rising window `[from, to]` [s] (the arm stands on its path between the windows;
-    /// absent while it stands for a time not known: a hold by the runtime).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub rising: Option<[f64; 2]>,
-    /// The largest `|τ_j| / τ_max_j` planned in the braking and rising windows (absent
-    /// without torque limits).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub peak_torque: Option<f64>,
-    /// Whether the torque limits set the rate.
-    pub torque_limited: bool,
-}
-
-/// One re-timing, as logged (`retime` event) and summarised.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct RetimeRecord {
-    /// Tick.
-    pub tick: u64,
-    /// Time [s].
-    pub time: f64,
-    /// The disturbance, in words.
-    pub cause: String,
-    /// Timing version after it (the arm processes' message version).
-    pub version: u32,
-    /// Delay added beyond the disturbance's own to certify the new timing [s].
-    pub extra: f64,
-    /// The tasks that moved.
-    pub moved: Vec<Moved>,
-    /// What could not be kept.
-    pub notes: Vec<RetimeNote>,
-    /// The on-path stop it made (pauses with `mode = "on_path"`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub stop: Option<StopRecord>,
-}
+use own::resume_path;
+pub use record::{Moved, RetimeNote, RetimeRecord, StopRecord};
 
 /// The shortest rest a hold of unknown length is assumed to have [s]. At each re-timing the
 /// hold is assumed to last `A = max(H, elapsed)` more, and the next re-timing comes when
@@ -273,7 +201,7 @@ impl Retimer {
     }
 
     /// Whether there is nothing to do: no disturbance, no hold by the runtime to follow
-    /// (`holds`: the command source's [`holds`](kairos_runtime::CommandSource::holds) at the
+    /// (`holds`: the command source's [`holds`](kairos_contract::CommandSource::holds) at the
     /// last tick; a cell with an apf arm does not follow them).
     pub fn is_idle(&self, holds: &[ArmHold]) -> bool {
         self.triggers.is_empty()
@@ -721,14 +649,7 @@ impl Retimer {
             self.braking[*arm] = None;
         }
         if let Some(plan) = self.plan.as_mut() {
-            for (arm, change) in &outcome.changes {
-                let path = outcome
-                    .paths
-                    .iter()
-                    .find(|(a, k, _)| a == arm && *k == change.task())
-                    .map(|(_, _, p)| p);
-                plan.apply(*arm, change, path);
-            }
+            outcome.apply_to(plan);
         }
         let mut moved = Vec::new();
         for (arm, change) in &outcome.changes {
@@ -806,92 +727,6 @@ impl Retimer {
         ))
     }
 
-    /// An on-path pause of `arm` at `t` standing `duration`: a stop of its motion under way
-    /// on its path, or — between motions, or too close to an arrival to stop before it —
-    /// its next task later (it stands where its controller holds it). `None` without a plan
-    /// to stop on (then the hold law).
-    fn on_path(
-        &self,
-        t: f64,
-        arm: usize,
-        duration: f64,
-    ) -> Option<(Cause, String, Option<StopRecord>)> {
-        let (problem, plan) = (self.problem.as_ref()?, self.plan.as_ref()?);
-        let name = &self.names[arm];
-        let line = &self.timing[arm];
-        let later = |next: usize, earliest: f64, text: String| {
-            let cause = match line.get(next) {
-                Some(m) if m.0 < earliest => Cause::LateStart {
-                    arm,
-                    task: next,
-                    earliest,
-                },
-                // nothing to move: a pause with no effect on the timing
-                _ => Cause::LateStart {
-                    arm,
-                    task: line.len(),
-                    earliest,
-                },
-            };
-            Some((cause, text, None))
-        };
-        let Some(task) = self.under_way(arm, t) else {
-            // standing already: its next task waits out the pause
-            let next = line.iter().position(|m| m.0 > t).unwrap_or(line.len());
-            return later(
-                next,
-                t + duration,
-                format!(
-                    "pause: {name} stands from {t:.3} s for {duration} s (no motion under way)"
-                ),
-            );
-        };
-        match kairos_schedule::stop::plan_stop(problem, plan, arm, task, t, Some(duration)) {
-            Ok(sp) => {
-                let rise = sp.stop.resume.unwrap_or(sp.stop.braked());
-                let record = StopRecord {
-                    task: format!("{name}/{}", task + 1),
-                    rate: sp.rate,
-                    braking: [sp.stop.t0, sp.stop.braked()],
-                    rising: Some([rise, rise + sp.window]),
-                    peak_torque: sp.peak,
-                    torque_limited: sp.limited,
-                };
-                let peak = sp
-                    .peak
-                    .map(|p| format!(", peak torque {:.0} % of its limit", 100.0 * p))
-                    .unwrap_or_default();
-                let text = format!(
-                    "pause: {name}/{} stops on its path from {:.3} s (braking {:.3} s at {:.1} /s{peak}), stands {duration} s, resumes on it from {rise:.3} s",
-                    task + 1,
-                    sp.stop.t0,
-                    sp.window,
-                    sp.rate
-                );
-                Some((
-                    Cause::Stop {
-                        arm,
-                        task,
-                        change: sp.change,
-                    },
-                    text,
-                    Some(record),
-                ))
-            }
-            Err(why) => {
-                let arrival = line[task].2;
-                later(
-                    task + 1,
-                    arrival + duration,
-                    format!(
-                        "pause: {name}/{} {why}: it arrives at {arrival:.3} s and stands at its goal for {duration} s",
-                        task + 1
-                    ),
-                )
-            }
-        }
-    }
-
     /// Applies each arm's changes to its mirrored controller; if a controller would refuse
     /// its arm's changes, no arm's are applied (they were propagated and certified together)
     /// and the cell keeps its timing, the refusal named as `(arm, task, why)`. So no
@@ -940,137 +775,4 @@ impl Retimer {
             .iter()
             .position(|m| m.0 <= t + 1e-9 * self.dt && t < m.2)
     }
-
-    /// Re-timing off (or no schedule to re-time): only the disturbed arm's own tasks move,
-    /// each no earlier than the previous arrival plus its hold.
-    fn own_arm(&self, now: f64, cause: &Cause) -> online::Outcome {
-        let dt = self.dt;
-        let snap = |t: f64| (t / dt - 1e-9).ceil() * dt;
-        if let Cause::Stop { arm, task, change } | Cause::Assume { arm, task, change } = cause {
-            let mut out = online::Outcome::default();
-            if matches!(cause, Cause::Stop { .. }) {
-                out.changes.push((*arm, *change));
-            }
-            let mut plan = self.plan.clone();
-            let mut free = match plan.as_mut() {
-                Some(p) => {
-                    p.apply(*arm, change, None);
-                    p.arms[*arm][*task].arrival
-                }
-                None => return out,
-            };
-            for (k, &(start, t_f, _)) in self.timing[*arm].iter().enumerate().skip(task + 1) {
-                let s = start.max(snap(free + self.holds[*arm][k - 1]));
-                free = s + t_f;
-                if s != start {
-                    out.changes.push((
-                        *arm,
-                        Retime::Restart {
-                            task: k,
-                            start: s,
-                            t_f,
-                        },
-                    ));
-                }
-            }
-            return out;
-        }
-        let (arm, first, start0, tf0, resume) = match cause {
-            Cause::LateStart {
-                arm,
-                task,
-                earliest,
-            } => (*arm, *task, snap(*earliest), None, None),
-            Cause::Pause { arm, resume, .. } => {
-                let line = &self.timing[*arm];
-                match line
-                    .iter()
-                    .position(|m| m.0 <= now + 1e-9 * dt && now < m.2)
-                {
-                    Some(k) => (*arm, k, snap(*resume), Some(snap(line[k].2 - now)), None),
-                    None => match line.iter().position(|m| m.0 > now) {
-                        Some(k) => (*arm, k, snap(*resume).max(line[k].0), None, None),
-                        None => return online::Outcome::default(),
-                    },
-                }
-            }
-            Cause::Resume {
-                arm,
-                task,
-                min_t_f,
-                residual,
-                rate,
-                ..
-            } => {
-                let tf = snap(min_t_f.max(self.timing[*arm][*task].2 - now));
-                (*arm, *task, now, Some(tf), Some((*residual, *rate)))
-            }
-            Cause::Stop { .. } | Cause::Assume { .. } => return online::Outcome::default(),
-        };
-        let mut out = online::Outcome::default();
-        let mut free = f64::NEG_INFINITY;
-        for (k, &(start, t_f, arrival)) in self.timing[arm].iter().enumerate() {
-            if k < first {
-                free = arrival;
-                continue;
-            }
-            let (s, tf) = if k == first {
-                (start0, tf0.unwrap_or(t_f))
-            } else {
-                (start.max(snap(free + self.holds[arm][k - 1])), t_f)
-            };
-            free = s + tf;
-            let change = match (k == first, resume) {
-                (true, Some((r, rate))) => Retime::Resume {
-                    task: k,
-                    start: s,
-                    t_f: tf,
-                    residual: r.into(),
-                    rate,
-                },
-                _ if s == start && tf == t_f => continue,
-                _ => Retime::Restart {
-                    task: k,
-                    start: s,
-                    t_f: tf,
-                },
-            };
-            out.changes.push((arm, change));
-        }
-        out
-    }
-}
-
-/// The rest of an interrupted task: a new path from the arm's posture now (at rest up to
-/// the hold law's residual) and its minimal duration — torque-limited with the scheduler's
-/// reserve, and no shorter than the rate cap allows.
-fn resume_path(
-    scenario: &Scenario,
-    arm: usize,
-    task: usize,
-    c: &TbgController,
-    state: &JointState,
-) -> (Arc<Path>, f64) {
-    let a = &scenario.arms[arm];
-    let goal = a.tasks[task].goal;
-    let path = Path::compute(&a.arm, c, &a.subtask, &state.q, goal);
-    let cap = cap_limited(c);
-    match path {
-        Ok(path) => {
-            let torque = a
-                .tau_max
-                .and_then(|lim| min_duration(&path, &(lim * (1.0 - TORQUE_RESERVE))).ok())
-                .unwrap_or(0.0);
-            (Arc::new(path), torque.max(cap))
-        }
-        // a path that cannot be computed: the straight hold of the posture, its
-        // certification then fails loudly in the clearance check's speed bound
-        Err(_) => (Arc::new(hold_path(a, state)), cap),
-    }
-}
-
-fn hold_path(a: &kairos_scenario::ArmSpec, state: &JointState) -> Path {
-    let states = [JointState::at_rest(state.q), JointState::at_rest(state.q)];
-    let g = a.arm.dynamics(&state.q, &JVec::zeros()).gravity;
-    Path::from_execution(&a.arm, &states, &[g, g], 1.0)
 }

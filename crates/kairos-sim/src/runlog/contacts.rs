@@ -2,7 +2,7 @@
 //! consecutive ticks is one episode, reported once when it ends with its time span and its
 //! largest penetration and impulse.
 
-use kairos_plant::{Contact, ContactBody};
+use kairos_contract::{Contact, ContactBody};
 use std::collections::BTreeMap;
 
 /// One pair's contact over consecutive ticks.

@@ -65,6 +65,9 @@ pub struct Recomputed {
 
 /// Recomputes a run's per-task and clearance figures from its log alone: the scenario and
 /// the resolved timing from the attachments, every tick's state, command and TBG records.
+///
+/// # Errors
+/// Those of [`load`], and an [`InspectError`] for records that do not fit the run.
 pub fn recompute(log: &LogFile) -> Result<Recomputed, InspectError> {
     let run = load(log)?;
     let mut monitors = Monitors::new(&run.scenario, &run.timing);
@@ -116,6 +119,10 @@ pub struct LoggedRun {
 
 /// Reads a run back from its log: the scenario and the resolved timing from the
 /// attachments, the schedule, and every tick's state, command and TBG records.
+///
+/// # Errors
+/// An [`InspectError`]: a log without the run's attachments or configuration (not a
+/// kairos run log), an attached scenario that no longer loads, undecodable records.
 pub fn load(log: &LogFile) -> Result<LoggedRun, InspectError> {
     let path = log.path().to_owned();
     let bad = |reason: String| InspectError::Content {
@@ -378,6 +385,10 @@ pub struct Inspection {
 }
 
 /// Opens and inspects a log.
+///
+/// # Errors
+/// The log cannot be opened (not a finished MCAP file: see `kairos log recover`), or
+/// those of [`recompute`].
 pub fn inspect(path: &Path) -> Result<Inspection, InspectError> {
     let log = LogFile::open(path)?;
     let physics = recompute(&log)?;

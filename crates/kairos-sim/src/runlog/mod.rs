@@ -15,6 +15,7 @@ pub use inspect::{Gap, InspectError, Inspection, LoggedRun, Recomputed, inspect,
 pub use observer::{LogObserver, StartError};
 
 use crate::timing::Timing;
+pub use kairos_contract::{Coupling, RunMode};
 use kairos_control::{Phase, TimedTask};
 use kairos_geometry::Obstacle;
 use kairos_log::{ArmGeometry, LayoutArm, LayoutSpec, ObstacleGeometry, SceneInfo};
@@ -37,9 +38,9 @@ pub struct RunConfig {
     /// Simulated duration [s] (after scheduling).
     pub duration: f64,
     /// Coupling.
-    pub coupling: String,
+    pub coupling: Coupling,
     /// `in-process`, `lock-step` or `realtime`.
-    pub mode: String,
+    pub mode: RunMode,
     /// Clearance margin [m].
     pub margin: f64,
     /// Per arm, its tasks' timing.
@@ -61,9 +62,9 @@ pub struct ArmConfig {
 #[derive(Debug, Clone)]
 pub struct RunInfo {
     /// `in-process`, `lock-step` or `realtime`.
-    pub mode: String,
+    pub mode: RunMode,
     /// The plant and its options.
-    pub plant: kairos_plant::PlantSpec,
+    pub plant: kairos_contract::PlantSpec,
     /// Wait strategy (multi-process) or `none`.
     pub wait: String,
     /// Why the runtime chose the wait strategy (when the user did not): the log's
@@ -88,14 +89,14 @@ pub(crate) fn phase_of(name: &str) -> Phase {
 }
 
 /// The resolved configuration of a run of `scenario` with `timing`.
-pub fn config(scenario: &Scenario, timing: &Timing, attachment: &str, mode: &str) -> RunConfig {
+pub fn config(scenario: &Scenario, timing: &Timing, attachment: &str, mode: RunMode) -> RunConfig {
     RunConfig {
         scenario: scenario.name.clone(),
         scenario_attachment: attachment.to_owned(),
         dt: scenario.dt,
         duration: timing.duration,
-        coupling: scenario.coupling.name().to_owned(),
-        mode: mode.to_owned(),
+        coupling: scenario.coupling,
+        mode,
         margin: scenario.margin,
         arms: scenario
             .arms

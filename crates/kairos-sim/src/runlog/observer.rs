@@ -8,13 +8,13 @@ use crate::report;
 use crate::run::Stop;
 use crate::timing::Timing;
 use crate::trace::Sample;
+use kairos_contract::{ContactBody, PlantKind};
 use kairos_control::Phase;
 use kairos_log::{
     ArmCommand, ArmState, AttachmentSpec, ClearanceRecord, CreateError, EventRecord, Level,
     LogOptions, PairDistance, RunLog, TbgState, WriteError,
 };
 use kairos_model::Vec2;
-use kairos_plant::{ContactBody, PlantKind};
 use kairos_scenario::Scenario;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -95,7 +95,7 @@ impl LogObserver {
         info: &RunInfo,
     ) -> Result<Self, StartError> {
         let file = attachment_name(scenario.origin.0.path());
-        let cfg = config(scenario, timing, &file, &info.mode);
+        let cfg = config(scenario, timing, &file, info.mode);
         let cfg_json = serde_json::to_vec_pretty(&cfg).map_err(|source| StartError::Config {
             path: path.to_owned(),
             source,
@@ -108,7 +108,7 @@ impl LogObserver {
         );
         meta.insert("scenario".into(), scenario.name.clone());
         meta.insert("dt".into(), scenario.dt.to_string());
-        meta.insert("mode".into(), info.mode.clone());
+        meta.insert("mode".into(), info.mode.name().into());
         meta.insert("wait".into(), info.wait.clone());
         if let Some(why) = &info.wait_reason {
             meta.insert("wait_reason".into(), why.clone());

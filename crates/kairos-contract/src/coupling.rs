@@ -3,7 +3,7 @@
 use crate::Plant;
 
 /// How the controller is coupled to the plant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Coupling {
     /// Command computed once per tick from the sampled state, held over the tick
@@ -27,6 +27,10 @@ impl Coupling {
     /// Whether `plant` can run this coupling: continuous coupling needs a plant that
     /// evaluates the torque law within its step; asking another is an error, never a
     /// silent downgrade to sampled.
+    ///
+    /// # Errors
+    /// [`CouplingError::CannotReevaluate`]: continuous coupling on a plant that calls the
+    /// law once per step (rapier).
     pub fn check(self, plant: &dyn Plant) -> Result<(), CouplingError> {
         match self {
             Coupling::Continuous if !plant.reevaluates_within_step() => {
@@ -56,11 +60,11 @@ pub enum CouplingError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PlantKind {
-    /// The controller's own model, integrated by fixed-step RK4 ([`ExactPlant`](crate::ExactPlant)):
+    /// The controller's own model, integrated by fixed-step RK4 (`kairos_plant::ExactPlant`):
     /// a perfect plant without contacts.
     #[default]
     Exact,
-    /// rapier2d multibodies with contacts ([`RapierPlant`](crate::RapierPlant)): a physics
+    /// rapier2d multibodies with contacts (`kairos_plant::RapierPlant`): a physics
     /// engine that is not the controller's model.
     Rapier,
 }

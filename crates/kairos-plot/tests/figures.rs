@@ -1,4 +1,5 @@
-//! Figures: every file is a PNG of the intended size, and odd traces never panic.
+//! Figures: every file is a PNG of its intended size, and odd traces (empty, one sample,
+//! constant, non-finite values) still give every figure, never a panic or an error.
 
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
@@ -185,11 +186,12 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
 
 /// Checks the five files of a one-arm run named `arm`.
 fn check_files(dir: &Path, written: &[PathBuf]) {
+    // The sizes the figures are drawn at (the paper's aspect ratios), read off the PNGs.
     let expected = [
-        ("fig2_tbg.png", FIG2_SIZE),
-        ("fig3_arm.png", FIG3_SIZE),
-        ("fig4_arm.png", FIG4_SIZE),
-        ("fig5_arm.png", FIG5_SIZE),
+        ("fig2_tbg.png", (1200, 800)),
+        ("fig3_arm.png", (1000, 800)),
+        ("fig4_arm.png", (900, 600)),
+        ("fig5_arm.png", (1200, 900)),
     ];
     assert_eq!(written.len(), expected.len(), "{written:?}");
     for ((name, size), path) in expected.iter().zip(written) {
@@ -201,15 +203,6 @@ fn check_files(dir: &Path, written: &[PathBuf]) {
         assert!(!bytes.is_empty(), "{name} is empty");
         assert_eq!(png_size(&bytes), *size, "{name}");
     }
-}
-
-#[test]
-fn intended_sizes() {
-    assert_eq!(FIG2_SIZE, (1200, 800));
-    assert_eq!(FIG3_SIZE, (1000, 800));
-    assert_eq!(FIG4_SIZE, (900, 600));
-    assert_eq!(FIG5_SIZE, (1200, 900));
-    assert_eq!(FIG_CELL_SIZE, (1200, 700));
 }
 
 #[test]
@@ -252,9 +245,11 @@ fn survives(tag: &str, edit: impl FnOnce(&mut Trace)) {
     let mut trace = synthetic_trace(&scenario);
     edit(&mut trace);
     let dir = temp_dir(tag);
+    // A degenerate trace still gives every figure, whole, at its size: what cannot be drawn
+    // (non-finite points, an empty series) is left out of the plot, never an error.
     match figures(&scenario, &trace, &dir, Format::Png) {
         Ok(written) => check_files(&dir, &written),
-        Err(e) => assert!(!e.to_string().is_empty()),
+        Err(e) => panic!("{tag}: figures: {e}"),
     }
     keep_or_remove(&dir);
 }

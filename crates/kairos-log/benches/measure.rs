@@ -1,6 +1,10 @@
-//! Size and speed figures, printed, never asserted (`--nocapture` to see them).
+//! The log writer's size and speed figures, measured and printed (a measurement, not a
+//! test: nothing here can fail but the writer itself): `cargo bench -p kairos-log --bench
+//! measure`. Each figure is a ratio's two sides measured in the same run (JSON serialisation
+//! alone is the reference of the caller's cost); docs/logs.md quotes them.
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
+#[path = "../tests/common/mod.rs"]
 mod common;
 
 use std::path::Path;
@@ -58,8 +62,7 @@ fn write_arms(log: &mut RunLog, recs: &Records) -> (f64, WriterStats) {
     (start.elapsed().as_secs_f64(), log.stats())
 }
 
-#[test]
-fn print_caller_cost_end_to_end_rate_and_bytes_per_arm_tick() {
+fn main() {
     let dir = tmp_dir("measure");
     let recs = records(TICKS);
     let queued = records(QUEUED_TICKS);

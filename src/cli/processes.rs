@@ -1,0 +1,215 @@
+//! The arm processes of `kairos run`: the multi-process options, checked, and the processes
+//! started. Without the cargo feature `multi-process` the same names exist with nothing
+//! behind them ([`BUILT`] is false, [`Options`] has no value): every run is in-process.
+
+#[cfg(feature = "multi-process")]
+pub use built::*;
+#[cfg(not(feature = "multi-process"))]
+pub use left_out::*;
+
+#[cfg(feature = "multi-process")]
+mod built {
+    use crate::cli::args::RunArgs;
+    use crate::cli::{Failure, kairos_exe};
+    use kairos_contract::CommandSource;
+    use kairos_runtime::arm::Injected;
+    use kairos_runtime::{Mode, WorldOptions};
+    use kairos_scenario::{Coupling, Scenario};
+    use kairos_sim::multi::ArmProcesses;
+    pub use kairos_sim::multi::MultiOptions as Options;
+    use kairos_sim::{RunError, Timing};
+    use std::time::Duration;
+
+    /// Whether this build has the multi-process runtime.
+    pub const BUILT: bool = true;
+
+    /// The run's mode (lock-step or real time).
+    pub fn run_mode(opts: &Options) -> kairos_contract::RunMode {
+        opts.world.mode.run_mode()
+    }
+
+    /// The wait strategy as the log names it.
+    pub fn wait_name(opts: &Options) -> &'static str {
+        opts.world.wait.name()
+    }
+
+    /// The multi-process options of `kairos run`, checked, and why the wait strategy was
+    /// chosen when `--wait` was not given.
+    pub fn options(
+        args: &RunArgs,
+        scenario: &Scenario,
+    ) -> Result<(Options, Option<String>), Failure> {
+        let (wait, wait_reason) = args
+            .wait
+            .strategy(args.realtime.is_some(), scenario.arms.len());
+        let (processes, cores) = (scenario.arms.len() + 1, kairos_runtime::cores());
+        if args.realtime.is_some()
+            && wait == kairos_runtime::WaitStrategy::Poll
+            && processes > cores
+        {
+            return Err(Failure::input(format!(
+                "--wait poll in real time: {} arm process(es) + the world = {processes} spinning processes on {cores} core(s); a spinner keeps its core until the kernel preempts it, so the others miss their deadlines (4 arms on 2 cores missed 167 227 of 240 000 in 60 s). Use --wait block (the default here) or run at most {} arm(s) per host",
+                scenario.arms.len(),
+                cores.saturating_sub(1)
+            )));
+        }
+        if args.timeout_ms == 0 || args.hang_timeout_ms == 0 {
+            return Err(Failure::input(
+                "--timeout-ms and --hang-timeout-ms must be positive",
+            ));
+        }
+        let mode = match args.realtime {
+            None => Mode::LockStep {
+                timeout: Duration::from_millis(args.timeout_ms),
+            },
+            Some(rate) => {
+                let rate_hz = rate.unwrap_or(1.0 / scenario.dt);
+                if !(rate_hz > 0.0 && rate_hz.is_finite() && rate_hz <= 100_000.0) {
+                    return Err(Failure::input(format!(
+                        "--realtime {rate_hz}: the rate must be a positive number of ticks per second, at most 100000"
+                    )));
+                }
+                if scenario.coupling == Coupling::Continuous {
+                    return Err(Failure::input(
+                        "--realtime: continuous coupling asks the arms four times per tick, which a paced run cannot; use --coupling sampled",
+                    ));
+                }
+                Mode::RealTime {
+                    rate_hz,
+                    hold_last: args.hold_last,
+                    hang_timeout: Duration::from_millis(args.hang_timeout_ms),
+                }
+            }
+        };
+        let on_fault = args.on_fault.into();
+        let mut inject = Vec::new();
+        for spec in &args.inject_hang {
+            let (name, tick) = spec.split_once('@').ok_or_else(|| {
+                Failure::input(format!("--inject-hang {spec}: expected NAME@TICK"))
+            })?;
+            let i = scenario
+                .arms
+                .iter()
+                .position(|a| a.name == name)
+                .ok_or_else(|| Failure::input(format!("--inject-hang {spec}: no arm {name}")))?;
+            let tick = tick
+                .parse()
+                .map_err(|_| Failure::input(format!("--inject-hang {spec}: bad tick")))?;
+            inject.push((i, Injected::HangAt(tick)));
+        }
+        for spec in &args.inject_stall {
+            let bad = || Failure::input(format!("--inject-stall {spec}: expected NAME@TICK+MS"));
+            let (name, rest) = spec.split_once('@').ok_or_else(bad)?;
+            let (tick, ms) = rest.split_once('+').ok_or_else(bad)?;
+            let i = scenario
+                .arms
+                .iter()
+                .position(|a| a.name == name)
+                .ok_or_else(|| Failure::input(format!("--inject-stall {spec}: no arm {name}")))?;
+            let (Ok(tick), Ok(ms)) = (tick.parse(), ms.parse()) else {
+                return Err(bad());
+            };
+            inject.push((i, Injected::StallAt { tick, ms }));
+        }
+        let exe = kairos_exe()?;
+        let opts = Options {
+            world: WorldOptions {
+                wait,
+                mode,
+                on_fault,
+                startup_timeout: Duration::from_secs(30),
+                dt: scenario.dt,
+                readmit: kairos_sim::timing::problem(scenario).is_some(),
+            },
+            exe,
+            inject,
+        };
+        Ok((opts, wait_reason))
+    }
+
+    /// The arm processes, started, and said on stderr (their pids, the wait strategy).
+    pub fn start(
+        scenario: &Scenario,
+        timing: &Timing,
+        opts: &Options,
+        wait_reason: Option<&str>,
+    ) -> Result<Arms, RunError> {
+        let arms = ArmProcesses::start(scenario, timing, opts)?;
+        let list: Vec<String> = arms
+            .pids()
+            .iter()
+            .map(|(n, p)| format!("{n} pid {p}"))
+            .collect();
+        errln!(
+            "kairos: run {}, world pid {}, {} arm process(es): {}",
+            arms.prefix(),
+            std::process::id(),
+            list.len(),
+            list.join(", ")
+        );
+        let why = wait_reason.unwrap_or("given by --wait");
+        errln!("kairos: wait {}: {why}", opts.world.wait.name());
+        Ok(Arms(arms))
+    }
+
+    /// The started arm processes; dropped, they are stopped and reaped.
+    pub struct Arms(ArmProcesses);
+
+    impl Arms {
+        /// Their command source.
+        pub fn source(&mut self) -> &mut dyn CommandSource {
+            self.0.source()
+        }
+    }
+}
+
+#[cfg(not(feature = "multi-process"))]
+mod left_out {
+    use crate::cli::Failure;
+    use crate::cli::args::RunArgs;
+    use kairos_contract::CommandSource;
+    use kairos_scenario::Scenario;
+    use kairos_sim::{RunError, Timing};
+
+    /// Whether this build has the multi-process runtime.
+    pub const BUILT: bool = false;
+
+    /// No multi-process options exist in this build.
+    pub enum Options {}
+
+    /// No arm processes exist in this build.
+    pub enum Arms {}
+
+    /// The run's mode: there is none.
+    pub fn run_mode(opts: &Options) -> kairos_contract::RunMode {
+        match *opts {}
+    }
+
+    /// The wait strategy as the log names it: there is none.
+    pub fn wait_name(opts: &Options) -> &'static str {
+        match *opts {}
+    }
+
+    impl Arms {
+        pub fn source(&mut self) -> &mut dyn CommandSource {
+            match *self {}
+        }
+    }
+
+    /// Never called ([`BUILT`] is false): refuses.
+    pub fn options(_: &RunArgs, _: &Scenario) -> Result<(Options, Option<String>), Failure> {
+        Err(Failure::input(
+            "this build of kairos has no multi-process runtime (built without the cargo feature `multi-process`)",
+        ))
+    }
+
+    /// Never called: there are no options to start from.
+    pub fn start(
+        _: &Scenario,
+        _: &Timing,
+        opts: &Options,
+        _: Option<&str>,
+    ) -> Result<Arms, RunError> {
+        match *opts {}
+    }
+}
