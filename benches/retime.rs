@@ -39,12 +39,12 @@ fn cell() -> Cell {
 /// The later-starting member of the "pass" sync (task 2 of a1 and a2) 0.3 s late, at its
 /// scheduled start: its partner, already moving, is warped.
 fn late(c: &Cell) -> (f64, Cause) {
-    let arm = if c.plan.arms[0][1].start >= c.plan.arms[1][1].start {
+    let arm = if c.plan.arms[0][1].timing.start >= c.plan.arms[1][1].timing.start {
         0
     } else {
         1
     };
-    let now = c.plan.arms[arm][1].start;
+    let now = c.plan.arms[arm][1].timing.start;
     let cause = Cause::LateStart {
         arm,
         task: 1,

@@ -30,7 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     kind.name(),
                     arm.name,
                     task.arrival_error,
-                    task.arrival
+                    task.timing.arrival
                 );
             }
         }

@@ -31,9 +31,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             println!(
                 "  {} task {k}: start {:.3} s, t_f {:.3} s, arrival {:.3} s (shortest {:.3} s), predicted clearance {:.3} m",
                 arm.name,
-                task.start,
-                task.t_f,
-                task.arrival,
+                task.timing.start,
+                task.timing.t_f,
+                task.timing.arrival,
                 task.shortest,
                 task.predicted_clearance
             );

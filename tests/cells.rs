@@ -43,7 +43,7 @@ fn crossing_all_at_once_collides_but_the_schedule_does_not() {
     );
     assert!(planned.clearance.iter().all(|c| c.contacts == 0));
     // The schedule delays the left arm instead of slowing everything.
-    assert!(schedule.tasks[0][0].start > 0.0);
+    assert!(schedule.tasks[0][0].timing.start > 0.0);
     assert!(schedule.makespan >= schedule.lower_bound);
     assert!((schedule.predicted_min_clearance - min_clearance(&planned)).abs() < 1e-3);
 }
@@ -54,14 +54,14 @@ fn handover_arrives_together_then_retreats() {
     let (timing, schedule) = common::scheduled(&s);
     let (summary, trace) = common::run_timed(&s, &timing);
     let (l, r) = (&summary.arms[0].tasks[0], &summary.arms[1].tasks[0]);
-    assert_eq!(l.arrival, r.arrival, "sync arrivals differ");
+    assert_eq!(l.timing.arrival, r.timing.arrival, "sync arrivals differ");
     assert!(l.arrival_error < 1e-6 && r.arrival_error < 1e-6);
     // At the handover the grippers are 24 cm apart; both hold for 0.5 s, then retreat.
-    let k = (l.arrival / s.dt).round() as usize;
+    let k = (l.timing.arrival / s.dt).round() as usize;
     let gap = (trace.arms[0].samples[k].x - trace.arms[1].samples[k].x).norm();
     assert!((gap - 0.24).abs() < 1e-5, "gap {gap}");
     let retreat = &summary.arms[0].tasks[1];
-    assert!(retreat.start >= l.arrival + 0.5 - 1e-9);
+    assert!(retreat.timing.start >= l.timing.arrival + 0.5 - 1e-9);
     assert!(retreat.arrival_error < 1e-6);
     assert!(min_clearance(&summary) >= s.margin);
     assert!(schedule.sequential_makespan > schedule.makespan);
@@ -76,13 +76,13 @@ fn four_arm_cell_meets_every_constraint() {
     assert!(min_clearance(&summary) >= s.margin);
     let t = |a: usize, k: usize| schedule.tasks[a][k];
     // sync "pass": a1/2 and a2/2
-    assert_eq!(t(0, 1).arrival, t(1, 1).arrival);
+    assert_eq!(t(0, 1).timing.arrival, t(1, 1).timing.arrival);
     // a2/3 after a3/1, a4/2 after a3/2
-    assert!(t(1, 2).start >= t(2, 0).arrival);
-    assert!(t(3, 1).start >= t(2, 1).arrival);
+    assert!(t(1, 2).timing.start >= t(2, 0).timing.arrival);
+    assert!(t(3, 1).timing.start >= t(2, 1).timing.arrival);
     // a3/3 deadline 12 s, holds
-    assert!(t(2, 2).arrival <= 12.0);
-    assert!(t(0, 2).start >= t(0, 1).arrival + 0.3 - 1e-9);
+    assert!(t(2, 2).timing.arrival <= 12.0);
+    assert!(t(0, 2).timing.start >= t(0, 1).timing.arrival + 0.3 - 1e-9);
     for arm in &summary.arms {
         for task in &arm.tasks {
             assert!(

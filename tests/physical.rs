@@ -308,7 +308,7 @@ fn every_scheduled_path_keeps_its_shape_at_twice_its_duration() {
         for (a, arm) in problem.arms.iter().enumerate() {
             let mut q = arm.q0;
             for (k, task) in arm.tasks.iter().enumerate() {
-                let t_f = schedule.tasks[a][k].t_f;
+                let t_f = schedule.tasks[a][k].timing.t_f;
                 let at = |d: f64| {
                     let steps = (d / s.dt).round() as usize;
                     kairos_schedule::Path::compute_over(

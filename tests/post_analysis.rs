@@ -187,19 +187,29 @@ fn check_schedule_chart(rel: &str) -> Gantt {
         assert_eq!(row.tasks.len(), arm.tasks.len());
         for (((bar, task), t), run) in row.tasks.iter().zip(&arm.tasks).zip(times).zip(timed) {
             // The bars are what runs (start + t_f): the schedule's times, to rounding.
-            assert_eq!((bar.start, bar.arrival), (run.start, run.arrival()));
-            assert_eq!(bar.start, t.start, "{rel}: {}", arm.name);
-            assert!((bar.arrival - t.arrival).abs() < tol, "{rel}: {}", arm.name);
+            assert_eq!(
+                (bar.timing.start, bar.timing.arrival),
+                (run.start, run.arrival())
+            );
+            assert_eq!(bar.timing.start, t.timing.start, "{rel}: {}", arm.name);
+            assert!(
+                (bar.timing.arrival - t.timing.arrival).abs() < tol,
+                "{rel}: {}",
+                arm.name
+            );
             assert_eq!(bar.hold, task.hold);
             // The minimal duration fits in the bar: a task is never faster than torque allows.
             let m = bar.min_t_f.expect("shipped cells have torque limits");
-            assert!(m > 0.0 && m <= bar.arrival - bar.start + tol, "{rel}: {m}");
+            assert!(
+                m > 0.0 && m <= bar.timing.arrival - bar.timing.start + tol,
+                "{rel}: {m}"
+            );
         }
     }
     for g in &chart.syncs {
         assert!(g.members.len() >= 2, "{rel}: sync {}", g.label);
         for &(i, k) in &g.members {
-            let a = chart.rows[i].tasks[k].arrival;
+            let a = chart.rows[i].tasks[k].timing.arrival;
             assert!(
                 (a - g.arrival).abs() < tol,
                 "{rel}: sync {} arrives at {a}",
@@ -210,12 +220,12 @@ fn check_schedule_chart(rel: &str) -> Gantt {
     for d in &chart.afters {
         let from = &chart.rows[d.from.0].tasks[d.from.1];
         let to = &chart.rows[d.to.0].tasks[d.to.1];
-        assert!(to.start >= from.arrival - tol, "{rel}: {d:?}");
+        assert!(to.timing.start >= from.timing.arrival - tol, "{rel}: {d:?}");
     }
     let last = chart
         .rows
         .iter()
-        .flat_map(|r| r.tasks.iter().map(|t| t.arrival))
+        .flat_map(|r| r.tasks.iter().map(|t| t.timing.arrival))
         .fold(0.0, f64::max);
     assert!((chart.makespan - last).abs() < tol);
     assert!(chart.lower_bound.unwrap() <= chart.makespan + tol);

@@ -88,8 +88,8 @@ fn scheduled_cells_keep_their_certificate_on_rapier() {
                 for (j, other) in s.arms.iter().enumerate() {
                     for (m, t2) in other.tasks.iter().enumerate() {
                         if t2.sync.as_ref() == Some(label) {
-                            let a = summary.arms[i].tasks[k].arrival;
-                            let b = summary.arms[j].tasks[m].arrival;
+                            let a = summary.arms[i].tasks[k].timing.arrival;
+                            let b = summary.arms[j].tasks[m].timing.arrival;
                             assert!((a - b).abs() <= s.dt, "{name}: sync {label}: {a} vs {b}");
                         }
                     }

@@ -9,7 +9,6 @@ mod bench;
 mod check;
 mod paths;
 mod plot;
-mod print;
 mod processes;
 mod progress;
 mod report;

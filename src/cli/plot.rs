@@ -103,36 +103,7 @@ pub fn schedule_chart(
     dir: &Path,
     format: Format,
 ) -> Result<PathBuf, Failure> {
-    let timing = Timing::scheduled(scenario, schedule).map_err(Failure::input)?;
-    let predicted = |which| {
-        kairos_sim::monitor::predicted_clearance(
-            scenario,
-            schedule,
-            timing.duration,
-            scenario.dt,
-            which,
-        )
-    };
-    let clearance = kairos_plot::ClearanceCurve {
-        label: "smallest clearance the schedule predicts".into(),
-        points: predicted(kairos_sim::monitor::Between::Bodies),
-    };
-    let own = predicted(kairos_sim::monitor::Between::OwnLinks);
-    let record =
-        kairos_sim::report::finite(kairos_sim::report::schedule_record(scenario, schedule));
-    let mut chart = kairos_plot::gantt_of_run(scenario, &timing, Some(&record), Some(clearance));
-    if let Some(p) = kairos_sim::timing::problem(scenario) {
-        let whys = kairos_schedule::explain::explain(&p, schedule);
-        for (row, whys) in chart.rows.iter_mut().zip(&whys) {
-            for (task, why) in row.tasks.iter_mut().zip(whys) {
-                task.note = why.short(&p);
-            }
-        }
-    }
-    chart.self_clearance = (!own.is_empty()).then(|| kairos_plot::ClearanceCurve {
-        label: "within an arm (its links, kept ≥ 0), predicted".into(),
-        points: own,
-    });
+    let chart = kairos_plot::gantt_of_schedule(scenario, schedule).map_err(Failure::input)?;
     kairos_plot::gantt(dir, &chart, format)
         .map_err(|e| Failure::run(format!("{}: cannot write the chart: {e}", dir.display())))
 }

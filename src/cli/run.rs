@@ -1,16 +1,16 @@
 //! `kairos run` and `kairos schedule`: load, resolve the timing, build the outputs, run the
 //! pipeline, print, write.
 
+use super::Failure;
 use super::args::{MethodArgs, RunArgs};
 use super::paths::{check, default_log_path, write_file};
 use super::processes;
-use super::{Failure, print};
 use kairos_contract::CommandSource;
 use kairos_log::{CreateError, LogOptions};
 use kairos_scenario::{Coupling, PlantKind, PlantSpec, Scenario, ScheduleMethod};
 use kairos_sim::csv::CsvWriter;
-use kairos_sim::runlog::{LogObserver, RunInfo, StartError};
-use kairos_sim::{Fanout, Local, Recorder, Run, RunError, Stop, Timing};
+use kairos_sim::runlog::{RunInfo, StartError};
+use kairos_sim::{Fanout, Local, Parts, Recorder, RunError, RunSpec, Stop, Timing, Verdict};
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -59,13 +59,13 @@ pub fn schedule_only(
             path.display()
         )));
     };
-    print::schedule(&scenario, &schedule);
+    out!("{}", kairos_sim::text::schedule(&scenario, &schedule));
     let whys = explain
         .then(|| kairos_sim::timing::problem(&scenario))
         .flatten()
         .map(|p| (kairos_schedule::explain::explain(&p, &schedule), p));
     if let Some((whys, p)) = &whys {
-        print::explain(p, whys);
+        out!("{}", kairos_sim::text::explain(p, whys));
     }
     if let Some(out) = json {
         let report = kairos_sim::report::schedule_record(&scenario, &schedule);
@@ -136,8 +136,84 @@ pub(super) fn stop_flag() -> Result<Arc<AtomicUsize>, Failure> {
 /// `kairos run`: schedules the cell, runs it (multi-process unless `--in-process`), prints
 /// and writes its outputs; the log last, so a log that cannot be written costs nothing else.
 pub fn run(args: &RunArgs) -> Result<(), Failure> {
-    let (mut scenario, path) = load(args.scenario.as_deref())?;
+    let (scenario, path, stop) = prepare(args)?;
     let path = path.as_path();
+    let (multi, wait_reason) = runtime(args, &scenario)?;
+    check_log_rates(args)?;
+    // Every output checked before anything is scheduled or run; again with the run's
+    // length known (the free space the CSV files need).
+    let log_path = (!args.no_log).then(|| {
+        args.log
+            .clone()
+            .unwrap_or_else(|| default_log_path(&scenario.name))
+    });
+    plan_outputs(args, &scenario, log_path.as_deref(), None)?;
+    // Scheduled for the coupling it will run with: the scheduler certifies that execution.
+    let resolved = if args.as_written {
+        kairos_sim::Resolved {
+            timing: Timing::as_written(&scenario).map_err(Failure::input)?,
+            schedule: None,
+        }
+    } else {
+        let _spinner = super::progress::Spinner::start(scheduling(&scenario));
+        kairos_sim::timing::resolve_until(&scenario, stop).map_err(Failure::input)?
+    };
+    let spec = RunSpec::new(&scenario, &resolved).retime(args.retime == super::args::OnOff::On);
+    if let Some(sch) = spec.schedule() {
+        out!("{}", kairos_sim::text::schedule(&scenario, sch));
+    }
+    let ticks = (spec.timing().duration / scenario.dt).ceil() as u64;
+    let out = plan_outputs(args, &scenario, log_path.as_deref(), Some(ticks))?;
+    let mut plant = spec.plant().map_err(|e| match e {
+        RunError::Coupling(_) => Failure::input(format!("{}: {e}", path.display())),
+        e => run_failure(path, e),
+    })?;
+    let info = RunInfo {
+        mode: multi
+            .as_ref()
+            .map_or(kairos_contract::RunMode::InProcess, processes::run_mode),
+        plant: scenario.plant,
+        wait: multi
+            .as_ref()
+            .map_or_else(|| "none".into(), |m| processes::wait_name(m).into()),
+        wait_reason: wait_reason.clone(),
+    };
+    let mut outputs = Recording::open(args, &spec, &out, &info)?;
+    let flag = stop_flag()?;
+    let ended = match execute(
+        &spec,
+        &mut *plant,
+        &mut outputs,
+        multi.as_ref(),
+        &info,
+        &flag,
+        ticks,
+    ) {
+        Ok(e) => e,
+        Err(e) => return Err(outputs.failed_run(args, run_failure(path, e))),
+    };
+    out!("{}", kairos_sim::text::summary(&ended.summary));
+    let failed = outputs.write(path, args, &spec, &out, &ended);
+    let verdict = verdict(path, &ended.summary, ended.stopped.as_ref());
+    if failed.is_empty() {
+        return verdict;
+    }
+    let run = match verdict {
+        Ok(()) => "the run itself succeeded".to_owned(),
+        Err(f) => format!("the run itself: exit {}, {}", f.code, f.message),
+    };
+    Err(Failure::run(format!(
+        "{}: {} output(s) could not be written (nothing incomplete is left under a final name): {}; {run}",
+        path.display(),
+        failed.len(),
+        failed.join("; ")
+    )))
+}
+
+/// The scenario `kairos run` runs (the file's, or the built-in default) with the flags that
+/// change it applied, its label, and the optimiser's stop flag.
+fn prepare(args: &RunArgs) -> Result<(Scenario, PathBuf, Option<Arc<AtomicBool>>), Failure> {
+    let (mut scenario, path) = load(args.scenario.as_deref())?;
     let stop = apply_method(&mut scenario, &args.method)?;
     if let Some(c) = args.coupling {
         scenario.coupling = Coupling::from(c);
@@ -154,6 +230,14 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             scenario.plant.kind.name()
         )));
     }
+    Ok((scenario, path, stop))
+}
+
+/// The arm processes' options (`None`: in-process) and why their wait strategy was chosen.
+fn runtime(
+    args: &RunArgs,
+    scenario: &Scenario,
+) -> Result<(Option<processes::Options>, Option<String>), Failure> {
     // Without the multi-process runtime in this build, every run is in-process.
     let in_process = args.in_process || !processes::BUILT;
     if in_process
@@ -167,12 +251,15 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             "--realtime and fault injection need the multi-process runtime, which this build of kairos leaves out (built without the cargo feature `multi-process`)"
         }));
     }
-    let (multi, wait_reason) = if in_process {
-        (None, None)
-    } else {
-        let (m, why) = processes::options(args, &scenario)?;
-        (Some(m), why)
-    };
+    if in_process {
+        return Ok((None, None));
+    }
+    let (m, why) = processes::options(args, scenario)?;
+    Ok((Some(m), why))
+}
+
+/// `--log-flush`, `--scene-rate` and `--clearance-rate` within their ranges.
+fn check_log_rates(args: &RunArgs) -> Result<(), Failure> {
     for (flag, v, max) in [
         ("--log-flush", args.log_flush, 3600.0),
         ("--scene-rate", args.scene_rate, 1e6),
@@ -184,274 +271,201 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
             )));
         }
     }
-    // Every output checked before anything is scheduled or run; again with the run's
-    // length known (the free space the CSV files need).
-    let log_path = (!args.no_log).then(|| {
-        args.log
-            .clone()
-            .unwrap_or_else(|| default_log_path(&scenario.name))
-    });
-    plan_outputs(args, &scenario, log_path.as_deref(), None)?;
-    // Scheduled for the coupling it will run with: the scheduler certifies that execution.
-    let kairos_sim::Resolved { timing, schedule } = if args.as_written {
-        kairos_sim::Resolved {
-            timing: Timing::as_written(&scenario).map_err(Failure::input)?,
-            schedule: None,
-        }
-    } else {
-        let _spinner = super::progress::Spinner::start(scheduling(&scenario));
-        kairos_sim::timing::resolve_until(&scenario, stop).map_err(Failure::input)?
-    };
-    if let Some(sch) = &schedule {
-        print::schedule(&scenario, sch);
-    }
-    let ticks = (timing.duration / scenario.dt).ceil() as u64;
-    let out = plan_outputs(args, &scenario, log_path.as_deref(), Some(ticks))?;
-    let mut plant =
-        kairos_sim::plant(&scenario, scenario.plant).map_err(|e| run_failure(path, e))?;
-    scenario
-        .coupling
-        .check(&*plant)
-        .map_err(|e| Failure::input(format!("{}: {e}", path.display())))?;
-    let mut csv = match out.csv.as_deref() {
-        Some(dir) => {
-            let arms: Vec<_> = scenario
-                .arms
-                .iter()
-                .map(|a| (a.name.clone(), a.arm.dof()))
-                .collect();
-            Some(CsvWriter::create(dir, &arms).map_err(|e| Failure::run(format!("csv: {e}")))?)
-        }
-        None => None,
-    };
-    let mut recorder = args
-        .plot
-        .as_deref()
-        .map(|_| Recorder::new(&scenario, &timing));
-    let mut log = if let Some(log_path) = out.log.as_deref() {
-        let options = LogOptions {
-            flush_interval: args.log_flush,
-            scene_rate: args.scene_rate,
-            clearance_rate: args.clearance_rate,
-            compression: args.log_compression.into(),
-            ..LogOptions::default()
-        };
-        let info = RunInfo {
-            mode: multi
-                .as_ref()
-                .map_or(kairos_contract::RunMode::InProcess, processes::run_mode),
-            plant: scenario.plant,
-            wait: multi
-                .as_ref()
-                .map_or_else(|| "none".into(), |m| processes::wait_name(m).into()),
-            wait_reason: wait_reason.clone(),
-        };
-        let obs = LogObserver::create(
-            log_path,
-            &options,
-            &scenario,
-            &timing,
-            schedule.as_ref(),
-            &info,
-        )
-        .map_err(|e| match e {
-            StartError::Create(CreateError::InvalidOption { .. }) => Failure::input(e),
-            e => Failure::run(e),
-        })?;
-        Some(obs)
-    } else {
-        None
-    };
-    let flag = stop_flag()?;
+    Ok(())
+}
+
+/// Runs the spec on `plant` with the arm processes (`multi`) or in-process, every output
+/// and the progress bar watching; the processes are stopped and reaped before it returns.
+fn execute(
+    spec: &RunSpec<'_>,
+    plant: &mut dyn kairos_contract::Plant,
+    outputs: &mut Recording,
+    multi: Option<&processes::Options>,
+    info: &RunInfo,
+    flag: &AtomicUsize,
+    ticks: u64,
+) -> Result<kairos_sim::Ended, RunError> {
+    let (scenario, timing) = (spec.scenario(), spec.timing());
     let mut observer = Fanout::default();
-    if let Some(c) = csv.as_mut() {
+    if let Some(c) = outputs.csv.as_mut() {
         observer.0.push(c);
     }
-    if let Some(r) = recorder.as_mut() {
+    if let Some(r) = outputs.recorder.as_mut() {
         observer.0.push(r);
     }
-    if let Some(l) = log.as_mut() {
+    if let Some(l) = outputs.log.as_mut() {
         observer.0.push(l);
     }
     let mut ticks_bar = super::progress::Ticks::new(ticks);
     if let Some(b) = ticks_bar.as_mut() {
         observer.0.push(b);
     }
-    let mut arms = match &multi {
+    let mut arms = match multi {
         None => None,
-        Some(opts) => Some(
-            processes::start(&scenario, &timing, opts, wait_reason.as_deref())
-                .map_err(|e| run_failure(path, e))?,
-        ),
+        Some(opts) => Some(processes::start(
+            scenario,
+            timing,
+            opts,
+            info.wait_reason.as_deref(),
+        )?),
     };
     let mut local;
     let source: &mut dyn CommandSource = match arms.as_mut() {
         Some(arms) => arms.source(),
         None => {
-            local = Local::new(&scenario, &timing).map_err(|e| run_failure(path, e))?;
+            local = Local::new(scenario, timing)?;
             &mut local
         }
     };
-    let ended = Run::new(&scenario, &timing)
-        .schedule(schedule.as_ref())
-        .retime(args.retime == super::args::OnOff::On)
-        .coupling(scenario.coupling)
-        .plant(&mut *plant)
-        .source(source)
-        .observer(&mut observer)
-        .stop_on(&flag)
-        .execute();
+    let ended = spec.execute(Parts {
+        plant: Some(plant),
+        source: Some(source),
+        observer: Some(&mut observer),
+        stop: Some(flag),
+    });
     // The arm processes stop and are reaped here (nothing to stop without the runtime).
     #[allow(clippy::drop_non_drop)]
     drop(arms);
-    drop(ticks_bar);
-    let ended = match ended {
-        Ok(e) => e,
-        Err(e) => {
-            // the rows up to the failure are what shows it: the CSV files are kept
-            // (complete up to there); the log is closed as aborted when dropped
-            let mut message = run_failure(path, e).message;
-            if let (Some(c), Some(dir)) = (csv, args.csv.as_deref()) {
-                let (files, errors) = c.finish();
-                if !files.is_empty() {
-                    message.push_str(&format!(
-                        "; csv: {} file(s) in {} up to the failure",
-                        files.len(),
-                        dir.display()
-                    ));
-                }
-                for e in errors {
-                    message.push_str(&format!("; csv: {e}"));
-                }
-            }
-            return Err(Failure::run(message));
-        }
-    };
-    let mut summary = ended.summary;
-    summary.schedule = schedule.as_ref().map(Into::into);
-    summary.shortfalls = kairos_sim::certificate::shortfalls(&scenario, &summary);
-    print::summary(&summary);
-    // Every output is attempted, whatever failed before it; each failure is named.
-    let mut failed: Vec<String> = Vec::new();
-    if let (Some(given), Some(p)) = (args.summary.as_deref(), out.summary.as_deref()) {
-        let json = serde_json::to_string_pretty(&summary)
-            .map_err(|e| Failure::run(format!("summary: {e}")))?;
-        match write_file("summary", p, &(json + "\n")) {
-            Ok(()) => outln!("summary: {}", given.display()),
-            Err(f) => failed.push(f.message),
-        }
-    }
-    if let (Some(c), Some(dir)) = (csv, args.csv.as_deref()) {
-        let (files, errors) = c.finish();
-        if errors.is_empty() {
-            outln!("csv: {} file(s) in {}", files.len(), dir.display());
-        }
-        failed.extend(errors.iter().map(|e| format!("csv: {e}")));
-    }
-    if let (Some(rec), Some(dir)) = (recorder, out.plot.as_deref())
-        && let Err(f) = run_figures(
-            path,
-            args,
-            (&scenario, &timing, schedule.as_ref()),
-            &summary,
-            &rec,
-            dir,
-        )
-    {
-        failed.push(f.message);
-    }
-    // The log last: the other outputs are written whatever becomes of it.
-    if let Some(l) = log {
-        match l.finish(&summary, ended.stopped.as_ref()) {
-            Ok(written) => outln!("log: {}", written.display()),
-            Err(e) => {
-                let partial = out.log.as_deref().map(kairos_files::partial_path);
-                let kept = match partial.filter(|p| p.exists()) {
-                    Some(p) => format!(
-                        " (what was written is kept in {}: `kairos log recover` makes a log of it)",
-                        p.display()
-                    ),
-                    None => String::new(),
-                };
-                failed.push(format!("log: {e}{kept}"));
-            }
-        }
-    }
-    let verdict = verdict(path, &summary, ended.stopped.as_ref());
-    if failed.is_empty() {
-        return verdict;
-    }
-    let run = match verdict {
-        Ok(()) => "the run itself succeeded".to_owned(),
-        Err(f) => format!("the run itself: exit {}, {}", f.code, f.message),
-    };
-    Err(Failure::run(format!(
-        "{}: {} output(s) could not be written (nothing incomplete is left under a final name): {}; {run}",
-        path.display(),
-        failed.len(),
-        failed.join("; ")
-    )))
+    ended
 }
 
-/// The run's own exit: 0, or its failure (5 a limit broken, 4 an arrival missed, 3 a
-/// fault, 1 real time behind, 128 + a signal).
+/// What watches a run for its outputs: the CSV files, the trace the figures are drawn
+/// from, the log.
+struct Recording {
+    csv: Option<CsvWriter>,
+    recorder: Option<Recorder>,
+    log: Option<kairos_sim::runlog::LogObserver>,
+}
+
+impl Recording {
+    /// Opens the outputs the checked paths `out` name.
+    fn open(
+        args: &RunArgs,
+        spec: &RunSpec<'_>,
+        out: &Outputs,
+        info: &RunInfo,
+    ) -> Result<Self, Failure> {
+        let scenario = spec.scenario();
+        let csv = match out.csv.as_deref() {
+            Some(dir) => {
+                let arms: Vec<_> = scenario
+                    .arms
+                    .iter()
+                    .map(|a| (a.name.clone(), a.arm.dof()))
+                    .collect();
+                Some(CsvWriter::create(dir, &arms).map_err(|e| Failure::run(format!("csv: {e}")))?)
+            }
+            None => None,
+        };
+        let recorder = args
+            .plot
+            .as_deref()
+            .map(|_| Recorder::new(scenario, spec.timing()));
+        let log = match out.log.as_deref() {
+            Some(log_path) => {
+                let options = LogOptions {
+                    flush_interval: args.log_flush,
+                    scene_rate: args.scene_rate,
+                    clearance_rate: args.clearance_rate,
+                    compression: args.log_compression.into(),
+                    ..LogOptions::default()
+                };
+                Some(spec.log(log_path, &options, info).map_err(|e| match e {
+                    StartError::Create(CreateError::InvalidOption { .. }) => Failure::input(e),
+                    e => Failure::run(e),
+                })?)
+            }
+            None => None,
+        };
+        Ok(Self { csv, recorder, log })
+    }
+
+    /// A failed run's failure, naming the CSV files kept: the rows up to the failure are
+    /// what shows it (complete up to there); the log is closed as aborted when dropped.
+    fn failed_run(self, args: &RunArgs, failure: Failure) -> Failure {
+        let mut message = failure.message;
+        if let (Some(c), Some(dir)) = (self.csv, args.csv.as_deref()) {
+            let (files, errors) = c.finish();
+            if !files.is_empty() {
+                message.push_str(&format!(
+                    "; csv: {} file(s) in {} up to the failure",
+                    files.len(),
+                    dir.display()
+                ));
+            }
+            for e in errors {
+                message.push_str(&format!("; csv: {e}"));
+            }
+        }
+        Failure::run(message)
+    }
+
+    /// Writes every output of a finished run, whatever failed before it, the log last;
+    /// each failure named.
+    fn write(
+        self,
+        path: &Path,
+        args: &RunArgs,
+        spec: &RunSpec<'_>,
+        out: &Outputs,
+        ended: &kairos_sim::Ended,
+    ) -> Vec<String> {
+        let summary = &ended.summary;
+        let mut failed: Vec<String> = Vec::new();
+        if let (Some(given), Some(p)) = (args.summary.as_deref(), out.summary.as_deref()) {
+            let written = serde_json::to_string_pretty(summary)
+                .map_err(|e| format!("summary: {e}"))
+                .and_then(|json| write_file("summary", p, &(json + "\n")).map_err(|f| f.message));
+            match written {
+                Ok(()) => outln!("summary: {}", given.display()),
+                Err(f) => failed.push(f),
+            }
+        }
+        if let (Some(c), Some(dir)) = (self.csv, args.csv.as_deref()) {
+            let (files, errors) = c.finish();
+            if errors.is_empty() {
+                outln!("csv: {} file(s) in {}", files.len(), dir.display());
+            }
+            failed.extend(errors.iter().map(|e| format!("csv: {e}")));
+        }
+        if let (Some(rec), Some(dir)) = (self.recorder, out.plot.as_deref())
+            && let Err(f) = run_figures(path, args, spec, summary, &rec, dir)
+        {
+            failed.push(f.message);
+        }
+        // The log last: the other outputs are written whatever becomes of it.
+        if let Some(l) = self.log {
+            match l.finish(summary, ended.stopped.as_ref()) {
+                Ok(written) => outln!("log: {}", written.display()),
+                Err(e) => {
+                    let partial = out.log.as_deref().map(kairos_files::partial_path);
+                    let kept = match partial.filter(|p| p.exists()) {
+                        Some(p) => format!(
+                            " (what was written is kept in {}: `kairos log recover` makes a log of it)",
+                            p.display()
+                        ),
+                        None => String::new(),
+                    };
+                    failed.push(format!("log: {e}{kept}"));
+                }
+            }
+        }
+        failed
+    }
+}
+
+/// The run's own exit: 0, or its failure ([`Verdict`]: 5 a limit broken, 4 an arrival
+/// missed, 3 a fault, 1 real time behind, 128 + a signal).
 fn verdict(
     path: &Path,
     summary: &kairos_sim::Summary,
     stopped: Option<&Stop>,
 ) -> Result<(), Failure> {
-    let misses = summary.misses();
-    let failure = |code: u8, what: &str, items: &[String]| Failure {
-        code,
-        message: format!(
-            "{}: {} {what}: {}",
-            path.display(),
-            items.len(),
-            items.join("; ")
-        ),
-    };
-    fn listed<T: ToString>(items: &[T]) -> Vec<String> {
-        items.iter().map(ToString::to_string).collect()
-    }
-    match stopped {
-        None if summary.faults.is_empty() && misses.is_empty() && summary.violations.is_empty() => {
-            Ok(())
-        }
-        // the physics broken outranks an arrival missed: a run over its limits also misses
-        None if summary.faults.is_empty() && !summary.violations.is_empty() => Err(failure(
-            5,
-            "limit violation(s) during the run",
-            &listed(&summary.violations),
-        )),
-        None if summary.faults.is_empty() => Err(failure(
-            4,
-            "task(s) missed the arrival tolerance",
-            &listed(&misses),
-        )),
-        None => Err(failure(
-            3,
-            "arm fault(s), held to the end",
-            &listed(&summary.faults),
-        )),
-        Some(Stop::Fault(f)) => Err(Failure {
-            code: 3,
-            message: format!("{}: run stopped: {f}", path.display()),
-        }),
-        Some(Stop::Behind(m)) => Err(Failure {
-            code: 1,
-            message: format!(
-                "{}: real time cannot keep up: {m}; stopped at tick {}, summary and outputs written",
-                path.display(),
-                summary.ticks
-            ),
-        }),
-        Some(Stop::Signal(sig)) => Err(Failure {
-            code: (128 + sig).clamp(1, 255) as u8,
-            message: format!(
-                "{}: interrupted by signal {sig} at tick {}; summary and outputs written",
-                path.display(),
-                summary.ticks
-            ),
+    match Verdict::of(summary, stopped) {
+        Verdict::Done => Ok(()),
+        v => Err(Failure {
+            code: v.code(),
+            message: format!("{}: {v}", path.display()),
         }),
     }
 }
@@ -526,13 +540,15 @@ fn plan_outputs(
 fn run_figures(
     path: &Path,
     args: &RunArgs,
-    (scenario, timing, schedule): (&Scenario, &Timing, Option<&kairos_schedule::Schedule>),
+    spec: &RunSpec<'_>,
     summary: &kairos_sim::Summary,
     rec: &Recorder,
     dir: &Path,
 ) -> Result<(), Failure> {
+    let (scenario, timing) = (spec.scenario(), spec.timing());
     // The schedule as the log records it, so `kairos plot LOG` draws the same chart.
-    let record = schedule
+    let record = spec
+        .schedule()
         .map(|sch| kairos_sim::report::finite(kairos_sim::report::schedule_record(scenario, sch)));
     super::plot::write_run_figures(
         scenario,
@@ -544,8 +560,7 @@ fn run_figures(
     )?;
     if !scenario.disturbances.is_empty() {
         let on = args.retime == super::args::OnOff::On;
-        let other = retime_counterpart(scenario, timing, schedule, !on)
-            .map_err(|e| run_failure(path, e))?;
+        let other = retime_counterpart(spec.retime(!on)).map_err(|e| run_failure(path, e))?;
         let mine: Vec<Vec<f64>> = arrivals(summary);
         let theirs: Vec<Vec<f64>> = arrivals(&other.0);
         let (with, without) = if on {
@@ -566,20 +581,16 @@ fn run_failure(path: &Path, e: RunError) -> Failure {
     Failure::run(format!("{}: run failed: {e}", path.display()))
 }
 
-/// The same disturbed run in-process with re-timing `on` (the other half of the re-timing
-/// figure).
+/// The same disturbed run in-process with its re-timing the other way (the other half of
+/// the re-timing figure).
 fn retime_counterpart(
-    scenario: &Scenario,
-    timing: &kairos_sim::Timing,
-    schedule: Option<&kairos_schedule::Schedule>,
-    on: bool,
+    spec: RunSpec<'_>,
 ) -> Result<(kairos_sim::Summary, kairos_sim::trace::Trace), kairos_sim::RunError> {
-    let mut rec = Recorder::new(scenario, timing);
-    let ended = Run::new(scenario, timing)
-        .schedule(schedule)
-        .retime(on)
-        .observer(&mut rec)
-        .execute()?;
+    let mut rec = Recorder::new(spec.scenario(), spec.timing());
+    let ended = spec.execute(Parts {
+        observer: Some(&mut rec),
+        ..Parts::default()
+    })?;
     Ok((ended.summary, rec.0))
 }
 
@@ -588,6 +599,6 @@ fn arrivals(summary: &kairos_sim::Summary) -> Vec<Vec<f64>> {
     summary
         .arms
         .iter()
-        .map(|a| a.tasks.iter().map(|t| t.arrival).collect())
+        .map(|a| a.tasks.iter().map(|t| t.timing.arrival).collect())
         .collect()
 }

@@ -1,7 +1,6 @@
 //! The small subcommands: `arm`, `inspect`, `log recover`, `clean`.
 
 use super::Failure;
-use super::print;
 #[cfg(feature = "multi-process")]
 use signal_hook::consts::{SIGINT, SIGTERM};
 use std::path::Path;
@@ -100,6 +99,6 @@ pub fn inspect(path: &Path, json: bool) -> Result<(), Failure> {
         outln!("{text}");
         return Ok(());
     }
-    print::inspection(path, &ins);
+    out!("{}", kairos_sim::text::inspection(path, &ins));
     Ok(())
 }

@@ -11,6 +11,7 @@
 //!   [`ArmHold`], [`SourceError`]; the [`Fault`]s and [`RuntimeStats`] a source reports;
 //!   [`hold`], the law that holds an arm without a live controller.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 mod contact;
 mod coupling;

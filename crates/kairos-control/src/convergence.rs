@@ -19,6 +19,11 @@ pub struct ConvergenceError {
 ///   `r p > 2 (1 − β)`.
 ///
 /// `zeta_rate` is `None` when the arm has no subtask (then `ζ` plays no part).
+///
+/// # Errors
+/// A [`ConvergenceError`] for the first bound broken, naming the parameter to change: `"p"`
+/// for Eq. 41 on a task axis, `"k3"` or `"zeta_rate"` for `r p > 2 (1 − β)` (a NaN breaks
+/// every bound it enters).
 pub fn check_convergence(
     p: f64,
     beta: f64,

@@ -5,6 +5,7 @@
 //! Pure code: no clock, no I/O, no globals. Time comes in as an argument, so the same
 //! controller gives the same numbers in-process, in an arm process, in a sweep and in a test.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 pub mod betainc;
 mod controller;

@@ -12,8 +12,10 @@ use kairos_model::{Arm, JVec, JointState, MAX_JOINTS, Vec2};
 /// start snapped to the tick 2.062), a nanosecond, far below any tick.
 pub const START_SLACK: f64 = 1e-9;
 
-/// One motion with its timing: the resolved timing of a task, as the scheduler returns it,
-/// the controllers run it and a run log's `config.json` records it (`goal` as `[x, y]`).
+/// One motion as its controller runs it: the goal and the window it moves in, as a run
+/// log's `config.json` records it (`goal` as `[x, y]`). A different concept from
+/// [`kairos_model::TaskTiming`] (the timing reported everywhere else): the command, whose
+/// arrival is by definition `start + t_f` ([`TimedTask::timing`] gives that timing).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimedTask {
     /// End-effector goal in the world frame [m].
@@ -29,6 +31,11 @@ impl TimedTask {
     /// Absolute arrival time [s].
     pub fn arrival(&self) -> f64 {
         self.start + self.t_f
+    }
+
+    /// Its timing: `start`, `t_f` and the arrival `start + t_f`.
+    pub fn timing(&self) -> kairos_model::TaskTiming {
+        kairos_model::TaskTiming::planned(self.start, self.t_f)
     }
 }
 
@@ -160,6 +167,11 @@ impl Retime {
     /// Applies a composing change ([`Retime::composes`]) to the time map of a motion whose
     /// planned arrival is `planned`; returns its actual arrival now (∞ while it stands on an
     /// open stop). The map is unchanged on error; `Ok(None)` for a change that does not compose.
+    ///
+    /// # Errors
+    /// The [`WarpError`] of [`TimeMap::warp`], [`TimeMap::stop`] or [`TimeMap::go`]:
+    /// `Overlap` or `Unreachable` for a warp, `Overlap` or `BadStop` for a stop,
+    /// `NotStopped` for a go.
     pub fn apply_to(&self, map: &mut TimeMap, planned: f64) -> Result<Option<f64>, WarpError> {
         match *self {
             Retime::Warp {
@@ -228,6 +240,12 @@ pub struct ArmController {
 
 impl ArmController {
     /// Tasks must be in order, each starting no earlier than the previous one's arrival.
+    ///
+    /// # Errors
+    /// [`ControlError::Parameter`] when a task's start is not finite or lies before the
+    /// previous task's arrival (by more than `START_SLACK`, 1 ns), or a timing or parameter is
+    /// invalid: `t_f` not positive and finite, and for the TBG law `beta`, `p` or `a_max` as
+    /// in [`Tbg::new`] and [`TimeScale::new`].
     pub fn new(
         arm: Arm,
         controller: Controller,
@@ -311,6 +329,13 @@ impl ArmController {
 
     /// Applies re-timings in order, all or none: on error the controller is unchanged.
     /// Tasks must stay in order (each starting at or after the previous actual arrival).
+    ///
+    /// # Errors
+    /// [`RetimeError::NoTask`] for a task index out of range, [`RetimeError::Apf`] for the APF
+    /// law, [`RetimeError::Warp`] when the task's time map refuses a warp, stop or go
+    /// ([`Retime::apply_to`]), and [`RetimeError::Control`] when a restart's or resume's
+    /// timing is invalid ([`Tbg::new`], [`TimeScale::new`]) or the tasks end out of order (a
+    /// start not finite or before the previous actual arrival).
     pub fn retime(&mut self, changes: &[Retime]) -> Result<(), RetimeError> {
         let mut tasks = self.tasks.clone();
         let count = tasks.len();
@@ -398,6 +423,11 @@ impl ArmController {
     }
 
     /// The torque command at absolute time `t` [s] for the arm's state.
+    ///
+    /// # Errors
+    /// [`ControlError::NonFinite`] when the state, the mass matrix (APF) or the torque is not
+    /// finite; [`ControlError::Singular`] at a kinematic singularity (`J M⁻¹ Jᵀ` not
+    /// invertible).
     pub fn command(&self, t: f64, state: &JointState) -> Result<Command, ControlError> {
         let active = self.active(t);
         let (goal, local, phase) = match active {

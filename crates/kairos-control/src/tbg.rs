@@ -37,6 +37,10 @@ pub struct TbgPoint {
 
 impl Tbg {
     /// A generator with exponent `β ∈ (0, 1)` reaching zero at `t_f > 0` [s].
+    ///
+    /// # Errors
+    /// [`ControlError::Parameter`] when `beta` does not lie in `(0, 1)` or `t_f` is not positive
+    /// and finite.
     pub fn new(beta: f64, t_f: f64) -> Result<Self, ControlError> {
         if !(beta > 0.0 && beta < 1.0) {
             return Err(ControlError::Parameter {
@@ -159,6 +163,9 @@ pub struct Warp {
 
 impl TimeScale {
     /// Virtual time with gain `p > 0` and cap `a_max > 0` [1/s].
+    ///
+    /// # Errors
+    /// [`ControlError::Parameter`] when `p` or `a_max` is not positive and finite.
     pub fn new(tbg: Tbg, p: f64, a_max: f64) -> Result<Self, ControlError> {
         if !(p > 0.0 && p.is_finite()) {
             return Err(ControlError::Parameter {

@@ -471,6 +471,11 @@ impl TimeMap {
 
     /// The rate `r1` that carries the planned arrival `planned` to `arrival`, blending from
     /// `t0` over `w`; the map itself is unchanged.
+    ///
+    /// # Errors
+    /// [`WarpError::Overlap`] when `t0` lies before the end of the last window
+    /// ([`TimeMap::busy_until`]); [`WarpError::Unreachable`] when `w` is not positive, the window
+    /// does not fit before `arrival`, or the rate `r1` is not positive and finite.
     pub fn rate_for(&self, t0: f64, w: f64, planned: f64, arrival: f64) -> Result<f64, WarpError> {
         if t0 < self.busy_until() {
             return Err(WarpError::Overlap {
@@ -488,6 +493,9 @@ impl TimeMap {
 
     /// Appends the warp that carries `planned` to `arrival` from `t0` over `w`; the map is
     /// unchanged on error.
+    ///
+    /// # Errors
+    /// As [`TimeMap::rate_for`]: [`WarpError::Overlap`] or [`WarpError::Unreachable`].
     pub fn warp(&mut self, t0: f64, w: f64, planned: f64, arrival: f64) -> Result<f64, WarpError> {
         let r1 = self.rate_for(t0, w, planned, arrival)?;
         let (phi0, r0, _) = self.eval(t0);
@@ -502,6 +510,10 @@ impl TimeMap {
     }
 
     /// The stop that [`TimeMap::stop`] would append (the map unchanged).
+    ///
+    /// # Errors
+    /// [`WarpError::BadStop`] when `k` is not positive and finite or `tail` is not finite; then
+    /// as [`TimeMap::stop_with`].
     pub fn stop_at(
         &self,
         t0: f64,
@@ -516,6 +528,11 @@ impl TimeMap {
     }
 
     /// [`TimeMap::stop_at`] with its profile made already.
+    ///
+    /// # Errors
+    /// [`WarpError::Overlap`] when `t0` lies before the end of the last window;
+    /// [`WarpError::BadStop`] when the profile's rates are unusable, `t0` or `resume` is not
+    /// finite, the map's rate at `t0` is not positive, or `resume` comes before the braking ends.
     pub fn stop_with(
         &self,
         t0: f64,
@@ -560,6 +577,9 @@ impl TimeMap {
     /// Appends a stop on the path from `t0` braking at `k` with a tail at `tail` [1/s],
     /// rising again from `resume` (at or after the braking's end; `None`: it stands until
     /// [`TimeMap::go`]).
+    ///
+    /// # Errors
+    /// As [`TimeMap::stop_at`]: [`WarpError::BadStop`] or [`WarpError::Overlap`].
     pub fn stop(
         &mut self,
         t0: f64,
@@ -575,6 +595,10 @@ impl TimeMap {
     /// Resumes the open stop from `at`: the rise's term begins there, deep enough that its
     /// share of the rate is 1e-9 of the floor, so the arm is back at speed a little over a
     /// window later (at [`Stop::window_end`]); returns the start of its rising window.
+    ///
+    /// # Errors
+    /// [`WarpError::NotStopped`] when the last piece is not a stop standing open, or `at` is not
+    /// finite or lies before that stop's start.
     pub fn go(&mut self, at: f64) -> Result<f64, WarpError> {
         match self.pieces.last_mut() {
             Some(Piece::Stop(s)) if s.resume.is_none() && at.is_finite() && at >= s.t0 => {

@@ -13,6 +13,7 @@
 //! - [`DirLock`]: a directory locked while a process works in it (a sweep's).
 //! - [`Failure`]: a failed write, naming its path, the operation and the errno.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 mod atomic;
 pub mod errno;

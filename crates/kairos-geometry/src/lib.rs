@@ -7,6 +7,7 @@
 //! point–segment projection, capsule–box parry's distance (or, when touching, its contact
 //! depth).
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 mod border;
 mod obstacle;

@@ -73,6 +73,7 @@
 //! leaves the `.partial` file, which [`recover`] turns into a valid indexed file holding
 //! everything up to the last flush the thread had done.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 mod cdr;
 mod decimation;
@@ -95,7 +96,7 @@ pub use options::{LogCompression, LogOptions};
 pub use reader::{AttachmentInfo, ChannelInfo, Info, LogFile, LogMessage, Messages};
 pub use records::{
     ArmCommand, ArmState, ClearanceRecord, EventRecord, Level, OptimizeRecord, PairDistance,
-    ScheduleEntry, ScheduleRecord, TbgState,
+    ScheduleEntry, ScheduleRecord, TaskTiming, TbgState,
 };
 pub use recover::{DroppedChunk, RecoverReport, recover, recover_bytes};
 pub use run_log::{AttachmentSpec, RunLog};

@@ -4,6 +4,7 @@
 //! omitted when `None` (see the crate docs for why not `null`). Reading accepts both an
 //! absent field and `null`.
 
+pub use kairos_model::TaskTiming;
 use serde::{Deserialize, Serialize};
 
 /// State of one arm at one control tick (`/arm/<name>/state`, `kairos/msg/ArmState`, CDR).
@@ -123,12 +124,10 @@ pub struct ScheduleEntry {
     pub task: usize,
     /// Goal, m.
     pub goal: [f64; 2],
-    /// Start time, s.
-    pub start: f64,
-    /// Prescribed motion time `t_f`, s.
-    pub t_f: f64,
-    /// Arrival time `start + t_f`, s.
-    pub arrival: f64,
+    /// Start, prescribed motion time `t_f` and arrival, s (the fields `start`, `t_f`,
+    /// `arrival`).
+    #[serde(flatten)]
+    pub timing: TaskTiming,
     /// Torque-limited minimal `t_f`, s.
     pub min_t_f: f64,
     /// Smallest predicted clearance during the task, m.
@@ -266,9 +265,9 @@ impl CheckFinite for ScheduleRecord {
                 self.tasks.iter().enumerate().find_map(|(i, k)| {
                     let f = |n: &str| format!("tasks[{i}].{n}");
                     slice(&f("goal"), &k.goal)
-                        .or_else(|| scalar(&f("start"), k.start))
-                        .or_else(|| scalar(&f("t_f"), k.t_f))
-                        .or_else(|| scalar(&f("arrival"), k.arrival))
+                        .or_else(|| scalar(&f("start"), k.timing.start))
+                        .or_else(|| scalar(&f("t_f"), k.timing.t_f))
+                        .or_else(|| scalar(&f("arrival"), k.timing.arrival))
                         .or_else(|| scalar(&f("min_t_f"), k.min_t_f))
                         .or_else(|| scalar(&f("predicted_clearance"), k.predicted_clearance))
                 })

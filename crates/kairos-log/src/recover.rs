@@ -93,6 +93,13 @@ pub struct RecoverReport {
 /// header: an error naming it). The result is written to a temporary file next to `output`
 /// and renamed on success, so on any error nothing is created at `output`. `output` must
 /// not be the input.
+///
+/// # Errors
+///
+/// [`RecoverError::Input`] when the input cannot be read or is not MCAP (its header);
+/// [`RecoverError::NoOutputFile`], [`RecoverError::OutputIsDirectory`] or
+/// [`RecoverError::SameFile`] for a bad output path; [`RecoverError::Write`] or
+/// [`RecoverError::WriteMcap`] when writing the output fails.
 pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, RecoverError> {
     let data = read_input(input)?;
     let (header, start) = check_header(input, &data)?;
@@ -123,6 +130,11 @@ pub fn recover(input: &Path, output: &Path) -> Result<RecoverReport, RecoverErro
 
 /// [`recover`] in memory: `data` is the input file's bytes (`input` only names it in errors
 /// and the report), the result is the recovered file's bytes. Writes no file.
+///
+/// # Errors
+///
+/// [`RecoverError::Input`] for an empty input or one that is not MCAP (its header);
+/// [`RecoverError::WriteMcap`] when the MCAP writer refuses the output.
 pub fn recover_bytes(input: &Path, data: &[u8]) -> Result<(Vec<u8>, RecoverReport), RecoverError> {
     if data.is_empty() {
         return Err(crate::OpenError::Empty {

@@ -124,6 +124,13 @@ impl RunLog {
     ///
     /// `scene.arms` must be empty or name the `arm_names` in order; arm names must be
     /// unique, non-empty, without `/`.
+    ///
+    /// # Errors
+    ///
+    /// [`CreateError::InvalidOption`], [`CreateError::NoFileName`], [`CreateError::IsDirectory`],
+    /// [`CreateError::BadArmName`], [`CreateError::DuplicateArm`], [`CreateError::SceneArms`] or
+    /// [`CreateError::NonFiniteScene`] for bad arguments; [`CreateError::Io`] (e.g. the
+    /// `.partial` file exists already) or [`CreateError::Mcap`] when writing the start fails.
     pub fn create(
         path: &Path,
         options: &LogOptions,
@@ -207,12 +214,25 @@ impl RunLog {
     /// (and done every flush requested so far); returns its error if it stopped at one.
     /// Messages after the last flush may still sit in the open chunk. For tests,
     /// measurements and checkpoints; never needed for correctness.
+    ///
+    /// # Errors
+    ///
+    /// A failed write in the writer thread: [`WriteError::Thread`] once, [`WriteError::Stopped`]
+    /// on every later call.
     pub fn wait_written(&mut self) -> Result<(), WriteError> {
         self.sink.wait_written()
     }
 
     /// Writes an arm's state on `/arm/<name>/state` (CDR). `q` and `qd` must have one entry
     /// per joint (the joint count is fixed by the arm's first state or command).
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError::UnknownArm`], [`WriteError::BadTime`], [`WriteError::NonFinite`];
+    /// [`WriteError::InvalidRecord`] for a joint count that changed, `qd` not as long as `q`,
+    /// or too many joints.
+    /// A failed write in the writer thread: [`WriteError::Thread`] once, [`WriteError::Stopped`]
+    /// on every later call.
     pub fn arm_state(&mut self, arm: usize, rec: &ArmState) -> Result<(), WriteError> {
         let a = arm_mut(&mut self.arms, self.sink.path(), arm)?;
         let t_ns = self.sink.time(&a.state.topic, rec.t)?;
@@ -238,6 +258,13 @@ impl RunLog {
 
     /// Writes an arm's command on `/arm/<name>/command` (CDR). `tau` must have one entry per
     /// joint.
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError::UnknownArm`], [`WriteError::BadTime`], [`WriteError::NonFinite`];
+    /// [`WriteError::InvalidRecord`] for a joint count that changed or too many joints.
+    /// A failed write in the writer thread: [`WriteError::Thread`] once, [`WriteError::Stopped`]
+    /// on every later call.
     pub fn arm_command(&mut self, arm: usize, rec: &ArmCommand) -> Result<(), WriteError> {
         let a = arm_mut(&mut self.arms, self.sink.path(), arm)?;
         let t_ns = self.sink.time(&a.command.topic, rec.t)?;
@@ -251,6 +278,13 @@ impl RunLog {
 
     /// Writes an arm's TBG internals on `/arm/<name>/tbg` (CDR). `task` must be at most
     /// `i64::MAX`, `phase` without NUL characters.
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError::UnknownArm`], [`WriteError::BadTime`], [`WriteError::NonFinite`];
+    /// [`WriteError::InvalidRecord`] for a `task` or `phase` as above.
+    /// A failed write in the writer thread: [`WriteError::Thread`] once, [`WriteError::Stopped`]
+    /// on every later call.
     pub fn tbg(&mut self, arm: usize, rec: &TbgState) -> Result<(), WriteError> {
         let a = arm_mut(&mut self.arms, self.sink.path(), arm)?;
         let topic = &a.tbg.topic;
@@ -276,6 +310,12 @@ impl RunLog {
 
     /// Writes the schedule on `/schedule` (meant once, usually before the first tick). Its
     /// log time is the latest log time written so far (0 at the start).
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError::NonFinite`], [`WriteError::Encode`].
+    /// A failed write in the writer thread: [`WriteError::Thread`] once, [`WriteError::Stopped`]
+    /// on every later call.
     pub fn schedule(&mut self, rec: &ScheduleRecord) -> Result<(), WriteError> {
         let t_ns = self.sink.latest_ns();
         let t = t_ns as f64 * 1e-9;
@@ -292,6 +332,13 @@ impl RunLog {
     /// Writes clearances on `/clearance`, decimated to [`LogOptions::clearance_rate`]: the
     /// first call at or after each `k / rate` writes, the others return `Ok` and write
     /// nothing.
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError::BadTime`] (even when not due), [`WriteError::NonFinite`],
+    /// [`WriteError::Encode`].
+    /// A failed write in the writer thread: [`WriteError::Thread`] once, [`WriteError::Stopped`]
+    /// on every later call.
     pub fn clearance(&mut self, rec: &ClearanceRecord) -> Result<(), WriteError> {
         let t_ns = self.sink.time(topics::CLEARANCE, rec.t)?;
         if !self.clearance_dec.due(rec.t) {
@@ -311,6 +358,13 @@ impl RunLog {
     /// Writes the 3D scene on `/scene`, decimated to [`LogOptions::scene_rate`] like
     /// [`clearance`](Self::clearance). `points[i]` are the joint points of arm `i` (of the
     /// [`SceneInfo`] given at creation), base first, end effector last, m.
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError::BadTime`] (even when not due); [`WriteError::InvalidRecord`] when there
+    /// is not one point list per scene arm; [`WriteError::NonFinite`], [`WriteError::Encode`].
+    /// A failed write in the writer thread: [`WriteError::Thread`] once, [`WriteError::Stopped`]
+    /// on every later call.
     pub fn scene(&mut self, t: f64, tick: u64, points: &[Vec<[f64; 2]>]) -> Result<(), WriteError> {
         let t_ns = self.sink.time(topics::SCENE, t)?;
         if !self.scene_dec.due(t) {
@@ -341,6 +395,12 @@ impl RunLog {
     }
 
     /// Writes an event on `/events` and the same as a `foxglove.Log` on `/log`.
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError::BadTime`], [`WriteError::NonFinite`], [`WriteError::Encode`].
+    /// A failed write in the writer thread: [`WriteError::Thread`] once, [`WriteError::Stopped`]
+    /// on every later call.
     pub fn event(&mut self, rec: &EventRecord) -> Result<(), WriteError> {
         let t_ns = self.sink.time(topics::EVENTS, rec.t)?;
         self.sink.check(topics::EVENTS, rec.t, rec)?;
@@ -370,6 +430,12 @@ impl RunLog {
     /// Waits for the writer thread to write everything, writes metadata `results` last, the
     /// summary and footer, syncs the file to disk and renames `<path>.partial` to `<path>`;
     /// returns `<path>`. After a write error the `.partial` file stays (recover it).
+    ///
+    /// # Errors
+    ///
+    /// [`WriteError::Thread`] or [`WriteError::Stopped`] for a failed write in the writer
+    /// thread; [`WriteError::Mcap`] (metadata `results`, the summary) or [`WriteError::Io`]
+    /// (flush, sync, rename) when finishing the file fails.
     pub fn finish(mut self, results: &BTreeMap<String, String>) -> Result<PathBuf, WriteError> {
         self.close(results)
     }

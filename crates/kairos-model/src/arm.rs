@@ -64,6 +64,13 @@ pub struct Arm {
 impl Arm {
     /// Builds an arm with its base at `base` [m] under the gravity acceleration `gravity`
     /// [m/s²] (world frame; `(0, −9.81)` for a vertical cell, zero for a horizontal one).
+    ///
+    /// # Errors
+    /// [`ModelError::LinkCount`] for fewer than [`MIN_JOINTS`] or more than [`MAX_JOINTS`]
+    /// links, [`ModelError::NotFinite`] for a non-finite `base` or `gravity`, and
+    /// [`ModelError::LinkParameter`] for the first link parameter out of range: length, mass
+    /// or inertia not positive and finite, `com` outside `[0, length]`, radius negative or
+    /// not finite.
     pub fn new(base: Vec2, links: &[Link], gravity: Vec2) -> Result<Self, ModelError> {
         let n = links.len();
         if !(MIN_JOINTS..=MAX_JOINTS).contains(&n) {

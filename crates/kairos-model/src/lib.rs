@@ -1,5 +1,6 @@
 //! Planar serial arms with revolute joints: kinematics, Jacobians, joint-space and
-//! operational-space dynamics, manipulability, and the capsule geometry of the links.
+//! operational-space dynamics, manipulability, and the capsule geometry of the links; and
+//! the timing of a task ([`TaskTiming`]), the one vocabulary type every floor above shares.
 //!
 //! Conventions (EQUATIONS.md §1): joint angles `q` are relative, the absolute angle of
 //! link `i` is `θ_i = q_1 + … + q_i` (radians, counter-clockwise from the world x axis);
@@ -11,6 +12,7 @@
 //! rest stay zero. Every evaluation is `O(n²)` (the mass-matrix factorisation is
 //! `n³/6`, which for `n ≤ 8` is below the assembly cost).
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 mod arm;
 mod cholesky;
@@ -20,6 +22,7 @@ mod kinematics;
 mod limits;
 mod manipulability;
 mod opspace;
+mod timing;
 mod torque;
 
 pub use arm::{Arm, Link, ModelError};
@@ -29,6 +32,7 @@ pub use kinematics::Kinematics;
 pub use limits::{JointLimits, LimitViolation};
 pub use manipulability::Manipulability;
 pub use opspace::OpSpace;
+pub use timing::TaskTiming;
 pub use torque::TorqueError;
 
 use nalgebra::{SMatrix, SVector, Vector2};

@@ -21,6 +21,11 @@ impl Arm {
     /// Eq. 6 with `F* = M_x ẍ_c + h_x + g_x` and `τ* = M q̈_c + h + g`).
     ///
     /// `kin` must be [`Arm::kinematics`] of the same posture.
+    ///
+    /// # Errors
+    /// [`TorqueError::Singular`] when `J M⁻¹ Jᵀ` is (numerically) not invertible, a
+    /// kinematic singularity; [`TorqueError::NonFinite`] when the mass matrix does not
+    /// factor or the torque is not finite, which only non-finite input causes.
     #[inline]
     pub fn task_space_torque(
         &self,

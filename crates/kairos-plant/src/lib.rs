@@ -12,6 +12,7 @@
 //! through each other) and [`RapierPlant`] steps them as rapier2d multibodies whose links
 //! and the cell's obstacles collide ([`Plant::contacts`]).
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 #[cfg(feature = "rapier")]
 mod border;

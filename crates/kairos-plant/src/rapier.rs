@@ -155,6 +155,12 @@ fn finite_state(s: &JointState) -> bool {
 impl RapierPlant {
     /// A plant at `t = 0`: the arms `arms` in their initial states `states`, stepped by
     /// `dt > 0` [s] with `options`. The arms must share one gravity.
+    ///
+    /// # Errors
+    /// A [`RapierError`]: `StateCount` unless there is one state per arm, `TimeStep` for a
+    /// `dt` not positive and finite, `Substeps` for 0 substeps, `Gravity` for an arm whose
+    /// gravity differs from arm 0's, `State` for a non-finite initial state, `Obstacle` for
+    /// an obstacle rapier cannot take (with contacts on), `Joint` if rapier refuses a joint.
     pub fn new(
         arms: &[Arm],
         states: Vec<JointState>,
@@ -228,6 +234,9 @@ impl RapierPlant {
     /// Moves arm `arm` to `state` (a reset): the joint coordinates and velocities are
     /// written into rapier and the link bodies placed accordingly. Coordinates are set by
     /// a displacement from the current ones, so `q` reads back to within rounding.
+    ///
+    /// # Errors
+    /// [`PlantError::NonFinite`] when `state` is not finite; the plant is then unchanged.
     pub fn set_state(&mut self, arm: usize, state: JointState) -> Result<(), PlantError> {
         if !finite_state(&state) {
             return Err(PlantError::NonFinite {
@@ -314,6 +323,10 @@ impl RapierPlant {
 
     /// The part of [`Plant::step`] around rapier's own `step`, split out so a benchmark can
     /// time the plant's overhead: before.
+    ///
+    /// # Errors
+    /// The law's error ([`PlantError::Law`]), or [`PlantError::NonFinite`] for a non-finite
+    /// torque; rapier is then untouched.
     #[doc(hidden)]
     pub fn prepare(&mut self, law: &mut dyn TorqueLaw) -> Result<(), PlantError> {
         self.sample_torques(law)?;
@@ -329,6 +342,10 @@ impl RapierPlant {
 
     /// The part of [`Plant::step`] after rapier's `step` (benchmarks): reads the state
     /// back, collects contacts, counts the tick.
+    ///
+    /// # Errors
+    /// [`PlantError::NonFinite`] when rapier quarantined a body of an arm or an arm's state
+    /// read back is not finite.
     #[doc(hidden)]
     pub fn finish(&mut self) -> Result<(), PlantError> {
         let t = (self.tick + 1) as f64 * self.dt;

@@ -21,6 +21,7 @@
 //! left out of the plots (lines break there); empty or constant series get a non-empty
 //! axis range; an arm without samples gets empty axes with a "no samples" note.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 mod axes;
 mod cell;
@@ -39,7 +40,7 @@ mod time_panel;
 mod view;
 
 // The one place that names the run pipeline: the figure files reach the trace through
-// `super::`.
+// `super::` (`crate::` from `gantt/`).
 use kairos_sim::trace::{ArmTrace, Sample, Trace};
 
 pub use cell::CELL_SNAPSHOTS;
@@ -48,11 +49,11 @@ pub use fig_retime::FIG_RETIME_SIZE;
 pub use fig3_arm::POSTURE_INTERVAL;
 pub use gantt::{
     ClearanceCurve, Gantt, GanttAfter, GanttRow, GanttSync, GanttTask, gantt, gantt_of_run,
-    gantt_size, smallest_clearance, smallest_self_clearance,
+    gantt_of_schedule, gantt_size, smallest_clearance, smallest_self_clearance,
 };
 pub use render::Format;
 pub use style::{FIG_CELL_SIZE, FIG2_SIZE, FIG3_SIZE, FIG4_SIZE, FIG5_SIZE};
-pub use sweep::{SWEEP_FIG_SIZE, SweepAxis, SweepMetric, sweep_figures};
+pub use sweep::{SWEEP_FIG_SIZE, sweep_figures};
 
 use kairos_scenario::{ArmSpec, Scenario};
 use render::{Area, Backend, Figure, render};
@@ -66,6 +67,13 @@ use std::path::{Path, PathBuf};
 /// Arms of the trace are matched to the scenario's by name, or by position when no name
 /// matches. Characters of an arm name other than ASCII letters, digits, `-` and `_` are
 /// replaced by `_` in file names.
+///
+/// # Errors
+///
+/// The first failure, in the order [`figures_each`] meets them: [`PlotError::Font`] when
+/// the embedded font cannot be registered, [`PlotError::Io`] when `out` cannot be created,
+/// [`PlotError::UnknownArm`] when an arm of the trace matches none of the scenario's, then
+/// [`PlotError::Draw`] or [`PlotError::Write`] for a figure that cannot be drawn or written.
 pub fn figures(
     scenario: &Scenario,
     trace: &Trace,
@@ -162,6 +170,12 @@ pub fn figures_each(
 /// Writes `fig_retime.<format>` into `out`: every arm's end-effector speed over a disturbed
 /// run with online re-timing (`on`) and without (`off`), dashed marks at the arrivals each
 /// ran to (per arm, per task). Returns the file.
+///
+/// # Errors
+///
+/// [`PlotError::Font`] when the embedded font cannot be registered, [`PlotError::Io`] when
+/// `out` cannot be created, [`PlotError::Draw`] or [`PlotError::Write`] when the figure
+/// cannot be drawn or written.
 pub fn retime_figure(
     scenario: &Scenario,
     on: (&Trace, &[Vec<f64>]),

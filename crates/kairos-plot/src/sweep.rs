@@ -1,6 +1,7 @@
-//! A sweep's figures, PNG and SVG, from plain data (so this crate knows nothing of the
-//! sweep engine): each metric against each axis — every row's value as a point, the
-//! min–max band and the median per axis value — and a histogram per metric.
+//! A sweep's figures, PNG and SVG, from its result data (`kairos_sweep::report::Data`,
+//! the axes and rows the report reads): each metric against each axis — every row's value
+//! as a point, the min–max band and the median per axis value — and a histogram per
+//! metric.
 //!
 //! A metric whose finite values are all positive and span three decades or more (an
 //! arrival error from 1e-15 m to 1e-9 m) is drawn on a log10 scale; non-finite values are
@@ -13,49 +14,62 @@ use super::render::{Area, Backend, Figure, Format, render};
 use super::style::{
     self, AXIS_DESC, CAPTION, FAMILY, GRID_BOLD, GRID_LIGHT, LABEL, MARK, NOTE, PALETTE,
 };
+use kairos_sweep::report::{Axis, Data, REPORT_METRICS};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Pixel size of a sweep figure.
 pub const SWEEP_FIG_SIZE: (u32, u32) = (900, 600);
 
-/// One axis of a sweep: its values, as labels and (when every one is a number) numbers.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SweepAxis {
-    /// Its name (the scenario field's path), the x description.
-    pub name: String,
-    /// Its values' labels, in plotting order.
-    pub labels: Vec<String>,
-    /// The values as numbers (same order), to place them on a numeric x axis.
-    pub numbers: Option<Vec<f64>>,
-}
-
 /// One metric of a sweep: its values over every row, and split by each axis's values.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SweepMetric {
+struct Metric {
     /// Its name, the y description and the files' prefix.
-    pub name: String,
+    name: String,
     /// Every row's value.
-    pub values: Vec<f64>,
+    values: Vec<f64>,
     /// `by_axis[a][l]`: the values of the rows where axis `a` takes its value `l`.
-    pub by_axis: Vec<Vec<Vec<f64>>>,
+    by_axis: Vec<Vec<Vec<f64>>>,
+}
+
+impl Metric {
+    /// Metric `k` of [`REPORT_METRICS`] over the rows of `data`.
+    fn of(data: &Data, k: usize) -> Self {
+        Self {
+            name: REPORT_METRICS[k].to_owned(),
+            values: data.values(k, None),
+            by_axis: (0..data.axes.len())
+                .map(|a| {
+                    (0..data.axes[a].values.len())
+                        .map(|l| data.values(k, Some((a, l))))
+                        .collect()
+                })
+                .collect(),
+        }
+    }
 }
 
 /// Writes into `out` (created if missing), for each metric, `<metric>_vs_<axis>.png` and
 /// `.svg` per axis, then `<metric>_hist.png` and `.svg`; returns the files written.
 /// Axis names are made file-safe in the file names.
-pub fn sweep_figures(
-    out: &Path,
-    axes: &[SweepAxis],
-    metrics: &[SweepMetric],
-) -> Result<Vec<PathBuf>, PlotError> {
+///
+/// # Errors
+///
+/// [`PlotError::Font`] when the embedded font cannot be registered, [`PlotError::Io`] when
+/// `out` cannot be created, [`PlotError::Draw`] or [`PlotError::Write`] for the first figure
+/// that cannot be drawn or written (the figures after it are not attempted).
+pub fn sweep_figures(out: &Path, data: &Data) -> Result<Vec<PathBuf>, PlotError> {
+    let metrics: Vec<Metric> = (0..REPORT_METRICS.len())
+        .map(|k| Metric::of(data, k))
+        .collect();
+    let axes = &data.axes;
     style::register_font()?;
     std::fs::create_dir_all(out).map_err(|source| PlotError::Io {
         path: out.to_path_buf(),
         source,
     })?;
     let mut written = Vec::new();
-    for m in metrics {
+    for m in &metrics {
         let scale = Scale::of(&m.values);
         for (a, axis) in axes.iter().enumerate() {
             let groups = m.by_axis.get(a).map_or(&[][..], Vec::as_slice);
@@ -168,14 +182,14 @@ fn note<DB: Backend>(root: &Area<DB>) -> Result<(), DrawError> {
 
 struct AxisFigure<'a> {
     metric: &'a str,
-    axis: &'a SweepAxis,
+    axis: &'a Axis,
     groups: &'a [Vec<f64>],
     scale: Scale,
 }
 
 impl Figure for AxisFigure<'_> {
     fn draw<DB: Backend>(&self, root: &Area<DB>) -> Result<(), DrawError> {
-        let n = self.axis.labels.len();
+        let n = self.axis.values.len();
         let numbers = self.axis.numbers.as_ref().filter(|x| x.len() == n);
         let x_of = |l: usize| numbers.map_or(l as f64, |x| x[l]);
         let (x0, x1) = match numbers {
@@ -213,7 +227,7 @@ impl Figure for AxisFigure<'_> {
             .x_label_area_size(50)
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1)?;
-        let labels = &self.axis.labels;
+        let labels = &self.axis.values;
         let x_label = |x: &f64| match numbers {
             Some(_) => short(*x, x1 - x0),
             None => {

@@ -513,8 +513,11 @@ fn odd_gantt_charts_do_not_panic() {
         self_clearance: None,
     };
     let task = |start: f64, arrival: f64| GanttTask {
-        start,
-        arrival,
+        timing: kairos_model::TaskTiming {
+            start,
+            t_f: arrival - start,
+            arrival,
+        },
         min_t_f: Some(0.5),
         hold: 0.2,
         note: None,

@@ -3,6 +3,7 @@
 //! [`cells::CellParams`], [`cells::random_cell`] for the tests' defaults), which writes
 //! scenario text. Depends on nothing, so every floor may use it.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 pub mod cells;
 pub mod rng;

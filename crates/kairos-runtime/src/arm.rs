@@ -122,6 +122,11 @@ fn world_alive(link: &RunLink) -> Result<(), ServeError> {
 
 /// Serves the world until it says stop. `ctrl` is this arm's controller, built from the
 /// same scenario and schedule as the world's, so its commands are the in-process ones.
+///
+/// # Errors
+/// [`ServeError::WorldGone`] when the world is no longer this process's parent (checked
+/// before and while serving); [`ServeError::Ipc`] when iceoryx2 refuses the arm's node,
+/// its ports, or a send, receive or wait on them.
 pub fn serve(link: &RunLink, ctrl: &mut ArmController) -> Result<Exit, ServeError> {
     // Asked for before the first check: a world that died in between is seen by the check.
     let death = DeathWatch::install();

@@ -57,6 +57,9 @@ impl RunId {
     }
 
     /// The iceoryx2 configuration of this run's domain.
+    ///
+    /// # Errors
+    /// [`IpcError`] (on `prefix`) when iceoryx2 refuses the prefix as a file name.
     pub fn config(&self) -> Result<Config, IpcError> {
         let mut cfg = Config::default();
         cfg.global.prefix =
@@ -91,6 +94,9 @@ pub const COMMAND_EVENT: &str = "kairos/commands";
 pub const COMMAND_BUFFER: usize = 4;
 
 /// An iceoryx2 service name.
+///
+/// # Errors
+/// [`IpcError`] (on `name`) when iceoryx2 refuses `name` as a service name.
 pub fn service_name(name: &str) -> Result<ServiceName, IpcError> {
     ServiceName::new(name).map_err(|e| IpcError::new(name, e))
 }
@@ -98,6 +104,10 @@ pub fn service_name(name: &str) -> Result<ServiceName, IpcError> {
 /// A node of this run, with iceoryx2's signal handling off (kairos handles signals).
 /// iceoryx2 logs errors only (its warnings — e.g. about a peer caught mid-creation while
 /// cleaning dead nodes — are noise here); `IOX2_LOG_LEVEL` raises it.
+///
+/// # Errors
+/// [`IpcError`] (on `name`) when iceoryx2 refuses `name` as a node name or cannot create
+/// the node.
 pub fn node(cfg: &Config, name: &str) -> Result<Node<Ipc>, IpcError> {
     set_log_level_from_env_or(LogLevel::Error);
     let node_name = NodeName::new(name).map_err(|e| IpcError::new(name, e))?;

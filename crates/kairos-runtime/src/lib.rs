@@ -16,6 +16,7 @@
 //! the controllers directly, so both runs execute the same arithmetic on the same inputs and
 //! lock-step results are bit-identical.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 pub mod arm;
 pub mod clean;

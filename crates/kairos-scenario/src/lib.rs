@@ -5,6 +5,7 @@
 //! `scenarios/cell.toml:14:9: arms[1].controller.beta: must lie in (0, 1), got 1.2`.
 //! Array indices in field paths count from 0; joints in `joint_target` count from 1.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 mod error;
 pub mod limits;
@@ -99,6 +100,11 @@ impl Default for ScheduleSettings {
 
 /// An optimiser budget as given (file or command line): finite, > 0, at most
 /// [`limits::MAX_TIME_LIMIT`]; the reason otherwise.
+///
+/// # Errors
+///
+/// The reason in words (a `String`) when `t` is not finite, not above 0, or above
+/// [`limits::MAX_TIME_LIMIT`].
 pub fn check_time_limit(t: f64) -> std::result::Result<f64, String> {
     if !t.is_finite() || !(t > 0.0) {
         return Err(format!("must be a number of seconds above 0, not {t}"));
@@ -308,6 +314,11 @@ impl ArmSpec {
 
     /// The arm's controller over the whole run with the file's timing; every task needs
     /// its `t_f`.
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::Parameter`] (field `t_f`) when a task has no `t_f` yet, else the
+    /// errors of [`ArmSpec::controller_for`].
     pub fn arm_controller(&self) -> Result<ArmController, ControlError> {
         let tasks = self.timed_tasks().ok_or(ControlError::Parameter {
             field: "t_f",
@@ -318,6 +329,11 @@ impl ArmSpec {
     }
 
     /// The arm's controller for resolved tasks (a schedule's timing).
+    ///
+    /// # Errors
+    ///
+    /// [`ControlError::Parameter`] from [`ArmController::new`]: a task starts before the
+    /// previous arrival or not at a finite time, or its `t_f` or the law's parameters are invalid.
     pub fn controller_for(&self, tasks: &[TimedTask]) -> Result<ArmController, ControlError> {
         ArmController::new(
             self.arm.clone(),
@@ -331,6 +347,11 @@ impl ArmSpec {
 
 impl Scenario {
     /// Reads and validates a scenario file.
+    ///
+    /// # Errors
+    ///
+    /// A [`ScenarioError`] when the file cannot be read (field `(file)`), is not valid TOML,
+    /// does not match the schema, or a value fails validation: the first problem found.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         let source = Source::read(path)?;
         let raw: raw::Scenario = source.deserialize()?;
@@ -338,6 +359,11 @@ impl Scenario {
     }
 
     /// Validates scenario text; `path` only labels errors.
+    ///
+    /// # Errors
+    ///
+    /// A [`ScenarioError`] when the text is not valid TOML, does not match the schema, or
+    /// a value fails validation: the first problem found.
     pub fn parse(path: &Path, text: String) -> Result<Self, ScenarioError> {
         let source = Source::new(path, text)?;
         let raw: raw::Scenario = source.deserialize()?;

@@ -43,6 +43,15 @@ pub const MAX_TASKS: usize = 100;
 /// against every arm).
 pub const MAX_OBSTACLES: usize = 100;
 
+/// Fewest and most links of an arm (from `kairos-model`, whose fixed-size arrays hold
+/// [`MAX_JOINTS`] joints).
+pub use kairos_model::{MAX_JOINTS, MIN_JOINTS};
+
+/// Smallest manipulability of a start posture, relative to the square of the arm's reach
+/// (`w(q0) ≥ 1e-6 · reach²`): below it the posture is taken for a kinematic singularity,
+/// where the end effector cannot move in every direction.
+pub const MIN_RELATIVE_MANIPULABILITY: f64 = 1e-6;
+
 /// Smallest control period [s] (1 µs; the real-time runtime paces at most 100 kHz). At a
 /// smaller `dt` every run of a second would be over [`MAX_TICKS`].
 pub const MIN_DT: f64 = 1e-6;

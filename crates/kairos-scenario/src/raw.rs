@@ -8,9 +8,9 @@
 //! `validate`'s alone: the schema is the editor's help, `kairos check` the judge.
 
 use crate::Coupling;
+use crate::limits::{MAX_JOINTS, MIN_JOINTS};
 use crate::schema;
 use kairos_contract::PlantKind;
-use kairos_model::{MAX_JOINTS, MIN_JOINTS};
 use schemars::JsonSchema;
 use serde::Deserialize;
 

@@ -273,7 +273,7 @@ pub fn explain(p: &Problem, sch: &Schedule) -> Vec<Vec<Why>> {
                 e = (tick(s), Ready::Start(s));
             }
             if k > 0 {
-                let arrival = sch.tasks[a][k - 1].arrival;
+                let arrival = sch.tasks[a][k - 1].timing.arrival;
                 let hold = arm.tasks[k - 1].hold;
                 let at = arrival + tick(hold);
                 if at > e.0 + 1e-9 {
@@ -281,7 +281,7 @@ pub fn explain(p: &Problem, sch: &Schedule) -> Vec<Vec<Why>> {
                 }
             }
             for r in &t.after {
-                let arrival = sch.tasks[r.arm][r.task].arrival;
+                let arrival = sch.tasks[r.arm][r.task].timing.arrival;
                 if arrival > e.0 + 1e-9 {
                     e = (arrival, Ready::After { task: *r, arrival });
                 }
@@ -311,12 +311,12 @@ pub fn explain(p: &Problem, sch: &Schedule) -> Vec<Vec<Why>> {
                     _ => Shortest::Tick,
                 }
             };
-            let delay = st.arrival - (e + st.shortest);
+            let delay = st.timing.arrival - (e + st.shortest);
             let delayed_by = (delay > 0.5 * dt).then(|| why_late(p, sch, r, &earliest));
             row.push(Why {
                 task: r,
-                start: st.start,
-                t_f: st.t_f,
+                start: st.timing.start,
+                t_f: st.timing.t_f,
                 earliest: e,
                 ready,
                 shortest: st.shortest,
@@ -324,7 +324,7 @@ pub fn explain(p: &Problem, sch: &Schedule) -> Vec<Vec<Why>> {
                 delay: delay.max(0.0),
                 delayed_by,
                 stretch: if st.min_t_f > 0.0 {
-                    st.t_f / st.min_t_f
+                    st.timing.t_f / st.min_t_f
                 } else {
                     1.0
                 },
@@ -358,7 +358,7 @@ fn why_late(p: &Problem, sch: &Schedule, r: TaskRef, earliest: &[Vec<(f64, Ready
             .max_by(|x, y| arrive(x).total_cmp(&arrive(y)))
             .unwrap_or(r);
         let group_earliest = arrive(&pace);
-        if sch.tasks[r.arm][r.task].arrival - group_earliest <= 0.5 * dt {
+        if sch.tasks[r.arm][r.task].timing.arrival - group_earliest <= 0.5 * dt {
             // the group arrives as early as its pacer can
             return Delay::Sync {
                 group: group.clone(),

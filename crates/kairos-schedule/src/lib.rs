@@ -9,6 +9,7 @@
 //! advancement ([`check::pair`], step 3). [`schedule`] (step 4) assigns the times by
 //! prioritised list scheduling.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 mod assign;
 pub mod check;

@@ -63,6 +63,11 @@ impl Path {
     /// Simulates the task from `q_start` at rest to `goal` with the arm's TBG controller and
     /// subtask, in continuous coupling at `du = 1/PATH_SAMPLES` (unit duration; the rate cap
     /// is raised to the stability limit of that step so the path is not cut short).
+    ///
+    /// # Errors
+    ///
+    /// [`PathError::Control`] when the controller refuses the task or cannot give a torque
+    /// along it, [`PathError::Plant`] when the simulation diverges.
     pub fn compute(
         arm: &Arm,
         controller: &TbgController,
@@ -77,6 +82,10 @@ impl Path {
     /// same path in exact arithmetic for every duration and step (the retiming property);
     /// in floating point the difference between two such computations measures how much the
     /// path amplifies round-off and the integration error ([`Path::shape_difference`]).
+    ///
+    /// # Errors
+    ///
+    /// As [`Path::compute`]: [`PathError::Control`] or [`PathError::Plant`].
     pub fn compute_over(
         arm: &Arm,
         controller: &TbgController,
@@ -104,6 +113,10 @@ impl Path {
     /// `duration` [s] in steps of `dt`, with the controller's own rate cap, in continuous or
     /// sampled coupling. Its difference from [`Path::compute`] is what the execution adds:
     /// the sampled coupling's null-space drift and the rate cap's tail.
+    ///
+    /// # Errors
+    ///
+    /// As [`Path::compute`]: [`PathError::Control`] or [`PathError::Plant`].
     #[allow(clippy::too_many_arguments)]
     pub fn execute(
         arm: &Arm,

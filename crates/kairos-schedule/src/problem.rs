@@ -2,7 +2,7 @@
 
 use kairos_control::{Subtask, TbgController};
 use kairos_geometry::Obstacle;
-use kairos_model::{Arm, JVec, Vec2};
+use kairos_model::{Arm, JVec, TaskTiming, Vec2};
 
 /// Task `task` (from 0) of arm `arm` (from 0).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -75,12 +75,8 @@ pub struct TaskProblem {
 /// The timing of one task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScheduledTask {
-    /// Start [s].
-    pub start: f64,
-    /// Duration [s].
-    pub t_f: f64,
-    /// Arrival [s].
-    pub arrival: f64,
+    /// Start, duration and arrival [s] (the arrival a whole number of ticks).
+    pub timing: TaskTiming,
     /// Torque-limited minimal duration [s] (0 without limits).
     pub min_t_f: f64,
     /// The shortest duration the scheduler gives the task [s]: the torque limit with its

@@ -22,11 +22,21 @@ pub struct TorqueInfeasible {
 }
 
 /// The smallest `t_f` [s] at which the path keeps every joint torque within `tau_max`.
+///
+/// # Errors
+///
+/// [`TorqueInfeasible`] when gravity alone reaches a joint's limit at some sample
+/// (`|g_i| ≥ τmax_i`): no duration is slow enough.
 pub fn min_duration(path: &Path, tau_max: &JVec) -> Result<f64, TorqueInfeasible> {
     min_duration_at(path, tau_max).map(|(t, _, _)| t)
 }
 
 /// [`min_duration`], with the joint (from 1) and the `u` that set it.
+///
+/// # Errors
+///
+/// As [`min_duration`]: [`TorqueInfeasible`] at the first sample where gravity alone
+/// reaches a joint's limit.
 pub fn min_duration_at(path: &Path, tau_max: &JVec) -> Result<(f64, usize, f64), TorqueInfeasible> {
     let n = path.dof();
     let mut t2 = 0.0_f64;

@@ -86,6 +86,12 @@ pub enum StopRefusal {
 /// Plans a stop of `arm`'s task `task` (under way) braking from the tick `t0` and standing
 /// `stand` seconds after its braking (`None`: until told): the fastest rate its torque
 /// limits allow. A stop asked inside a warp's blend starts at the first tick after it.
+///
+/// # Errors
+///
+/// [`StopRefusal::TooLate`] when the braking within the torque limits ends too close to the
+/// arrival (or even the slowest braking exceeds them), [`StopRefusal::Map`] when the time
+/// map cannot take the stop.
 pub fn plan_stop(
     problem: &Problem,
     plan: &Plan,
@@ -98,7 +104,7 @@ pub fn plan_stop(
     let p = &plan.arms[arm][task];
     let dt = problem.dt;
     let t0 = (t0.max(p.map.busy_until()) / dt - 1e-9).ceil() * dt;
-    let planned = p.start + p.t_f;
+    let planned = p.timing.start + p.timing.t_f;
     let guard = CAP_GUARD * cap_distance(&a.controller);
     let tail = max_stop_rate(dt);
     let build = |k: f64| -> Result<Stop, StopRefusal> {
@@ -203,12 +209,14 @@ impl<'a> Along<'a> {
             for i in 0..=TORQUE_SAMPLES {
                 let t = from + w * i as f64 / TORQUE_SAMPLES as f64;
                 let (phi, d1, d2) = stop.eval(t);
-                let u = ((phi - p.start) / p.t_f).clamp(0.0, 1.0);
+                let u = ((phi - p.timing.start) / p.timing.t_f).clamp(0.0, 1.0);
                 let k = ((u * last as f64).round() as usize).min(last);
                 let (_, q, dq, inertial, gravity) = self.samples[k];
                 let mdq =
                     *self.mdq[k].get_or_insert_with(|| a.arm.dynamics(q, &JVec::zeros()).mass * dq);
-                let tau = inertial * (d1 * d1 / (p.t_f * p.t_f)) + gravity + mdq * (d2 / p.t_f);
+                let tau = inertial * (d1 * d1 / (p.timing.t_f * p.timing.t_f))
+                    + gravity
+                    + mdq * (d2 / p.timing.t_f);
                 for j in 0..n {
                     worst = worst.max(tau[j].abs() / lim[j]);
                 }

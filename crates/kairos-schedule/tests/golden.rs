@@ -20,9 +20,13 @@ fn describe(s: &Schedule) -> String {
     let mut out = String::new();
     for (a, tasks) in s.tasks.iter().enumerate() {
         for (k, t) in tasks.iter().enumerate() {
-            bits(&mut out, &format!("arm {a} task {k} start"), t.start);
-            bits(&mut out, &format!("arm {a} task {k} t_f"), t.t_f);
-            bits(&mut out, &format!("arm {a} task {k} arrival"), t.arrival);
+            bits(&mut out, &format!("arm {a} task {k} start"), t.timing.start);
+            bits(&mut out, &format!("arm {a} task {k} t_f"), t.timing.t_f);
+            bits(
+                &mut out,
+                &format!("arm {a} task {k} arrival"),
+                t.timing.arrival,
+            );
             bits(&mut out, &format!("arm {a} task {k} min_t_f"), t.min_t_f);
             bits(
                 &mut out,

@@ -14,11 +14,11 @@ fn check_references(s: &Schedule, dt: f64) {
     assert!(s.lower_bound <= s.makespan + 1e-9);
     assert!(s.makespan <= s.sequential_makespan + 1e-9);
     for t in s.tasks.iter().flatten() {
-        assert!((t.start + t.t_f - t.arrival).abs() < 1e-9);
-        assert!(t.min_t_f <= t.t_f + 1e-9);
-        assert!(t.arrival <= s.makespan + 1e-9);
+        assert!((t.timing.start + t.timing.t_f - t.timing.arrival).abs() < 1e-9);
+        assert!(t.min_t_f <= t.timing.t_f + 1e-9);
+        assert!(t.timing.arrival <= s.makespan + 1e-9);
         // Whole ticks.
-        for x in [t.start, t.t_f] {
+        for x in [t.timing.start, t.timing.t_f] {
             assert!((x / dt - (x / dt).round()).abs() < 1e-6, "{x}");
         }
     }
@@ -26,7 +26,7 @@ fn check_references(s: &Schedule, dt: f64) {
         .tasks
         .iter()
         .flatten()
-        .fold(0.0_f64, |m, t| m.max(t.arrival));
+        .fold(0.0_f64, |m, t| m.max(t.timing.arrival));
     assert!((last - s.makespan).abs() < 1e-9);
 }
 
@@ -37,8 +37,11 @@ fn crossing_delays_the_left_arm_and_keeps_the_margin() {
     check_references(&s, p.dt);
     assert_eq!(s.tasks.len(), 2);
     assert_eq!(s.timelines.len(), 2);
-    assert!(s.tasks[0][0].start > 0.0, "the left arm waits");
-    assert_eq!(s.tasks[1][0].start, 0.0, "the right arm leaves at once");
+    assert!(s.tasks[0][0].timing.start > 0.0, "the left arm waits");
+    assert_eq!(
+        s.tasks[1][0].timing.start, 0.0,
+        "the right arm leaves at once"
+    );
     assert!(s.predicted_min_clearance >= p.margin);
     for t in s.tasks.iter().flatten() {
         assert!(t.predicted_clearance >= s.predicted_min_clearance);
@@ -50,9 +53,9 @@ fn a_sync_group_arrives_together_and_holds_before_the_next_task() {
     let p = handover(false);
     let s = schedule(&p).expect("feasible");
     check_references(&s, p.dt);
-    assert_eq!(s.tasks[0][0].arrival, s.tasks[1][0].arrival);
+    assert_eq!(s.tasks[0][0].timing.arrival, s.tasks[1][0].timing.arrival);
     for arm in &s.tasks {
-        assert!(arm[1].start >= arm[0].arrival + 0.5 - 1e-9);
+        assert!(arm[1].timing.start >= arm[0].timing.arrival + 0.5 - 1e-9);
     }
 }
 
@@ -63,8 +66,8 @@ fn after_and_start_constraints_are_kept() {
     p.arms[0].tasks[0].start = Some(0.3);
     let s = schedule(&p).expect("feasible");
     check_references(&s, p.dt);
-    assert!(s.tasks[0][0].start >= 0.3 - 1e-9);
-    assert!(s.tasks[1][1].start >= s.tasks[0][1].arrival - 1e-9);
+    assert!(s.tasks[0][0].timing.start >= 0.3 - 1e-9);
+    assert!(s.tasks[1][1].timing.start >= s.tasks[0][1].timing.arrival - 1e-9);
 }
 
 #[test]
@@ -73,8 +76,8 @@ fn one_arm_runs_its_tasks_back_to_back_at_their_minimal_durations() {
     let s = schedule(&p).expect("feasible");
     check_references(&s, p.dt);
     let t = &s.tasks[0];
-    assert_eq!(t[0].start, 0.0);
-    assert!((t[1].start - t[0].arrival).abs() < 1e-9);
+    assert_eq!(t[0].timing.start, 0.0);
+    assert!((t[1].timing.start - t[0].timing.arrival).abs() < 1e-9);
     assert!((s.makespan - s.lower_bound).abs() < 1e-9);
     assert!((s.makespan - s.sequential_makespan).abs() < 1e-9);
     assert_eq!(s.predicted_min_clearance, f64::INFINITY);
@@ -85,7 +88,7 @@ fn a_fixed_duration_is_kept() {
     let mut p = single(&[Vec2::new(0.5, 1.0)]);
     p.arms[0].tasks[0].t_f = Some(1.5);
     let s = schedule(&p).expect("feasible");
-    assert!((s.tasks[0][0].t_f - 1.5).abs() < 1e-9);
+    assert!((s.tasks[0][0].timing.t_f - 1.5).abs() < 1e-9);
 }
 
 #[test]
@@ -93,7 +96,7 @@ fn a_deadline_that_can_be_met_is_met() {
     let mut p = crossing(false);
     p.arms[0].tasks[0].deadline = Some(3.0);
     let s = schedule(&p).expect("feasible");
-    assert!(s.tasks[0][0].arrival <= 3.0 + 1e-9);
+    assert!(s.tasks[0][0].timing.arrival <= 3.0 + 1e-9);
 }
 
 #[test]

@@ -7,10 +7,14 @@
 //!
 //! - [`timing`]: the scheduler's answer as a value ([`Timing`]); the scenario stays as
 //!   written;
+//! - [`spec`]: one place that builds a run ([`RunSpec`]: plant, log, loop, summary) —
+//!   `kairos run`, `kairos bench` and the sweeps' rows;
 //! - [`run`]: the loop and its builder; [`local`]: the in-process command source;
-//!   `multi`: the arm processes (`kairos arm`) and their setup;
+//!   `multi`: the arm processes (`kairos arm`) and their setup; `bench`: the runtime's
+//!   and the log's benchmarks (`kairos bench`);
 //! - [`observer`], [`tick`], [`metrics`], [`monitor`], [`violations`]: who watches a run and what the
-//!   summary is made of; [`trace`], [`csv`], [`runlog`], [`report`]: the outputs.
+//!   summary is made of; [`trace`], [`csv`], [`runlog`], [`report`]: the outputs; [`text`]:
+//!   the tables `kairos` prints; [`verdict`]: a run judged (the exit codes).
 //!
 //! # Features
 //! - `rapier` (default): the rapier2d plant; without it a scenario on `plant = "rapier"`
@@ -18,7 +22,10 @@
 //! - `multi-process` (default): `multi`, the arm processes over iceoryx2
 //!   (`kairos-runtime`); without it runs are in-process ([`Local`]) — the same arithmetic.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
+#[cfg(feature = "multi-process")]
+pub mod bench;
 pub mod certificate;
 pub mod csv;
 pub mod local;
@@ -32,9 +39,12 @@ pub mod report;
 pub mod retimer;
 pub mod run;
 pub mod runlog;
+pub mod spec;
+pub mod text;
 pub mod tick;
 pub mod timing;
 pub mod trace;
+pub mod verdict;
 pub mod violations;
 
 pub use local::Local;
@@ -42,4 +52,6 @@ pub use metrics::Summary;
 pub use observer::{Fanout, Observer, Recorder, TickView};
 pub use plant::{exact_plant, plant};
 pub use run::{Ended, Run, RunError, Stop, run_recorded};
+pub use spec::{Parts, RunSpec};
 pub use timing::{Resolved, Timing, resolve};
+pub use verdict::Verdict;

@@ -75,6 +75,10 @@ impl CommandSource for Local {
 }
 
 /// Applies each arm's changes to its controller (all of an arm's at once).
+///
+/// # Errors
+/// [`SourceError::Retime`] for the first arm whose controller refuses its changes; the
+/// arms before it keep theirs.
 pub fn apply_retime(
     ctrls: &mut [ArmController],
     changes: &[(usize, kairos_control::Retime)],

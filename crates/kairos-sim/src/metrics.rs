@@ -2,6 +2,7 @@
 
 use crate::trace::Sample;
 use kairos_control::TimedTask;
+use kairos_model::TaskTiming;
 use serde::Serialize;
 
 /// The end-effector error below which an arm counts as arrived for `time_within_1mm` [m].
@@ -75,12 +76,12 @@ impl SyncSummary {
                 match groups.iter_mut().find(|g| &g.group == label) {
                     Some(g) => {
                         g.tasks.push(name);
-                        g.arrivals.push(done.arrival);
+                        g.arrivals.push(done.timing.arrival);
                     }
                     None => groups.push(Self {
                         group: label.clone(),
                         tasks: vec![name],
-                        arrivals: vec![done.arrival],
+                        arrivals: vec![done.timing.arrival],
                         sync_error: 0.0,
                     }),
                 }
@@ -203,12 +204,10 @@ pub struct ArmSummary {
 pub struct TaskSummary {
     /// End-effector goal [m].
     pub goal: [f64; 2],
-    /// Start [s], absolute.
-    pub start: f64,
-    /// Motion duration [s].
-    pub t_f: f64,
-    /// The arrival the task ran to [s], absolute: `start + t_f`, or its re-timed arrival.
-    pub arrival: f64,
+    /// Start and motion duration [s], and the arrival the task ran to: `start + t_f`, or
+    /// its re-timed arrival (the fields `start`, `t_f`, `arrival`).
+    #[serde(flatten)]
+    pub timing: TaskTiming,
     /// The arrival the schedule planned before any re-timing [s].
     pub planned_arrival: f64,
     /// `|x − goal|` at the first tick at or after the arrival [m] (`null` in JSON, NaN in
@@ -395,9 +394,11 @@ impl ArmMonitor {
                 };
                 TaskSummary {
                     goal: [a.task.goal.x, a.task.goal.y],
-                    start: a.task.start,
-                    t_f: a.task.t_f,
-                    arrival: a.arrival,
+                    timing: TaskTiming {
+                        start: a.task.start,
+                        t_f: a.task.t_f,
+                        arrival: a.arrival,
+                    },
                     planned_arrival: a.planned_arrival,
                     arrival_error: a.arrival_error.unwrap_or(f64::NAN),
                     distance_left: match (a.arrival_error, &self.last) {

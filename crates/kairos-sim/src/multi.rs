@@ -58,6 +58,11 @@ pub fn setup(scenario: &Scenario, timing: &Timing, i: usize, link: RunLink) -> A
 
 /// Serves one arm (the body of `kairos arm`): reads the setup from `input`, rebuilds the
 /// controller, answers the world until it says stop.
+///
+/// # Errors
+/// [`ArmError::Setup`] when the setup does not decode, its scenario does not parse, or
+/// its arm, tasks or controller do not fit it; [`ArmError::Runtime`] when iceoryx2 fails or
+/// the world process is gone.
 pub fn serve_arm(input: impl std::io::Read) -> Result<(), ArmError> {
     let setup: ArmSetup =
         serde_json::from_reader(input).map_err(|e| ArmError::Setup(e.to_string()))?;
@@ -139,6 +144,12 @@ impl Drop for RunFiles {
 impl ArmProcesses {
     /// Spawns and connects every arm of `scenario` for `timing`; returns once each has said
     /// hello (tick 0 has not gone out yet).
+    ///
+    /// # Errors
+    /// [`RunError::Setup`] for a controller the scenario cannot build (before any process
+    /// starts), [`RunError::ArmSetup`] for a setup that does not encode, [`RunError::Spawn`]
+    /// when iceoryx2 refuses the run or an arm process cannot be started or does not say
+    /// hello in time.
     pub fn start(
         scenario: &Scenario,
         timing: &Timing,

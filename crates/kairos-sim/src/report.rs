@@ -23,9 +23,7 @@ pub fn schedule_record(s: &Scenario, sch: &Schedule) -> ScheduleRecord {
                     arm: arm.name.clone(),
                     task: k + 1,
                     goal: [spec.goal.x, spec.goal.y],
-                    start: t.start,
-                    t_f: t.t_f,
-                    arrival: t.arrival,
+                    timing: t.timing,
                     min_t_f: t.min_t_f,
                     predicted_clearance: t.predicted_clearance,
                 })

@@ -540,6 +540,10 @@ impl Loop<'_> {
 
 /// Runs a scenario with its file's timing (or its schedule's, if `timing` came from one)
 /// in-process and records the whole trace: the tests' and benchmarks' shortcut.
+///
+/// # Errors
+/// Those of [`Run::execute`] in-process on the scenario's plant: a controller that cannot be
+/// built or refuses a state or a re-timing, the plant or the coupling.
 pub fn run_recorded(
     scenario: &Scenario,
     timing: &Timing,

@@ -63,7 +63,10 @@ impl Timing {
             .iter()
             .zip(&schedule.tasks)
             .map(|(arm, times)| {
-                let times: Vec<(f64, f64)> = times.iter().map(|t| (t.start, t.t_f)).collect();
+                let times: Vec<(f64, f64)> = times
+                    .iter()
+                    .map(|t| (t.timing.start, t.timing.t_f))
+                    .collect();
                 arm.timed_tasks_at(&times)
             })
             .collect();
@@ -179,6 +182,9 @@ pub fn schedule(s: &Scenario) -> Result<Option<Schedule>, ScenarioError> {
 
 /// [`schedule`], with a flag that stops the optimiser (`[schedule] method = "optimal"`)
 /// early with the best certified schedule so far (a Ctrl-C handler sets it).
+///
+/// # Errors
+/// Those of [`schedule`]; a stop is no error (the best schedule so far is returned).
 pub fn schedule_until(
     s: &Scenario,
     stop: Option<Arc<AtomicBool>>,
@@ -207,6 +213,9 @@ pub fn resolve(s: &Scenario) -> Result<Resolved, ScenarioError> {
 }
 
 /// [`resolve`], with the optimiser's stop flag ([`schedule_until`]).
+///
+/// # Errors
+/// Those of [`resolve`]; a stop is no error.
 pub fn resolve_until(
     s: &Scenario,
     stop: Option<Arc<AtomicBool>>,

@@ -99,19 +99,19 @@ fn an_on_path_pause_keeps_the_paused_arm_on_its_path_and_its_partner_in_sync() {
         let (summary, trace, maps) = run(&s);
         let r = &summary.retimes[0];
         let stop = r.stop.as_ref().unwrap_or_else(|| panic!("{}", r.cause));
-        let arrival = summary.arms[0].tasks[0].arrival;
+        let arrival = summary.arms[0].tasks[0].timing.arrival;
         let (at_time, dq) = deviation(&plain_trace, &trace, &maps[0], arrival, s.dt);
         println!(
             "pause {duration} s at {at:.3} s: braking {:.3} s at {:.1} /s (peak torque {:.2}), arrival {:.3} -> {arrival:.3} s, from the path {dq:.2e} rad ({at_time:.2e} at equal planned time)",
             stop.braking[1] - stop.braking[0],
             stop.rate,
             stop.peak_torque.unwrap(),
-            base.arms[0].tasks[0].arrival,
+            base.arms[0].tasks[0].timing.arrival,
         );
         assert!(dq <= 1e-9, "pause {duration}: {dq} rad off its path");
         assert_kept(&s, &summary);
         // it stood: the arrival is later by at least the standing time
-        assert!(arrival >= base.arms[0].tasks[0].arrival + duration);
+        assert!(arrival >= base.arms[0].tasks[0].timing.arrival + duration);
     }
 }
 
@@ -132,7 +132,7 @@ fn an_on_path_pause_with_sampled_coupling_stays_within_the_sampling_deviation() 
         let sampling = plain_trace.arms[0]
             .samples
             .iter()
-            .take_while(|x| x.t <= base.arms[0].tasks[0].arrival)
+            .take_while(|x| x.t <= base.arms[0].tasks[0].timing.arrival)
             .map(|x| (x.state.q - q_at(&continuous.arms[0], plain.dt, x.t)).norm())
             .fold(0.0, f64::max);
         let at = (base.arms[0].tasks[0].peak_speed_time / plain.dt).round() * plain.dt;
@@ -144,7 +144,7 @@ fn an_on_path_pause_with_sampled_coupling_stays_within_the_sampling_deviation() 
                 "{}",
                 summary.retimes[0].cause
             );
-            let arrival = summary.arms[0].tasks[0].arrival;
+            let arrival = summary.arms[0].tasks[0].timing.arrival;
             let (_, dq) = deviation(&plain_trace, &trace, &maps[0], arrival, s.dt);
             let (_, dc) = deviation(&continuous, &trace, &maps[0], arrival, s.dt);
             println!(
@@ -215,7 +215,7 @@ fn bad_and_edge_pauses_are_located_errors_or_stated_behaviour() {
     // goal for the pause, its next task later
     let plain = cell("sampled", EXACT, "");
     let (base, _, _) = run(&plain);
-    let arrival = base.arms[0].tasks[0].arrival;
+    let arrival = base.arms[0].tasks[0].timing.arrival;
     let late = ((arrival - 0.05) / plain.dt).round() * plain.dt;
     let s = cell("sampled", EXACT, &pause("left", late, 0.4, "on_path"));
     let (summary, _, _) = run(&s);
@@ -226,8 +226,8 @@ fn bad_and_edge_pauses_are_located_errors_or_stated_behaviour() {
         r.cause
     );
     assert!(r.cause.contains("stands at its goal"), "{}", r.cause);
-    assert!((summary.arms[0].tasks[0].arrival - arrival).abs() < 1e-12);
-    assert!(summary.arms[0].tasks[1].start >= arrival + 0.4 - 1e-9);
+    assert!((summary.arms[0].tasks[0].timing.arrival - arrival).abs() < 1e-12);
+    assert!(summary.arms[0].tasks[1].timing.start >= arrival + 0.4 - 1e-9);
     assert_kept(&s, &summary);
     // no motion under way (it holds its first goal): it stands, its next task waits
     let hold_at = ((arrival + 0.1) / plain.dt).round() * plain.dt;
@@ -235,6 +235,6 @@ fn bad_and_edge_pauses_are_located_errors_or_stated_behaviour() {
     let (summary, _, _) = run(&s);
     let r = &summary.retimes[0];
     assert!(r.cause.contains("no motion under way"), "{}", r.cause);
-    assert!(summary.arms[0].tasks[1].start >= hold_at + 1.0 - 1e-9);
+    assert!(summary.arms[0].tasks[1].timing.start >= hold_at + 1.0 - 1e-9);
     assert_kept(&s, &summary);
 }

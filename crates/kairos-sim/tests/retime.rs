@@ -66,14 +66,14 @@ fn assert_safe(s: &Scenario, summary: &Summary) {
             let before = &a.tasks[k - 1];
             let hold = spec.tasks[k - 1].hold;
             assert!(
-                t.start >= before.arrival + hold - 1e-9,
+                t.timing.start >= before.timing.arrival + hold - 1e-9,
                 "{}/{} starts at {} before {}/{}'s arrival {} + hold {hold}",
                 a.name,
                 k + 1,
-                t.start,
+                t.timing.start,
                 a.name,
                 k,
-                before.arrival
+                before.timing.arrival
             );
         }
         for (k, t) in a.tasks.iter().enumerate() {
@@ -105,9 +105,9 @@ fn handover_with_a_late_start_arrives_together_with_re_timing_and_the_delay_apar
     assert_safe(&s, &on);
     // the late task's planned arrival stays in the summary beside the actual one
     let right = &on.arms[1].tasks[0];
-    assert!((right.arrival - right.planned_arrival - 0.3).abs() < 1e-9);
+    assert!((right.timing.arrival - right.planned_arrival - 0.3).abs() < 1e-9);
     let left = &on.arms[0].tasks[0];
-    assert!((left.arrival - right.arrival).abs() <= s.dt + 1e-12);
+    assert!((left.timing.arrival - right.timing.arrival).abs() <= s.dt + 1e-12);
     assert_eq!(on.retimes.len(), 1);
     assert!(
         on.retimes[0]
@@ -259,7 +259,7 @@ fn a_pause_in_the_four_arm_cell_keeps_every_task_group_and_margin() {
     let actual = summary
         .arms
         .iter()
-        .flat_map(|a| a.tasks.iter().map(|t| t.arrival))
+        .flat_map(|a| a.tasks.iter().map(|t| t.timing.arrival))
         .fold(0.0, f64::max);
     let slack = actual - planned - 0.4;
     let extra: f64 = summary.retimes.iter().map(|r| r.extra).sum();
@@ -512,14 +512,14 @@ fn an_arm_held_by_the_runtime_is_waited_for_by_its_partner() {
         "{causes:?}"
     );
     let (left, right) = (&on.arms[0].tasks[0], &on.arms[1].tasks[0]);
-    assert!(right.arrival >= right.planned_arrival + hold - s.dt);
+    assert!(right.timing.arrival >= right.planned_arrival + hold - s.dt);
     // the partner waited: it arrives with right, not when planned
-    assert!((left.arrival - right.arrival).abs() <= s.dt + 1e-12);
+    assert!((left.timing.arrival - right.timing.arrival).abs() <= s.dt + 1e-12);
     // the price of not knowing the hold's length: at most one horizon beyond the hold
     let makespan = |m: &Summary| {
         m.arms
             .iter()
-            .flat_map(|a| a.tasks.iter().map(|t| t.arrival))
+            .flat_map(|a| a.tasks.iter().map(|t| t.timing.arrival))
             .fold(0.0, f64::max)
     };
     let (planned, actual) = (3.334, makespan(&on));
@@ -550,7 +550,7 @@ fn a_partner_keeps_waiting_for_an_arm_held_to_the_end() {
     let end = on.ticks as f64 * s.dt;
     println!(
         "left/1 planned {} s, due at {} s after the run's end at {end} s",
-        left.planned_arrival, left.arrival
+        left.planned_arrival, left.timing.arrival
     );
     assert!(
         on.retimes
@@ -558,7 +558,7 @@ fn a_partner_keeps_waiting_for_an_arm_held_to_the_end() {
             .all(|r| r.cause.starts_with("held: right"))
     );
     // still waiting when the run ends: its arrival is never sampled
-    assert!(left.arrival > end, "{left:?}");
+    assert!(left.timing.arrival > end, "{left:?}");
     assert!(left.arrival_error.is_nan(), "{left:?}");
     // right brakes on its path from its first held tick (0.400 s); the hold was assumed to
     // last as long again as it had (at least `HOLD_HORIZON`, 0.5 s), re-timed when half of

@@ -106,7 +106,8 @@ fn check_cell(seed: u64) -> Cell {
                 for (b, other) in s.arms.iter().enumerate() {
                     for (j, t2) in other.tasks.iter().enumerate() {
                         if t2.sync.as_ref() == Some(label) {
-                            let d = (summary.arms[b].tasks[j].arrival - got.arrival).abs();
+                            let d = (summary.arms[b].tasks[j].timing.arrival - got.timing.arrival)
+                                .abs();
                             assert!(
                                 d <= dt + 1e-9,
                                 "seed {seed}: sync {label} arrivals {d} s apart"

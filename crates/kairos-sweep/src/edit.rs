@@ -20,6 +20,10 @@ pub enum Seg {
 pub struct PathError(pub String);
 
 /// Splits `arms[0].tasks[*].t_f` into its steps. Keys are bare TOML keys.
+///
+/// # Errors
+/// A [`PathError`] for a step whose key is empty or not letters, digits, `_` or `-`, an
+/// unclosed `[`, an index that is neither a number nor `*`, or text after a `]`.
 pub fn parse(path: &str) -> Result<Vec<Seg>, PathError> {
     let bad = |why: &str| PathError(format!("{path:?} is not a field path: {why}"));
     let mut segs = Vec::new();
@@ -74,6 +78,11 @@ pub fn first(segs: &[Seg]) -> String {
 /// Sets `value` at `path` in `doc`: a missing last key (or missing tables on the way) is
 /// added, for the scenario's own validation to accept or refuse; an index past the end of
 /// an array, or a step into a value that is not a table or array, is an error.
+///
+/// # Errors
+/// A [`PathError`] naming the field: a path not starting with a key, an index past the end,
+/// `[*]` over an empty array, a missing array, a step into a value of another type (`doc`
+/// may then be set at the elements `[*]` reached before).
 pub fn set(doc: &mut Table, path: &[Seg], value: &Value) -> Result<(), PathError> {
     let Some((Seg::Key(k), rest)) = path.split_first() else {
         return Err(PathError("a field path starts with a key".into()));

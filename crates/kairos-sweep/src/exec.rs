@@ -41,6 +41,12 @@ pub struct Finished {
 }
 
 /// Runs the variants of `shard` not yet in `dir`; `each` sees every new row (progress).
+///
+/// # Errors
+/// [`OutputError::Refused`] when another process holds `dir`, it holds another sweep's
+/// output (or any, without `resume`) or the pool cannot start; [`OutputError::Io`] or
+/// [`OutputError::Write`] when its files cannot be read or written; [`OutputError::Stopped`]
+/// when a run log or the journal fails mid-sweep (the rows done are kept).
 pub fn execute(
     sweep: &Sweep,
     dir: &Path,

@@ -216,6 +216,10 @@ pub struct WriteError(String);
 
 impl Sweep {
     /// Reads and checks a sweep file; base paths are relative to its directory.
+    ///
+    /// # Errors
+    /// A [`ScenarioError`] located in the sweep file (unreadable, a bad field, an axis the
+    /// bases do not take, too many variants) or in a base that is no valid scenario.
     pub fn load(path: &Path) -> Result<Self, ScenarioError> {
         Self::load_with(Source::read(path)?, path, &|p| {
             kairos_scenario::read_text(p)
@@ -223,6 +227,10 @@ impl Sweep {
     }
 
     /// The sweep of recorded inputs (as [`Sweep::load`] read them): the same variants.
+    ///
+    /// # Errors
+    /// Those of [`Sweep::load`] on the recorded texts; a base missing from `inputs` is a
+    /// file not found, located at its `base` field.
     pub fn from_inputs(inputs: &Inputs) -> Result<Self, ScenarioError> {
         let source = Source::new(&inputs.path, inputs.text.clone())?;
         Self::load_with(source, &inputs.path, &|p| {
@@ -487,6 +495,10 @@ impl Sweep {
     }
 
     /// The scenario text of a variant: its base with every axis's value set.
+    ///
+    /// # Errors
+    /// A [`WriteError`] when an axis's value cannot be set in the base (only for a variant
+    /// of another sweep: loading checks every base) or the document does not serialise.
     pub fn text(&self, v: &Variant<'_>) -> Result<String, WriteError> {
         let mut doc = v.base.doc.clone();
         for (a, value) in self.axes.iter().zip(&v.values) {

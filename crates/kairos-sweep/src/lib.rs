@@ -10,6 +10,7 @@
 //! index), resumes, and merges shards into exactly the bytes of a one-machine run; [`report`] reads
 //! the finished files back into statistics per metric and axis value.
 #![warn(missing_docs)]
+#![warn(clippy::missing_errors_doc)]
 
 pub mod cells;
 pub mod edit;
@@ -17,6 +18,7 @@ pub mod exec;
 pub mod file;
 pub mod output;
 pub mod report;
+mod report_text;
 pub mod row;
 
 pub use exec::{Finished, Options, execute};

@@ -102,6 +102,10 @@ pub const LOCK: &str = "sweep.lock";
 
 /// Locks a sweep's directory (created if missing) for this process: a second sweep,
 /// resume or merge into it is refused, naming the owner.
+///
+/// # Errors
+/// [`OutputError::Refused`] naming the owner when a live process holds `dir`;
+/// [`OutputError::Write`] when the directory or its lock file cannot be created or written.
 pub fn lock(dir: &Path) -> Result<kairos_files::DirLock, OutputError> {
     kairos_files::DirLock::acquire(dir, LOCK).map_err(|e| match e {
         kairos_files::LockError::Io(f) => OutputError::Write(f),
@@ -133,6 +137,10 @@ pub(crate) fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_
 
 impl Manifest {
     /// Reads `DIR/sweep.json`; `None` if absent.
+    ///
+    /// # Errors
+    /// [`OutputError::Io`] when the file exists but cannot be read, [`OutputError::Refused`]
+    /// when it is not a sweep manifest.
     pub fn read(dir: &Path) -> Result<Option<Self>, OutputError> {
         let p = dir.join(MANIFEST);
         match std::fs::read_to_string(&p) {
@@ -160,6 +168,11 @@ pub(crate) fn write_inputs(dir: &Path, inputs: &crate::file::Inputs) -> Result<(
 /// as the sweep ran it — from the inputs the directory keeps, refused if they are not the
 /// sweep's (its fingerprint differs) or the index is out of range. A comment header says
 /// which variant it is.
+///
+/// # Errors
+/// [`OutputError::Refused`] for a directory without a sweep manifest or kept inputs, inputs
+/// that do not load or are not the sweep's, an index out of range; [`OutputError::Io`] when
+/// a file cannot be read.
 pub fn show(dir: &Path, index: u64) -> Result<String, OutputError> {
     let refuse = |m: String| Err(OutputError::Refused(m));
     let Some(m) = Manifest::read(dir)? else {
@@ -312,6 +325,9 @@ pub(crate) fn done(dir: &Path) -> Result<(Lines, Lines), OutputError> {
 
 /// How many of `shard`'s rows `dir` holds done already (what `--resume` keeps): where a
 /// progress bar starts.
+///
+/// # Errors
+/// [`OutputError::Io`] when one of the tables or journals exists but cannot be read.
 pub fn rows_done(dir: &Path, shard: Option<Shard>) -> Result<u64, OutputError> {
     let (rows, _) = done(dir)?;
     Ok(rows
@@ -406,6 +422,9 @@ fn field(s: &str) -> String {
 
 /// The shard directories given: a directory that is no sweep's output but holds
 /// `shard-*` directories (where `--shard` wrote them) stands for those, in index order.
+///
+/// # Errors
+/// [`OutputError::Io`] when a directory given cannot be listed.
 pub fn shard_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>, OutputError> {
     let mut out = Vec::new();
     for d in dirs {
@@ -437,6 +456,10 @@ pub fn shard_dirs(dirs: &[PathBuf]) -> Result<Vec<PathBuf>, OutputError> {
 /// `kairos sweep merge`: the shards' outputs combined into `out`, exactly the bytes of a
 /// one-machine run. Refuses shards of different sweeps, a missing, duplicated or
 /// unfinished shard.
+///
+/// # Errors
+/// [`OutputError::Refused`] for those shards, no shard, `out` among them or in use by
+/// another process; [`OutputError::Io`] or [`OutputError::Write`] for a file read or written.
 pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<u64, OutputError> {
     let dirs = &shard_dirs(dirs)?;
     let refuse = |m: String| Err(OutputError::Refused(m));

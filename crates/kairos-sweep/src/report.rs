@@ -197,6 +197,10 @@ fn cell(v: Option<&serde_json::Value>) -> String {
 
 impl Data {
     /// Reads a finished sweep directory (a whole sweep, a shard, or a merge).
+    ///
+    /// # Errors
+    /// [`OutputError::Refused`] for no such directory, no manifest, an unfinished sweep or a
+    /// row that is not a result; [`OutputError::Io`] for a file that cannot be read.
     pub fn read(dir: &Path) -> Result<Self, OutputError> {
         let refuse = |m: String| Err(OutputError::Refused(m));
         if !dir.is_dir() {
@@ -344,12 +348,19 @@ impl Data {
 }
 
 /// Reads `dir` and reports on it.
+///
+/// # Errors
+/// Those of [`Data::read`].
 pub fn report(dir: &Path) -> Result<Report, OutputError> {
     Data::read(dir).map(|d| d.report())
 }
 
 impl Report {
     /// Writes the report as pretty JSON to `path`.
+    ///
+    /// # Errors
+    /// [`OutputError::Refused`] when the report does not encode as JSON,
+    /// [`OutputError::Write`] when the file cannot be written.
     pub fn write_json(&self, path: &Path) -> Result<(), OutputError> {
         let text = serde_json::to_string_pretty(self)
             .map_err(|e| OutputError::Refused(format!("report: {e}")))?

@@ -6,8 +6,8 @@ use crate::file::{Sweep, Variant};
 use crate::output::OutputError;
 use kairos_log::LogOptions;
 use kairos_scenario::Scenario;
-use kairos_sim::runlog::{LogObserver, RunInfo, StartError};
-use kairos_sim::{Run, Summary};
+use kairos_sim::runlog::{RunInfo, StartError};
+use kairos_sim::{Parts, RunError, RunSpec, Summary};
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::AtomicUsize;
 
@@ -139,7 +139,7 @@ impl Metrics {
                     ticks
                         .entry(label)
                         .or_default()
-                        .push(arrival_tick(ts.arrival, s.dt));
+                        .push(arrival_tick(ts.timing.arrival, s.dt));
                 }
             }
         }
@@ -249,9 +249,9 @@ fn non_finite(s: &Summary) -> u64 {
         values.extend(a.final_q.iter().chain(&a.final_x).chain(&a.max_torque));
         for t in &a.tasks {
             values.extend([
-                t.start,
-                t.t_f,
-                t.arrival,
+                t.timing.start,
+                t.timing.t_f,
+                t.timing.arrival,
                 t.arrival_error,
                 t.peak_speed,
                 t.peak_speed_time,
@@ -294,6 +294,10 @@ pub struct Row {
 /// Runs a variant, logging it to `log` if given (an MCAP run log, as `kairos run` writes);
 /// `Ok(None)` when `stop` interrupted it (it is not done). A log that cannot be written is
 /// the environment's failure, not the variant's result: an error, never a row.
+///
+/// # Errors
+/// [`OutputError::Log`] when the run log cannot be created or finished for an I/O reason;
+/// everything else the variant meets is its row.
 pub fn run(
     sweep: &Sweep,
     v: &Variant<'_>,
@@ -339,13 +343,12 @@ pub fn run(
         Ok(r) => r,
         Err(e) => return fail(Status::Infeasible, format!("{}: {}", e.field, e.reason)),
     };
-    let mut plant = match kairos_sim::plant(&scenario, scenario.plant) {
+    let spec = RunSpec::new(&scenario, &resolved);
+    let mut plant = match spec.plant() {
         Ok(p) => p,
+        Err(e @ RunError::Coupling(_)) => return fail(Status::Refused, e.to_string()),
         Err(e) => return fail(Status::Failed, e.to_string()),
     };
-    if let Err(e) = scenario.coupling.check(&*plant) {
-        return fail(Status::Refused, e.to_string());
-    }
     let mut observer = match log {
         None => None,
         Some(path) => {
@@ -362,14 +365,7 @@ pub fn run(
                 wait: "none".into(),
                 wait_reason: None,
             };
-            match LogObserver::create(
-                path,
-                &LogOptions::default(),
-                &scenario,
-                &resolved.timing,
-                resolved.schedule.as_ref(),
-                &info,
-            ) {
+            match spec.log(path, &LogOptions::default(), &info) {
                 Ok(o) => Some(o),
                 // the disk, not the variant: the sweep stops (--resume runs it again)
                 Err(StartError::Create(e)) if e.is_io() => {
@@ -379,20 +375,19 @@ pub fn run(
             }
         }
     };
-    let mut pipeline = Run::new(&scenario, &resolved.timing)
-        .coupling(scenario.coupling)
-        .plant(&mut *plant)
-        .stop_on(stop);
-    if let Some(o) = observer.as_mut() {
-        pipeline = pipeline.observer(o);
-    }
-    let ended = match pipeline.execute() {
+    let parts = Parts {
+        plant: Some(&mut *plant),
+        observer: observer
+            .as_mut()
+            .map(|o| o as &mut dyn kairos_sim::Observer),
+        stop: Some(stop),
+        ..Parts::default()
+    };
+    let ended = match spec.execute(parts) {
         Ok(e) => e,
         Err(e) => return fail(Status::Failed, e.to_string()),
     };
     let mut summary = ended.summary;
-    summary.schedule = resolved.schedule.as_ref().map(Into::into);
-    summary.shortfalls = kairos_sim::certificate::shortfalls(&scenario, &summary);
     if let Some(o) = observer
         && let Err(e) = o.finish(&summary, ended.stopped.as_ref())
     {

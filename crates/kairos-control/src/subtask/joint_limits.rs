@@ -15,6 +15,10 @@ pub struct JointLimits {
 
 impl JointLimits {
     /// Limits with `lower[i] < upper[i]` for the first `n` joints.
+    ///
+    /// # Errors
+    /// [`ControlError::Parameter`] (field `joint_limits`) when a joint's limits are not finite or
+    /// its lower limit is not below its upper one.
     pub fn new(lower: &[f64], upper: &[f64]) -> Result<Self, ControlError> {
         for (&lo, &hi) in lower.iter().zip(upper) {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {

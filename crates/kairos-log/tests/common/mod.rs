@@ -109,9 +109,11 @@ pub fn schedule() -> ScheduleRecord {
                 arm: ARMS[i].into(),
                 task: 1,
                 goal: goal(i),
-                start: 0.0,
-                t_f: 1.0,
-                arrival: 1.0,
+                timing: kairos_log::TaskTiming {
+                    start: 0.0,
+                    t_f: 1.0,
+                    arrival: 1.0,
+                },
                 min_t_f: 0.7,
                 predicted_clearance: 0.2 + i as f64 / 3.0,
             })

@@ -48,6 +48,8 @@ pub(crate) enum Behind {
 /// The real-time policy of one run.
 #[derive(Debug, Clone)]
 pub(crate) struct RealTime {
+    /// Ticks per second of wall time, as given.
+    rate_hz: f64,
     period: Duration,
     hold_last: u32,
     hang_timeout: Duration,
@@ -116,6 +118,7 @@ impl RealTime {
             misses_in_world_stalls: 0,
         };
         Self {
+            rate_hz,
             period: Duration::from_secs_f64(1.0 / rate_hz),
             hold_last,
             hang_timeout,
@@ -145,6 +148,11 @@ impl RealTime {
             short: self.short,
             window: n,
         })
+    }
+
+    /// Ticks per second of wall time.
+    pub fn rate_hz(&self) -> f64 {
+        self.rate_hz
     }
 
     /// Tick 0's start, once the first tick began.

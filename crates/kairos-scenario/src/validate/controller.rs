@@ -1,6 +1,18 @@
 //! The controller and subtask tables of an arm.
 
-use super::*;
+use super::check::{Bound, Check, Result};
+use crate::Obstacle;
+use crate::limits::MAX_SAMPLED_RATE;
+use crate::raw::{self, ControllerKind, SubtaskKind};
+use kairos_control::{
+    ApfController, Clearance, Controller, DEFAULT_A_MAX, Gains, JointLimits, Subtask, TbgController,
+};
+use kairos_model::{Arm, JVec, jvec};
+
+/// Default weight of the clearance potential.
+pub const DEFAULT_CLEARANCE_GAIN: f64 = 0.01;
+/// Default influence distance of the clearance potential [m].
+pub const DEFAULT_INFLUENCE: f64 = 0.3;
 
 pub(super) fn controller(
     c: &Check<'_>,

@@ -40,6 +40,7 @@ use crate::Path;
 use crate::check;
 use crate::problem::{Problem, Schedule, ScheduleError, ScheduledTask, TaskRef};
 use crate::timeline::{Motion, Timeline};
+use kairos_model::TaskTiming;
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
@@ -89,11 +90,22 @@ pub enum Method {
 }
 
 /// Schedules every task of the problem with the greedy.
+///
+/// # Errors
+///
+/// As [`schedule_with`]: a [`ScheduleError`] naming the field of the cause.
 pub fn schedule(problem: &Problem) -> Result<Schedule, ScheduleError> {
     schedule_with(problem, &Method::Greedy)
 }
 
 /// Schedules every task of the problem with `method`.
+///
+/// # Errors
+///
+/// A [`ScheduleError`] (the field of the cause and the reason) when no schedule exists:
+/// start or final postures too close, a goal's motion that cannot be computed or breaks a
+/// limit, conflicting `after`/`sync` constraints, a missed deadline or the longest run
+/// allowed exceeded, or no timing certified against the sampled execution.
 pub fn schedule_with(problem: &Problem, method: &Method) -> Result<Schedule, ScheduleError> {
     let dt = problem.dt;
     feasible::check_start(problem)?;
@@ -158,9 +170,11 @@ fn assemble(
                     let c = placed[&TaskRef { arm: a, task: k }];
                     let p = &prepared[a][k];
                     ScheduledTask {
-                        start: c.start as f64 * dt,
-                        t_f: c.ticks() as f64 * dt,
-                        arrival: c.arrival as f64 * dt,
+                        timing: TaskTiming {
+                            start: c.start as f64 * dt,
+                            t_f: c.ticks() as f64 * dt,
+                            arrival: c.arrival as f64 * dt,
+                        },
                         min_t_f: p.torque_min,
                         shortest: p.min_ticks as f64 * dt,
                         predicted_clearance: p.obstacle_clearance,
@@ -190,7 +204,7 @@ fn assemble(
             overall = overall.min(res.min_clearance);
             for (t, d) in samples {
                 for arm in [a, b] {
-                    if let Some(k) = tasks[arm].iter().rposition(|x| x.start <= t) {
+                    if let Some(k) = tasks[arm].iter().rposition(|x| x.timing.start <= t) {
                         let c = &mut tasks[arm][k].predicted_clearance;
                         *c = c.min(d);
                     }

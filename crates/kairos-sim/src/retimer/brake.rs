@@ -66,7 +66,7 @@ impl Retimer {
                 p.map.busy_until()
             ));
         }
-        let u = ((p.map.eval(t).0 - p.start) / p.t_f).clamp(0.0, 1.0);
+        let u = ((p.map.eval(t).0 - p.timing.start) / p.timing.t_f).clamp(0.0, 1.0);
         let off = (state.q - p.path.posture(u)).amax();
         if off > OFF_PATH {
             return Err(format!(
@@ -82,7 +82,9 @@ impl Retimer {
         // it stands where the braking ends: every certification from now on sees it there
         let (phi, ..) = sp.stop.eval(sp.stop.braked());
         let p = &plan.arms[arm][task];
-        let q = p.path.posture(((phi - p.start) / p.t_f).clamp(0.0, 1.0));
+        let q = p
+            .path
+            .posture(((phi - p.timing.start) / p.timing.t_f).clamp(0.0, 1.0));
         plan.stand(arm, Some(q));
         self.braking[arm] = Some(task);
         let text = format!(

@@ -413,7 +413,7 @@ impl Retimer {
                     };
                     let q = p
                         .path
-                        .posture(((stands_at - p.start) / p.t_f).clamp(0.0, 1.0));
+                        .posture(((stands_at - p.timing.start) / p.timing.t_f).clamp(0.0, 1.0));
                     plan.stand(arm, Some(q));
                     self.assumed[arm] = until;
                     (
@@ -674,7 +674,7 @@ impl Retimer {
                 }
                 Retime::Stop { .. } | Retime::Go { .. } => {
                     if let Some(p) = self.plan.as_ref().and_then(|p| p.arms[*arm].get(k)) {
-                        slot.2 = p.arrival;
+                        slot.2 = p.timing.arrival;
                     }
                     "stop"
                 }

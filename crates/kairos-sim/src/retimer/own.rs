@@ -106,7 +106,7 @@ impl Retimer {
             let mut free = match plan.as_mut() {
                 Some(p) => {
                     p.apply(*arm, change, None);
-                    p.arms[*arm][*task].arrival
+                    p.arms[*arm][*task].timing.arrival
                 }
                 None => return out,
             };

@@ -86,6 +86,11 @@ impl std::fmt::Debug for LogObserver {
 impl LogObserver {
     /// Creates the log of a (scheduled) scenario: metadata `run`, the scenario file and the
     /// resolved configuration first, then `/schedule`.
+    ///
+    /// # Errors
+    /// [`StartError::Config`] when the configuration does not encode as JSON,
+    /// [`StartError::Create`] when the log cannot be created, [`StartError::Schedule`]
+    /// when `/schedule` cannot be written.
     pub fn create(
         path: &Path,
         options: &LogOptions,
@@ -229,12 +234,15 @@ impl LogObserver {
                     .iter_mut()
                     .find(|e| e.arm == m.arm && e.task == m.task)
                 {
-                    e.start = m.start;
-                    e.t_f = m.new_arrival - m.start;
-                    e.arrival = m.new_arrival;
+                    e.timing.start = m.start;
+                    e.timing.t_f = m.new_arrival - m.start;
+                    e.timing.arrival = m.new_arrival;
                 }
             }
-            rec.makespan = rec.tasks.iter().fold(rec.makespan, |a, e| a.max(e.arrival));
+            rec.makespan = rec
+                .tasks
+                .iter()
+                .fold(rec.makespan, |a, e| a.max(e.timing.arrival));
             let written = self.log.schedule(&rec);
             self.record(written);
             self.published = Some(rec);
@@ -266,6 +274,11 @@ impl LogObserver {
     }
 
     /// Writes the end of the run (its summary as metadata `results`) and closes the file.
+    ///
+    /// # Errors
+    /// The first [`WriteError`] met while logging the run (logging stopped there),
+    /// [`WriteError::Encode`] for a summary that does not encode, or those of
+    /// [`RunLog::finish`] (the file stays `.partial`).
     pub fn finish(
         mut self,
         summary: &Summary,

@@ -1,10 +1,11 @@
 //! Helpers shared by the run pipeline's integration tests.
 #![allow(dead_code)]
 
-use kairos_scenario::{Scenario, ScenarioError};
-use kairos_sim::Timing;
+use kairos_scenario::{Coupling, Scenario, ScenarioError};
+use kairos_schedule::Schedule;
 use kairos_sim::metrics::Summary;
 use kairos_sim::trace::Trace;
+use kairos_sim::{Resolved, Timing};
 use std::path::Path;
 
 /// Loads a scenario shipped in `scenarios/`.
@@ -15,6 +16,34 @@ pub fn scenario(rel: &str) -> Scenario {
 /// Parses scenario text labelled `path`.
 pub fn parse(path: &Path, text: &str) -> Result<Scenario, ScenarioError> {
     Scenario::parse(path, text.to_owned())
+}
+
+/// The workspace root.
+pub fn root() -> std::path::PathBuf {
+    kairos_test_support::root()
+}
+
+/// Runs a scenario with a coupling and its file's timing; returns its summary and trace.
+pub fn run(mut s: Scenario, coupling: Coupling) -> (Summary, Trace) {
+    s.coupling = coupling;
+    run_as_written(&s)
+}
+
+/// Schedules a TBG cell: its timing and schedule (panics if infeasible).
+pub fn scheduled(s: &Scenario) -> (Timing, Schedule) {
+    match kairos_sim::resolve(s) {
+        Ok(Resolved {
+            timing,
+            schedule: Some(schedule),
+        }) => (timing, schedule),
+        Ok(_) => panic!("{}: not a TBG cell", s.name),
+        Err(e) => panic!("{e}"),
+    }
+}
+
+/// Runs a scenario in-process with `timing`; returns its summary and trace.
+pub fn run_timed(s: &Scenario, timing: &Timing) -> (Summary, Trace) {
+    kairos_sim::run_recorded(s, timing).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Runs a scenario in-process with its file's timing; returns its summary and trace.

@@ -6,13 +6,15 @@
 
 mod common;
 
-use common::{parse, root, run_timed, scheduled};
+use common::{parse, run_timed, scheduled};
 use kairos_sim::metrics::Summary;
 use kairos_test_support::rng::mix;
 
-/// Loads `tests/soak/NAME`.
+/// Loads `crates/kairos-sim/tests/soak/NAME`.
 fn cell(name: &str) -> kairos_scenario::Scenario {
-    let path = root().join("tests/soak").join(name);
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/soak")
+        .join(name);
     let text = std::fs::read_to_string(&path).unwrap();
     parse(&path, &text).unwrap_or_else(|e| panic!("{e}"))
 }
@@ -66,7 +68,7 @@ fn the_slowest_cell_of_the_soak_is_refused_as_singular_with_links_in_parallel_pl
     // retimed from 3.8 s to 302 s by the certification's re-planning (docs/soak.md: the
     // makespan outliers). Its sampled execution leaves the planned path near the singular
     // posture (0.88 rad at its shortest duration, 4.4x its torque limit): refused, located.
-    let path = root().join("tests/soak/cell-280.toml");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/soak/cell-280.toml");
     let text = std::fs::read_to_string(&path)
         .unwrap()
         .replace("tau_max = [", "self_collision = false\ntau_max = [");

@@ -1,13 +1,27 @@
-//! What `kairos` prints: the schedule, the run summary, a log inspection.
+//! The tables `kairos` prints, as text: a schedule, the reasons behind its timing, a run
+//! summary, a log inspection. Library code, so a program that runs cells prints what the
+//! command line prints.
 
+use crate::Summary;
+use crate::runlog::Inspection;
 use kairos_scenario::Scenario;
-use kairos_sim::Summary;
-use kairos_sim::runlog::Inspection;
+use std::fmt::Write;
 use std::path::Path;
 
-pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
-    outln!("schedule of {}: margin {} m", s.name, s.margin);
-    outln!(
+/// `writeln!` into a `String` (which cannot fail).
+macro_rules! wl {
+    ($out:expr, $($arg:tt)*) => {{
+        let _ = writeln!($out, $($arg)*);
+    }};
+}
+
+/// The schedule as `kairos schedule` and `kairos run` print it: one line per task, then
+/// the makespan against its bounds (and the optimiser's record).
+pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) -> String {
+    let mut out = String::new();
+    wl!(out, "schedule of {}: margin {} m", s.name, s.margin);
+    wl!(
+        out,
         "  {:<12} {:>4} {:>16} {:>8} {:>8} {:>8} {:>10} {:>12}",
         "arm",
         "task",
@@ -20,20 +34,22 @@ pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
     );
     for (arm, times) in s.arms.iter().zip(&sch.tasks) {
         for (k, (t, spec)) in times.iter().zip(&arm.tasks).enumerate() {
-            outln!(
+            wl!(
+                out,
                 "  {:<12} {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>10.3} {:>12.4}",
                 arm.name,
                 k + 1,
                 format!("({:.3}, {:.3})", spec.goal.x, spec.goal.y),
-                t.start,
-                t.t_f,
-                t.arrival,
+                t.timing.start,
+                t.timing.t_f,
+                t.timing.arrival,
                 t.min_t_f,
                 t.predicted_clearance
             );
         }
     }
-    outln!(
+    wl!(
+        out,
         "  makespan {:.3} s; lower bound (no collisions) {:.3} s ({:.2}x); sequential {:.3} s ({:.2}x); predicted min clearance {:.4} m",
         sch.makespan,
         sch.lower_bound,
@@ -43,7 +59,8 @@ pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
         sch.predicted_min_clearance
     );
     if let Some(o) = &sch.optimize {
-        outln!(
+        wl!(
+            out,
             "  optimiser: makespan {:.3} s (greedy {:.3} s); lower bound with collisions {:.3} s, gap {:.2} %, {}{}; {} nodes over {} zones in {:.2} s",
             o.makespan,
             o.greedy_makespan,
@@ -64,18 +81,28 @@ pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) {
             o.seconds
         );
     }
+    out
 }
 
 /// `kairos schedule --explain`: one line per task.
-pub fn explain(p: &kairos_schedule::Problem, whys: &[Vec<kairos_schedule::explain::Why>]) {
-    outln!("why each task is timed as it is:");
+pub fn explain(
+    p: &kairos_schedule::Problem,
+    whys: &[Vec<kairos_schedule::explain::Why>],
+) -> String {
+    let mut out = String::new();
+    wl!(out, "why each task is timed as it is:");
     for w in whys.iter().flatten() {
-        outln!("  {}", w.line(p));
+        wl!(out, "  {}", w.line(p));
     }
+    out
 }
 
-pub fn summary(s: &Summary) {
-    outln!(
+/// A run summary as `kairos run` prints it: per arm its tasks, then the runtime's figures,
+/// the misses, violations, shortfalls and clearances.
+pub fn summary(s: &Summary) -> String {
+    let mut out = String::new();
+    wl!(
+        out,
         "{}: {} ticks of {} s ({} coupling)",
         s.scenario,
         s.ticks,
@@ -83,8 +110,9 @@ pub fn summary(s: &Summary) {
         s.coupling.name()
     );
     for arm in &s.arms {
-        outln!("arm {}", arm.name);
-        outln!(
+        wl!(out, "arm {}", arm.name);
+        wl!(
+            out,
             "  {:>4} {:>16} {:>8} {:>8} {:>8} {:>12} {:>10} {:>11} {:>12} {:>10} {:>10}",
             "task",
             "goal [m]",
@@ -102,13 +130,14 @@ pub fn summary(s: &Summary) {
             let within = t
                 .time_within_1mm
                 .map_or_else(|| "never".to_owned(), |v| format!("{v:.3}"));
-            outln!(
+            wl!(
+                out,
                 "  {:>4} {:>16} {:>8.3} {:>8.3} {:>8.3} {:>12} {:>10} {:>5.3}@{:<5.3} {:>12.3e} {:>10} {:>10}",
                 k + 1,
                 format!("({:.3}, {:.3})", t.goal[0], t.goal[1]),
-                t.start,
-                t.t_f,
-                t.arrival,
+                t.timing.start,
+                t.timing.t_f,
+                t.timing.arrival,
                 error_cell(t.arrival_error),
                 within,
                 t.peak_speed,
@@ -120,18 +149,20 @@ pub fn summary(s: &Summary) {
         }
         for (k, t) in arm.tasks.iter().enumerate() {
             if let Some(left) = t.distance_left {
-                outln!(
+                wl!(
+                    out,
                     "  task {} did not arrive: the run ended before its arrival at {:.3} s, {left:.3e} m from its goal",
                     k + 1,
-                    t.arrival
+                    t.timing.arrival
                 );
             }
         }
         let q: Vec<String> = arm.final_q.iter().map(|v| format!("{v:.6}")).collect();
-        outln!("  final q = [{}] rad", q.join(", "));
+        wl!(out, "  final q = [{}] rad", q.join(", "));
     }
     if let Some(rt) = &s.runtime {
-        outln!(
+        wl!(
+            out,
             "runtime: {} ({} wait, {}), {:.0} ticks/s; world stalls {}, world wake-up lateness max {:.0} µs",
             rt.mode.name(),
             rt.wait,
@@ -141,7 +172,8 @@ pub fn summary(s: &Summary) {
             rt.world_lateness.max_us
         );
         for a in &rt.arms {
-            outln!(
+            wl!(
+                out,
                 "  {:<12} pid {:>7}: {} answered, {} missed ({} in world stalls), {} stale, {} held; latency p50 {:.0} / p99 {:.0} / max {:.0} µs",
                 a.name,
                 a.pid,
@@ -157,13 +189,14 @@ pub fn summary(s: &Summary) {
         }
     }
     for m in s.misses() {
-        outln!("missed the arrival tolerance: {m}");
+        wl!(out, "missed the arrival tolerance: {m}");
     }
     for v in &s.violations {
-        outln!("limit violated: {v}");
+        wl!(out, "limit violated: {v}");
     }
     for f in &s.shortfalls {
-        outln!(
+        wl!(
+            out,
             "certificate not held on this plant: {} {}: measured {:.4}, certified {:.4}{}",
             f.kind,
             f.what,
@@ -174,9 +207,10 @@ pub fn summary(s: &Summary) {
         );
     }
     if !s.clearance.is_empty() {
-        outln!("clearance (measured every tick)");
+        wl!(out, "clearance (measured every tick)");
         for c in &s.clearance {
-            outln!(
+            wl!(
+                out,
                 "  {:<28} min {:>9.4} m at {:>7.3} s, {} tick(s) in contact",
                 c.pair,
                 c.min,
@@ -185,13 +219,17 @@ pub fn summary(s: &Summary) {
             );
         }
     }
+    out
 }
 
-/// A log inspection as text.
-pub fn inspection(path: &Path, ins: &Inspection) {
+/// A log inspection (`kairos inspect`): its channels, attachments, metadata and the
+/// physics recomputed from it.
+pub fn inspection(path: &Path, ins: &Inspection) -> String {
+    let mut out = String::new();
     let i = &ins.info;
-    outln!("{}", path.display());
-    outln!(
+    wl!(out, "{}", path.display());
+    wl!(
+        out,
         "  duration {:.3} s, {} messages, {} chunks ({}), {} bytes",
         i.duration_s,
         i.messages,
@@ -199,9 +237,10 @@ pub fn inspection(path: &Path, ins: &Inspection) {
         i.compression,
         i.file_bytes
     );
-    outln!("  channels:");
+    wl!(out, "  channels:");
     for c in &i.channels {
-        outln!(
+        wl!(
+            out,
             "    {:<28} {:>9} msgs {:>9.1} Hz  {} ({})",
             c.topic,
             c.messages,
@@ -210,20 +249,27 @@ pub fn inspection(path: &Path, ins: &Inspection) {
             c.message_encoding
         );
     }
-    outln!("  attachments:");
+    wl!(out, "  attachments:");
     for a in &i.attachments {
-        outln!("    {:<28} {:>9} bytes  {}", a.name, a.size, a.media_type);
+        wl!(
+            out,
+            "    {:<28} {:>9} bytes  {}",
+            a.name,
+            a.size,
+            a.media_type
+        );
     }
-    outln!("  metadata:");
+    wl!(out, "  metadata:");
     for (name, m) in &i.metadata {
         let keys: Vec<String> = m
             .iter()
             .filter(|(k, _)| k.as_str() != "summary")
             .map(|(k, v)| format!("{k}={v}"))
             .collect();
-        outln!("    {name}: {}", keys.join(", "));
+        wl!(out, "    {name}: {}", keys.join(", "));
     }
-    outln!(
+    wl!(
+        out,
         "  physics recomputed from the log ({} ticks):",
         ins.physics.ticks
     );
@@ -239,25 +285,28 @@ pub fn inspection(path: &Path, ins: &Inspection) {
                 )
             })
             .collect();
-        outln!(
+        wl!(
+            out,
             "    GAPS (records missing, e.g. chunks dropped by recovery; figures from the ticks present): {}",
             gaps.join(", ")
         );
     }
     for arm in &ins.physics.arms {
         for (k, t) in arm.tasks.iter().enumerate() {
-            outln!(
+            wl!(
+                out,
                 "    {:<10} task {:>2}: arrival {:>8.3} s, error {:>10} m, max |qd| after {:>10.3e} rad/s",
                 arm.name,
                 k + 1,
-                t.arrival,
+                t.timing.arrival,
                 error_cell(t.arrival_error),
                 t.max_joint_speed_after
             );
         }
     }
     for c in &ins.physics.clearance {
-        outln!(
+        wl!(
+            out,
             "    {:<28} min clearance {:>9.4} m at {:>7.3} s, {} tick(s) in contact",
             c.pair,
             c.min,
@@ -266,18 +315,23 @@ pub fn inspection(path: &Path, ins: &Inspection) {
         );
     }
     for v in &ins.physics.violations {
-        outln!("    limit violated: {v}");
+        wl!(out, "    limit violated: {v}");
     }
     match ins.matches_run_summary {
-        Some(true) => outln!("  matches the run's own summary: yes"),
-        Some(false) => outln!("  matches the run's own summary: NO"),
+        Some(true) => wl!(out, "  matches the run's own summary: yes"),
+        Some(false) => wl!(out, "  matches the run's own summary: NO"),
         None if kairos_files::in_use(path) => {
-            outln!("  no run summary in the log yet (unfinished: a run is still writing it)")
+            wl!(
+                out,
+                "  no run summary in the log yet (unfinished: a run is still writing it)"
+            )
         }
-        None => outln!(
+        None => wl!(
+            out,
             "  no run summary in the log (unfinished: its writer stopped before finishing it)"
         ),
     }
+    out
 }
 
 /// An arrival error, or "not arrived" for one never sampled (NaN in memory).

@@ -1,222 +1,18 @@
-//! The schedule's Gantt chart, `gantt.png` (or `.svg`): one row per arm, each task a bar
-//! from its start to its arrival with the torque-limited minimal `t_f` marked, the holds,
-//! every sync group joined by a line at its common arrival, the `after` dependencies as
-//! arrows, the lower bound and the makespan; under it, on the same time axis, the smallest
-//! clearance over every pair of bodies against the margin and, for arms whose links
-//! collide, the smallest clearance within an arm (kept ≥ 0).
-//!
-//! The chart is drawn from plain data ([`Gantt`]), which [`gantt_of_run`] builds from a
-//! scenario, the timing it ran with and its schedule record — the same record a run log
-//! carries on `/schedule`, so a chart made from a log equals the run's own.
+//! Drawing the Gantt chart ([`Gantt`]) with plotters: the rows panel, the legend strip and
+//! the clearance panel, and writing it to `gantt.<ext>`.
 
-use super::axes::{Point, axis_range, finite_point, mesh_with, segments};
-use super::error::{DrawError, PlotError};
-use super::legend;
-use super::render::{Area, Backend, Figure, Format, render};
-use super::style::{
+use super::{Gantt, GanttTask};
+use crate::axes::{Point, axis_range, finite_point, mesh_with, segments};
+use crate::error::{DrawError, PlotError};
+use crate::legend;
+use crate::render::{Area, Backend, Figure, Format, render};
+use crate::style::{
     self, AXIS_DESC, CAPTION, FAMILY, GRID_BOLD, GRID_LIGHT, LABEL, MARK, NOTE, PALETTE, TITLE,
     number, seconds,
 };
-use kairos_log::ScheduleRecord;
-use kairos_scenario::Scenario;
-use kairos_sim::Timing;
-use kairos_sim::monitor::Between;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 use std::path::{Path, PathBuf};
-
-/// One task's bar.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GanttTask {
-    /// Start [s].
-    pub start: f64,
-    /// Arrival [s].
-    pub arrival: f64,
-    /// The torque-limited minimal `t_f` [s], when the schedule knows one.
-    pub min_t_f: Option<f64>,
-    /// Time held at the goal after arrival [s].
-    pub hold: f64,
-    /// What makes the task wait or stretch (`kairos schedule --explain`), written above
-    /// its bar.
-    pub note: Option<String>,
-}
-
-/// One arm's row.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GanttRow {
-    /// The arm's name.
-    pub arm: String,
-    /// Its tasks in order.
-    pub tasks: Vec<GanttTask>,
-}
-
-/// A sync group: tasks that arrive together.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GanttSync {
-    /// The group's label.
-    pub label: String,
-    /// The common arrival [s] (the latest member's, should they differ).
-    pub arrival: f64,
-    /// Its members as (row, task), from 0.
-    pub members: Vec<(usize, usize)>,
-}
-
-/// An `after` dependency: task `to` starts after task `from` has arrived.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct GanttAfter {
-    /// (row, task) of the task waited for.
-    pub from: (usize, usize),
-    /// (row, task) of the waiting task.
-    pub to: (usize, usize),
-}
-
-/// The smallest clearance over every pair of bodies over time.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ClearanceCurve {
-    /// What the curve is (legend text), e.g. "measured every tick".
-    pub label: String,
-    /// `(t, d)` [s, m].
-    pub points: Vec<(f64, f64)>,
-}
-
-/// Everything the Gantt chart draws.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Gantt {
-    /// The scenario's name.
-    pub scenario: String,
-    /// One row per arm, scenario order.
-    pub rows: Vec<GanttRow>,
-    /// The sync groups.
-    pub syncs: Vec<GanttSync>,
-    /// The `after` dependencies.
-    pub afters: Vec<GanttAfter>,
-    /// The last arrival [s].
-    pub makespan: f64,
-    /// The schedule's lower bound [s], when scheduled.
-    pub lower_bound: Option<f64>,
-    /// The optimiser's proven lower bound with collisions [s] and whether the makespan is
-    /// proven optimal, when optimised.
-    pub proven_bound: Option<(f64, bool)>,
-    /// The one-arm-at-a-time makespan [s], when scheduled.
-    pub sequential: Option<f64>,
-    /// The clearance margin [m].
-    pub margin: f64,
-    /// End of the time axis [s] (the run's duration).
-    pub end: f64,
-    /// The smallest clearance over time; `None` when there is no pair of bodies.
-    pub clearance: Option<ClearanceCurve>,
-    /// The smallest clearance between the links of one arm over time (kept ≥ 0, not the
-    /// margin); `None` without an arm whose links collide.
-    pub self_clearance: Option<ClearanceCurve>,
-}
-
-/// The chart of a scenario run with `timing`: bars from the timing, holds, sync groups and
-/// dependencies from the scenario, minimal `t_f`, lower bound and sequential makespan from
-/// the schedule record (when the cell was scheduled), and `clearance` under it (`None` or an
-/// empty curve: nothing to clear).
-pub fn gantt_of_run(
-    scenario: &Scenario,
-    timing: &Timing,
-    schedule: Option<&ScheduleRecord>,
-    clearance: Option<ClearanceCurve>,
-) -> Gantt {
-    let rows: Vec<GanttRow> = scenario
-        .arms
-        .iter()
-        .zip(&timing.arms)
-        .map(|(arm, tasks)| GanttRow {
-            arm: arm.name.clone(),
-            tasks: tasks
-                .iter()
-                .zip(&arm.tasks)
-                .enumerate()
-                .map(|(k, (t, spec))| GanttTask {
-                    start: t.start,
-                    arrival: t.arrival(),
-                    min_t_f: schedule
-                        .and_then(|s| {
-                            s.tasks
-                                .iter()
-                                .find(|e| e.arm == arm.name && e.task == k + 1)
-                        })
-                        .map(|e| e.min_t_f)
-                        .filter(|m| *m > 0.0 && m.is_finite()),
-                    hold: spec.hold,
-                    note: None,
-                })
-                .collect(),
-        })
-        .collect();
-    let mut syncs: Vec<GanttSync> = Vec::new();
-    let mut afters = Vec::new();
-    for (i, arm) in scenario.arms.iter().enumerate() {
-        for (k, task) in arm.tasks.iter().enumerate() {
-            let arrival = rows
-                .get(i)
-                .and_then(|r| r.tasks.get(k))
-                .map_or(f64::NAN, |t| t.arrival);
-            if let Some(label) = &task.sync {
-                match syncs.iter_mut().find(|g| &g.label == label) {
-                    Some(g) => {
-                        g.members.push((i, k));
-                        g.arrival = g.arrival.max(arrival);
-                    }
-                    None => syncs.push(GanttSync {
-                        label: label.clone(),
-                        arrival,
-                        members: vec![(i, k)],
-                    }),
-                }
-            }
-            if let Some(from) = task.after {
-                afters.push(GanttAfter { from, to: (i, k) });
-            }
-        }
-    }
-    let last_arrival = rows
-        .iter()
-        .flat_map(|r| r.tasks.iter().map(|t| t.arrival))
-        .fold(0.0, f64::max);
-    Gantt {
-        scenario: scenario.name.clone(),
-        rows,
-        syncs,
-        afters,
-        makespan: schedule.map_or(last_arrival, |s| s.makespan),
-        lower_bound: schedule.map(|s| s.lower_bound),
-        proven_bound: schedule
-            .and_then(|s| s.optimize)
-            .map(|o| (o.lower_bound, o.proven)),
-        sequential: schedule.map(|s| s.sequential_makespan),
-        margin: scenario.margin,
-        end: timing.duration,
-        clearance: clearance.filter(|c| !c.points.is_empty()),
-        self_clearance: None,
-    }
-}
-
-/// The smallest clearance of a recorded run at every tick, as the chart's curve (`None`
-/// without a pair of bodies).
-pub fn smallest_clearance(scenario: &Scenario, trace: &super::Trace) -> Option<ClearanceCurve> {
-    let points = kairos_sim::monitor::smallest_clearance(scenario, trace, Between::Bodies);
-    (!points.is_empty()).then(|| ClearanceCurve {
-        label: "smallest clearance, measured every tick".into(),
-        points,
-    })
-}
-
-/// The smallest clearance between the links of one arm at every tick of a recorded run, as
-/// the chart's second curve (`None` without an arm whose links collide).
-pub fn smallest_self_clearance(
-    scenario: &Scenario,
-    trace: &super::Trace,
-) -> Option<ClearanceCurve> {
-    let points = kairos_sim::monitor::smallest_clearance(scenario, trace, Between::OwnLinks);
-    (!points.is_empty()).then(|| ClearanceCurve {
-        label: "within an arm (its links, kept ≥ 0), measured every tick".into(),
-        points,
-    })
-}
 
 /// Pixel height of one arm's row.
 const ROW_HEIGHT: u32 = 64;
@@ -249,6 +45,12 @@ pub fn gantt_size(rows: usize) -> (u32, u32) {
 }
 
 /// Writes `out/gantt.<ext>` (the directory created if missing); returns its path.
+///
+/// # Errors
+///
+/// [`PlotError::Font`] when the embedded font cannot be registered, [`PlotError::Io`] when
+/// `out` cannot be created, [`PlotError::Draw`] or [`PlotError::Write`] when the chart
+/// cannot be drawn or written.
 pub fn gantt(out: &Path, chart: &Gantt, format: Format) -> Result<PathBuf, PlotError> {
     style::register_font()?;
     std::fs::create_dir_all(out).map_err(|source| PlotError::Io {
@@ -311,7 +113,7 @@ impl Gantt {
             .chain(
                 self.rows
                     .iter()
-                    .flat_map(|r| r.tasks.iter().map(|t| t.arrival + t.hold)),
+                    .flat_map(|r| r.tasks.iter().map(|t| t.timing.arrival + t.hold)),
             );
         let hi = ends.filter(|v| v.is_finite()).fold(0.0, f64::max);
         axis_range([0.0, hi * 1.01], 0.0)
@@ -376,11 +178,11 @@ impl Gantt {
             for t in row
                 .tasks
                 .iter()
-                .filter(|t| t.hold > 0.0 && t.arrival.is_finite())
+                .filter(|t| t.hold > 0.0 && t.timing.arrival.is_finite())
             {
                 let corners = [
-                    (t.arrival, y - HOLD_BAR),
-                    (t.arrival + t.hold, y + HOLD_BAR),
+                    (t.timing.arrival, y - HOLD_BAR),
+                    (t.timing.arrival + t.hold, y + HOLD_BAR),
                 ];
                 chart.draw_series([
                     Rectangle::new(corners, colour.mix(0.25).filled()),
@@ -388,27 +190,31 @@ impl Gantt {
                 ])?;
             }
             for (k, t) in row.tasks.iter().enumerate() {
-                if !(t.start.is_finite() && t.arrival.is_finite()) {
+                if !(t.timing.start.is_finite() && t.timing.arrival.is_finite()) {
                     continue;
                 }
-                let corners = [(t.start, y - BAR), (t.arrival, y + BAR)];
+                let corners = [(t.timing.start, y - BAR), (t.timing.arrival, y + BAR)];
                 chart.draw_series([
                     Rectangle::new(corners, colour.mix(0.8).filled()),
                     Rectangle::new(corners, colour.stroke_width(1)),
                 ])?;
                 if let Some(m) = t.min_t_f {
-                    let at = t.start + m;
+                    let at = t.timing.start + m;
                     chart.draw_series(std::iter::once(PathElement::new(
                         vec![(at, y - BAR - 0.06), (at, y + BAR + 0.06)],
                         BLACK.stroke_width(3),
                     )))?;
                 }
                 // The task's number and duration inside its bar, when they fit.
-                let (px0, _) = chart.backend_coord(&(t.start, y));
-                let (px1, _) = chart.backend_coord(&(t.arrival, y));
+                let (px0, _) = chart.backend_coord(&(t.timing.start, y));
+                let (px1, _) = chart.backend_coord(&(t.timing.arrival, y));
                 let width = px1 - px0;
                 let text = if width > 110 {
-                    format!("task {}: {}", k + 1, secs_short(t.arrival - t.start))
+                    format!(
+                        "task {}: {}",
+                        k + 1,
+                        secs_short(t.timing.arrival - t.timing.start)
+                    )
                 } else if width > 18 {
                     format!("{}", k + 1)
                 } else {
@@ -421,7 +227,7 @@ impl Gantt {
                         .pos(Pos::new(HPos::Center, VPos::Center));
                     chart.draw_series(std::iter::once(Text::new(
                         text,
-                        (0.5 * (t.start + t.arrival), y),
+                        (0.5 * (t.timing.start + t.timing.arrival), y),
                         style,
                     )))?;
                 }
@@ -433,7 +239,7 @@ impl Gantt {
                         .pos(Pos::new(HPos::Left, VPos::Bottom));
                     chart.draw_series(std::iter::once(Text::new(
                         note.clone(),
-                        (t.start, y + BAR + 0.04),
+                        (t.timing.start, y + BAR + 0.04),
                         style,
                     )))?;
                 }
@@ -447,8 +253,8 @@ impl Gantt {
             };
             let (ya, yb) = (self.row_y(a.from.0), self.row_y(a.to.0));
             let toward = if yb < ya { -1.0 } else { 1.0 };
-            let p = (from.arrival, ya + toward * BAR);
-            let q = (to.start, yb - toward * BAR);
+            let p = (from.timing.arrival, ya + toward * BAR);
+            let q = (to.timing.start, yb - toward * BAR);
             if !(finite_point(p) && finite_point(q)) {
                 continue;
             }
