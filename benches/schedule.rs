@@ -55,7 +55,7 @@ fn conflicted_cell(arms: usize, mut seed: u64) -> kairos_schedule::Problem {
         };
         let p = kairos_sim::timing::problem(&s).expect("tbg");
         if let Ok(g) = kairos_schedule::schedule(&p)
-            && g.makespan > g.lower_bound + 1e-9
+            && g.figures.makespan > g.figures.lower_bound + 1e-9
         {
             return p;
         }

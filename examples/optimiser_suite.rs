@@ -61,15 +61,15 @@ fn suite(cells: usize) {
             .expect("tbg");
         let o = optimal.optimize.clone().expect("report");
         feasible += 1;
-        if greedy.makespan > greedy.lower_bound + 1e-9 {
+        if greedy.figures.makespan > greedy.figures.lower_bound + 1e-9 {
             conflicted += 1;
-            c_ratio.push(greedy.makespan / optimal.makespan);
-            c_bound.push(optimal.makespan / greedy.lower_bound);
+            c_ratio.push(greedy.figures.makespan / optimal.figures.makespan);
+            c_bound.push(optimal.figures.makespan / greedy.figures.lower_bound);
             c_gap.push(o.gap);
         }
-        improved += usize::from(optimal.makespan < greedy.makespan - 1e-9);
-        ratio.push(greedy.makespan / optimal.makespan);
-        to_bound.push(optimal.makespan / greedy.lower_bound);
+        improved += usize::from(optimal.figures.makespan < greedy.figures.makespan - 1e-9);
+        ratio.push(greedy.figures.makespan / optimal.figures.makespan);
+        to_bound.push(optimal.figures.makespan / greedy.figures.lower_bound);
         gaps.push(o.gap);
         stopped += usize::from(o.stopped);
         if o.proven {
@@ -125,7 +125,7 @@ fn anytime(cells: usize) {
         let Ok(Some(greedy)) = kairos_sim::timing::schedule(&s) else {
             continue;
         };
-        if greedy.makespan <= greedy.lower_bound + 1e-9 {
+        if greedy.figures.makespan <= greedy.figures.lower_bound + 1e-9 {
             continue;
         }
         s.schedule.method = ScheduleMethod::Optimal;

@@ -21,9 +21,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "{}: makespan {:.3} s (collision-free lower bound {:.3} s, one arm at a time {:.3} s); run lasts {:.3} s",
         scenario.name,
-        schedule.makespan,
-        schedule.lower_bound,
-        schedule.sequential_makespan,
+        schedule.figures.makespan,
+        schedule.figures.lower_bound,
+        schedule.figures.sequential_makespan,
         timing.duration
     );
     for (arm, tasks) in scenario.arms.iter().zip(&schedule.tasks) {

@@ -44,8 +44,8 @@ fn crossing_all_at_once_collides_but_the_schedule_does_not() {
     assert!(planned.clearance.iter().all(|c| c.contacts == 0));
     // The schedule delays the left arm instead of slowing everything.
     assert!(schedule.tasks[0][0].timing.start > 0.0);
-    assert!(schedule.makespan >= schedule.lower_bound);
-    assert!((schedule.predicted_min_clearance - min_clearance(&planned)).abs() < 1e-3);
+    assert!(schedule.figures.makespan >= schedule.figures.lower_bound);
+    assert!((schedule.figures.predicted_min_clearance - min_clearance(&planned)).abs() < 1e-3);
 }
 
 #[test]
@@ -64,7 +64,7 @@ fn handover_arrives_together_then_retreats() {
     assert!(retreat.timing.start >= l.timing.arrival + 0.5 - 1e-9);
     assert!(retreat.arrival_error < 1e-6);
     assert!(min_clearance(&summary) >= s.margin);
-    assert!(schedule.sequential_makespan > schedule.makespan);
+    assert!(schedule.figures.sequential_makespan > schedule.figures.makespan);
 }
 
 #[test]

@@ -77,7 +77,7 @@ fn cells() -> &'static [Cell] {
 fn conflicted() -> impl Iterator<Item = &'static Cell> {
     cells()
         .iter()
-        .filter(|c| c.greedy.makespan > c.greedy.lower_bound + 1e-9)
+        .filter(|c| c.greedy.figures.makespan > c.greedy.figures.lower_bound + 1e-9)
 }
 
 fn assert_sound(c: &Cell, s: &Summary) {
@@ -103,17 +103,17 @@ fn the_optimiser_is_never_worse_than_the_greedy_and_brackets_its_optimum() {
         let dt = c.scenario.dt;
         assert!(c.greedy.optimize.is_none());
         assert!(
-            c.optimal.makespan <= c.greedy.makespan + 1e-9,
+            c.optimal.figures.makespan <= c.greedy.figures.makespan + 1e-9,
             "cell {}: optimal {} > greedy {}",
             c.seed,
-            c.optimal.makespan,
-            c.greedy.makespan
+            c.optimal.figures.makespan,
+            c.greedy.figures.makespan
         );
-        assert_eq!(o.makespan, c.optimal.makespan);
-        assert!((o.greedy_makespan - c.greedy.makespan).abs() < 1e-9);
+        assert_eq!(o.makespan, c.optimal.figures.makespan);
+        assert!((o.greedy_makespan - c.greedy.figures.makespan).abs() < 1e-9);
         // The bound: at least the collision-free one, at most the makespan found.
         assert!(
-            o.lower_bound >= c.greedy.lower_bound - 0.5 * dt,
+            o.lower_bound >= c.greedy.figures.lower_bound - 0.5 * dt,
             "cell {}",
             c.seed
         );
@@ -126,14 +126,14 @@ fn the_optimiser_is_never_worse_than_the_greedy_and_brackets_its_optimum() {
             "cell {}",
             c.seed
         );
-        if c.greedy.makespan == c.greedy.lower_bound {
+        if c.greedy.figures.makespan == c.greedy.figures.lower_bound {
             assert!(
                 o.proven,
                 "cell {}: the greedy met the collision-free bound",
                 c.seed
             );
         }
-        if c.optimal.makespan < c.greedy.makespan - 1e-9 {
+        if c.optimal.figures.makespan < c.greedy.figures.makespan - 1e-9 {
             improved += 1;
         }
     }
@@ -306,7 +306,7 @@ fn no_timing_of_the_grid_beats_the_optimiser_by_more_than_its_step() {
     let mut checked = 0;
     let mut caught = 0;
     for c in conflicted() {
-        let o = c.optimal.makespan;
+        let o = c.optimal.figures.makespan;
         let better = best_candidate(c, o - STEP, 40);
         assert!(
             better.is_none(),
@@ -317,8 +317,8 @@ fn no_timing_of_the_grid_beats_the_optimiser_by_more_than_its_step() {
         checked += 1;
         // Where the optimiser beat the greedy by more than the step, the grid must hold a
         // feasible timing that does too: returning the greedy's schedule would fail here.
-        if o < c.greedy.makespan - STEP
-            && best_candidate(c, c.greedy.makespan - STEP, 200).is_some()
+        if o < c.greedy.figures.makespan - STEP
+            && best_candidate(c, c.greedy.figures.makespan - STEP, 200).is_some()
         {
             caught += 1;
         }

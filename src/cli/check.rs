@@ -85,13 +85,13 @@ fn check_one(path: &Path) -> Result<String, String> {
     let timing = match &resolved.schedule {
         Some(sch) => format!(
             "feasible: makespan {:.3} s (lower bound {:.3} s, sequential {:.3} s), {}, run {:.3} s",
-            sch.makespan,
-            sch.lower_bound,
-            sch.sequential_makespan,
-            if sch.predicted_min_clearance.is_finite() {
+            sch.figures.makespan,
+            sch.figures.lower_bound,
+            sch.figures.sequential_makespan,
+            if sch.figures.predicted_min_clearance.is_finite() {
                 format!(
                     "predicted min clearance {:.4} m (margin {} m)",
-                    sch.predicted_min_clearance, s.margin
+                    sch.figures.predicted_min_clearance, s.margin
                 )
             } else {
                 "no two bodies to keep apart".to_owned()

@@ -96,7 +96,7 @@ pub use options::{LogCompression, LogOptions};
 pub use reader::{AttachmentInfo, ChannelInfo, Info, LogFile, LogMessage, Messages};
 pub use records::{
     ArmCommand, ArmState, ClearanceRecord, EventRecord, Level, OptimizeRecord, PairDistance,
-    ScheduleEntry, ScheduleRecord, TaskTiming, TbgState,
+    ScheduleEntry, ScheduleFigures, ScheduleRecord, TaskTiming, TbgState,
 };
 pub use recover::{DroppedChunk, RecoverReport, recover, recover_bytes};
 pub use run_log::{AttachmentSpec, RunLog};

@@ -4,7 +4,7 @@
 //! omitted when `None` (see the crate docs for why not `null`). Reading accepts both an
 //! absent field and `null`.
 
-pub use kairos_model::TaskTiming;
+pub use kairos_model::{ScheduleFigures, TaskTiming};
 use serde::{Deserialize, Serialize};
 
 /// State of one arm at one control tick (`/arm/<name>/state`, `kairos/msg/ArmState`, CDR).
@@ -77,14 +77,11 @@ pub struct ScheduleRecord {
     pub scenario: String,
     /// Clearance margin the schedule keeps, m.
     pub margin: f64,
-    /// Makespan, s.
-    pub makespan: f64,
-    /// Lower bound on the makespan, s.
-    pub lower_bound: f64,
-    /// Makespan of the one-task-at-a-time schedule, s.
-    pub sequential_makespan: f64,
-    /// Smallest predicted clearance over the schedule, m.
-    pub predicted_min_clearance: f64,
+    /// Makespan, its lower bound, the one-task-at-a-time makespan (s) and the smallest
+    /// predicted clearance over the schedule (m) (the fields `makespan`, `lower_bound`,
+    /// `sequential_makespan`, `predicted_min_clearance`).
+    #[serde(flatten)]
+    pub figures: ScheduleFigures,
     /// The scheduled tasks.
     pub tasks: Vec<ScheduleEntry>,
     /// What the optimiser found and proved (absent for the greedy's schedule).
@@ -249,10 +246,15 @@ impl CheckFinite for TbgState {
 impl CheckFinite for ScheduleRecord {
     fn non_finite(&self) -> Option<(String, f64)> {
         scalar("margin", self.margin)
-            .or_else(|| scalar("makespan", self.makespan))
-            .or_else(|| scalar("lower_bound", self.lower_bound))
-            .or_else(|| scalar("sequential_makespan", self.sequential_makespan))
-            .or_else(|| scalar("predicted_min_clearance", self.predicted_min_clearance))
+            .or_else(|| scalar("makespan", self.figures.makespan))
+            .or_else(|| scalar("lower_bound", self.figures.lower_bound))
+            .or_else(|| scalar("sequential_makespan", self.figures.sequential_makespan))
+            .or_else(|| {
+                scalar(
+                    "predicted_min_clearance",
+                    self.figures.predicted_min_clearance,
+                )
+            })
             .or_else(|| {
                 let o = self.optimize.as_ref()?;
                 scalar("optimize.makespan", o.makespan)

@@ -171,8 +171,8 @@ fn records_read_back_bit_exact_in_order() {
     let schedule: Vec<ScheduleRecord> = log.read_topic(topics::SCHEDULE).unwrap();
     assert_eq!(schedule, vec![common::schedule()]);
     assert_eq!(
-        schedule[0].predicted_min_clearance.to_bits(),
-        common::schedule().predicted_min_clearance.to_bits()
+        schedule[0].figures.predicted_min_clearance.to_bits(),
+        common::schedule().figures.predicted_min_clearance.to_bits()
     );
 
     // File order is call order.

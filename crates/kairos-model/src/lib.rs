@@ -1,6 +1,7 @@
 //! Planar serial arms with revolute joints: kinematics, Jacobians, joint-space and
 //! operational-space dynamics, manipulability, and the capsule geometry of the links; and
-//! the timing of a task ([`TaskTiming`]), the one vocabulary type every floor above shares.
+//! the timing of a task and a schedule's figures ([`TaskTiming`], [`ScheduleFigures`]), the
+//! vocabulary every floor above shares.
 //!
 //! Conventions (EQUATIONS.md §1): joint angles `q` are relative, the absolute angle of
 //! link `i` is `θ_i = q_1 + … + q_i` (radians, counter-clockwise from the world x axis);
@@ -32,7 +33,7 @@ pub use kinematics::Kinematics;
 pub use limits::{JointLimits, LimitViolation};
 pub use manipulability::Manipulability;
 pub use opspace::OpSpace;
-pub use timing::TaskTiming;
+pub use timing::{ScheduleFigures, TaskTiming};
 pub use torque::TorqueError;
 
 use nalgebra::{SMatrix, SVector, Vector2};

@@ -1,4 +1,4 @@
-//! The timing of one task, as every floor speaks of it: the scheduler's answer, the running
+//! The timing of one task and a schedule's figures, as every floor speaks of them: the scheduler's answer, the running
 //! plan, the run summary, the log's `/schedule` record and the Gantt chart all hold this
 //! one type (`docs/ARCHITECTURE.md`, "One type per concept").
 
@@ -27,4 +27,22 @@ impl TaskTiming {
             arrival: start + t_f,
         }
     }
+}
+
+/// A schedule's four figures, as every floor reports them: the scheduler's answer, the
+/// log's `/schedule` record and the run summary hold this one type (serialised as its four
+/// fields, flattened into the records that hold it).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct ScheduleFigures {
+    /// The last arrival [s].
+    pub makespan: f64,
+    /// Makespan ignoring collisions (minimal durations, holds, sync, after) [s].
+    pub lower_bound: f64,
+    /// Makespan when one arm moves at a time (every task at its minimal duration, in file
+    /// order, with its hold) [s].
+    pub sequential_makespan: f64,
+    /// Smallest predicted clearance between any two bodies over the whole schedule [m]
+    /// (infinite with nothing to keep apart; a log records `f64::MAX`, JSON having no
+    /// infinity).
+    pub predicted_min_clearance: f64,
 }

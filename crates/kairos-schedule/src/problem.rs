@@ -2,7 +2,7 @@
 
 use kairos_control::{Subtask, TbgController};
 use kairos_geometry::Obstacle;
-use kairos_model::{Arm, JVec, TaskTiming, Vec2};
+use kairos_model::{Arm, JVec, ScheduleFigures, TaskTiming, Vec2};
 
 /// Task `task` (from 0) of arm `arm` (from 0).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -94,15 +94,9 @@ pub struct Schedule {
     pub timelines: Vec<crate::Timeline>,
     /// Per arm, per task.
     pub tasks: Vec<Vec<ScheduledTask>>,
-    /// The last arrival [s].
-    pub makespan: f64,
-    /// Makespan ignoring collisions (minimal durations, holds, sync, after) [s].
-    pub lower_bound: f64,
-    /// Makespan when one arm moves at a time (every task at its minimal duration, in file
-    /// order, with its hold) [s].
-    pub sequential_makespan: f64,
-    /// Smallest predicted clearance between any two bodies over the whole schedule [m].
-    pub predicted_min_clearance: f64,
+    /// Makespan, its lower bound ignoring collisions, the sequential makespan and the
+    /// smallest predicted clearance.
+    pub figures: ScheduleFigures,
     /// What the optimiser found and proved (`None`: the greedy's schedule).
     pub optimize: Option<crate::OptimizeReport>,
 }

@@ -35,18 +35,22 @@ fn describe(s: &Schedule) -> String {
             );
         }
     }
-    bits(&mut out, "makespan", s.makespan);
-    bits(&mut out, "lower_bound", s.lower_bound);
-    bits(&mut out, "sequential_makespan", s.sequential_makespan);
+    bits(&mut out, "makespan", s.figures.makespan);
+    bits(&mut out, "lower_bound", s.figures.lower_bound);
+    bits(
+        &mut out,
+        "sequential_makespan",
+        s.figures.sequential_makespan,
+    );
     bits(
         &mut out,
         "predicted_min_clearance",
-        s.predicted_min_clearance,
+        s.figures.predicted_min_clearance,
     );
     // The timelines carry the certified (executed) paths: their postures fingerprint the
     // sampled execution the scheduler simulated.
     for (a, tl) in s.timelines.iter().enumerate() {
-        let end = s.makespan + 0.5;
+        let end = s.figures.makespan + 0.5;
         let postures = (0..=400).flat_map(|i| {
             let q = tl.posture(end * i as f64 / 400.0);
             q.iter().copied().collect::<Vec<_>>()

@@ -11,12 +11,12 @@ use kairos_schedule::{
 };
 
 fn check_references(s: &Schedule, dt: f64) {
-    assert!(s.lower_bound <= s.makespan + 1e-9);
-    assert!(s.makespan <= s.sequential_makespan + 1e-9);
+    assert!(s.figures.lower_bound <= s.figures.makespan + 1e-9);
+    assert!(s.figures.makespan <= s.figures.sequential_makespan + 1e-9);
     for t in s.tasks.iter().flatten() {
         assert!((t.timing.start + t.timing.t_f - t.timing.arrival).abs() < 1e-9);
         assert!(t.min_t_f <= t.timing.t_f + 1e-9);
-        assert!(t.timing.arrival <= s.makespan + 1e-9);
+        assert!(t.timing.arrival <= s.figures.makespan + 1e-9);
         // Whole ticks.
         for x in [t.timing.start, t.timing.t_f] {
             assert!((x / dt - (x / dt).round()).abs() < 1e-6, "{x}");
@@ -27,7 +27,7 @@ fn check_references(s: &Schedule, dt: f64) {
         .iter()
         .flatten()
         .fold(0.0_f64, |m, t| m.max(t.timing.arrival));
-    assert!((last - s.makespan).abs() < 1e-9);
+    assert!((last - s.figures.makespan).abs() < 1e-9);
 }
 
 #[test]
@@ -42,9 +42,9 @@ fn crossing_delays_the_left_arm_and_keeps_the_margin() {
         s.tasks[1][0].timing.start, 0.0,
         "the right arm leaves at once"
     );
-    assert!(s.predicted_min_clearance >= p.margin);
+    assert!(s.figures.predicted_min_clearance >= p.margin);
     for t in s.tasks.iter().flatten() {
-        assert!(t.predicted_clearance >= s.predicted_min_clearance);
+        assert!(t.predicted_clearance >= s.figures.predicted_min_clearance);
     }
 }
 
@@ -78,9 +78,9 @@ fn one_arm_runs_its_tasks_back_to_back_at_their_minimal_durations() {
     let t = &s.tasks[0];
     assert_eq!(t[0].timing.start, 0.0);
     assert!((t[1].timing.start - t[0].timing.arrival).abs() < 1e-9);
-    assert!((s.makespan - s.lower_bound).abs() < 1e-9);
-    assert!((s.makespan - s.sequential_makespan).abs() < 1e-9);
-    assert_eq!(s.predicted_min_clearance, f64::INFINITY);
+    assert!((s.figures.makespan - s.figures.lower_bound).abs() < 1e-9);
+    assert!((s.figures.makespan - s.figures.sequential_makespan).abs() < 1e-9);
+    assert_eq!(s.figures.predicted_min_clearance, f64::INFINITY);
 }
 
 #[test]

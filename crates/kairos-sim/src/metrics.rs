@@ -2,7 +2,7 @@
 
 use crate::trace::Sample;
 use kairos_control::TimedTask;
-use kairos_model::TaskTiming;
+use kairos_model::{ScheduleFigures, TaskTiming};
 use serde::Serialize;
 
 /// The end-effector error below which an arm counts as arrived for `time_within_1mm` [m].
@@ -158,14 +158,11 @@ impl Summary {
 /// The schedule's figures in a run summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ScheduleSummary {
-    /// Last arrival [s].
-    pub makespan: f64,
-    /// Makespan ignoring collisions [s].
-    pub lower_bound: f64,
-    /// Makespan with one arm moving at a time [s].
-    pub sequential_makespan: f64,
-    /// Smallest clearance the schedule predicts [m].
-    pub predicted_min_clearance: f64,
+    /// Makespan, its lower bound ignoring collisions, the makespan with one arm moving at
+    /// a time [s] and the smallest clearance the schedule predicts [m] (the fields
+    /// `makespan`, `lower_bound`, `sequential_makespan`, `predicted_min_clearance`).
+    #[serde(flatten)]
+    pub figures: ScheduleFigures,
     /// What the optimiser found and proved, its lower bound with collisions among it
     /// (absent for the greedy's schedule).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -175,10 +172,7 @@ pub struct ScheduleSummary {
 impl From<&kairos_schedule::Schedule> for ScheduleSummary {
     fn from(s: &kairos_schedule::Schedule) -> Self {
         Self {
-            makespan: s.makespan,
-            lower_bound: s.lower_bound,
-            sequential_makespan: s.sequential_makespan,
-            predicted_min_clearance: s.predicted_min_clearance,
+            figures: s.figures,
             optimize: s.optimize.as_ref().map(crate::report::optimize_record),
         }
     }

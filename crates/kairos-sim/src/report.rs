@@ -32,10 +32,7 @@ pub fn schedule_record(s: &Scenario, sch: &Schedule) -> ScheduleRecord {
     ScheduleRecord {
         scenario: s.name.clone(),
         margin: s.margin,
-        makespan: sch.makespan,
-        lower_bound: sch.lower_bound,
-        sequential_makespan: sch.sequential_makespan,
-        predicted_min_clearance: sch.predicted_min_clearance,
+        figures: sch.figures,
         tasks,
         optimize: sch.optimize.as_ref().map(optimize_record),
     }
@@ -51,7 +48,7 @@ pub fn finite(mut r: ScheduleRecord) -> ScheduleRecord {
             f64::MAX.copysign(v)
         }
     };
-    r.predicted_min_clearance = finite(r.predicted_min_clearance);
+    r.figures.predicted_min_clearance = finite(r.figures.predicted_min_clearance);
     for t in &mut r.tasks {
         t.predicted_clearance = finite(t.predicted_clearance);
     }

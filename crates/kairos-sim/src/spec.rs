@@ -26,7 +26,7 @@ use std::sync::atomic::AtomicUsize;
 /// let resolved = kairos_sim::resolve(&scenario)?;
 /// let spec = kairos_sim::RunSpec::new(&scenario, &resolved);
 /// let ended = spec.execute(kairos_sim::Parts::default())?;
-/// println!("makespan {:?}", ended.summary.schedule.map(|s| s.makespan));
+/// println!("makespan {:?}", ended.summary.schedule.map(|s| s.figures.makespan));
 /// # Ok(())
 /// # }
 /// ```

@@ -51,12 +51,12 @@ pub fn schedule(s: &Scenario, sch: &kairos_schedule::Schedule) -> String {
     wl!(
         out,
         "  makespan {:.3} s; lower bound (no collisions) {:.3} s ({:.2}x); sequential {:.3} s ({:.2}x); predicted min clearance {:.4} m",
-        sch.makespan,
-        sch.lower_bound,
-        sch.makespan / sch.lower_bound.max(f64::MIN_POSITIVE),
-        sch.sequential_makespan,
-        sch.makespan / sch.sequential_makespan.max(f64::MIN_POSITIVE),
-        sch.predicted_min_clearance
+        sch.figures.makespan,
+        sch.figures.lower_bound,
+        sch.figures.makespan / sch.figures.lower_bound.max(f64::MIN_POSITIVE),
+        sch.figures.sequential_makespan,
+        sch.figures.makespan / sch.figures.sequential_makespan.max(f64::MIN_POSITIVE),
+        sch.figures.predicted_min_clearance
     );
     if let Some(o) = &sch.optimize {
         wl!(

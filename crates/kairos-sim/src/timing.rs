@@ -70,7 +70,7 @@ impl Timing {
                 arm.timed_tasks_at(&times)
             })
             .collect();
-        let end = schedule.makespan;
+        let end = schedule.figures.makespan;
         let duration = if s.duration_given {
             if s.duration + 0.5 * s.dt < end {
                 return Err(s.origin.error(

@@ -255,7 +255,7 @@ fn a_pause_in_the_four_arm_cell_keeps_every_task_group_and_margin() {
         }
     }
     println!("a1 joint 2 peak {peak:.3} N m at {when:.3} s");
-    let planned = summary.schedule.as_ref().unwrap().makespan;
+    let planned = summary.schedule.as_ref().unwrap().figures.makespan;
     let actual = summary
         .arms
         .iter()

@@ -55,14 +55,14 @@ fn check_cell(seed: u64) -> Cell {
     let dt = s.dt;
     // References: LB ≤ makespan ≤ sequential.
     assert!(
-        schedule.makespan >= schedule.lower_bound - 1e-9,
+        schedule.figures.makespan >= schedule.figures.lower_bound - 1e-9,
         "seed {seed}: below the lower bound"
     );
     assert!(
-        schedule.makespan <= schedule.sequential_makespan + 1e-9,
+        schedule.figures.makespan <= schedule.figures.sequential_makespan + 1e-9,
         "seed {seed}: worse than sequential ({} > {})",
-        schedule.makespan,
-        schedule.sequential_makespan
+        schedule.figures.makespan,
+        schedule.figures.sequential_makespan
     );
     // The scheduler certifies the sampled execution itself (it re-plans on the executed
     // paths), so the run must follow its timelines; measure the link-point travel between
@@ -133,7 +133,7 @@ fn check_cell(seed: u64) -> Cell {
     }
     Cell {
         feasible: true,
-        ratio: schedule.makespan / schedule.lower_bound,
+        ratio: schedule.figures.makespan / schedule.figures.lower_bound,
         deviation,
         torque,
     }
@@ -225,7 +225,7 @@ fn a_passed_pair_check_holds_between_its_samples() {
             continue;
         };
         let tl = &schedule.timelines;
-        let end = schedule.makespan;
+        let end = schedule.figures.makespan;
         for a in 0..tl.len() {
             for b in a + 1..tl.len() {
                 let mut t = 0.0;

@@ -188,7 +188,7 @@ impl Metrics {
             makespan_ratio: s
                 .schedule
                 .as_ref()
-                .map(|sch| sch.makespan / sch.lower_bound),
+                .map(|sch| sch.figures.makespan / sch.figures.lower_bound),
             min_clearance,
             contacts,
             peak_torque_ratio,
@@ -236,10 +236,10 @@ fn non_finite(s: &Summary) -> u64 {
     let mut values: Vec<f64> = Vec::new();
     if let Some(sch) = &s.schedule {
         values.extend([
-            sch.makespan,
-            sch.lower_bound,
-            sch.sequential_makespan,
-            sch.predicted_min_clearance,
+            sch.figures.makespan,
+            sch.figures.lower_bound,
+            sch.figures.sequential_makespan,
+            sch.figures.predicted_min_clearance,
         ]);
     }
     for p in &s.clearance {

@@ -100,10 +100,12 @@ pub fn schedule() -> ScheduleRecord {
     ScheduleRecord {
         scenario: "scenarios/test.toml".into(),
         margin: 0.05,
-        makespan: 1.0,
-        lower_bound: 0.9,
-        sequential_makespan: 2.0,
-        predicted_min_clearance: 0.123_456_789_012_345_6,
+        figures: kairos_log::ScheduleFigures {
+            makespan: 1.0,
+            lower_bound: 0.9,
+            sequential_makespan: 2.0,
+            predicted_min_clearance: 0.123_456_789_012_345_6,
+        },
         tasks: (0..ARMS.len())
             .map(|i| ScheduleEntry {
                 arm: ARMS[i].into(),

@@ -80,12 +80,12 @@ pub fn gantt_of_run(
         rows,
         syncs,
         afters,
-        makespan: schedule.map_or(last_arrival, |s| s.makespan),
-        lower_bound: schedule.map(|s| s.lower_bound),
+        makespan: schedule.map_or(last_arrival, |s| s.figures.makespan),
+        lower_bound: schedule.map(|s| s.figures.lower_bound),
         proven_bound: schedule
             .and_then(|s| s.optimize)
             .map(|o| (o.lower_bound, o.proven)),
-        sequential: schedule.map(|s| s.sequential_makespan),
+        sequential: schedule.map(|s| s.figures.sequential_makespan),
         margin: scenario.margin,
         end: timing.duration,
         clearance: clearance.filter(|c| !c.points.is_empty()),

@@ -40,7 +40,7 @@ use crate::Path;
 use crate::check;
 use crate::problem::{Problem, Schedule, ScheduleError, ScheduledTask, TaskRef};
 use crate::timeline::{Motion, Timeline};
-use kairos_model::TaskTiming;
+use kairos_model::{ScheduleFigures, TaskTiming};
 use std::collections::BTreeMap;
 use std::sync::Arc;
 
@@ -215,10 +215,12 @@ fn assemble(
     Schedule {
         timelines,
         tasks,
-        makespan: makespan(placed, dt),
-        lower_bound,
-        sequential_makespan: sequential,
-        predicted_min_clearance: overall,
+        figures: ScheduleFigures {
+            makespan: makespan(placed, dt),
+            lower_bound,
+            sequential_makespan: sequential,
+            predicted_min_clearance: overall,
+        },
         optimize,
     }
 }

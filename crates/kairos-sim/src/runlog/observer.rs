@@ -239,10 +239,10 @@ impl LogObserver {
                     e.timing.arrival = m.new_arrival;
                 }
             }
-            rec.makespan = rec
+            rec.figures.makespan = rec
                 .tasks
                 .iter()
-                .fold(rec.makespan, |a, e| a.max(e.timing.arrival));
+                .fold(rec.figures.makespan, |a, e| a.max(e.timing.arrival));
             let written = self.log.schedule(&rec);
             self.record(written);
             self.published = Some(rec);
