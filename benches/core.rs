@@ -8,23 +8,14 @@
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use kairos_model::{Arm, JVec, JointState, Link, OpSpace, Vec2, jvec};
+use kairos_model::{Arm, JVec, JointState, OpSpace, jvec};
 use kairos_plant::{ExactPlant, Held, Plant};
 use kairos_scenario::Scenario;
 use std::hint::black_box;
 use std::path::Path;
 
 fn arm(n: usize) -> Arm {
-    let links: Vec<Link> = (0..n)
-        .map(|i| Link {
-            length: 1.0 - 0.05 * i as f64,
-            mass: 1.0,
-            com: 0.4,
-            inertia: 0.05,
-            radius: 0.05,
-        })
-        .collect();
-    Arm::new(Vec2::zeros(), &links, Vec2::new(0.0, -9.81)).expect("valid arm")
+    kairos_test_support::paper::bench_arm(n)
 }
 
 fn model(c: &mut Criterion) {

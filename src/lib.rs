@@ -13,6 +13,7 @@
 //! | `rapier_plant` | the same cell on the rapier2d plant (feature `rapier`) |
 //! | `small_sweep` | a sweep of a few variants, its result table read back |
 //! | `read_log` | a run logged to MCAP, the log read back and its physics recomputed |
+//! | `model_terms` | the model terms of the benched arms as JSON (`benches/peers/peers.py` checks MuJoCo and pinocchio against them) |
 //!
 //! The crates, floor by floor (`docs/ARCHITECTURE.md`): [`model`], [`geometry`],
 //! [`control`], [`contract`], [`plant`], [`scenario`], [`schedule`], [`log`], [`files`],
@@ -39,14 +40,15 @@ pub use kairos_sweep as sweep;
 pub mod prelude {
     pub use kairos_contract::{CommandSource, Coupling, Plant, PlantKind, PlantSpec};
     pub use kairos_log::{LogFile, LogOptions};
+    pub use kairos_model::{ScheduleFigures, TaskTiming};
     pub use kairos_scenario::{Scenario, ScenarioError};
     pub use kairos_schedule::{Schedule, ScheduledTask};
     pub use kairos_sim::metrics::{ArmSummary, Summary, TaskSummary};
     pub use kairos_sim::runlog::{LogObserver, RunInfo, inspect};
     pub use kairos_sim::trace::{Sample, Trace};
     pub use kairos_sim::{
-        Ended, Fanout, Local, Observer, Recorder, Resolved, Run, RunError, Stop, TickView, Timing,
-        exact_plant, plant, resolve, run_recorded,
+        Ended, Fanout, Local, Observer, Parts, Recorder, Resolved, Run, RunError, RunSpec, Stop,
+        TickView, Timing, Verdict, exact_plant, plant, resolve, run_recorded,
     };
     pub use kairos_sweep::{Row, Status, Sweep, execute as run_sweep};
 }

@@ -92,3 +92,32 @@ fn read_log_recomputes_the_runs_own_summary() {
         "{out}"
     );
 }
+
+#[test]
+fn model_terms_prints_both_benched_arms_with_a_symmetric_positive_mass_matrix() {
+    // What benches/peers/peers.py builds the peers from: the numbers must be the model's.
+    let out = example("model_terms", &[]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let arms = v["arms"].as_array().unwrap();
+    let names: Vec<&str> = arms.iter().map(|a| a["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["model bench", "paper case 3"]);
+    for a in arms {
+        let m: Vec<Vec<f64>> = serde_json::from_value(a["M"].clone()).unwrap();
+        assert_eq!(m.len(), 3);
+        // Symmetric to round-off (its two triangles are summed in different orders).
+        let scale = m.iter().flatten().fold(0.0_f64, |s, x| s.max(x.abs()));
+        for i in 0..3 {
+            assert!(m[i][i] > 0.0, "{m:?}");
+            for j in 0..3 {
+                assert!(
+                    (m[i][j] - m[j][i]).abs() <= 1e-14 * scale,
+                    "M not symmetric: {m:?}"
+                );
+            }
+        }
+        let jac: Vec<Vec<f64>> = serde_json::from_value(a["J"].clone()).unwrap();
+        assert!(jac.len() == 2 && jac.iter().all(|r| r.len() == 3));
+        let g: Vec<f64> = serde_json::from_value(a["g"].clone()).unwrap();
+        assert!(g.len() == 3 && g.iter().all(|x| x.is_finite()), "{g:?}");
+    }
+}

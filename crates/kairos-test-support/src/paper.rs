@@ -40,6 +40,25 @@ pub fn arm(base: Vec2) -> Arm {
     }
 }
 
+/// The core benches' arm of `n` links (`benches/core.rs`, `benches/peers/model_terms.rs`):
+/// link `i` 1 − 0.05 i m long, 1 kg, its centre of mass 0.4 m along it, 0.05 kg·m², under
+/// 9.81 m/s² along −y.
+pub fn bench_arm(n: usize) -> Arm {
+    let links: Vec<Link> = (0..n)
+        .map(|i| Link {
+            length: 1.0 - 0.05 * i as f64,
+            mass: 1.0,
+            com: 0.4,
+            inertia: 0.05,
+            radius: 0.05,
+        })
+        .collect();
+    match Arm::new(Vec2::zeros(), &links, Vec2::new(0.0, -9.81)) {
+        Ok(arm) => arm,
+        Err(e) => panic!("the bench arm is valid: {e}"),
+    }
+}
+
 /// The arm's `q0`, `links` and `controller` lines of an `[[arms]]` table, as in
 /// `scenarios/paper/case1.toml` (a literal, for `concat!` in constant scenario texts).
 #[macro_export]
