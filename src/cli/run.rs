@@ -189,8 +189,10 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         &flag,
         ticks,
     ) {
-        Ok(e) => e,
-        Err(e) => return Err(outputs.failed_run(args, run_failure(path, e))),
+        // nothing ran: the outputs are dropped unfinished (no file under a final name)
+        Err(start) => return Err(run_failure(path, start)),
+        Ok(Err(e)) => return Err(outputs.failed_run(args, run_failure(path, e))),
+        Ok(Ok(e)) => e,
     };
     out!("{}", kairos_sim::text::summary(&ended.summary));
     let failed = outputs.write(path, args, &spec, &out, &ended);
@@ -276,6 +278,8 @@ fn check_log_rates(args: &RunArgs) -> Result<(), Failure> {
 
 /// Runs the spec on `plant` with the arm processes (`multi`) or in-process, every output
 /// and the progress bar watching; the processes are stopped and reaped before it returns.
+/// The outer error: the command source could not start (nothing ran, no output is kept);
+/// the inner: the run failed after it started (the CSV rows up to there are kept).
 fn execute(
     spec: &RunSpec<'_>,
     plant: &mut dyn kairos_contract::Plant,
@@ -284,7 +288,7 @@ fn execute(
     info: &RunInfo,
     flag: &AtomicUsize,
     ticks: u64,
-) -> Result<kairos_sim::Ended, RunError> {
+) -> Result<Result<kairos_sim::Ended, RunError>, RunError> {
     let (scenario, timing) = (spec.scenario(), spec.timing());
     let mut observer = Fanout::default();
     if let Some(c) = outputs.csv.as_mut() {
@@ -326,7 +330,7 @@ fn execute(
     // The arm processes stop and are reaped here (nothing to stop without the runtime).
     #[allow(clippy::drop_non_drop)]
     drop(arms);
-    ended
+    Ok(ended)
 }
 
 /// What watches a run for its outputs: the CSV files, the trace the figures are drawn

@@ -35,6 +35,7 @@ pub struct RunSpec<'a> {
     scenario: &'a Scenario,
     resolved: &'a Resolved,
     retime: bool,
+    online: bool,
 }
 
 /// What a run is given beyond its spec; each part has the run's default when `None` (the
@@ -70,6 +71,7 @@ impl<'a> RunSpec<'a> {
             scenario,
             resolved,
             retime: true,
+            online: true,
         }
     }
 
@@ -77,6 +79,15 @@ impl<'a> RunSpec<'a> {
     #[must_use]
     pub fn retime(mut self, on: bool) -> Self {
         self.retime = on;
+        self
+    }
+
+    /// Whether the run is given the schedule, so that a disturbance or a hold re-times the
+    /// cell online on its paths (default on). Off, only the disturbed arm's own tasks move:
+    /// `kairos bench` runs so, its figures measuring the runtime and not the re-timer.
+    #[must_use]
+    pub fn online(mut self, on: bool) -> Self {
+        self.online = on;
         self
     }
 
@@ -90,7 +101,8 @@ impl<'a> RunSpec<'a> {
         &self.resolved.timing
     }
 
-    /// The schedule the timing came from (`None` for a cell with an APF arm).
+    /// The schedule the timing came from (`None` for a cell with an APF arm, or a timing
+    /// taken as written).
     pub fn schedule(&self) -> Option<&'a kairos_schedule::Schedule> {
         self.resolved.schedule.as_ref()
     }
@@ -137,7 +149,7 @@ impl<'a> RunSpec<'a> {
     /// The errors of [`Run::execute`].
     pub fn execute(&self, parts: Parts<'_>) -> Result<Ended, RunError> {
         let mut run = Run::new(self.scenario, self.timing())
-            .schedule(self.schedule())
+            .schedule(self.schedule().filter(|_| self.online))
             .retime(self.retime);
         if let Some(p) = parts.plant {
             run = run.plant(p);

@@ -29,7 +29,7 @@ use std::time::Duration;
 #[derive(Debug, thiserror::Error)]
 pub enum BenchError {
     /// The bench cell did not load or schedule (a bench option out of its range).
-    #[error("bench cell: {0}")]
+    #[error(transparent)]
     Scenario(#[from] ScenarioError),
     /// The run failed: its processes, its controllers, its plant.
     #[error(transparent)]
@@ -44,16 +44,16 @@ pub enum BenchError {
     #[error("no log written")]
     NoLog,
     /// The log could not be created.
-    #[error("log: {0}")]
+    #[error(transparent)]
     LogStart(#[from] StartError),
     /// The log could not be finished.
-    #[error("log: {0}")]
+    #[error(transparent)]
     LogWrite(#[from] WriteError),
     /// The finished log could not be read back.
-    #[error("log: {0}")]
+    #[error(transparent)]
     LogOpen(#[from] OpenError),
     /// The temporary log could not be removed.
-    #[error("log: {0}")]
+    #[error("removing the bench log: {0}")]
     Io(#[from] std::io::Error),
 }
 
@@ -115,7 +115,9 @@ fn run_logged(
     let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
     let s = Scenario::parse(&label, cell(arms, duration))?;
     let resolved = crate::resolve(&s)?;
-    let spec = RunSpec::new(&s, &resolved);
+    // without the schedule: a held arm re-times only itself, not the cell (the figures
+    // measure the runtime, not the re-timer)
+    let spec = RunSpec::new(&s, &resolved).online(false);
     let mut plant = spec.plant()?;
     let mut observer = match log {
         Some((p, compression)) => Some(spec.log(

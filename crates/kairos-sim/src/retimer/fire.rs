@@ -215,7 +215,6 @@ impl Retimer {
                     plan.stand(arm, None);
                 }
                 self.no_brake[arm] = None;
-                // it braked on its path: it rises on it again
                 // it braked on its path: it rises on it again — no earlier than its
                 // partners were last re-timed for (a motion is slowed, never sped up)
                 if let Some(task) = self.braking[arm] {
