@@ -7,7 +7,7 @@
 use kairos::prelude::*;
 use std::path::PathBuf;
 
-/// Each arm's peak end-effector speed [m/s] and its time [s].
+/// Each arm's peak end-effector speed [m/s] and its time \[s\].
 struct PeakSpeed {
     peaks: Vec<(f64, f64)>,
     ticks: u64,

@@ -22,7 +22,7 @@ pub struct Contact {
     /// The second body.
     pub b: ContactBody,
     /// The largest penetration depth of the pair's contact points at the end of the step,
-    /// `≥ 0` [m] (0 for bodies held just apart by the solver's speculative contacts). This
+    /// `≥ 0` \[m\] (0 for bodies held just apart by the solver's speculative contacts). This
     /// is rapier's own figure, which may lag by up to its contact-recycling distance while a
     /// pair barely moves; the signed clearance of `kairos-geometry` is the measurement.
     pub penetration: f64,

@@ -13,7 +13,7 @@ pub enum FaultKind {
     },
     /// It stopped answering (killed by the world).
     Hung {
-        /// How long it had been silent [ms].
+        /// How long it had been silent \[ms\].
         silent_ms: f64,
     },
 }
@@ -27,12 +27,12 @@ pub struct Fault {
     pub index: usize,
     /// The tick whose command it did not give.
     pub tick: u64,
-    /// Simulated time of that tick [s].
+    /// Simulated time of that tick \[s\].
     pub t: f64,
     /// How.
     #[serde(flatten)]
     pub kind: FaultKind,
-    /// From the request it did not answer to the detection [ms].
+    /// From the request it did not answer to the detection \[ms\].
     pub detected_after_ms: f64,
 }
 

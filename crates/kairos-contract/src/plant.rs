@@ -15,7 +15,7 @@ pub enum PlantError {
         arm: usize,
         /// What was not finite.
         what: &'static str,
-        /// Time [s].
+        /// Time \[s\].
         t: f64,
     },
     /// The torque law failed.
@@ -30,7 +30,7 @@ pub enum PlantError {
 
 /// Joint torques for an arm at an instant of a step.
 pub trait TorqueLaw {
-    /// The torque on arm `arm` at absolute time `t` [s] in state `state`.
+    /// The torque on arm `arm` at absolute time `t` \[s\] in state `state`.
     ///
     /// # Errors
     /// [`PlantError::Law`] when no torque can be given for the arm (its controller refused
@@ -64,9 +64,9 @@ pub trait Plant {
     fn state(&self, arm: usize) -> &JointState;
     /// Ticks taken so far.
     fn tick(&self) -> u64;
-    /// Step length [s].
+    /// Step length \[s\].
     fn dt(&self) -> f64;
-    /// Simulated time `tick · dt` [s].
+    /// Simulated time `tick · dt` \[s\].
     fn time(&self) -> f64 {
         self.tick() as f64 * self.dt()
     }

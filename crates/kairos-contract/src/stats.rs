@@ -10,11 +10,11 @@ use serde::Serialize;
 pub struct Latency {
     /// Samples.
     pub samples: u64,
-    /// Median [µs].
+    /// Median \[µs\].
     pub p50_us: f64,
-    /// 99th percentile [µs].
+    /// 99th percentile \[µs\].
     pub p99_us: f64,
-    /// Maximum [µs].
+    /// Maximum \[µs\].
     pub max_us: f64,
 }
 
@@ -49,11 +49,11 @@ pub struct RuntimeStats {
     /// The world's scheduling class: `normal`, `SCHED_FIFO 10`, or `normal (SCHED_FIFO 10
     /// refused: …)` where the kernel did not permit it (the arms ask for the same).
     pub scheduling: String,
-    /// Real-time rate [Hz] (`null` in lock-step).
+    /// Real-time rate \[Hz\] (`null` in lock-step).
     pub rate_hz: Option<f64>,
     /// Ticks run.
     pub ticks: u64,
-    /// Wall time from tick 0 to the end [s].
+    /// Wall time from tick 0 to the end \[s\].
     pub wall_s: f64,
     /// Ticks per second of wall time.
     pub ticks_per_s: f64,
@@ -62,7 +62,7 @@ pub struct RuntimeStats {
     /// Ticks where the machine stalled the world: it woke more than a period late, or its
     /// own wait loop stood still for more than half a period.
     pub world_stalls: u64,
-    /// The longest standstill of the world's wait loop [µs].
+    /// The longest standstill of the world's wait loop \[µs\].
     pub world_max_gap_us: f64,
     /// Per arm.
     pub arms: Vec<ArmStats>,

@@ -17,7 +17,7 @@ pub enum ControlError {
     /// operational-space inertia does not exist.
     #[error("kinematic singularity at t = {t} s: the end effector has lost a direction of motion")]
     Singular {
-        /// Time of the evaluation [s].
+        /// Time of the evaluation \[s\].
         t: f64,
     },
     /// The state or the computed torque is not finite.
@@ -25,7 +25,7 @@ pub enum ControlError {
     NonFinite {
         /// What was not finite.
         what: &'static str,
-        /// Time of the evaluation [s].
+        /// Time of the evaluation \[s\].
         t: f64,
     },
 }

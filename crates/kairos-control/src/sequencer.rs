@@ -7,7 +7,7 @@ use crate::warp::{TimeMap, WarpError};
 use crate::{Command, ControlError, Controller, Phase, Subtask, Tbg, TimeScale};
 use kairos_model::{Arm, JVec, JointState, MAX_JOINTS, Vec2};
 
-/// How far a task may start before the previous one's arrival [s]: the round-off of a
+/// How far a task may start before the previous one's arrival \[s\]: the round-off of a
 /// start computed as a sum of tick times (`1.269 + 0.793 = 2.0620000000000003`, the next
 /// start snapped to the tick 2.062), a nanosecond, far below any tick.
 pub const START_SLACK: f64 = 1e-9;
@@ -18,17 +18,17 @@ pub const START_SLACK: f64 = 1e-9;
 /// arrival is by definition `start + t_f` ([`TimedTask::timing`] gives that timing).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimedTask {
-    /// End-effector goal in the world frame [m].
+    /// End-effector goal in the world frame \[m\].
     #[serde(with = "xy")]
     pub goal: Vec2,
-    /// Start time [s], absolute.
+    /// Start time \[s\], absolute.
     pub start: f64,
-    /// Duration [s]: the end effector arrives at `start + t_f`.
+    /// Duration \[s\]: the end effector arrives at `start + t_f`.
     pub t_f: f64,
 }
 
 impl TimedTask {
-    /// Absolute arrival time [s].
+    /// Absolute arrival time \[s\].
     pub fn arrival(&self) -> f64 {
         self.start + self.t_f
     }
@@ -63,11 +63,11 @@ pub enum Retime {
     Warp {
         /// Task index (from 0).
         task: usize,
-        /// Start of the blend, a tick time [s].
+        /// Start of the blend, a tick time \[s\].
         t0: f64,
-        /// Blend window [s].
+        /// Blend window \[s\].
         window: f64,
-        /// New arrival [s].
+        /// New arrival \[s\].
         arrival: f64,
     },
     /// Task `task` runs as a new motion from `start` for `t_f` (a task not yet started, or
@@ -75,9 +75,9 @@ pub enum Retime {
     Restart {
         /// Task index (from 0).
         task: usize,
-        /// New start [s].
+        /// New start \[s\].
         start: f64,
-        /// New duration [s].
+        /// New duration \[s\].
         t_f: f64,
     },
     /// Like `Restart`, for an arm that is not quite at rest: a TBG motion starts from rest
@@ -89,9 +89,9 @@ pub enum Retime {
     Resume {
         /// Task index (from 0).
         task: usize,
-        /// New start [s].
+        /// New start \[s\].
         start: f64,
-        /// New duration [s].
+        /// New duration \[s\].
         t_f: f64,
         /// Joint rates at `start` [rad/s] (unused joints 0).
         residual: [f64; MAX_JOINTS],
@@ -104,13 +104,13 @@ pub enum Retime {
     Stop {
         /// Task index (from 0).
         task: usize,
-        /// Start of the braking, a tick time [s].
+        /// Start of the braking, a tick time \[s\].
         t0: f64,
         /// Braking rate [1/s].
         rate: f64,
         /// The braking tail's rate [1/s] (`crate::warp::Profile`).
         tail: f64,
-        /// Start of the rise [s], if known.
+        /// Start of the rise \[s\], if known.
         resume: Option<f64>,
     },
     /// Task `task`, standing on an open stop, rises back to speed from `at` (braking or
@@ -118,7 +118,7 @@ pub enum Retime {
     Go {
         /// Task index (from 0).
         task: usize,
-        /// Start of the rise [s].
+        /// Start of the rise \[s\].
         at: f64,
     },
 }
@@ -317,7 +317,7 @@ impl ArmController {
         self.tasks.iter().map(|p| &p.task)
     }
 
-    /// Task `k`'s actual arrival [s] (its planned `start + t_f` unless re-timed).
+    /// Task `k`'s actual arrival \[s\] (its planned `start + t_f` unless re-timed).
     pub fn arrival(&self, k: usize) -> Option<f64> {
         self.tasks.get(k).map(|p| p.arrival)
     }
@@ -422,7 +422,7 @@ impl ArmController {
         )
     }
 
-    /// The torque command at absolute time `t` [s] for the arm's state.
+    /// The torque command at absolute time `t` \[s\] for the arm's state.
     ///
     /// # Errors
     /// [`ControlError::NonFinite`] when the state, the mass matrix (APF) or the torque is not

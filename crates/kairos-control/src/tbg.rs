@@ -36,7 +36,7 @@ pub struct TbgPoint {
 }
 
 impl Tbg {
-    /// A generator with exponent `β ∈ (0, 1)` reaching zero at `t_f > 0` [s].
+    /// A generator with exponent `β ∈ (0, 1)` reaching zero at `t_f > 0` \[s\].
     ///
     /// # Errors
     /// [`ControlError::Parameter`] when `beta` does not lie in `(0, 1)` or `t_f` is not positive
@@ -77,7 +77,7 @@ impl Tbg {
         self.beta
     }
 
-    /// The arrival time `t_f` [s].
+    /// The arrival time `t_f` \[s\].
     pub fn t_f(&self) -> f64 {
         self.t_f
     }

@@ -58,12 +58,12 @@
 
 use crate::TbgController;
 
-/// Longest warp window [s]: the measured torque bump `≈ 1.5 |r − 1| |M q̇| / w` stays near
+/// Longest warp window \[s\]: the measured torque bump `≈ 1.5 |r − 1| |M q̇| / w` stays near
 /// the unwarped torque rate for `w` of 0.2–0.5 s on the paper arm (`notes/retiming.md`);
 /// a longer window only delays the re-timing's effect.
 pub const WINDOW: f64 = 0.25;
 
-/// Shortest warp window [s]: below it the bump grows past 3.7 N·m on the paper arm
+/// Shortest warp window \[s\]: below it the bump grows past 3.7 N·m on the paper arm
 /// (`w = 0.05 s`) and a re-timing is refused.
 pub const MIN_WINDOW: f64 = 0.05;
 
@@ -110,11 +110,11 @@ pub struct Profile {
     v_a: f64,
     beta: f64,
     gamma: f64,
-    /// `∫ P` over the first stage [s].
+    /// `∫ P` over the first stage \[s\].
     f_a: f64,
-    /// `P(window) = FLOOR` [s].
+    /// `P(window) = FLOOR` \[s\].
     window: f64,
-    /// `P(deep) = DEEP` [s].
+    /// `P(deep) = DEEP` \[s\].
     deep: f64,
 }
 
@@ -170,7 +170,7 @@ impl Profile {
         hi
     }
 
-    /// Braking window: from `P = 1` to [`FLOOR`] [s].
+    /// Braking window: from `P = 1` to [`FLOOR`] \[s\].
     pub fn window(&self) -> f64 {
         self.window
     }
@@ -207,9 +207,9 @@ impl Profile {
 /// direction is all in a tiny `q̇`, would turn it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Stop {
-    /// Start of the braking, absolute [s].
+    /// Start of the braking, absolute \[s\].
     pub t0: f64,
-    /// `φ(t0)` [s].
+    /// `φ(t0)` \[s\].
     pub phi0: f64,
     /// `φ'(t0)`, the rate it brakes from and rises back to.
     pub r0: f64,
@@ -217,10 +217,10 @@ pub struct Stop {
     pub k: f64,
     /// The tail's rate [1/s].
     pub tail: f64,
-    /// Start of the rising window [s], which ends at `t_e = resume + window` (`None`: it
+    /// Start of the rising window \[s\], which ends at `t_e = resume + window` (`None`: it
     /// stands until told, [`TimeMap::go`]).
     pub resume: Option<f64>,
-    /// Where the rise's term begins [s].
+    /// Where the rise's term begins \[s\].
     rise_from: f64,
     /// `F(t_e − rise_from)`, the rise's term's integral to its start (0 while open).
     f_from: f64,
@@ -228,17 +228,17 @@ pub struct Stop {
 }
 
 impl Stop {
-    /// Length of the braking window, and of the rising one [s].
+    /// Length of the braking window, and of the rising one \[s\].
     pub fn window(&self) -> f64 {
         self.profile.window()
     }
 
-    /// End of the braking window [s].
+    /// End of the braking window \[s\].
     pub fn braked(&self) -> f64 {
         self.t0 + self.window()
     }
 
-    /// End of the rise (∞ while it stands for a time not known) [s].
+    /// End of the rise (∞ while it stands for a time not known) \[s\].
     pub fn window_end(&self) -> f64 {
         self.resume.map_or(f64::INFINITY, |r| r + self.window())
     }
@@ -293,7 +293,7 @@ pub enum Piece {
 }
 
 impl Piece {
-    /// Start [s].
+    /// Start \[s\].
     pub fn t0(&self) -> f64 {
         match self {
             Piece::Blend(s) => s.t0,
@@ -338,15 +338,15 @@ impl Piece {
 /// One piece of a [`TimeMap`]: from `t0` the rate blends from `r0` to `r1` over `w`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Segment {
-    /// Start of the blend, absolute [s].
+    /// Start of the blend, absolute \[s\].
     pub t0: f64,
-    /// `φ(t0)`, planned time [s].
+    /// `φ(t0)`, planned time \[s\].
     pub phi0: f64,
     /// `φ'(t0)`.
     pub r0: f64,
     /// `φ'` after the window.
     pub r1: f64,
-    /// Window length [s].
+    /// Window length \[s\].
     pub w: f64,
 }
 
@@ -370,7 +370,7 @@ impl Segment {
         (phi, self.r0 + dr * sigma, dr * dsigma / self.w)
     }
 
-    /// End of the blend [s].
+    /// End of the blend \[s\].
     pub fn window_end(&self) -> f64 {
         self.t0 + self.w
     }
@@ -382,9 +382,9 @@ pub enum WarpError {
     /// The window would start inside the previous one (`φ''` would jump).
     #[error("a re-timing at t = {t0} s starts inside the previous warp window (until {busy} s)")]
     Overlap {
-        /// Requested start [s].
+        /// Requested start \[s\].
         t0: f64,
-        /// End of the previous window [s].
+        /// End of the previous window \[s\].
         busy: f64,
     },
     /// No positive rate reaches the planned arrival at the new one with this window.
@@ -392,11 +392,11 @@ pub enum WarpError {
         "no increasing time map reaches the planned arrival at {arrival} s from t = {t0} s with a {w} s window"
     )]
     Unreachable {
-        /// Start [s].
+        /// Start \[s\].
         t0: f64,
-        /// Requested new arrival [s].
+        /// Requested new arrival \[s\].
         arrival: f64,
-        /// Window [s].
+        /// Window \[s\].
         w: f64,
     },
     /// A stop's braking rate or resume time is not usable.
@@ -404,7 +404,7 @@ pub enum WarpError {
         "a stop at t = {t0} s needs a positive finite braking rate and a resume after it (rate {k} /s)"
     )]
     BadStop {
-        /// Requested start [s].
+        /// Requested start \[s\].
         t0: f64,
         /// Requested braking rate [1/s].
         k: f64,
@@ -412,7 +412,7 @@ pub enum WarpError {
     /// A resume with no stop standing.
     #[error("a resume at t = {at} s, but the motion is not standing on an open stop")]
     NotStopped {
-        /// Requested resume [s].
+        /// Requested resume \[s\].
         at: f64,
     },
 }
@@ -448,7 +448,7 @@ impl TimeMap {
         }
     }
 
-    /// End of the last window (−∞ for the identity, ∞ while a stop stands open) [s].
+    /// End of the last window (−∞ for the identity, ∞ while a stop stands open) \[s\].
     pub fn busy_until(&self) -> f64 {
         self.pieces
             .last()
@@ -623,7 +623,7 @@ impl TimeMap {
 }
 
 /// Distance before its arrival at which a TBG motion's rate reaches its cap,
-/// `p / ((1 − β) a_max)` [s] (asymptotically; warped or not).
+/// `p / ((1 − β) a_max)` \[s\] (asymptotically; warped or not).
 pub fn cap_distance(c: &TbgController) -> f64 {
     c.p / ((1.0 - c.beta) * c.a_max)
 }

@@ -11,18 +11,18 @@ use parry2d_f64::shape::{Cuboid, Segment};
 pub enum Obstacle {
     /// A disc.
     Circle {
-        /// Centre [m].
+        /// Centre \[m\].
         center: Vec2,
-        /// Radius [m].
+        /// Radius \[m\].
         radius: f64,
     },
     /// A rectangle.
     Box {
-        /// Centre [m].
+        /// Centre \[m\].
         center: Vec2,
-        /// Half side lengths along its own axes [m].
+        /// Half side lengths along its own axes \[m\].
         half_extents: Vec2,
-        /// Rotation of its axes from the world x axis [rad].
+        /// Rotation of its axes from the world x axis \[rad\].
         angle: f64,
     },
 }
@@ -35,7 +35,7 @@ impl Obstacle {
         }
     }
 
-    /// Signed distance from a point to the obstacle's surface (negative inside) [m].
+    /// Signed distance from a point to the obstacle's surface (negative inside) \[m\].
     pub fn point_distance(&self, p: Vec2) -> f64 {
         match self {
             Obstacle::Circle { center, radius } => (p - center).norm() - radius,

@@ -12,7 +12,7 @@ use parry2d_f64::shape::Segment;
 /// result; not to be confused with `kairos_control::Clearance`, the null-space subtask).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Proximity {
-    /// Signed clearance between the surfaces [m]: negative when overlapping.
+    /// Signed clearance between the surfaces \[m\]: negative when overlapping.
     pub distance: f64,
     /// Link of the first body (from 0) where the clearance is smallest.
     pub link: usize,

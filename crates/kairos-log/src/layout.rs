@@ -40,15 +40,15 @@ pub struct LayoutSpec {
     pub scenario: String,
     /// The arms, scenario order.
     pub arms: Vec<LayoutArm>,
-    /// The clearance margin [m].
+    /// The clearance margin \[m\].
     pub margin: f64,
     /// Names of the arm–arm pairs on `/clearance` (`"left-right"`).
     pub arm_pairs: Vec<String>,
     /// Names of the arm–obstacle pairs on `/clearance` (`"left-obstacle 0"`).
     pub obstacle_pairs: Vec<String>,
-    /// Centre of the cell in the world plane [m] (the 3D view's target).
+    /// Centre of the cell in the world plane \[m\] (the 3D view's target).
     pub centre: [f64; 2],
-    /// Extent of the cell [m] (the 3D view's distance).
+    /// Extent of the cell \[m\] (the 3D view's distance).
     pub extent: f64,
 }
 

@@ -33,7 +33,7 @@ impl LogCompression {
     }
 }
 
-/// Tuning of a [`RunLog`].
+/// Tuning of a [`RunLog`](crate::RunLog).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LogOptions {
     /// The most simulated time a killed run may lose, s: the writer flushes every half

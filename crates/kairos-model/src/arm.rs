@@ -6,15 +6,15 @@ use crate::{JointLimits, MAX_JOINTS, MIN_JOINTS, Vec2};
 /// distal joint (or the end effector).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Link {
-    /// Joint-to-joint length `l_i` [m].
+    /// Joint-to-joint length `l_i` \[m\].
     pub length: f64,
-    /// Mass `m_i` [kg].
+    /// Mass `m_i` \[kg\].
     pub mass: f64,
-    /// Distance `c_i` of the centre of mass from the proximal joint, along the link [m].
+    /// Distance `c_i` of the centre of mass from the proximal joint, along the link \[m\].
     pub com: f64,
     /// Moment of inertia `I_i` about the centre of mass [kg·m²].
     pub inertia: f64,
-    /// Capsule radius of the link's collision geometry [m].
+    /// Capsule radius of the link's collision geometry \[m\].
     pub radius: f64,
 }
 
@@ -62,7 +62,7 @@ pub struct Arm {
 }
 
 impl Arm {
-    /// Builds an arm with its base at `base` [m] under the gravity acceleration `gravity`
+    /// Builds an arm with its base at `base` \[m\] under the gravity acceleration `gravity`
     /// [m/s²] (world frame; `(0, −9.81)` for a vertical cell, zero for a horizontal one).
     ///
     /// # Errors
@@ -161,7 +161,7 @@ impl Arm {
         self.n
     }
 
-    /// Base position (the first joint) in the world frame [m].
+    /// Base position (the first joint) in the world frame \[m\].
     pub fn base(&self) -> Vec2 {
         self.base
     }
@@ -176,12 +176,12 @@ impl Arm {
         &self.links[..self.n]
     }
 
-    /// Sum of the link lengths: the largest distance from the base the end effector can reach [m].
+    /// Sum of the link lengths: the largest distance from the base the end effector can reach \[m\].
     pub fn reach(&self) -> f64 {
         self.length[..self.n].iter().sum()
     }
 
-    /// Smallest distance from the base the end effector can reach [m]: positive only when
+    /// Smallest distance from the base the end effector can reach \[m\]: positive only when
     /// one link is longer than all the others together.
     pub fn inner_reach(&self) -> f64 {
         let total = self.reach();

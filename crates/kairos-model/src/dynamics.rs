@@ -170,7 +170,7 @@ impl Arm {
         }
     }
 
-    /// Total mechanical energy `½ q̇ᵀ M q̇ + V(q)` [J], with `V = −Σ m_i (g · r_ci)`.
+    /// Total mechanical energy `½ q̇ᵀ M q̇ + V(q)` \[J\], with `V = −Σ m_i (g · r_ci)`.
     pub fn energy(&self, q: &JVec, qd: &JVec) -> f64 {
         let kin = self.kinematics(q);
         let m = self.mass_matrix(q);

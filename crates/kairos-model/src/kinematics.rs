@@ -10,7 +10,7 @@ pub struct Kinematics {
     pub(crate) cos: [f64; MAX_JOINTS],
     /// `sin θ_a` of the absolute link angles.
     pub(crate) sin: [f64; MAX_JOINTS],
-    /// Joint positions `p_0 = base, p_1, …, p_n = x` [m].
+    /// Joint positions `p_0 = base, p_1, …, p_n = x` \[m\].
     pub(crate) points: [Vec2; MAX_JOINTS + 1],
 }
 
@@ -20,13 +20,13 @@ impl Kinematics {
         self.n
     }
 
-    /// End-effector position `x` [m].
+    /// End-effector position `x` \[m\].
     #[inline]
     pub fn end_effector(&self) -> Vec2 {
         self.points[self.n]
     }
 
-    /// Joint positions `p_0 … p_n` [m]; `p_0` is the base, `p_n` the end effector. Link `i`
+    /// Joint positions `p_0 … p_n` \[m\]; `p_0` is the base, `p_n` the end effector. Link `i`
     /// (from 1) is the capsule around the segment `p_{i−1} p_i`.
     pub fn points(&self) -> &[Vec2] {
         &self.points[..=self.n]
@@ -45,7 +45,7 @@ impl Kinematics {
         j
     }
 
-    /// The smallest singular value of `J` [m]: the end-effector speed per unit joint speed
+    /// The smallest singular value of `J` \[m\]: the end-effector speed per unit joint speed
     /// in the direction the arm moves worst; 0 at a kinematic singularity (the arm on one
     /// line through its base), the reach-sized scale at a well-conditioned posture.
     /// From the eigenvalues of the 2 × 2 `J Jᵀ`, `λ_min = (tr − √(tr² − 4 det)) / 2`,
@@ -72,7 +72,7 @@ impl Kinematics {
 }
 
 impl Arm {
-    /// Forward kinematics at posture `q` [rad].
+    /// Forward kinematics at posture `q` \[rad\].
     #[inline]
     pub fn kinematics(&self, q: &JVec) -> Kinematics {
         let mut cos = [0.0; MAX_JOINTS];
@@ -99,7 +99,7 @@ impl Arm {
         }
     }
 
-    /// End-effector position at posture `q` [m].
+    /// End-effector position at posture `q` \[m\].
     #[inline]
     pub fn end_effector(&self, q: &JVec) -> Vec2 {
         self.kinematics(q).end_effector()

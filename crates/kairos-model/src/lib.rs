@@ -52,7 +52,7 @@ pub type JMat = SMatrix<f64, MAX_JOINTS, MAX_JOINTS>;
 pub type Jacobian = SMatrix<f64, 2, MAX_JOINTS>;
 /// A `n × 2` matrix such as `M⁻¹ Jᵀ` or the dynamically consistent inverse `J̄`.
 pub type JMat2 = SMatrix<f64, MAX_JOINTS, 2>;
-/// A planar vector or point in the world frame [m].
+/// A planar vector or point in the world frame \[m\].
 pub type Vec2 = Vector2<f64>;
 
 /// Builds a [`JVec`] from a slice of at most [`MAX_JOINTS`] values (the rest zero).
@@ -67,7 +67,7 @@ pub fn jvec(values: &[f64]) -> JVec {
 /// Joint position and velocity of one arm.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointState {
-    /// Joint angles [rad].
+    /// Joint angles \[rad\].
     pub q: JVec,
     /// Joint velocities [rad/s].
     pub qd: JVec,

@@ -1,5 +1,5 @@
 //! Joint position limits: per joint an interval `[lo, hi]` of the relative joint angle
-//! `q_j` [rad], or none (`(−∞, ∞)`), as in MoveIt's `joint_limits.yaml` or a URDF `<limit>`.
+//! `q_j` \[rad\], or none (`(−∞, ∞)`), as in MoveIt's `joint_limits.yaml` or a URDF `<limit>`.
 
 use crate::{JVec, MAX_JOINTS};
 
@@ -15,11 +15,11 @@ pub struct JointLimits {
 pub struct LimitViolation {
     /// The joint, from 0.
     pub joint: usize,
-    /// Its angle [rad].
+    /// Its angle \[rad\].
     pub value: f64,
-    /// The limit it passed [rad] (`lo` or `hi`).
+    /// The limit it passed \[rad\] (`lo` or `hi`).
     pub limit: f64,
-    /// How far beyond it [rad] (> 0).
+    /// How far beyond it \[rad\] (> 0).
     pub excess: f64,
 }
 
@@ -84,7 +84,7 @@ impl JointLimits {
         worst
     }
 
-    /// How far joint `j` is beyond its limits [rad] (0 inside).
+    /// How far joint `j` is beyond its limits \[rad\] (0 inside).
     pub fn excess(&self, j: usize, v: f64) -> f64 {
         (self.lo[j] - v).max(v - self.hi[j]).max(0.0)
     }

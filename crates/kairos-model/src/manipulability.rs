@@ -6,7 +6,7 @@ use nalgebra::Matrix2;
 /// Manipulability and its gradient at one posture.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Manipulability {
-    /// `w = √det(J Jᵀ)` [m²].
+    /// `w = √det(J Jᵀ)` \[m²\].
     pub value: f64,
     /// `∂w/∂q` [m²/rad]; zero at an exact singularity, where `w` is not differentiable.
     pub gradient: JVec,

@@ -7,7 +7,7 @@ use nalgebra::Matrix2;
 /// The operational-space view of one state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct OpSpace {
-    /// End-effector inertia `M_x` [kg].
+    /// End-effector inertia `M_x` \[kg\].
     pub mx: Matrix2<f64>,
     /// Dynamically consistent generalised inverse `J̄ = M⁻¹ Jᵀ M_x` (n × 2).
     pub jbar: JMat2,

@@ -19,7 +19,7 @@ pub struct ExactPlant {
 }
 
 impl ExactPlant {
-    /// A plant at `t = 0` with the given initial states; `dt > 0` [s]; one RK4 step per tick.
+    /// A plant at `t = 0` with the given initial states; `dt > 0` \[s\]; one RK4 step per tick.
     pub fn new(arms: Vec<Arm>, states: Vec<JointState>, dt: f64) -> Self {
         debug_assert_eq!(arms.len(), states.len());
         debug_assert!(dt > 0.0);

@@ -154,7 +154,7 @@ fn finite_state(s: &JointState) -> bool {
 
 impl RapierPlant {
     /// A plant at `t = 0`: the arms `arms` in their initial states `states`, stepped by
-    /// `dt > 0` [s] with `options`. The arms must share one gravity.
+    /// `dt > 0` \[s\] with `options`. The arms must share one gravity.
     ///
     /// # Errors
     /// A [`RapierError`]: `StateCount` unless there is one state per arm, `TimeStep` for a
@@ -223,8 +223,8 @@ impl RapierPlant {
         &self.options
     }
 
-    /// Where rapier holds link `link` (from 0) of arm `arm`: its proximal joint [m] and its
-    /// absolute angle [rad], wrapped to `(−π, π]` (the body's rotation, unlike `q`).
+    /// Where rapier holds link `link` (from 0) of arm `arm`: its proximal joint \[m\] and its
+    /// absolute angle \[rad\], wrapped to `(−π, π]` (the body's rotation, unlike `q`).
     pub fn link_pose(&self, arm: usize, link: usize) -> Option<(Vec2, f64)> {
         let handle = *self.bodies.get(arm)?.links.get(link)?;
         let pose = self.world.bodies.get(handle)?.position();

@@ -349,7 +349,7 @@ fn rapier_non_finite_torque_is_an_error_and_leaves_the_state_unchanged() {
 /// Two arms in a horizontal cell (no gravity), bases 4 m apart, both starting upright and
 /// driven towards each other by a constant shoulder torque: their links meet after ~0.6 s.
 struct Collision {
-    /// The smallest signed clearance between the arms' capsules over the run [m].
+    /// The smallest signed clearance between the arms' capsules over the run \[m\].
     min_clearance: f64,
     /// The deepest penetration the plant reported.
     max_reported: f64,
@@ -357,7 +357,7 @@ struct Collision {
     contact_steps: usize,
     /// Arm 0's shoulder angle at the end.
     final_q0: f64,
-    /// The clearance at the end, the arms pressing on each other [m].
+    /// The clearance at the end, the arms pressing on each other \[m\].
     final_clearance: f64,
 }
 

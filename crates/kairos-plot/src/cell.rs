@@ -56,7 +56,7 @@ impl CellArm<'_> {
         view::goals(self.spec, self.trace)
     }
 
-    /// The base's position [m].
+    /// The base's position \[m\].
     fn base(&self) -> Point {
         let b = self.spec.arm.base();
         (b.x, b.y)
@@ -68,10 +68,10 @@ pub(super) struct CellView<'a> {
     name: &'a str,
     obstacles: &'a [Obstacle],
     arms: Vec<CellArm<'a>>,
-    /// Snapshot instants [s]: [`CELL_SNAPSHOTS`] from the first to the last finite sample
+    /// Snapshot instants \[s\]: [`CELL_SNAPSHOTS`] from the first to the last finite sample
     /// time of any arm, one if they coincide, none without samples.
     times: Vec<f64>,
-    /// How far from a snapshot instant a sample may lie to be drawn there [s]: half the
+    /// How far from a snapshot instant a sample may lie to be drawn there \[s\]: half the
     /// spacing of the instants, so that an arm whose recording stops early is not drawn at
     /// later instants.
     tolerance: f64,

@@ -9,13 +9,13 @@ use kairos_scenario::Scenario;
 
 /// β of the generator when no arm uses the TBG controller.
 const DEFAULT_BETA: f64 = 0.5;
-/// Motion durations shown [s].
+/// Motion durations shown \[s\].
 const T_F: [f64; 3] = [1.0, 3.0, 5.0];
-/// Time span of the figure [s].
+/// Time span of the figure \[s\].
 const SPAN: f64 = 6.0;
 /// Samples per curve.
 const POINTS: usize = 1201;
-/// Font size of the title [px]: the figure is wider than the per-arm ones.
+/// Font size of the title \[px\]: the figure is wider than the per-arm ones.
 const TITLE: i32 = 26;
 
 /// The β to draw: the first TBG arm's, when it lies in `(0, 1)`, else [`DEFAULT_BETA`].

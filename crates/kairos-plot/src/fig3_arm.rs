@@ -8,7 +8,7 @@ use super::view::ArmView;
 use super::{Area, Backend, Figure, Sample, legend};
 use plotters::prelude::*;
 
-/// Interval between the postures drawn in `fig3_<arm>.png` [s].
+/// Interval between the postures drawn in `fig3_<arm>.png` \[s\].
 pub const POSTURE_INTERVAL: f64 = 0.5;
 
 /// Fig. 3 of one arm.

@@ -6,7 +6,7 @@ use super::style::{FAMILY, PALETTE, TITLE};
 use super::time_panel::{Curve, TimePanel, time_panel};
 use super::{Area, Backend, Figure, Trace};
 
-/// Size of `fig_retime.png` [px].
+/// Size of `fig_retime.png` \[px\].
 pub const FIG_RETIME_SIZE: (u32, u32) = (1200, 800);
 
 fn panel<'a>(caption: &'a str, trace: &Trace, arrivals: &[Vec<f64>], t_end: f64) -> TimePanel<'a> {

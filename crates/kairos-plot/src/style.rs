@@ -20,15 +20,15 @@ pub const FIG5_SIZE: (u32, u32) = (1200, 900);
 pub(super) const FAMILY: &str = "sans-serif";
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
-/// Font size of a figure's title [px].
+/// Font size of a figure's title \[px\].
 pub(super) const TITLE: i32 = 24;
-/// Font size of a panel's caption [px].
+/// Font size of a panel's caption \[px\].
 pub(super) const CAPTION: i32 = 20;
-/// Font size of tick labels and legend entries [px]; the legend's placement assumes it.
+/// Font size of tick labels and legend entries \[px\]; the legend's placement assumes it.
 pub(super) const LABEL: i32 = 15;
-/// Font size of axis descriptions [px].
+/// Font size of axis descriptions \[px\].
 pub(super) const AXIS_DESC: i32 = 17;
-/// Font size of a note in the middle of a panel, such as "no samples" [px].
+/// Font size of a note in the middle of a panel, such as "no samples" \[px\].
 pub(super) const NOTE: i32 = 22;
 
 /// Curve and arm colours, in order of use.

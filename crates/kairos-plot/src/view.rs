@@ -10,9 +10,9 @@ use kairos_scenario::ArmSpec;
 pub(super) struct ArmView<'a> {
     pub(super) spec: &'a ArmSpec,
     pub(super) trace: &'a ArmTrace,
-    /// Control period [s], for tolerances.
+    /// Control period \[s\], for tolerances.
     pub(super) dt: f64,
-    /// Task arrival times [s].
+    /// Task arrival times \[s\].
     pub(super) arrivals: Vec<f64>,
 }
 

@@ -18,17 +18,17 @@ pub struct CellParams {
     pub tasks: [usize; 2],
     /// Circle obstacles above the arms.
     pub obstacles: [usize; 2],
-    /// The scenario's tick [s].
+    /// The scenario's tick \[s\].
     pub dt: f64,
-    /// The clearance margin [m].
+    /// The clearance margin \[m\].
     pub margin: f64,
-    /// Distance between neighbouring bases [m].
+    /// Distance between neighbouring bases \[m\].
     pub spacing: [f64; 2],
-    /// Height of an obstacle's centre [m].
+    /// Height of an obstacle's centre \[m\].
     pub obstacle_height: [f64; 2],
-    /// An obstacle's radius [m].
+    /// An obstacle's radius \[m\].
     pub obstacle_radius: [f64; 2],
-    /// A goal's distance from its arm's base [m].
+    /// A goal's distance from its arm's base \[m\].
     pub reach: [f64; 2],
     /// Every arm's torque limits, joint by joint [N m].
     pub tau_max: [f64; 3],
@@ -44,7 +44,7 @@ pub struct CellParams {
     /// elbows. Every arm's links collide with each other (the scenario's default).
     pub joint_limits: bool,
     /// Smallest distance from an arm's base to the straight line its end effector takes to
-    /// a goal (from its start or the previous goal) [m]: goals behind a line that grazes
+    /// a goal (from its start or the previous goal) \[m\]: goals behind a line that grazes
     /// the base are drawn again (after 10 000 tries with the obstacles, the last goal drawn
     /// is kept: the scheduler then judges it). The TBG controller moves the end effector on that line,
     /// and to pass near its own base a 3-link arm folds its links over each other.
@@ -211,7 +211,7 @@ fn generate(seed: u64, p: &CellParams, draw_tasks: bool) -> String {
     s
 }
 
-/// The link lengths every generated arm has [m].
+/// The link lengths every generated arm has \[m\].
 const LINKS: [f64; 3] = [0.8, 0.6, 0.4];
 
 /// The end effector of an arm at `(bx, 0)` in posture `q` (its start, `{:.4}` as written).

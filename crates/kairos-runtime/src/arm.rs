@@ -61,7 +61,7 @@ pub enum Injected {
     StallAt {
         /// First tick of the stall.
         tick: u64,
-        /// Its length [ms].
+        /// Its length \[ms\].
         ms: u64,
     },
 }

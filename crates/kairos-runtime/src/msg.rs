@@ -49,7 +49,7 @@ pub struct Header {
     pub token: u64,
     /// Tick the sample belongs to.
     pub tick: u64,
-    /// Simulated time the state was sampled at (the RK4 stage time in continuous coupling) [s].
+    /// Simulated time the state was sampled at (the RK4 stage time in continuous coupling) \[s\].
     pub t: f64,
     /// Request number within the run: the world answers only the request it is waiting for.
     pub seq: u64,
@@ -95,7 +95,7 @@ impl Header {
 pub struct StateMsg {
     /// Header.
     pub header: Header,
-    /// Joint angles (relative) [rad]; unused joints 0.
+    /// Joint angles (relative) \[rad\]; unused joints 0.
     pub q: [f64; MAX_JOINTS],
     /// Joint rates [rad/s].
     pub qd: [f64; MAX_JOINTS],

@@ -24,7 +24,7 @@ use kairos_model::{Arm, JVec, Vec2};
 use std::path::Path;
 use std::sync::Arc;
 
-/// Default minimum clearance between two bodies [m].
+/// Default minimum clearance between two bodies \[m\].
 pub const DEFAULT_MARGIN: f64 = 0.05;
 
 pub use kairos_contract::{Coupling, PlantKind, PlantSpec};
@@ -48,14 +48,14 @@ pub fn file_safe(name: &str) -> String {
 pub struct Scenario {
     /// Scenario name.
     pub name: String,
-    /// Control period and plant step [s].
+    /// Control period and plant step \[s\].
     pub dt: f64,
-    /// Simulated time [s]. When the file omits it, the sum of the fixed task durations and
+    /// Simulated time \[s\]. When the file omits it, the sum of the fixed task durations and
     /// holds, and after scheduling the makespan plus [`SETTLE_TIME`].
     pub duration: f64,
     /// Whether the file gives `duration`.
     pub duration_given: bool,
-    /// Minimum clearance between any two bodies [m].
+    /// Minimum clearance between any two bodies \[m\].
     pub margin: f64,
     /// Static obstacles.
     pub obstacles: Vec<Obstacle>,
@@ -82,11 +82,11 @@ pub use raw::ScheduleMethod;
 pub struct ScheduleSettings {
     /// Greedy or optimal.
     pub method: ScheduleMethod,
-    /// The optimiser's budget [s].
+    /// The optimiser's budget \[s\].
     pub time_limit: f64,
 }
 
-/// The optimiser's default budget [s].
+/// The optimiser's default budget \[s\].
 pub const DEFAULT_TIME_LIMIT: f64 = 10.0;
 
 impl Default for ScheduleSettings {
@@ -129,7 +129,7 @@ pub enum Disturbance {
         arm: usize,
         /// Task index within the arm.
         task: usize,
-        /// Delay [s], ≥ 0.
+        /// Delay \[s\], ≥ 0.
         delay: f64,
     },
     /// Arm `arm` stops at `at` and stands for `duration` seconds: on its path (`mode =
@@ -138,9 +138,9 @@ pub enum Disturbance {
     Pause {
         /// Arm index.
         arm: usize,
-        /// Start of the pause, absolute [s].
+        /// Start of the pause, absolute \[s\].
         at: f64,
-        /// Length [s], > 0: the standing time (on the path: after its braking window).
+        /// Length \[s\], > 0: the standing time (on the path: after its braking window).
         duration: f64,
         /// How it stops.
         mode: PauseMode,
@@ -151,7 +151,7 @@ pub use raw::PauseMode;
 
 /// Simulated time an on-path pause adds beyond its `duration`: its braking and rising
 /// windows (twice `kairos_control::warp::Profile::window`: 2 s down to a braking rate of
-/// about 5 /s) [s].
+/// about 5 /s) \[s\].
 pub const STOP_ALLOWANCE: f64 = 2.0;
 
 impl Disturbance {
@@ -160,7 +160,7 @@ impl Disturbance {
         format!("disturbances[{i}]")
     }
 
-    /// Simulated time the disturbance can add to the run [s] (its delay or duration).
+    /// Simulated time the disturbance can add to the run \[s\] (its delay or duration).
     pub fn extra_time(&self) -> f64 {
         match *self {
             Disturbance::LateStart { delay, .. } => delay,
@@ -174,7 +174,7 @@ impl Disturbance {
     }
 }
 
-/// Simulated time after the last arrival when the file gives no `duration` [s].
+/// Simulated time after the last arrival when the file gives no `duration` \[s\].
 pub const SETTLE_TIME: f64 = 1.0;
 
 /// The parsed source of a scenario, kept to locate errors found after loading.
@@ -207,7 +207,7 @@ pub struct ArmSpec {
     pub name: String,
     /// The model.
     pub arm: Arm,
-    /// Initial posture [rad] (the arm starts at rest).
+    /// Initial posture \[rad\] (the arm starts at rest).
     pub q0: JVec,
     /// The control law.
     pub controller: Controller,
@@ -222,37 +222,37 @@ pub struct ArmSpec {
 /// One task of an arm as written in the file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TaskSpec {
-    /// End-effector goal, world frame [m].
+    /// End-effector goal, world frame \[m\].
     pub goal: Vec2,
-    /// Motion duration from the task's start [s]; `None` for the scheduler to choose.
+    /// Motion duration from the task's start \[s\]; `None` for the scheduler to choose.
     pub t_f: Option<f64>,
     /// Tasks with one label arrive at the same time.
     pub sync: Option<String>,
     /// `(arm, task)` (both from 0) that must have arrived before this task starts.
     pub after: Option<(usize, usize)>,
-    /// Latest absolute arrival [s].
+    /// Latest absolute arrival \[s\].
     pub deadline: Option<f64>,
-    /// Earliest absolute start [s] (default: as soon as the previous task's hold ends, or 0).
+    /// Earliest absolute start \[s\] (default: as soon as the previous task's hold ends, or 0).
     pub start: Option<f64>,
-    /// Time the arm holds the goal after arrival before its next task may start [s].
+    /// Time the arm holds the goal after arrival before its next task may start \[s\].
     pub hold: f64,
-    /// Largest arrival error the task accepts [m]; `None`: the plant's default
+    /// Largest arrival error the task accepts \[m\]; `None`: the plant's default
     /// ([`default_arrival_tolerance`]).
     pub arrival_tolerance: Option<f64>,
 }
 
-/// Default arrival tolerance on the exact plant [m]: 1 µm. Measured arrival errors: at
+/// Default arrival tolerance on the exact plant \[m\]: 1 µm. Measured arrival errors: at
 /// most 7.3e-9 m over the 96 feasible cells of `cells-plant` and 6.6e-9 m on the shipped
 /// cells (1.6e-14 m on the paper cases), so more than 100 times the worst.
 pub const EXACT_ARRIVAL_TOLERANCE: f64 = 1e-6;
 
-/// Default arrival tolerance on the rapier plant [m]: 10 µm. Measured: at most 9.9e-9 m
+/// Default arrival tolerance on the rapier plant \[m\]: 10 µm. Measured: at most 9.9e-9 m
 /// over the same cells (9.1e-9 m on the shipped ones); rapier's joints and contacts are
 /// solved iteratively (a contact impulse, a substep count or solver setting moves the arm
 /// off the exact path), so the margin is ten times the exact plant's.
 pub const RAPIER_ARRIVAL_TOLERANCE: f64 = 1e-5;
 
-/// The arrival tolerance of a task whose file gives none, by plant and controller [m];
+/// The arrival tolerance of a task whose file gives none, by plant and controller \[m\];
 /// `None` for the classic APF controller, which promises no arrival time (it is compared,
 /// not checked, unless the task sets `arrival_tolerance`).
 #[must_use]
@@ -267,7 +267,7 @@ pub fn default_arrival_tolerance(plant: PlantKind, controller: &Controller) -> O
 }
 
 impl ArmSpec {
-    /// Each task's arrival tolerance on `plant` [m]: the file's, else the default
+    /// Each task's arrival tolerance on `plant` \[m\]: the file's, else the default
     /// ([`default_arrival_tolerance`]); `None`: not checked.
     pub fn arrival_tolerances(&self, plant: PlantKind) -> Vec<Option<f64>> {
         self.tasks
@@ -370,7 +370,7 @@ impl Scenario {
         validate::scenario(Arc::new(source), raw)
     }
 
-    /// The longest run its tick bounds allow ([`limits::max_ticks`] for its arms) [ticks].
+    /// The longest run its tick bounds allow ([`limits::max_ticks`] for its arms) \[ticks\].
     pub fn max_ticks(&self) -> u64 {
         limits::max_ticks(self.arms.len())
     }

@@ -3,7 +3,7 @@
 //! number describes no arm. Each bound is far above every shipped scenario and sweep; the
 //! docs/hardening.md's "Hardening: input bounds" table gives the same figures and reasons.
 
-/// Largest scenario or sweep file read [bytes] (4 MiB). The largest shipped scenario is
+/// Largest scenario or sweep file read \[bytes\] (4 MiB). The largest shipped scenario is
 /// 3 KB; the largest the other bounds allow (64 arms of 8 links and 100 tasks, about
 /// 100 bytes a task) is under 1 MiB.
 pub const MAX_FILE_BYTES: u64 = 4 << 20;
@@ -11,7 +11,7 @@ pub const MAX_FILE_BYTES: u64 = 4 << 20;
 /// Most substeps per tick a file may ask for (a bound on the work per tick, not physics).
 pub const MAX_SUBSTEPS: i64 = 1000;
 
-/// Smallest accepted clearance margin [m] (the clearance certificate steps by a tenth of
+/// Smallest accepted clearance margin \[m\] (the clearance certificate steps by a tenth of
 /// it, so a smaller margin is a longer certification, not a safer cell).
 pub const MIN_MARGIN: f64 = 1e-4;
 
@@ -52,17 +52,17 @@ pub use kairos_model::{MAX_JOINTS, MIN_JOINTS};
 /// where the end effector cannot move in every direction.
 pub const MIN_RELATIVE_MANIPULABILITY: f64 = 1e-6;
 
-/// Smallest control period [s] (1 µs; the real-time runtime paces at most 100 kHz). At a
+/// Smallest control period \[s\] (1 µs; the real-time runtime paces at most 100 kHz). At a
 /// smaller `dt` every run of a second would be over [`MAX_TICKS`].
 pub const MIN_DT: f64 = 1e-6;
 
-/// Largest joint angle in magnitude [rad] (postures, joint targets and limits): about 16
+/// Largest joint angle in magnitude \[rad\] (postures, joint targets and limits): about 16
 /// turns. A planar arm's joint wound further means nothing, and `f64` spaces angles
 /// there by 1.4e-14 rad, below the exact plant's arrival error (1e-14 m on the paper
 /// case); at the 9.2e18 rad a hostile file gave, the spacing is 2 048 rad.
 pub const MAX_ANGLE: f64 = 100.0;
 
-/// Largest coordinate or length in magnitude [m] (bases, goals, obstacles, links, radii,
+/// Largest coordinate or length in magnitude \[m\] (bases, goals, obstacles, links, radii,
 /// margins): 1 km. Positions there are spaced by 1.1e-13 m, far below any arrival
 /// tolerance.
 pub const MAX_LENGTH: f64 = 1000.0;
@@ -70,7 +70,7 @@ pub const MAX_LENGTH: f64 = 1000.0;
 /// Largest gravity in magnitude [m/s²] (100 g).
 pub const MAX_GRAVITY: f64 = 1000.0;
 
-/// Largest mass [kg], inertia [kg m²], torque limit [N m] or controller gain in
+/// Largest mass \[kg\], inertia [kg m²], torque limit [N m] or controller gain in
 /// magnitude (1e9). Products of a few such values stay far from `f64` overflow in the
 /// dynamics (`M q̈` with `m L² q̇²` terms).
 pub const MAX_MAGNITUDE: f64 = 1e9;
@@ -94,7 +94,7 @@ pub fn ticks_limit_words(arms: usize) -> String {
     }
 }
 
-/// Longest wall-clock budget the optimiser may be given [s] (`[schedule] time_limit`,
+/// Longest wall-clock budget the optimiser may be given \[s\] (`[schedule] time_limit`,
 /// `--time-limit`): an hour.
 pub const MAX_TIME_LIMIT: f64 = 3600.0;
 

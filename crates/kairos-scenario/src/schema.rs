@@ -1,5 +1,5 @@
 //! The JSON Schema of scenario files, generated from the very types serde reads them into
-//! ([`crate::raw`]), so the schema cannot drift from the parser: every key, its type, its
+//! (`crate::raw`), so the schema cannot drift from the parser: every key, its type, its
 //! description and unit (the fields' doc comments), its default and the bounds that need
 //! no other key. Editors that speak JSON Schema for TOML (taplo, Even Better TOML) use it
 //! through the file's first line, `#:schema <path relative to the file>`.
@@ -27,7 +27,7 @@ pub fn scenario() -> Schema {
 
 /// The root schema of `T`, draft 2020-12, with a title and description. TOML has no
 /// null, so the `null` that schemars allows for optional keys is taken out again
-/// ([`tidy`]): an absent key is what "optional" means here.
+/// (`tidy`): an absent key is what "optional" means here.
 pub fn root_schema<T: JsonSchema>(title: &str, description: &str) -> Schema {
     let mut schema = SchemaSettings::draft2020_12()
         .into_generator()

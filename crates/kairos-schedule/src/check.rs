@@ -16,17 +16,17 @@ use kairos_model::Arm;
 
 /// Steps shorter than this fraction of `margin / speed` are refused.
 pub const MIN_STEP_FRACTION: f64 = 0.1;
-/// Longest step even when the arms are far apart [s] (bounds the staleness of speeds).
+/// Longest step even when the arms are far apart \[s\] (bounds the staleness of speeds).
 pub const MAX_STEP: f64 = 0.5;
 
 /// Result of a timed pair check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PairCheck {
-    /// Smallest sampled clearance [m] and when [s].
+    /// Smallest sampled clearance \[m\] and when \[s\].
     pub min_clearance: f64,
-    /// Time of the smallest clearance [s].
+    /// Time of the smallest clearance \[s\].
     pub at: f64,
-    /// First time the clearance could not be certified above the margin, if any [s].
+    /// First time the clearance could not be certified above the margin, if any \[s\].
     pub conflict: Option<f64>,
 }
 

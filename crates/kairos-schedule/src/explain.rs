@@ -22,18 +22,18 @@ pub enum Ready {
     Zero,
     /// Its `start`.
     Start(f64),
-    /// The previous task's arrival [s] and its hold [s].
+    /// The previous task's arrival \[s\] and its hold \[s\].
     Previous {
-        /// Arrival of the previous task [s].
+        /// Arrival of the previous task \[s\].
         arrival: f64,
-        /// Its hold [s].
+        /// Its hold \[s\].
         hold: f64,
     },
     /// An `after` task's arrival.
     After {
         /// The task waited for.
         task: TaskRef,
-        /// Its arrival [s].
+        /// Its arrival \[s\].
         arrival: f64,
     },
 }
@@ -73,9 +73,9 @@ pub enum Delay {
         other: usize,
         /// What the other arm does then: its task (from 0), or `None` at rest or holding.
         other_task: Option<usize>,
-        /// When [s].
+        /// When \[s\].
         at: f64,
-        /// The clearance there [m].
+        /// The clearance there \[m\].
         clearance: f64,
     },
     /// A sync group paced by `pace`, delayed itself by a collision of one member.
@@ -86,7 +86,7 @@ pub enum Delay {
         member: TaskRef,
         /// The other arm.
         other: usize,
-        /// When [s].
+        /// When \[s\].
         at: f64,
     },
     /// Nothing in the schedule forces it: the greedy's order and 50 ms arrival grid.
@@ -98,19 +98,19 @@ pub enum Delay {
 pub struct Why {
     /// The task.
     pub task: TaskRef,
-    /// Scheduled start, duration and arrival [s].
+    /// Scheduled start, duration and arrival \[s\].
     pub start: f64,
-    /// Duration [s].
+    /// Duration \[s\].
     pub t_f: f64,
-    /// Its earliest start [s] and what sets it.
+    /// Its earliest start \[s\] and what sets it.
     pub earliest: f64,
     /// What sets `earliest`.
     pub ready: Ready,
-    /// Its shortest duration [s] and what sets it.
+    /// Its shortest duration \[s\] and what sets it.
     pub shortest: f64,
     /// What sets `shortest`.
     pub limited_by: Shortest,
-    /// How much later than `earliest + shortest` it arrives [s].
+    /// How much later than `earliest + shortest` it arrives \[s\].
     pub delay: f64,
     /// What delays it (`None` when it arrives as early as it can).
     pub delayed_by: Option<Delay>,

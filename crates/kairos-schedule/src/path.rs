@@ -38,13 +38,13 @@ pub struct Path {
     inertial: Vec<JVec>,
     /// Gravity torque `g(Q(u_k))` [N·m].
     gravity: Vec<JVec>,
-    /// Largest speed of any link point per unit `u`: `max_k Σ_j |Q'_j| R_j` [m].
+    /// Largest speed of any link point per unit `u`: `max_k Σ_j |Q'_j| R_j` \[m\].
     point_speed: f64,
-    /// Smallest manipulability `√det(J Jᵀ)` along the path [m²].
+    /// Smallest manipulability `√det(J Jᵀ)` along the path \[m²\].
     min_manipulability: f64,
-    /// Smallest singular value of `J` along the path [m] and where, `u`.
+    /// Smallest singular value of `J` along the path \[m\] and where, `u`.
     min_sigma: (f64, f64),
-    /// Link-point speed per unit `u` at each sample, `Σ_j |Q'_j| R_j` [m].
+    /// Link-point speed per unit `u` at each sample, `Σ_j |Q'_j| R_j` \[m\].
     speeds: Vec<f64>,
 }
 
@@ -78,7 +78,7 @@ impl Path {
         Self::compute_over(arm, controller, subtask, q_start, goal, 1.0, PATH_SAMPLES)
     }
 
-    /// [`Path::compute`] simulated as a motion of `duration` [s] in `samples` steps: the
+    /// [`Path::compute`] simulated as a motion of `duration` \[s\] in `samples` steps: the
     /// same path in exact arithmetic for every duration and step (the retiming property);
     /// in floating point the difference between two such computations measures how much the
     /// path amplifies round-off and the integration error ([`Path::shape_difference`]).
@@ -110,7 +110,7 @@ impl Path {
     }
 
     /// The path as a run executes it: the task alone from `q_start` at rest, a motion of
-    /// `duration` [s] in steps of `dt`, with the controller's own rate cap, in continuous or
+    /// `duration` \[s\] in steps of `dt`, with the controller's own rate cap, in continuous or
     /// sampled coupling. Its difference from [`Path::compute`] is what the execution adds:
     /// the sampled coupling's null-space drift and the rate cap's tail.
     ///
@@ -234,14 +234,14 @@ impl Path {
         path
     }
 
-    /// Smallest singular value of `J` along the path [m] and where (`u`): how close the
+    /// Smallest singular value of `J` along the path \[m\] and where (`u`): how close the
     /// motion comes to a kinematic singularity.
     pub fn min_sigma(&self) -> (f64, f64) {
         self.min_sigma
     }
 
     /// The largest joint-angle difference between this path and `other` over `u ∈ [0, 1]`
-    /// [rad], at this path's samples, and where: `(difference, u, joint from 0)`.
+    /// \[rad\], at this path's samples, and where: `(difference, u, joint from 0)`.
     pub fn shape_difference(&self, other: &Path) -> (f64, f64, usize) {
         let mut worst = (0.0, 0.0, 0);
         for (k, q) in self.q.iter().enumerate() {
@@ -291,7 +291,7 @@ impl Path {
         })
     }
 
-    /// Largest link-point speed per unit `u` [m]; at duration `t_f` the speed bound is this
+    /// Largest link-point speed per unit `u` \[m\]; at duration `t_f` the speed bound is this
     /// divided by `t_f` [m/s]. The cubic interpolant's speed between samples exceeds the
     /// sampled maximum by `O(du²)`; callers inflate it by [`SPEED_SAFETY`].
     pub fn point_speed(&self) -> f64 {
@@ -299,7 +299,7 @@ impl Path {
     }
 
     /// [`Path::point_speed`] over `u ∈ [u0, u1]` only: the largest sampled speed of the
-    /// samples bracketing the interval, inflated by [`SPEED_SAFETY`] [m].
+    /// samples bracketing the interval, inflated by [`SPEED_SAFETY`] \[m\].
     pub fn point_speed_between(&self, u0: f64, u1: f64) -> f64 {
         let k = self.intervals as f64;
         let lo = ((u0.clamp(0.0, 1.0) * k).floor() as usize).min(self.intervals);
@@ -310,7 +310,7 @@ impl Path {
         sampled * SPEED_SAFETY
     }
 
-    /// Smallest manipulability `√det(J Jᵀ)` along the path [m²]: how close the motion comes
+    /// Smallest manipulability `√det(J Jᵀ)` along the path \[m²\]: how close the motion comes
     /// to a kinematic singularity, where the operational-space inertia blows up and small
     /// posture errors change the null-space motion a lot.
     pub fn min_manipulability(&self) -> f64 {

@@ -16,13 +16,13 @@ pub struct TaskRef {
 /// A cell to schedule.
 #[derive(Debug, Clone)]
 pub struct Problem {
-    /// Control period [s]: every start and duration is a whole number of ticks.
+    /// Control period \[s\]: every start and duration is a whole number of ticks.
     pub dt: f64,
     /// Whether the run re-evaluates the controller at every integrator stage (continuous
     /// coupling) instead of holding it over the tick (sampled): the execution the
     /// scheduler simulates and certifies.
     pub continuous: bool,
-    /// Minimum clearance between any two bodies [m] (> 0).
+    /// Minimum clearance between any two bodies \[m\] (> 0).
     pub margin: f64,
     /// Static obstacles.
     pub obstacles: Vec<Obstacle>,
@@ -56,34 +56,34 @@ pub struct ArmProblem {
 /// One task.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TaskProblem {
-    /// End-effector goal [m].
+    /// End-effector goal \[m\].
     pub goal: Vec2,
-    /// Fixed duration [s], or `None` for the scheduler to choose.
+    /// Fixed duration \[s\], or `None` for the scheduler to choose.
     pub t_f: Option<f64>,
-    /// Earliest absolute start [s].
+    /// Earliest absolute start \[s\].
     pub start: Option<f64>,
-    /// Dwell at the goal before the arm's next task [s].
+    /// Dwell at the goal before the arm's next task \[s\].
     pub hold: f64,
     /// Tasks with one label arrive at the same time.
     pub sync: Option<String>,
     /// Tasks that must have arrived before this one starts.
     pub after: Vec<TaskRef>,
-    /// Latest absolute arrival [s].
+    /// Latest absolute arrival \[s\].
     pub deadline: Option<f64>,
 }
 
 /// The timing of one task.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScheduledTask {
-    /// Start, duration and arrival [s] (the arrival a whole number of ticks).
+    /// Start, duration and arrival \[s\] (the arrival a whole number of ticks).
     pub timing: TaskTiming,
-    /// Torque-limited minimal duration [s] (0 without limits).
+    /// Torque-limited minimal duration \[s\] (0 without limits).
     pub min_t_f: f64,
-    /// The shortest duration the scheduler gives the task [s]: the torque limit with its
+    /// The shortest duration the scheduler gives the task \[s\]: the torque limit with its
     /// reserve, the rate cap, or the fixed `t_f`.
     pub shortest: f64,
     /// Smallest predicted clearance to any other body from the task's start to the next
-    /// task's start [m].
+    /// task's start \[m\].
     pub predicted_clearance: f64,
 }
 

@@ -21,7 +21,7 @@ pub struct TorqueInfeasible {
     pub limit: f64,
 }
 
-/// The smallest `t_f` [s] at which the path keeps every joint torque within `tau_max`.
+/// The smallest `t_f` \[s\] at which the path keeps every joint torque within `tau_max`.
 ///
 /// # Errors
 ///

@@ -22,7 +22,7 @@ pub(crate) struct Rollout<'a> {
 }
 
 impl<'a> Rollout<'a> {
-    /// The controller's arm at rest at `q0`, at `t = 0`, stepped by `dt` [s].
+    /// The controller's arm at rest at `q0`, at `t = 0`, stepped by `dt` \[s\].
     pub(crate) fn new(ctrl: &'a ArmController, q0: JVec, dt: f64, continuous: bool) -> Self {
         Self {
             plant: ExactPlant::new(vec![ctrl.arm().clone()], vec![JointState::at_rest(q0)], dt),

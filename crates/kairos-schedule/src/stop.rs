@@ -47,9 +47,9 @@ pub struct StopPlan {
     pub stop: Stop,
     /// Braking rate [1/s].
     pub rate: f64,
-    /// Length of the braking window, and of the rising window [s].
+    /// Length of the braking window, and of the rising window \[s\].
     pub window: f64,
-    /// The motion's arrival with the stop (∞ while it stands open) [s].
+    /// The motion's arrival with the stop (∞ while it stands open) \[s\].
     pub arrival: f64,
     /// The largest `|τ_j| / τ_max_j` in the braking and the rise (`None`: no limits).
     pub peak: Option<f64>,
@@ -71,11 +71,11 @@ pub enum StopRefusal {
         rate: f64,
         /// The largest torque fraction at that rate.
         peak: Option<f64>,
-        /// Braking plus rising windows [s].
+        /// Braking plus rising windows \[s\].
         needs: f64,
-        /// Time left after the rise at speed [s].
+        /// Time left after the rise at speed \[s\].
         left: f64,
-        /// Time needed (the rate cap's guard) [s].
+        /// Time needed (the rate cap's guard) \[s\].
         guard: f64,
     },
     /// The map cannot take the stop.

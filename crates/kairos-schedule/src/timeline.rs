@@ -9,9 +9,9 @@ use std::sync::Arc;
 /// One timed motion.
 #[derive(Debug, Clone)]
 pub struct Motion {
-    /// Start [s].
+    /// Start \[s\].
     pub start: f64,
-    /// Duration [s].
+    /// Duration \[s\].
     pub t_f: f64,
     /// The normalised path.
     pub path: Arc<Path>,
@@ -31,7 +31,7 @@ impl Motion {
         }
     }
 
-    /// Arrival [s].
+    /// Arrival \[s\].
     pub fn arrival(&self) -> f64 {
         self.warp.as_ref().map_or(self.start + self.t_f, |w| w.1)
     }

@@ -16,12 +16,12 @@ pub struct Shortfall {
     pub kind: &'static str,
     /// The pair (`"left-right"`) or the joint (`"left joint 2"`).
     pub what: String,
-    /// What the run measured: the pair's smallest clearance [m] or the joint's largest
+    /// What the run measured: the pair's smallest clearance \[m\] or the joint's largest
     /// `|τ|` [N·m].
     pub measured: f64,
-    /// What the certificate promised: the margin [m] or the torque limit [N·m].
+    /// What the certificate promised: the margin \[m\] or the torque limit [N·m].
     pub limit: f64,
-    /// When it was measured [s] (clearance; `null` for a torque).
+    /// When it was measured \[s\] (clearance; `null` for a torque).
     pub time: Option<f64>,
 }
 

@@ -5,7 +5,7 @@ use kairos_control::TimedTask;
 use kairos_model::{ScheduleFigures, TaskTiming};
 use serde::Serialize;
 
-/// The end-effector error below which an arm counts as arrived for `time_within_1mm` [m].
+/// The end-effector error below which an arm counts as arrived for `time_within_1mm` \[m\].
 pub const WITHIN: f64 = 1e-3;
 
 /// Summary of a whole run (`kairos run --summary`).
@@ -13,7 +13,7 @@ pub const WITHIN: f64 = 1e-3;
 pub struct Summary {
     /// Scenario name.
     pub scenario: String,
-    /// Control period [s].
+    /// Control period \[s\].
     pub dt: f64,
     /// Plant steps taken.
     pub ticks: u64,
@@ -56,9 +56,9 @@ pub struct SyncSummary {
     pub group: String,
     /// Its tasks, `arm/k`.
     pub tasks: Vec<String>,
-    /// Their arrivals, in that order [s].
+    /// Their arrivals, in that order \[s\].
     pub arrivals: Vec<f64>,
-    /// Latest minus earliest arrival [s] (0: together).
+    /// Latest minus earliest arrival \[s\] (0: together).
     pub sync_error: f64,
 }
 
@@ -107,11 +107,11 @@ pub struct Miss {
     pub arm: String,
     /// The task, from 1.
     pub task: usize,
-    /// Its arrival error [m] (NaN: the arrival was never sampled).
+    /// Its arrival error \[m\] (NaN: the arrival was never sampled).
     pub error: f64,
-    /// Its tolerance [m].
+    /// Its tolerance \[m\].
     pub tolerance: f64,
-    /// For a task that never arrived: its distance from its goal when the run ended [m].
+    /// For a task that never arrived: its distance from its goal when the run ended \[m\].
     pub left: Option<f64>,
 }
 
@@ -159,7 +159,7 @@ impl Summary {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ScheduleSummary {
     /// Makespan, its lower bound ignoring collisions, the makespan with one arm moving at
-    /// a time [s] and the smallest clearance the schedule predicts [m] (the fields
+    /// a time \[s\] and the smallest clearance the schedule predicts \[m\] (the fields
     /// `makespan`, `lower_bound`, `sequential_makespan`, `predicted_min_clearance`).
     #[serde(flatten)]
     pub figures: ScheduleFigures,
@@ -183,9 +183,9 @@ impl From<&kairos_schedule::Schedule> for ScheduleSummary {
 pub struct ArmSummary {
     /// Arm name.
     pub name: String,
-    /// Joint angles at the end of the run [rad].
+    /// Joint angles at the end of the run \[rad\].
     pub final_q: Vec<f64>,
-    /// End-effector position at the end of the run [m].
+    /// End-effector position at the end of the run \[m\].
     pub final_x: [f64; 2],
     /// Largest |τ_i| over the run, per joint [N·m].
     pub max_torque: Vec<f64>,
@@ -196,32 +196,32 @@ pub struct ArmSummary {
 /// Summary of one task.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TaskSummary {
-    /// End-effector goal [m].
+    /// End-effector goal \[m\].
     pub goal: [f64; 2],
-    /// Start and motion duration [s], and the arrival the task ran to: `start + t_f`, or
+    /// Start and motion duration \[s\], and the arrival the task ran to: `start + t_f`, or
     /// its re-timed arrival (the fields `start`, `t_f`, `arrival`).
     #[serde(flatten)]
     pub timing: TaskTiming,
-    /// The arrival the schedule planned before any re-timing [s].
+    /// The arrival the schedule planned before any re-timing \[s\].
     pub planned_arrival: f64,
-    /// `|x − goal|` at the first tick at or after the arrival [m] (`null` in JSON, NaN in
+    /// `|x − goal|` at the first tick at or after the arrival \[m\] (`null` in JSON, NaN in
     /// memory, when the run ended before it: see `distance_left`).
     pub arrival_error: f64,
-    /// A task whose arrival the run never reached: `|x − goal|` when the run ended [m].
+    /// A task whose arrival the run never reached: `|x − goal|` when the run ended \[m\].
     #[serde(skip_serializing_if = "Option::is_none")]
     pub distance_left: Option<f64>,
-    /// The largest arrival error the task accepts [m] (the file's `arrival_tolerance` or
+    /// The largest arrival error the task accepts \[m\] (the file's `arrival_tolerance` or
     /// the plant's default); `null`: not checked (the classic APF controller).
     pub arrival_tolerance: Option<f64>,
     /// Whether `arrival_error ≤ arrival_tolerance` (false when the arrival was never
     /// sampled); `null` when not checked.
     pub arrived: Option<bool>,
-    /// First time after which `|x − goal|` stays below 1 mm until the task's hold ends [s];
+    /// First time after which `|x − goal|` stays below 1 mm until the task's hold ends \[s\];
     /// `null` if it never does.
     pub time_within_1mm: Option<f64>,
     /// Largest end-effector speed during the motion [m/s].
     pub peak_speed: f64,
-    /// When it occurred [s].
+    /// When it occurred \[s\].
     pub peak_speed_time: f64,
     /// Largest `|q̇_i|` from the arrival until the arm starts its next task (or the run ends): the
     /// whole time it holds this goal [rad/s].

@@ -15,9 +15,9 @@ use serde::Serialize;
 pub struct PairClearance {
     /// `"left-right"`, `"left-obstacle 0"` or `"left-self"` (its links with each other).
     pub pair: String,
-    /// Smallest clearance over the run [m] (negative: overlap).
+    /// Smallest clearance over the run \[m\] (negative: overlap).
     pub min: f64,
-    /// When it occurred [s].
+    /// When it occurred \[s\].
     pub time: f64,
     /// Ticks with negative clearance.
     pub contacts: u64,
@@ -131,7 +131,7 @@ impl ClearanceMonitor {
             .map(|(_, _, r)| r.pair.as_str())
     }
 
-    /// Arm `arm`'s clearance with itself at the last tick [m] (infinite for an arm whose
+    /// Arm `arm`'s clearance with itself at the last tick \[m\] (infinite for an arm whose
     /// links do not collide).
     pub fn last_own(&self, arm: usize) -> f64 {
         self.own
@@ -142,7 +142,7 @@ impl ClearanceMonitor {
     }
 
     /// The smallest clearance at the last tick between the links of one arm, over the arms
-    /// with self-collision [m] (infinite without any).
+    /// with self-collision \[m\] (infinite without any).
     pub fn last_within_arms(&self) -> f64 {
         self.pairs
             .iter()
@@ -152,7 +152,7 @@ impl ClearanceMonitor {
     }
 
     /// The smallest clearance at the last tick between two bodies (arm–arm, arm–obstacle:
-    /// what the margin is for; an arm with itself is left out) [m].
+    /// what the margin is for; an arm with itself is left out) \[m\].
     pub fn last_between_bodies(&self) -> f64 {
         self.pairs
             .iter()
@@ -161,7 +161,7 @@ impl ClearanceMonitor {
             .fold(f64::INFINITY, |m, (_, d)| m.min(*d))
     }
 
-    /// Every pair's clearance at the last tick observed [m], in record order.
+    /// Every pair's clearance at the last tick observed \[m\], in record order.
     pub fn last(&self) -> &[f64] {
         &self.last
     }
@@ -181,7 +181,7 @@ pub enum Between {
     OwnLinks,
 }
 
-/// The smallest clearance of `which` pairs at each instant `(t, postures)` [m]: the
+/// The smallest clearance of `which` pairs at each instant `(t, postures)` \[m\]: the
 /// monitor's own distances, so its minimum over a run is the summary's smallest minimum of
 /// those pairs. Empty when the scenario has no such pair to watch.
 fn smallest_over(
@@ -242,7 +242,7 @@ pub fn smallest_clearance(scenario: &Scenario, trace: &Trace, which: Between) ->
 }
 
 /// The smallest clearance of `which` pairs the schedule predicts, from its planned postures
-/// (the timed normalised paths) every `step` from 0 to `end` inclusive [s]: `(t, d)`
+/// (the timed normalised paths) every `step` from 0 to `end` inclusive \[s\]: `(t, d)`
 /// [s, m]. Empty without such a pair, or for a step that is not positive and finite.
 pub fn predicted_clearance(
     scenario: &Scenario,

@@ -20,7 +20,7 @@ pub trait Observer {
 pub struct TickView<'a> {
     /// Tick number.
     pub tick: u64,
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub t: f64,
     /// Every arm's sample, scenario order.
     pub samples: &'a [Sample],

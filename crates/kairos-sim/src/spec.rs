@@ -112,7 +112,7 @@ impl<'a> RunSpec<'a> {
     ///
     /// # Errors
     /// [`RunError::Coupling`] when the plant cannot run the scenario's coupling; the
-    /// errors of [`crate::plant`] when it cannot be built (`RunError::Rapier`,
+    /// errors of [`crate::plant()`] when it cannot be built (`RunError::Rapier`,
     /// [`RunError::NotBuilt`]).
     pub fn plant(&self) -> Result<Box<dyn Plant>, RunError> {
         let plant = crate::plant::plant(self.scenario, self.scenario.plant)?;

@@ -53,7 +53,7 @@ impl Monitors {
         }
     }
 
-    /// Takes one tick at time `t` [s]: every arm's sample, in scenario order.
+    /// Takes one tick at time `t` \[s\]: every arm's sample, in scenario order.
     pub fn observe_tick(&mut self, t: f64, samples: &[Sample]) {
         for (monitor, sample) in self.arms.iter_mut().zip(samples) {
             monitor.observe(sample);

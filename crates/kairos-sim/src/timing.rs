@@ -15,9 +15,9 @@ use std::sync::atomic::AtomicBool;
 pub struct Timing {
     /// Per arm (scenario order), its tasks with absolute start and duration.
     pub arms: Vec<Vec<TimedTask>>,
-    /// Simulated duration [s].
+    /// Simulated duration \[s\].
     pub duration: f64,
-    /// Control period [s].
+    /// Control period \[s\].
     pub dt: f64,
 }
 

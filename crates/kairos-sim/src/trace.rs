@@ -6,11 +6,11 @@ use kairos_model::{JointState, Vec2};
 /// One arm's state and command at one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
-    /// Simulated time [s].
+    /// Simulated time \[s\].
     pub t: f64,
     /// Joint state.
     pub state: JointState,
-    /// End-effector position [m].
+    /// End-effector position \[m\].
     pub x: Vec2,
     /// End-effector velocity [m/s].
     pub v: Vec2,
@@ -32,9 +32,9 @@ pub struct ArmTrace {
     pub name: String,
     /// Number of joints.
     pub dof: usize,
-    /// Base position [m].
+    /// Base position \[m\].
     pub base: Vec2,
-    /// Task goals, in order [m].
+    /// Task goals, in order \[m\].
     pub goals: Vec<Vec2>,
     /// One sample per tick, from `t = 0` to the end of the run inclusive.
     pub samples: Vec<Sample>,
@@ -45,7 +45,7 @@ pub struct ArmTrace {
 pub struct Trace {
     /// Scenario name.
     pub scenario: String,
-    /// Control period [s].
+    /// Control period \[s\].
     pub dt: f64,
     /// One trace per arm, in scenario order.
     pub arms: Vec<ArmTrace>,

@@ -37,16 +37,16 @@ pub struct Violation {
     pub other: usize,
     /// Ticks on which it was broken.
     pub ticks: u64,
-    /// The first such tick's time [s].
+    /// The first such tick's time \[s\].
     pub first: f64,
-    /// When it was worst [s].
+    /// When it was worst \[s\].
     pub worst_at: f64,
-    /// How badly, at worst: torque `|τ| / τ_max` (> 1), joint limit the excess [rad],
-    /// self-collision the overlap [m].
+    /// How badly, at worst: torque `|τ| / τ_max` (> 1), joint limit the excess \[rad\],
+    /// self-collision the overlap \[m\].
     pub worst: f64,
-    /// The value at worst: `|τ|` [N·m], the joint angle [rad], the overlap [m].
+    /// The value at worst: `|τ|` [N·m], the joint angle \[rad\], the overlap \[m\].
     pub value: f64,
-    /// The limit it broke: `τ_max` [N·m], the joint limit [rad], 0 m for a self-collision.
+    /// The limit it broke: `τ_max` [N·m], the joint limit \[rad\], 0 m for a self-collision.
     pub limit: f64,
 }
 

@@ -22,7 +22,7 @@ use std::sync::OnceLock;
 /// rapier solver substeps per 1 ms tick: each ×4, so first order means ÷4 per row.
 const SUBSTEPS: [usize; 3] = [1, 4, 16];
 
-/// How long after the arrival the hold is checked [s].
+/// How long after the arrival the hold is checked \[s\].
 const AFTER: f64 = 0.5;
 
 /// One case on one plant, measured against the exact plant on the same ticks.
@@ -31,22 +31,22 @@ struct Figures {
     case: usize,
     /// `None`: the exact plant itself (the reference row).
     substeps: Option<usize>,
-    /// Control period [s].
+    /// Control period \[s\].
     dt: f64,
-    /// `|x(t_f) − x*|` [m].
+    /// `|x(t_f) − x*|` \[m\].
     arrival: f64,
-    /// `|x(t_f + 0.5 s) − x*|` [m].
+    /// `|x(t_f + 0.5 s) − x*|` \[m\].
     after: f64,
     /// Largest `‖q̇‖` (Euclidean) from `t_f` to the end of the run (6 s) [rad/s].
     qd_after: f64,
-    /// Largest `|x_rapier(t) − x_exact(t)|` over every tick of the run [m].
+    /// Largest `|x_rapier(t) − x_exact(t)|` over every tick of the run \[m\].
     path: f64,
-    /// When that largest distance occurs [s].
+    /// When that largest distance occurs \[s\].
     path_at: f64,
 }
 
 impl Figures {
-    /// The substep length `dt / substeps` [s].
+    /// The substep length `dt / substeps` \[s\].
     fn h(&self) -> f64 {
         self.dt / self.substeps.unwrap_or(1) as f64
     }

@@ -7,7 +7,7 @@
 //! the seeded generator's parameters in the file, and the axes apply on top. Every variant is parsed again, so it is validated
 //! like a file: a refused combination is a result row ([`row`]), never a failed sweep. [`exec`] runs the variants
 //! in-process on a rayon pool; [`output`] writes the deterministic tables (sorted by
-//! index), resumes, and merges shards into exactly the bytes of a one-machine run; [`report`] reads
+//! index), resumes, and merges shards into exactly the bytes of a one-machine run; [`report`](mod@report) reads
 //! the finished files back into statistics per metric and axis value.
 #![warn(missing_docs)]
 #![warn(clippy::missing_errors_doc)]

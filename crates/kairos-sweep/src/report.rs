@@ -14,7 +14,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// The report's metrics: the table's, then the wall time per run [s].
+/// The report's metrics: the table's, then the wall time per run \[s\].
 pub const REPORT_METRICS: [&str; METRICS.len() + 1] = {
     let mut out = ["wall_s"; METRICS.len() + 1];
     let mut k = 0;

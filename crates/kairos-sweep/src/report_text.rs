@@ -49,7 +49,7 @@ const MAX_GROUPS: usize = 20;
 
 impl Report {
     /// The report as `kairos sweep report` prints it: the status counts and every metric's
-    /// statistics, then per axis value (up to [`MAX_GROUPS`] of them) the same table.
+    /// statistics, then per axis value (up to `MAX_GROUPS`, 20, of them) the same table.
     pub fn text(&self) -> String {
         let r = self;
         let mut t = format!(

@@ -41,13 +41,13 @@ impl Status {
 /// cell has nothing to measure).
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Metrics {
-    /// Largest arrival error over every task [m].
+    /// Largest arrival error over every task \[m\].
     pub arrival_error: Option<f64>,
-    /// Largest spread, over the sync groups, of the times their tasks settle within 1 mm [s].
+    /// Largest spread, over the sync groups, of the times their tasks settle within 1 mm \[s\].
     pub sync_error: Option<f64>,
     /// Makespan over its collision-free lower bound.
     pub makespan_ratio: Option<f64>,
-    /// Smallest measured clearance between two bodies (arm–arm, arm–obstacle) [m]: what
+    /// Smallest measured clearance between two bodies (arm–arm, arm–obstacle) \[m\]: what
     /// the margin is for.
     pub min_clearance: Option<f64>,
     /// Ticks in contact, summed over the pairs.
@@ -63,7 +63,7 @@ pub struct Metrics {
     #[serde(default)]
     pub goal_misses: Option<u64>,
     /// Largest spread, over the sync groups, of the ticks at which their tasks arrive (the
-    /// first tick at or after `start + t_f`, where the arrival error is measured) [ticks].
+    /// first tick at or after `start + t_f`, where the arrival error is measured) \[ticks\].
     #[serde(default)]
     pub sync_ticks: Option<u64>,
     /// Joints whose largest |τ| exceeded their limit, over the arms with limits.
@@ -80,7 +80,7 @@ pub struct Metrics {
     #[serde(default)]
     pub violations: Option<u64>,
     /// Smallest measured clearance between the links of one arm, over the arms whose links
-    /// collide [m] (kept ≥ 0, not the margin).
+    /// collide \[m\] (kept ≥ 0, not the margin).
     #[serde(default)]
     pub min_self_clearance: Option<f64>,
 }
@@ -216,7 +216,7 @@ impl Metrics {
     }
 }
 
-/// The tick at which the run measures an arrival at `arrival` [s]: the first tick `k` with
+/// The tick at which the run measures an arrival at `arrival` \[s\]: the first tick `k` with
 /// `k·dt ≥ arrival` (within the monitor's `1e-9·dt` tolerance), as `ArmMonitor` does.
 fn arrival_tick(arrival: f64, dt: f64) -> u64 {
     let at = arrival - 1e-9 * dt;

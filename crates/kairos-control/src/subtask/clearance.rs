@@ -7,7 +7,7 @@ use super::SubtaskValue;
 use kairos_geometry::Obstacle;
 use kairos_model::{JVec, Kinematics, Vec2};
 
-/// Below this clearance [m] the potential continues linearly (finite on contact, still
+/// Below this clearance \[m\] the potential continues linearly (finite on contact, still
 /// pushing outwards).
 const FLOOR: f64 = 1e-3;
 
@@ -19,9 +19,9 @@ pub struct Clearance {
     pub obstacles: Vec<Obstacle>,
     /// Weight of the potential.
     pub gain: f64,
-    /// Influence distance `d0` [m].
+    /// Influence distance `d0` \[m\].
     pub influence: f64,
-    /// Capsule radius per link [m].
+    /// Capsule radius per link \[m\].
     pub radii: JVec,
 }
 

@@ -6,7 +6,7 @@ use super::SubtaskValue;
 use crate::ControlError;
 use kairos_model::JVec;
 
-/// Per-joint angle limits [rad].
+/// Per-joint angle limits \[rad\].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointLimits {
     lower: JVec,

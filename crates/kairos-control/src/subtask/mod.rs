@@ -47,7 +47,7 @@ pub enum Subtask {
     None,
     /// `Q = ½ Σ_i w_i (q_i* − q_i)²`, minimised (paper case 2 with one joint, `w_1 = 1`).
     JointTarget {
-        /// Target angles `q_i*` [rad] (entries with zero weight are ignored).
+        /// Target angles `q_i*` \[rad\] (entries with zero weight are ignored).
         target: JVec,
         /// Weights `w_i ≥ 0`.
         weight: JVec,

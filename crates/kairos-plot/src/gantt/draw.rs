@@ -20,7 +20,7 @@ const ROW_HEIGHT: u32 = 64;
 const CLEARANCE_HEIGHT: u32 = 330;
 /// Pixel height of the legend strip between the panels.
 const LEGEND_HEIGHT: u32 = 62;
-/// Width of the value-label area on the left of both panels [px], so their time axes
+/// Width of the value-label area on the left of both panels \[px\], so their time axes
 /// line up.
 const LEFT: u32 = 96;
 /// Half the height of a task bar, in rows.

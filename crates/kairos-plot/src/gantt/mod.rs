@@ -23,11 +23,11 @@ use kairos_model::TaskTiming;
 /// One task's bar.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GanttTask {
-    /// Start, duration and arrival [s].
+    /// Start, duration and arrival \[s\].
     pub timing: TaskTiming,
-    /// The torque-limited minimal `t_f` [s], when the schedule knows one.
+    /// The torque-limited minimal `t_f` \[s\], when the schedule knows one.
     pub min_t_f: Option<f64>,
-    /// Time held at the goal after arrival [s].
+    /// Time held at the goal after arrival \[s\].
     pub hold: f64,
     /// What makes the task wait or stretch (`kairos schedule --explain`), written above
     /// its bar.
@@ -48,7 +48,7 @@ pub struct GanttRow {
 pub struct GanttSync {
     /// The group's label.
     pub label: String,
-    /// The common arrival [s] (the latest member's, should they differ).
+    /// The common arrival \[s\] (the latest member's, should they differ).
     pub arrival: f64,
     /// Its members as (row, task), from 0.
     pub members: Vec<(usize, usize)>,
@@ -83,18 +83,18 @@ pub struct Gantt {
     pub syncs: Vec<GanttSync>,
     /// The `after` dependencies.
     pub afters: Vec<GanttAfter>,
-    /// The last arrival [s].
+    /// The last arrival \[s\].
     pub makespan: f64,
-    /// The schedule's lower bound [s], when scheduled.
+    /// The schedule's lower bound \[s\], when scheduled.
     pub lower_bound: Option<f64>,
-    /// The optimiser's proven lower bound with collisions [s] and whether the makespan is
+    /// The optimiser's proven lower bound with collisions \[s\] and whether the makespan is
     /// proven optimal, when optimised.
     pub proven_bound: Option<(f64, bool)>,
-    /// The one-arm-at-a-time makespan [s], when scheduled.
+    /// The one-arm-at-a-time makespan \[s\], when scheduled.
     pub sequential: Option<f64>,
-    /// The clearance margin [m].
+    /// The clearance margin \[m\].
     pub margin: f64,
-    /// End of the time axis [s] (the run's duration).
+    /// End of the time axis \[s\] (the run's duration).
     pub end: f64,
     /// The smallest clearance over time; `None` when there is no pair of bodies.
     pub clearance: Option<ClearanceCurve>,

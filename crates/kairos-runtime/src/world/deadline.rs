@@ -22,7 +22,7 @@
 
 use std::time::{Duration, Instant};
 
-/// The span over which the share of short ticks is counted [s].
+/// The span over which the share of short ticks is counted \[s\].
 pub const BEHIND_WINDOW: f64 = 1.0;
 
 /// The share of short ticks over [`BEHIND_WINDOW`] at which a run is behind.

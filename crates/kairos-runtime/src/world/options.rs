@@ -54,7 +54,7 @@ pub enum OnFault {
 /// threads and anything an administrator ranked higher).
 pub const REALTIME_PRIORITY: i32 = 10;
 
-/// Timer slack a real-time run's processes ask for [ns] (the kernel's default is 50 µs, by
+/// Timer slack a real-time run's processes ask for \[ns\] (the kernel's default is 50 µs, by
 /// which every sleep may end late).
 pub const REALTIME_TIMER_SLACK_NS: u64 = 1_000;
 
@@ -69,7 +69,7 @@ pub struct WorldOptions {
     pub on_fault: OnFault,
     /// How long the arms get to start and connect.
     pub startup_timeout: Duration,
-    /// Control period [s] (for the hold law).
+    /// Control period \[s\] (for the hold law).
     pub dt: f64,
     /// An arm back from the hold law is held one tick more and its first answer dropped
     /// (it was computed on the timing from before the hold): for a run that re-times it

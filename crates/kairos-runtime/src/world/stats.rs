@@ -30,7 +30,7 @@ impl Histogram {
         self.max_ns = self.max_ns.max(ns);
     }
 
-    /// The upper edge of the bin holding quantile `p` [µs].
+    /// The upper edge of the bin holding quantile `p` \[µs\].
     fn quantile_us(&self, p: f64) -> f64 {
         if self.count == 0 {
             return 0.0;

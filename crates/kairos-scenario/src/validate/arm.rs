@@ -12,7 +12,7 @@ use kairos_control::{Controller, Subtask, check_convergence};
 use kairos_model::JointLimits as PositionLimits;
 use kairos_model::{Arm, Link, Vec2};
 
-/// Default capsule radius of a link [m].
+/// Default capsule radius of a link \[m\].
 pub const DEFAULT_RADIUS: f64 = 0.05;
 
 /// `joint_limits = [[lo, hi], [], …]`: one entry per joint, `[]` for an unlimited one.

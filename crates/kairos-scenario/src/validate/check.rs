@@ -11,7 +11,7 @@ pub(super) type Result<T> = std::result::Result<T, ScenarioError>;
 
 pub(super) struct Check<'a> {
     pub(super) src: &'a Source,
-    /// The longest run the tick bounds allow [s] (infinite until `dt` is known).
+    /// The longest run the tick bounds allow \[s\] (infinite until `dt` is known).
     pub(super) max_time: f64,
     /// That bound in words, for refusals.
     pub(super) max_time_words: String,
@@ -82,7 +82,7 @@ impl Check<'_> {
         }
     }
 
-    /// A time of the run [s]: no later than the longest run the tick bounds allow.
+    /// A time of the run \[s\]: no later than the longest run the tick bounds allow.
     pub(super) fn time(&self, field: &str, v: f64) -> Result<f64> {
         if v <= self.max_time {
             Ok(v)
@@ -108,7 +108,7 @@ impl Check<'_> {
         Ok(Vec2::new(v[0], v[1]))
     }
 
-    /// A position or extent [m], each coordinate within [`MAX_LENGTH`].
+    /// A position or extent \[m\], each coordinate within [`MAX_LENGTH`].
     pub(super) fn point(&self, field: &str, v: &[f64]) -> Result<Vec2> {
         let p = self.vec2(field, v)?;
         for i in 0..2 {
@@ -176,9 +176,9 @@ pub(super) fn num(v: f64) -> String {
 /// The magnitudes a value may have (see [`crate::limits`]).
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Bound {
-    /// A joint angle [rad].
+    /// A joint angle \[rad\].
     Angle,
-    /// A coordinate or a length [m].
+    /// A coordinate or a length \[m\].
     Length,
     /// Gravity [m/s²].
     Gravity,

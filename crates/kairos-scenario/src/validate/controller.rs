@@ -11,7 +11,7 @@ use kairos_model::{Arm, JVec, jvec};
 
 /// Default weight of the clearance potential.
 pub const DEFAULT_CLEARANCE_GAIN: f64 = 0.01;
-/// Default influence distance of the clearance potential [m].
+/// Default influence distance of the clearance potential \[m\].
 pub const DEFAULT_INFLUENCE: f64 = 0.3;
 
 pub(super) fn controller(

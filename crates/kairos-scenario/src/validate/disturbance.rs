@@ -98,7 +98,7 @@ fn disturbance(
     }
 }
 
-/// Simulated time the disturbances can add to a run [s].
+/// Simulated time the disturbances can add to a run \[s\].
 pub fn extra_time(list: &[Disturbance]) -> f64 {
     list.iter().map(Disturbance::extra_time).sum()
 }

@@ -40,7 +40,7 @@ pub(super) fn apf_not_scheduled(c: &Check<'_>, arms: &[ArmSpec]) -> Result<()> {
     Ok(())
 }
 
-/// The last arrival of the tasks with the file's timing [s]; an arm with a task the
+/// The last arrival of the tasks with the file's timing \[s\]; an arm with a task the
 /// scheduler times counts 0.
 pub(super) fn fixed_end(arms: &[ArmSpec]) -> f64 {
     arms.iter()

@@ -29,7 +29,7 @@ pub(crate) struct ObstacleHit {
     pub(crate) obstacle: usize,
     /// Where along the path, `u ∈ [0, 1]`.
     pub(crate) u: f64,
-    /// Sampled clearance there [m].
+    /// Sampled clearance there \[m\].
     pub(crate) distance: f64,
 }
 

@@ -34,7 +34,7 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-/// Feasibility tolerance on the programs' rows [ticks].
+/// Feasibility tolerance on the programs' rows \[ticks\].
 const TOL: f64 = 1e-6;
 /// Open nodes the relaxation's search keeps at most (each holds an LP's solution): past
 /// it, the search stops as at the time limit, with the bound proven so far.
@@ -43,7 +43,7 @@ pub const MAX_OPEN_NODES: usize = 100_000;
 /// How long the optimiser may search, and a flag that stops it early.
 #[derive(Debug, Clone)]
 pub struct OptimizeOptions {
-    /// Wall-clock budget [s] (> 0).
+    /// Wall-clock budget \[s\] (> 0).
     pub time_limit: f64,
     /// Set (by a Ctrl-C handler) to stop with the best schedule so far.
     pub stop: Option<Arc<AtomicBool>>,
@@ -58,26 +58,26 @@ impl Default for OptimizeOptions {
     }
 }
 
-/// The optimiser's default wall-clock budget [s].
+/// The optimiser's default wall-clock budget \[s\].
 pub const DEFAULT_TIME_LIMIT: f64 = 10.0;
 
 /// What the optimiser found and proved.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OptimizeReport {
-    /// The best certified makespan [s] (never above the greedy's).
+    /// The best certified makespan \[s\] (never above the greedy's).
     pub makespan: f64,
-    /// A proven lower bound on the makespan of every collision-free timing of these paths [s].
+    /// A proven lower bound on the makespan of every collision-free timing of these paths \[s\].
     pub lower_bound: f64,
     /// `(makespan − lower_bound) / makespan`.
     pub gap: f64,
     /// Whether the makespan is proven optimal: the lower bound, a whole number of ticks,
     /// reaches it.
     pub proven: bool,
-    /// The greedy's makespan [s].
+    /// The greedy's makespan \[s\].
     pub greedy_makespan: f64,
     /// Branch-and-bound nodes solved (both searches).
     pub nodes: u64,
-    /// Wall-clock time spent [s].
+    /// Wall-clock time spent \[s\].
     pub seconds: f64,
     /// Whether the time limit or the stop flag ended the search.
     pub stopped: bool,
@@ -85,7 +85,7 @@ pub struct OptimizeReport {
     pub zones: usize,
     /// Leaves of the safe model the certification refused.
     pub refused: usize,
-    /// The anytime curve: `(seconds, makespan, lower bound)` [s] at the start and at every
+    /// The anytime curve: `(seconds, makespan, lower bound)` \[s\] at the start and at every
     /// improvement of either.
     pub progress: Vec<(f64, f64, f64)>,
 }
@@ -261,7 +261,7 @@ struct Program {
 }
 
 impl Program {
-    /// `tie`: the makespan [ticks] of a schedule to beat, to weigh the sum of arrivals
+    /// `tie`: the makespan \[ticks\] of a schedule to beat, to weigh the sum of arrivals
     /// below one tick of makespan (`None`: the makespan only).
     fn new(
         p: &Problem,

@@ -30,11 +30,11 @@ use crate::problem::{Problem, ScheduleError, TaskRef};
 use kairos_geometry::{ArmShape, arm_self};
 
 /// Largest joint-angle difference accepted between a path and its re-computation as a
-/// motion of another duration [rad]: 1 mrad, a link-point displacement of about 1 mm per
+/// motion of another duration \[rad\]: 1 mrad, a link-point displacement of about 1 mm per
 /// metre of reach. Measured: 1.6e-8 rad on the paper's case 3, 1.5e-8 and 8.6e-7 rad on
 /// cell 280's tasks 1 and 2 — three orders of magnitude below it.
 pub const SHAPE_TOLERANCE: f64 = 1e-3;
-/// The probe's duration [s] (the reference path has duration 1): gravity weighs 400×
+/// The probe's duration \[s\] (the reference path has duration 1): gravity weighs 400×
 /// more against the inertial torque, as it does in a motion 20× slower.
 pub const PROBE_DURATION: f64 = 20.0;
 /// The probe's number of steps (the reference has [`crate::PATH_SAMPLES`]): another
@@ -42,7 +42,7 @@ pub const PROBE_DURATION: f64 = 20.0;
 pub const PROBE_SAMPLES: usize = 1500;
 
 /// Largest joint-angle difference accepted between the planned path and its sampled
-/// execution [rad], at the task's shortest duration and at twice it. A sampled controller
+/// execution \[rad\], at the task's shortest duration and at twice it. A sampled controller
 /// holds its command over the tick, so its null-space motion drifts from the continuous
 /// path by O(dt/t_f) per unit of virtual time, accumulating with the ticks: measured on the
 /// shipped cells 1e-3–8e-3 rad at the shortest duration, up to 1.5e-2 at twice and 3e-2 at
@@ -50,7 +50,7 @@ pub const PROBE_SAMPLES: usize = 1500;
 /// 280's task 2 leaves its path by 0.88 rad at its shortest duration and 2.3 rad at twice
 /// it, drawing 4.4× its torque limit (122× at four times).
 pub const SAMPLED_TOLERANCE: f64 = 0.1;
-/// Longest sampled execution the probe simulates [ticks] (its samples are kept: 256 B
+/// Longest sampled execution the probe simulates \[ticks\] (its samples are kept: 256 B
 /// each, 26 MB here): 100 s at dt = 1 ms. A task longer than that at its shortest duration
 /// is checked on the certification's execution only.
 pub const SAMPLED_PROBE_TICKS: i64 = 100_000;

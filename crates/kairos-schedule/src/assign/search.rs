@@ -11,15 +11,15 @@ use crate::problem::{Problem, ScheduleError, TaskRef};
 use crate::timeline::{Motion, Timeline};
 use rayon::prelude::*;
 
-/// Arrival candidates are spaced by this much [s] (rounded to ticks).
+/// Arrival candidates are spaced by this much \[s\] (rounded to ticks).
 const ARRIVAL_STEP: f64 = 0.05;
 /// Duration stretches tried at one arrival, as fractions of the slack.
 const STRETCHES: [f64; 5] = [0.0, 0.25, 0.5, 0.75, 1.0];
 /// Candidates checked per parallel batch.
 const BATCH: usize = 16;
-/// How far past the collision-free lower bound a unit's arrival is searched at most [s].
+/// How far past the collision-free lower bound a unit's arrival is searched at most \[s\].
 const SEARCH_HORIZON: f64 = 120.0;
-/// The first search window past a unit's bound [s]; widened ×4 while every ready unit fails.
+/// The first search window past a unit's bound \[s\]; widened ×4 while every ready unit fails.
 const FIRST_WINDOW: f64 = 2.0;
 
 /// Places every unit, earliest bound first; with `collisions` false every unit takes its
@@ -265,7 +265,7 @@ fn try_arrival(
 pub(super) struct Encounter {
     /// The other arm.
     pub(super) other: usize,
-    /// The first uncertified instant [s].
+    /// The first uncertified instant \[s\].
     pub(super) at: f64,
 }
 

@@ -7,9 +7,9 @@ use std::collections::BTreeMap;
 
 /// A unit that can be placed now.
 pub(super) struct Readiness {
-    /// The earliest possible arrival of the whole unit [ticks].
+    /// The earliest possible arrival of the whole unit \[ticks\].
     pub(super) bound: i64,
-    /// Each member's earliest start [ticks].
+    /// Each member's earliest start \[ticks\].
     pub(super) earliest: Vec<i64>,
 }
 

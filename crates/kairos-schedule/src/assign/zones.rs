@@ -62,7 +62,7 @@ pub struct Zone {
     pub u: (f64, f64),
     /// The other segment's range.
     pub v: (f64, f64),
-    /// Smallest sampled clearance inside [m].
+    /// Smallest sampled clearance inside \[m\].
     pub clearance: f64,
 }
 

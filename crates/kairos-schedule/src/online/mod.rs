@@ -40,9 +40,9 @@ use kairos_model::JVec;
 use propagate::propagate;
 use std::sync::Arc;
 
-/// Extra delay per retry when a re-timing fails its clearance check [s].
+/// Extra delay per retry when a re-timing fails its clearance check \[s\].
 pub const RETRY_STEP: f64 = 0.05;
-/// Most extra delay tried [s].
+/// Most extra delay tried \[s\].
 pub const RETRY_LIMIT: f64 = 3.0;
 
 /// What happened, for the re-timer to act on.
@@ -54,7 +54,7 @@ pub enum Cause {
         arm: usize,
         /// Task.
         task: usize,
-        /// Earliest start now [s].
+        /// Earliest start now \[s\].
         earliest: f64,
     },
     /// `arm` is stopped until `resume`; its motion under way (if any) restarts then. Its
@@ -63,7 +63,7 @@ pub enum Cause {
     Pause {
         /// Arm.
         arm: usize,
-        /// End of the stop [s] (for a stop of unknown length, the end assumed now). A stop
+        /// End of the stop \[s\] (for a stop of unknown length, the end assumed now). A stop
         /// of unknown length is one whose arm the plan has standing ([`Plan::stand`]): the
         /// other arms are certified against it standing there for good. A stop of known
         /// length leaves its arm out until its resume, certified then on its new path.
@@ -78,7 +78,7 @@ pub enum Cause {
         task: usize,
         /// The new path.
         path: Arc<Path>,
-        /// Its torque- and cap-limited minimal duration [s].
+        /// Its torque- and cap-limited minimal duration \[s\].
         min_t_f: f64,
         /// Joint rates left at the restart (the controller cancels them as they decay).
         residual: JVec,
@@ -142,7 +142,7 @@ pub struct Outcome {
     pub paths: Vec<(usize, usize, Arc<Path>)>,
     /// Shortfalls.
     pub notes: Vec<Note>,
-    /// Delay added beyond the disturbance's own to pass the checks [s].
+    /// Delay added beyond the disturbance's own to pass the checks \[s\].
     pub extra: f64,
 }
 

@@ -13,7 +13,7 @@ use std::sync::Arc;
 /// One task of the running plan: what the controllers execute.
 #[derive(Debug, Clone)]
 pub struct PlanTask {
-    /// Planned start and duration [s] (of its current motion), and the actual arrival
+    /// Planned start and duration \[s\] (of its current motion), and the actual arrival
     /// (where its time map ends).
     pub timing: TaskTiming,
     /// Actual time → planned time.

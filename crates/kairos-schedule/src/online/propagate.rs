@@ -75,19 +75,19 @@ struct Times<'a> {
     problem: &'a Problem,
     plan: &'a Plan,
     now: f64,
-    /// The tick [s].
+    /// The tick \[s\].
     dt: f64,
-    /// The round-off forgiven in comparing times [s].
+    /// The round-off forgiven in comparing times \[s\].
     eps: f64,
-    /// Starts [s].
+    /// Starts \[s\].
     st: Vec<Vec<f64>>,
-    /// Durations [s].
+    /// Durations \[s\].
     tf: Vec<Vec<f64>>,
-    /// Arrivals [s].
+    /// Arrivals \[s\].
     ar: Vec<Vec<f64>>,
     /// Where each task is at `now`, a task the disturbance restarts or delays pending.
     stat: Vec<Vec<Status>>,
-    /// The earliest starts the disturbance sets [s].
+    /// The earliest starts the disturbance sets \[s\].
     earliest: BTreeMap<(usize, usize), f64>,
     /// The task the disturbance restarts, if any.
     restart: Option<(usize, usize)>,

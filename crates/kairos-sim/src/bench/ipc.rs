@@ -19,9 +19,9 @@ pub struct LockStepRow {
     pub ticks: u64,
     /// Ticks per second of wall time.
     pub ticks_per_s: f64,
-    /// Round trip of arm 0: median [µs].
+    /// Round trip of arm 0: median \[µs\].
     pub round_trip_p50_us: f64,
-    /// Round trip of arm 0: 99th percentile [µs].
+    /// Round trip of arm 0: 99th percentile \[µs\].
     pub round_trip_p99_us: f64,
 }
 
@@ -32,9 +32,9 @@ pub struct RealTimeRow {
     pub arms: usize,
     /// Wait strategy.
     pub wait: String,
-    /// Rate [Hz].
+    /// Rate \[Hz\].
     pub rate_hz: f64,
-    /// Wall time [s].
+    /// Wall time \[s\].
     pub seconds: f64,
     /// Ticks.
     pub ticks: u64,
@@ -44,13 +44,13 @@ pub struct RealTimeRow {
     pub misses_in_world_stalls: u64,
     /// Ticks where the world woke more than a period late.
     pub world_stalls: u64,
-    /// The world's largest wake-up lateness [µs] (a machine stall shows here).
+    /// The world's largest wake-up lateness \[µs\] (a machine stall shows here).
     pub world_lateness_max_us: f64,
-    /// Tick latency (state sent → command in), median over arms' medians [µs].
+    /// Tick latency (state sent → command in), median over arms' medians \[µs\].
     pub latency_p50_us: f64,
-    /// Largest 99th percentile over arms [µs].
+    /// Largest 99th percentile over arms \[µs\].
     pub latency_p99_us: f64,
-    /// Largest latency [µs].
+    /// Largest latency \[µs\].
     pub latency_max_us: f64,
     /// The world's scheduling class (`RuntimeStats::scheduling`).
     pub scheduling: String,

@@ -1,6 +1,6 @@
 //! Benchmarks of the multi-process runtime on this machine, as library code: `kairos bench
-//! ipc` ([`ipc`]: throughput and latency per wait strategy, lock-step and real time) and
-//! `kairos bench log` ([`log`]: what the run log costs), on a generated bench cell.
+//! ipc` ([`ipc`](mod@ipc): throughput and latency per wait strategy, lock-step and real time) and
+//! `kairos bench log` ([`log`](mod@log): what the run log costs), on a generated bench cell.
 //!
 //! A bench cell has `n` copies of the paper's arm, 5 m apart (no contention: the figures
 //! measure the runtime, not the scheduler), each moving to its goal in 5 s. Lock-step runs
@@ -180,7 +180,7 @@ fn run_logged(
 /// A log's size.
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct LogFigures {
-    /// File size [bytes].
+    /// File size \[bytes\].
     pub bytes: u64,
     /// Messages.
     pub messages: u64,

@@ -8,7 +8,7 @@ use kairos_control::Retime;
 use kairos_model::{JVec, JointState};
 use kairos_schedule::online::{Cause, Plan};
 
-/// A held arm farther than this from its planned path [rad] (any joint) is not braked on
+/// A held arm farther than this from its planned path \[rad\] (any joint) is not braked on
 /// it: its plant was disturbed (the sampled law's own drift is 1e-3 rad on the shipped
 /// cells), and the hold law holds it where it is.
 pub const OFF_PATH: f64 = 0.05;

@@ -35,7 +35,7 @@ pub use brake::OFF_PATH;
 use own::resume_path;
 pub use record::{Moved, RetimeNote, RetimeRecord, StopRecord};
 
-/// The shortest rest a hold of unknown length is assumed to have [s]. At each re-timing the
+/// The shortest rest a hold of unknown length is assumed to have \[s\]. At each re-timing the
 /// hold is assumed to last `A = max(H, elapsed)` more, and the next re-timing comes when
 /// `A/2` has passed. A waiting partner's remaining planned time shrinks by `(A/2)/(A + R)`
 /// each time (`R` the held motion's remaining duration): in the handover cell it keeps 40 %
@@ -85,9 +85,9 @@ enum Trigger {
 /// A hold by the runtime, as the re-timer follows it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Holding {
-    /// First held tick [s].
+    /// First held tick \[s\].
     since: f64,
-    /// When the hold is re-timed next (half the assumed rest after the last one) [s].
+    /// When the hold is re-timed next (half the assumed rest after the last one) \[s\].
     next: f64,
 }
 
@@ -120,7 +120,7 @@ pub struct Retimer {
     braking: Vec<Option<usize>>,
     /// Per arm: held, and why it could not brake on its path (then the hold law).
     no_brake: Vec<Option<String>>,
-    /// Per arm braking on its path: the rise its partners were last re-timed for [s].
+    /// Per arm braking on its path: the rise its partners were last re-timed for \[s\].
     assumed: Vec<f64>,
     /// Stops begun by [`Retimer::hold_law`], handed to the command source at the next tick.
     begun: Vec<(usize, Retime, f64, String, StopRecord)>,
@@ -221,7 +221,7 @@ impl Retimer {
         &self.records
     }
 
-    /// Per arm, per task, the arrival the controllers now run to [s].
+    /// Per arm, per task, the arrival the controllers now run to \[s\].
     pub fn arrival(&self, arm: usize, task: usize) -> Option<f64> {
         self.timing.get(arm)?.get(task).map(|t| t.2)
     }
@@ -233,7 +233,7 @@ impl Retimer {
 
     /// The latest arrival any task now runs to — `None` while the runtime holds an arm for
     /// a time not known (its partners' arrivals are assumptions that grow while it lasts;
-    /// one held to the end would stretch the run for ever) [s].
+    /// one held to the end would stretch the run for ever) \[s\].
     pub fn latest_arrival(&self) -> Option<f64> {
         if self.holding.iter().any(Option::is_some) {
             return None;

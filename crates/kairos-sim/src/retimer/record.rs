@@ -12,20 +12,20 @@ pub struct Moved {
     pub task: usize,
     /// How: `warp` (the same path, a new rate), `shift` (starts later), `restart` (a new motion).
     pub how: &'static str,
-    /// Start of its motion now [s].
+    /// Start of its motion now \[s\].
     pub start: f64,
-    /// Planned duration of its motion now [s] (a warp keeps it: only the rate changes).
+    /// Planned duration of its motion now \[s\] (a warp keeps it: only the rate changes).
     pub t_f: f64,
-    /// Arrival before [s].
+    /// Arrival before \[s\].
     pub old_arrival: f64,
-    /// Arrival now [s].
+    /// Arrival now \[s\].
     pub new_arrival: f64,
 }
 
 /// What a re-timing could not keep (a deadline, a sync, a certificate).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RetimeNote {
-    /// When [s].
+    /// When \[s\].
     pub time: f64,
     /// `deadline`, `sync` or `uncertified`.
     pub kind: &'static str,
@@ -42,9 +42,9 @@ pub struct StopRecord {
     pub task: String,
     /// Braking rate [1/s] (the largest its torque limits allow, at most the stability bound).
     pub rate: f64,
-    /// Braking window `[from, to]` [s].
+    /// Braking window `[from, to]` \[s\].
     pub braking: [f64; 2],
-    /// Rising window `[from, to]` [s] (the arm stands on its path between the windows;
+    /// Rising window `[from, to]` \[s\] (the arm stands on its path between the windows;
     /// absent while it stands for a time not known: a hold by the runtime).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rising: Option<[f64; 2]>,
@@ -61,13 +61,13 @@ pub struct StopRecord {
 pub struct RetimeRecord {
     /// Tick.
     pub tick: u64,
-    /// Time [s].
+    /// Time \[s\].
     pub time: f64,
     /// The disturbance, in words.
     pub cause: String,
     /// Timing version after it (the arm processes' message version).
     pub version: u32,
-    /// Delay added beyond the disturbance's own to certify the new timing [s].
+    /// Delay added beyond the disturbance's own to certify the new timing \[s\].
     pub extra: f64,
     /// The tasks that moved.
     pub moved: Vec<Moved>,

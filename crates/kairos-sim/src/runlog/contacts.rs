@@ -12,11 +12,11 @@ pub struct Episode {
     pub a: ContactBody,
     /// The second body.
     pub b: ContactBody,
-    /// First tick time with the contact [s].
+    /// First tick time with the contact \[s\].
     pub start: f64,
-    /// Last tick time with the contact [s].
+    /// Last tick time with the contact \[s\].
     pub end: f64,
-    /// Largest penetration depth [m].
+    /// Largest penetration depth \[m\].
     pub penetration: f64,
     /// Largest impulse in one step [N·s].
     pub impulse: f64,

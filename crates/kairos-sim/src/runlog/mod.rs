@@ -33,15 +33,15 @@ pub struct RunConfig {
     pub scenario: String,
     /// The attachment holding the scenario file as given.
     pub scenario_attachment: String,
-    /// Control period [s].
+    /// Control period \[s\].
     pub dt: f64,
-    /// Simulated duration [s] (after scheduling).
+    /// Simulated duration \[s\] (after scheduling).
     pub duration: f64,
     /// Coupling.
     pub coupling: Coupling,
     /// `in-process`, `lock-step` or `realtime`.
     pub mode: RunMode,
-    /// Clearance margin [m].
+    /// Clearance margin \[m\].
     pub margin: f64,
     /// Per arm, its tasks' timing.
     pub arms: Vec<ArmConfig>,
