@@ -24,10 +24,10 @@ pub struct Scenario {
         pattern = r"^[^\u0000-\u001f\u007f-\u009f]*[^\s\u0000-\u001f\u007f-\u009f][^\u0000-\u001f\u007f-\u009f]*$"
     ))]
     pub name: String,
-    /// Control period and plant step \[s\].
+    /// Control period and plant step [s].
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub dt: f64,
-    /// Simulated time \[s\]. Default: the last arrival of the schedule + 1 s.
+    /// Simulated time [s]. Default: the last arrival of the schedule + 1 s.
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub duration: Option<f64>,
     /// Gravity acceleration [m/s^2], world frame (x, y).
@@ -42,7 +42,7 @@ pub struct Scenario {
     /// The physics plant: "exact" (the controllers' own model, RK4) or "rapier"
     /// (rapier2d multibodies with contacts), or a table with its options.
     pub plant: Option<Plant>,
-    /// Minimum clearance between any two bodies \[m\] (at least 1e-4).
+    /// Minimum clearance between any two bodies [m] (at least 1e-4).
     #[schemars(range(min = crate::limits::MIN_MARGIN), extend("default" = crate::DEFAULT_MARGIN))]
     pub margin: Option<f64>,
     /// Static obstacles.
@@ -88,7 +88,7 @@ impl ScheduleMethod {
 pub struct ScheduleTable {
     /// "greedy" (the default) or "optimal".
     pub method: Option<ScheduleMethod>,
-    /// The optimiser's wall-clock budget \[s\] (default 10, at most 3600): it stops there
+    /// The optimiser's wall-clock budget [s] (default 10, at most 3600): it stops there
     /// with the best certified schedule so far and the bound proven so far.
     #[schemars(extend("exclusiveMinimum" = 0.0), range(max = crate::limits::MAX_TIME_LIMIT))]
     pub time_limit: Option<f64>,
@@ -113,13 +113,13 @@ pub struct Disturbance {
     pub kind: DisturbanceKind,
     /// `late_start`: the task, as "arm/k" (k counted from 1).
     pub task: Option<String>,
-    /// `late_start`: how late the task may start \[s\] (≥ 0).
+    /// `late_start`: how late the task may start [s] (≥ 0).
     pub delay: Option<f64>,
     /// `pause`: the arm's name.
     pub arm: Option<String>,
-    /// `pause`: when the pause begins, absolute time \[s\].
+    /// `pause`: when the pause begins, absolute time [s].
     pub at: Option<f64>,
-    /// `pause`: how long the arm is held \[s\] (> 0).
+    /// `pause`: how long the arm is held [s] (> 0).
     pub duration: Option<f64>,
     /// `pause`: "on_path" (the default: it brakes along its planned path within its torque
     /// limits, stands `duration` s on it and resumes on it) or "hold" (the hold law where it
@@ -154,16 +154,16 @@ pub enum Shape {
 pub struct Obstacle {
     /// "circle" (needs radius) or "box" (needs half_extents; angle optional).
     pub shape: Shape,
-    /// Centre (x, y) \[m\], world frame.
+    /// Centre (x, y) [m], world frame.
     #[schemars(length(equal = 2))]
     pub center: Vec<f64>,
-    /// Circle radius \[m\] (circle only).
+    /// Circle radius [m] (circle only).
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub radius: Option<f64>,
-    /// Box half extents (hx, hy) \[m\], each positive (box only).
+    /// Box half extents (hx, hy) [m], each positive (box only).
     #[schemars(length(equal = 2))]
     pub half_extents: Option<Vec<f64>>,
-    /// Box rotation \[rad\], counter-clockwise (box only).
+    /// Box rotation [rad], counter-clockwise (box only).
     #[schemars(extend("default" = 0.0))]
     pub angle: Option<f64>,
 }
@@ -178,10 +178,10 @@ pub struct Arm {
         pattern = r"^[^/\\\u0000-\u001f\u007f-\u009f]*[^\s/\\\u0000-\u001f\u007f-\u009f][^/\\\u0000-\u001f\u007f-\u009f]*$"
     ))]
     pub name: String,
-    /// Base position (x, y) \[m\], world frame.
+    /// Base position (x, y) [m], world frame.
     #[schemars(length(equal = 2), extend("default" = [0.0, 0.0]))]
     pub base: Option<Vec<f64>>,
-    /// Initial joint angles \[rad\], one per link, relative (joint 1 from the x axis); the arm
+    /// Initial joint angles [rad], one per link, relative (joint 1 from the x axis); the arm
     /// starts at rest.
     #[schemars(length(min = MIN_JOINTS, max = MAX_JOINTS))]
     pub q0: Vec<f64>,
@@ -202,7 +202,7 @@ pub struct Arm {
     #[schemars(extend("default" = true))]
     pub self_collision: Option<bool>,
     /// Joint position limits, one entry per joint: [lo, hi] of the relative joint angle
-    /// \[rad\] (lo < hi, finite), or [] for an unlimited joint. Planned paths must stay
+    /// [rad] (lo < hi, finite), or [] for an unlimited joint. Planned paths must stay
     /// inside; executed violations fail the run.
     #[schemars(length(min = MIN_JOINTS, max = MAX_JOINTS), extend("items" = {"type": "array", "items": {"type": "number"}, "anyOf": [{"maxItems": 0}, {"minItems": 2, "maxItems": 2}]}))]
     pub joint_limits: Option<Vec<Vec<f64>>>,
@@ -215,19 +215,19 @@ pub struct Arm {
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Link {
-    /// Length, joint to joint \[m\].
+    /// Length, joint to joint [m].
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub length: f64,
-    /// Mass \[kg\].
+    /// Mass [kg].
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub mass: f64,
-    /// Centre of mass along the link from its joint \[m\], in [0, length].
+    /// Centre of mass along the link from its joint [m], in [0, length].
     #[schemars(range(min = 0.0))]
     pub com: f64,
     /// Moment of inertia about the centre of mass [kg m^2].
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub inertia: f64,
-    /// Capsule radius for collisions \[m\].
+    /// Capsule radius for collisions [m].
     #[schemars(range(min = 0.0), extend("default" = crate::validate::DEFAULT_RADIUS))]
     pub radius: Option<f64>,
 }
@@ -302,25 +302,25 @@ pub struct Subtask {
     /// `joint_target`: the one joint to drive (joints count from 1).
     #[schemars(range(min = 1))]
     pub joint: Option<usize>,
-    /// `joint_target`: that joint's target angle \[rad\].
+    /// `joint_target`: that joint's target angle [rad].
     pub target: Option<f64>,
     /// `joint_target`: several joints to drive (from 1), each listed once.
     #[schemars(inner(range(min = 1)))]
     pub joints: Option<Vec<usize>>,
-    /// `joint_target`: their target angles \[rad\], one per joint listed.
+    /// `joint_target`: their target angles [rad], one per joint listed.
     pub targets: Option<Vec<f64>>,
     /// `joint_target`: their weights [1], one per joint listed, each positive (default 1).
     pub weights: Option<Vec<f64>>,
-    /// `joint_limits`: lower limits per joint \[rad\].
+    /// `joint_limits`: lower limits per joint [rad].
     #[schemars(length(min = MIN_JOINTS, max = MAX_JOINTS))]
     pub lower: Option<Vec<f64>>,
-    /// `joint_limits`: upper limits per joint \[rad\], each above its lower limit.
+    /// `joint_limits`: upper limits per joint [rad], each above its lower limit.
     #[schemars(length(min = MIN_JOINTS, max = MAX_JOINTS))]
     pub upper: Option<Vec<f64>>,
     /// `clearance`: weight of the obstacle potential [1].
     #[schemars(extend("exclusiveMinimum" = 0.0, "default" = crate::validate::DEFAULT_CLEARANCE_GAIN))]
     pub gain: Option<f64>,
-    /// `clearance`: distance beyond which an obstacle has no effect \[m\].
+    /// `clearance`: distance beyond which an obstacle has no effect [m].
     #[schemars(extend("exclusiveMinimum" = 0.0, "default" = crate::validate::DEFAULT_INFLUENCE))]
     pub influence: Option<f64>,
 }
@@ -329,16 +329,16 @@ pub struct Subtask {
 #[derive(Debug, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Task {
-    /// End-effector goal (x, y) \[m\], world frame, within the arm's reach.
+    /// End-effector goal (x, y) [m], world frame, within the arm's reach.
     #[schemars(length(equal = 2))]
     pub goal: Vec<f64>,
-    /// Motion duration \[s\], at least dt. Omitted: the scheduler chooses it (needs tau_max).
+    /// Motion duration [s], at least dt. Omitted: the scheduler chooses it (needs tau_max).
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub t_f: Option<f64>,
-    /// Earliest absolute start \[s\]. Default: when the previous task's hold ends, or 0.
+    /// Earliest absolute start [s]. Default: when the previous task's hold ends, or 0.
     #[schemars(range(min = 0.0))]
     pub start: Option<f64>,
-    /// Time held at the goal before this arm's next task may start \[s\].
+    /// Time held at the goal before this arm's next task may start [s].
     #[schemars(range(min = 0.0), extend("default" = 0.0))]
     pub hold: Option<f64>,
     /// Sync label: tasks with one label arrive at the same time.
@@ -347,10 +347,10 @@ pub struct Task {
     /// "arm/k": this task starts after task k (from 1) of arm "arm" has arrived.
     #[schemars(regex(pattern = r"^.+/[1-9][0-9]*$"))]
     pub after: Option<String>,
-    /// Latest absolute arrival \[s\].
+    /// Latest absolute arrival [s].
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub deadline: Option<f64>,
-    /// Largest end-effector error at the arrival that counts as arrived \[m\] (> 0; default
+    /// Largest end-effector error at the arrival that counts as arrived [m] (> 0; default
     /// 1e-6 on the exact plant, 1e-5 on rapier, none for an APF arm). A miss exits 4.
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     pub arrival_tolerance: Option<f64>,

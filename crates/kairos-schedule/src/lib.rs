@@ -29,7 +29,7 @@ pub use assign::{
     SINGULARITY_FRACTION, TORQUE_RESERVE, cap_limited, schedule, schedule_with,
 };
 pub use law::Continuous;
-pub use path::{PATH_SAMPLES, Path, PathError, SPEED_SAFETY, lever_arms};
+pub use path::{PATH_SAMPLES, Path, PathError, SPEED_SAFETY, lever_arms, share_paths};
 pub use problem::{
     ArmProblem, Problem, Schedule, ScheduleError, ScheduledTask, TaskProblem, TaskRef,
 };

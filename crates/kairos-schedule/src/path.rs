@@ -145,6 +145,38 @@ impl Path {
         samples: usize,
         continuous: bool,
     ) -> Result<Self, PathError> {
+        // Everything the simulation reads, every number exactly (`Debug` prints each field,
+        // and an `f64` in its shortest round-trip form): equal keys, equal paths.
+        if !cache::ON.load(std::sync::atomic::Ordering::Relaxed) {
+            return Self::simulate_once(
+                arm, reference, subtask, q_start, goal, duration, samples, continuous,
+            );
+        }
+        let key = format!(
+            "{arm:?}|{reference:?}|{subtask:?}|{q_start:?}|{goal:?}|{duration:?}|{samples}|{continuous}"
+        );
+        if let Some(path) = cache::get(&key) {
+            return Ok(path);
+        }
+        let path = Self::simulate_once(
+            arm, reference, subtask, q_start, goal, duration, samples, continuous,
+        )?;
+        cache::put(key, &path);
+        Ok(path)
+    }
+
+    /// [`Path::simulate`] without the cache.
+    #[allow(clippy::too_many_arguments)]
+    fn simulate_once(
+        arm: &Arm,
+        reference: &TbgController,
+        subtask: &Subtask,
+        q_start: &JVec,
+        goal: Vec2,
+        duration: f64,
+        samples: usize,
+        continuous: bool,
+    ) -> Result<Self, PathError> {
         let du = 1.0 / samples as f64;
         let task = TimedTask {
             goal,
@@ -345,3 +377,54 @@ impl Path {
 
 /// Factor on the sampled link-point speed bound (see [`Path::point_speed`]).
 pub const SPEED_SAFETY: f64 = 1.05;
+
+/// Keeps the paths this process simulates from now on, by everything a simulation depends
+/// on (the arm, the controller, the subtask, the start, the goal, the duration, the
+/// samples, the coupling), so that the variants of a sweep that share an arm problem —
+/// repeats, or axes no path reads — simulate each path once. A kept path is the same bits
+/// the simulation would give (it is deterministic), so no result depends on it; at most 64
+/// paths (0.5–1.5 MB each) are kept, a full cache is emptied. Off by default: one run
+/// reuses nothing. `kairos_sweep::execute` turns it on.
+pub fn share_paths() {
+    cache::ON.store(true, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The shared paths of [`share_paths`].
+mod cache {
+    use super::Path;
+    use std::collections::HashMap;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::{Mutex, OnceLock};
+
+    /// Most paths kept.
+    const CAPACITY: usize = 64;
+
+    /// Whether paths are kept ([`super::share_paths`]).
+    pub(super) static ON: AtomicBool = AtomicBool::new(false);
+
+    fn paths() -> &'static Mutex<HashMap<String, Path>> {
+        static PATHS: OnceLock<Mutex<HashMap<String, Path>>> = OnceLock::new();
+        PATHS.get_or_init(|| Mutex::new(HashMap::new()))
+    }
+
+    /// The path stored under `key`, if any.
+    pub(super) fn get(key: &str) -> Option<Path> {
+        if !ON.load(Ordering::Relaxed) {
+            return None;
+        }
+        paths().lock().ok()?.get(key).cloned()
+    }
+
+    /// Stores `path` under `key`.
+    pub(super) fn put(key: String, path: &Path) {
+        if !ON.load(Ordering::Relaxed) {
+            return;
+        }
+        if let Ok(mut paths) = paths().lock() {
+            if paths.len() >= CAPACITY {
+                paths.clear();
+            }
+            paths.insert(key, path.clone());
+        }
+    }
+}

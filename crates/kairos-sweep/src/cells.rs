@@ -34,19 +34,19 @@ pub(crate) struct RawCells {
     tasks: Option<[usize; 2]>,
     /// Obstacles per cell [lo, hi] (default [0, 2]; at most 100).
     obstacles: Option<[usize; 2]>,
-    /// Control period of every cell \[s\] (default 0.001).
+    /// Control period of every cell [s] (default 0.001).
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     dt: Option<f64>,
-    /// Clearance margin of every cell \[m\] (default 0.04).
+    /// Clearance margin of every cell [m] (default 0.04).
     #[schemars(extend("exclusiveMinimum" = 0.0))]
     margin: Option<f64>,
-    /// Distance between neighbouring bases [lo, hi] \[m\] (default [1.9, 2.5]).
+    /// Distance between neighbouring bases [lo, hi] [m] (default [1.9, 2.5]).
     spacing: Option<[f64; 2]>,
-    /// Obstacle centre height [lo, hi] \[m\] (default [1.9, 2.3]).
+    /// Obstacle centre height [lo, hi] [m] (default [1.9, 2.3]).
     obstacle_height: Option<[f64; 2]>,
-    /// Obstacle radius [lo, hi] \[m\] (default [0.05, 0.15]).
+    /// Obstacle radius [lo, hi] [m] (default [0.05, 0.15]).
     obstacle_radius: Option<[f64; 2]>,
-    /// Goal distance from its base [lo, hi] \[m\] (default [1.2, 1.6]).
+    /// Goal distance from its base [lo, hi] [m] (default [1.2, 1.6]).
     reach: Option<[f64; 2]>,
     /// Every arm's torque limits, joints 1 to 3 [N m] (default [25, 8, 1.5]).
     tau_max: Option<[f64; 3]>,
@@ -61,7 +61,7 @@ pub(crate) struct RawCells {
     hold: Option<f64>,
     /// Whether every arm gets drawn joint limits (default true).
     joint_limits: Option<bool>,
-    /// Smallest distance from a base to its end effector's straight line to a goal \[m\]
+    /// Smallest distance from a base to its end effector's straight line to a goal [m]
     /// (default 0.75; 0 draws every goal the old way).
     #[schemars(range(min = 0.0))]
     min_chord: Option<f64>,

@@ -54,6 +54,8 @@ pub fn execute(
     stop: &AtomicUsize,
     each: &(dyn Fn(&Row) + Sync),
 ) -> Result<Finished, OutputError> {
+    // Variants that share an arm problem share its paths (the same bits: no row changes).
+    kairos_schedule::share_paths();
     let shard = opts.shard.filter(|s| s.count > 1);
     let manifest = Manifest {
         name: sweep.name.clone(),
