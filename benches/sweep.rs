@@ -2,6 +2,9 @@
 //! threads, against the bare in-process run of the same scenario (parse, schedule, run), and
 //! one variant through the sweep's row (edit, parse, run, metrics) without the output: the
 //! sweep's overhead per variant is the 1-thread sweep's time per variant over the bare run.
+//! First, where one variant's time goes (`sweep/phase`): parsing the scenario, scheduling
+//! it (paths, retiming, certification) with every path simulated and with the paths shared
+//! as a sweep shares them (`kairos_schedule::share_paths`), and the run.
 //!
 //! `cargo bench --bench sweep`
 
@@ -82,5 +85,39 @@ fn sweep(c: &mut Criterion) {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-criterion_group!(benches, sweep);
+/// One variant's phases, each alone. Runs before [`sweep`], whose `execute` turns the
+/// shared paths on for the rest of the process: the cold schedule is measured first.
+fn phases(c: &mut Criterion) {
+    let case1 = scenario_path("paper/case1.toml");
+    let text = std::fs::read_to_string(&case1).expect("case1");
+    let s = Scenario::parse(&case1, text.clone()).expect("valid");
+    let resolved = kairos_sim::resolve(&s).expect("feasible");
+    let mut group = c.benchmark_group("sweep/phase");
+    group.sample_size(10);
+    group.bench_function("parse, paper case 1", |b| {
+        b.iter(|| black_box(Scenario::parse(&case1, black_box(text.clone())).expect("valid")))
+    });
+    group.bench_function("schedule, paper case 1, every path simulated", |b| {
+        b.iter(|| black_box(kairos_sim::resolve(black_box(&s)).expect("feasible")))
+    });
+    kairos_schedule::share_paths();
+    group.bench_function("schedule, paper case 1, paths shared", |b| {
+        b.iter(|| black_box(kairos_sim::resolve(black_box(&s)).expect("feasible")))
+    });
+    group.bench_function(
+        "run, paper case 1 (RunSpec: loop, monitors, summary)",
+        |b| {
+            b.iter(|| {
+                black_box(
+                    kairos_sim::RunSpec::new(&s, &resolved)
+                        .execute(kairos_sim::Parts::default())
+                        .expect("run"),
+                )
+            })
+        },
+    );
+    group.finish();
+}
+
+criterion_group!(benches, phases, sweep);
 criterion_main!(benches);
