@@ -389,8 +389,9 @@ pub fn share_paths() {
     cache::ON.store(true, std::sync::atomic::Ordering::Relaxed);
 }
 
-/// The shared paths of [`share_paths`].
-mod cache {
+/// The shared paths of [`share_paths`]: single simulations, and the executions of a whole
+/// timed task list (the certification's, cut into one path per task).
+pub(crate) mod cache {
     use super::Path;
     use std::collections::HashMap;
     use std::sync::atomic::{AtomicBool, Ordering};
@@ -398,6 +399,8 @@ mod cache {
 
     /// Most paths kept.
     const CAPACITY: usize = 64;
+    /// Most executions kept (an arm's whole task list each).
+    const EXECUTIONS: usize = 32;
 
     /// Whether paths are kept ([`super::share_paths`]).
     pub(super) static ON: AtomicBool = AtomicBool::new(false);
@@ -405,6 +408,37 @@ mod cache {
     fn paths() -> &'static Mutex<HashMap<String, Path>> {
         static PATHS: OnceLock<Mutex<HashMap<String, Path>>> = OnceLock::new();
         PATHS.get_or_init(|| Mutex::new(HashMap::new()))
+    }
+
+    fn executions() -> &'static Mutex<HashMap<String, Vec<Path>>> {
+        static EXECUTIONS: OnceLock<Mutex<HashMap<String, Vec<Path>>>> = OnceLock::new();
+        EXECUTIONS.get_or_init(|| Mutex::new(HashMap::new()))
+    }
+
+    /// Whether anything is kept ([`super::share_paths`]).
+    pub(crate) fn on() -> bool {
+        ON.load(Ordering::Relaxed)
+    }
+
+    /// The execution stored under `key`, if any.
+    pub(crate) fn execution(key: &str) -> Option<Vec<Path>> {
+        if !on() {
+            return None;
+        }
+        executions().lock().ok()?.get(key).cloned()
+    }
+
+    /// Stores an execution under `key`.
+    pub(crate) fn keep_execution(key: String, paths: &[Path]) {
+        if !on() {
+            return;
+        }
+        if let Ok(mut kept) = executions().lock() {
+            if kept.len() >= EXECUTIONS {
+                kept.clear();
+            }
+            kept.insert(key, paths.to_vec());
+        }
     }
 
     /// The path stored under `key`, if any.

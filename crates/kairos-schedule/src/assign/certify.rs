@@ -161,6 +161,23 @@ pub(super) fn execute(p: &Problem, placed: &Placement) -> Vec<Result<Vec<Path>, 
                     t
                 })
                 .collect();
+            let ticks: Vec<(i64, i64)> = (0..arm.tasks.len())
+                .map(|k| {
+                    let c = placed[&TaskRef { arm: a, task: k }];
+                    (c.start, c.arrival)
+                })
+                .collect();
+            // Everything the execution reads, every number exactly (`Debug`): in a sweep,
+            // variants that share the arm's problem and timing share its execution.
+            let key = crate::path::cache::on().then(|| {
+                format!(
+                    "{:?}|{:?}|{:?}|{:?}|{timed:?}|{ticks:?}|{:?}|{}",
+                    arm.arm, arm.controller, arm.subtask, arm.q0, p.dt, p.continuous
+                )
+            });
+            if let Some(kept) = key.as_deref().and_then(crate::path::cache::execution) {
+                return Ok(kept);
+            }
             let ctrl = ArmController::new(
                 arm.arm.clone(),
                 Controller::Tbg(arm.controller),
@@ -191,7 +208,7 @@ pub(super) fn execute(p: &Problem, placed: &Placement) -> Vec<Result<Vec<Path>, 
                     source,
                 })?;
             }
-            Ok((0..arm.tasks.len())
+            let paths: Vec<Path> = (0..arm.tasks.len())
                 .map(|k| {
                     let c = placed[&TaskRef { arm: a, task: k }];
                     let (s, e) = (
@@ -206,7 +223,11 @@ pub(super) fn execute(p: &Problem, placed: &Placement) -> Vec<Result<Vec<Path>, 
                         t_f.max(p.dt),
                     )
                 })
-                .collect())
+                .collect();
+            if let Some(key) = key {
+                crate::path::cache::keep_execution(key, &paths);
+            }
+            Ok(paths)
         })
         .collect()
 }
