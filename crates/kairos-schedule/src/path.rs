@@ -147,7 +147,7 @@ impl Path {
     ) -> Result<Self, PathError> {
         // Everything the simulation reads, every number exactly (`Debug` prints each field,
         // and an `f64` in its shortest round-trip form): equal keys, equal paths.
-        if !cache::ON.load(std::sync::atomic::Ordering::Relaxed) {
+        if !cache::on() {
             return Self::simulate_once(
                 arm, reference, subtask, q_start, goal, duration, samples, continuous,
             );
@@ -415,24 +415,19 @@ pub(crate) mod cache {
         EXECUTIONS.get_or_init(|| Mutex::new(HashMap::new()))
     }
 
-    /// Whether anything is kept ([`super::share_paths`]).
+    /// Whether anything is kept ([`super::share_paths`]): the callers ask before they
+    /// build a key, so the accessors below do not ask again.
     pub(crate) fn on() -> bool {
         ON.load(Ordering::Relaxed)
     }
 
     /// The execution stored under `key`, if any.
     pub(crate) fn execution(key: &str) -> Option<Vec<Path>> {
-        if !on() {
-            return None;
-        }
         executions().lock().ok()?.get(key).cloned()
     }
 
     /// Stores an execution under `key`.
     pub(crate) fn keep_execution(key: String, paths: &[Path]) {
-        if !on() {
-            return;
-        }
         if let Ok(mut kept) = executions().lock() {
             if kept.len() >= EXECUTIONS {
                 kept.clear();
@@ -443,17 +438,11 @@ pub(crate) mod cache {
 
     /// The path stored under `key`, if any.
     pub(super) fn get(key: &str) -> Option<Path> {
-        if !ON.load(Ordering::Relaxed) {
-            return None;
-        }
         paths().lock().ok()?.get(key).cloned()
     }
 
     /// Stores `path` under `key`.
     pub(super) fn put(key: String, path: &Path) {
-        if !ON.load(Ordering::Relaxed) {
-            return;
-        }
         if let Ok(mut paths) = paths().lock() {
             if paths.len() >= CAPACITY {
                 paths.clear();
