@@ -14,6 +14,7 @@
 //! | `small_sweep` | a sweep of a few variants, its result table read back |
 //! | `read_log` | a run logged to MCAP, the log read back and its physics recomputed |
 //! | `model_terms` | the model terms of the benched arms as JSON (`benches/peers/peers.py` checks MuJoCo and pinocchio against them) |
+//! | `python_peer_runs` | a loop of runs timed, as the Python module makes them (`benches/python/loop.py` compares the two) |
 //!
 //! The crates, floor by floor (`docs/ARCHITECTURE.md`): [`model`], [`geometry`],
 //! [`control`], [`contract`], [`plant`], [`scenario`], [`schedule`], [`log`], [`files`],

@@ -121,3 +121,11 @@ fn model_terms_prints_both_benched_arms_with_a_symmetric_positive_mass_matrix() 
         assert!(g.len() == 3 && g.iter().all(|x| x.is_finite()), "{g:?}");
     }
 }
+
+#[test]
+fn python_peer_runs_times_the_runs_it_was_asked_for() {
+    let out = example("python_peer_runs", &["scenarios/paper/case1.toml", "2"]);
+    assert!(out.contains("s per run (2 runs, "), "{out}");
+    let per_run: f64 = out.split_whitespace().next().unwrap().parse().unwrap();
+    assert!(per_run > 0.0 && per_run.is_finite(), "{out}");
+}

@@ -39,6 +39,7 @@ fn options(s: &Scenario) -> MultiOptions {
             readmit: kairos_sim::timing::problem(s).is_some(),
         },
         exe: env!("CARGO_BIN_EXE_kairos").into(),
+        exe_args: Vec::new(),
         inject: Vec::new(),
     }
 }

@@ -122,6 +122,7 @@ mod built {
                 readmit: kairos_sim::timing::problem(scenario).is_some(),
             },
             exe,
+            exe_args: Vec::new(),
             inject,
         };
         Ok((opts, wait_reason))

@@ -108,6 +108,9 @@ pub struct MultiOptions {
     pub world: WorldOptions,
     /// The `kairos` executable to spawn as `kairos arm`.
     pub exe: std::path::PathBuf,
+    /// Arguments before `arm` (none for the `kairos` executable; the Python module spawns
+    /// its interpreter with `-m kairos._arm`).
+    pub exe_args: Vec<std::ffi::OsString>,
     /// Simulated faults: `(arm index, fault)`.
     pub inject: Vec<(usize, Injected)>,
 }
@@ -182,7 +185,11 @@ impl ArmProcesses {
                         }
                     })?;
                 let mut command = std::process::Command::new(&opts.exe);
-                command.arg("arm").arg("--name").arg(&a.name);
+                command
+                    .args(&opts.exe_args)
+                    .arg("arm")
+                    .arg("--name")
+                    .arg(&a.name);
                 Ok(ArmSpawn {
                     name: a.name.clone(),
                     model: a.arm.clone(),

@@ -145,6 +145,7 @@ fn run_logged(
             readmit: crate::timing::problem(&s).is_some(),
         },
         exe: exe.to_owned(),
+        exe_args: Vec::new(),
         inject: Vec::new(),
     };
     let mut processes = ArmProcesses::start(&s, spec.timing(), &opts)?;
