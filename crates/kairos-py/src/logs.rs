@@ -17,10 +17,7 @@ type Metadata = Vec<(String, Vec<(String, String)>)>;
 /// Reads every topic of a log; `LogError` (with `.path`) for a file that is not a
 /// complete, undamaged kairos log.
 #[pyfunction]
-pub(crate) fn read_log(
-    py: Python<'_>,
-    path: PathBuf,
-) -> PyResult<(Topics, Metadata)> {
+pub(crate) fn read_log(py: Python<'_>, path: PathBuf) -> PyResult<(Topics, Metadata)> {
     let read = py.detach(|| -> Result<_, kairos_log::OpenError> {
         let log = LogFile::open(&path)?;
         let mut topics = Vec::new();
