@@ -179,6 +179,14 @@ class Run:
             out[prefix] = table[:, idx].copy()
         return out
 
+    def to_pandas(self, arm: str):
+        """One arm's trajectory as a pandas DataFrame, its columns named as the ``--csv``
+        file's header (``t, x, y, vx, vy, q1…, qd1…, tau1…, xi, s``)."""
+        pd = _pandas()
+        columns, data = self._inner.trajectory_raw(arm)
+        table = np.frombuffer(data, dtype="<f8").reshape(-1, len(columns))
+        return pd.DataFrame(table.copy(), columns=columns)
+
     def __repr__(self) -> str:
         return f"Run(arms={self.arms}, verdict={self.verdict!r})"
 

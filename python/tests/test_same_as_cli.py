@@ -58,6 +58,16 @@ def test_a_run_is_the_commands_run(scenario, cli, root, tmp_path):
         assert np.array_equal(got.view(np.uint64), expected.view(np.uint64)), arm
 
 
+def test_to_pandas_is_the_csv_file(cli, root, tmp_path):
+    cli("run", "scenarios/paper/case3.toml", "--in-process", "--no-log", "--csv", tmp_path)
+    run = kairos.load(root / "scenarios/paper/case3.toml").run()
+    arm = run.arms[0]
+    frame = run.to_pandas(arm)
+    header, expected = read_csv(tmp_path / f"{arm}.csv")
+    assert list(frame.columns) == header
+    assert np.array_equal(frame.to_numpy(), expected)
+
+
 @pytest.mark.parametrize("scenario", PAPER + CELLS)
 def test_a_schedule_is_the_commands_schedule(scenario, cli, root, tmp_path):
     out = tmp_path / "schedule.json"
