@@ -136,3 +136,23 @@ def test_a_missed_arrival_is_an_arrival_error_as_the_command_exits_4(cli, tmp_pa
     assert str(e.value) == e.value.run.verdict and str(path) in str(e.value)
     run = sc.run(check=False)
     assert (run.code, run.ok) == (4, False)
+
+
+def test_ctrl_c_stops_a_sweep_and_resume_finishes_it_as_the_command_would(cli, tmp_path):
+    sweep = tmp_path / "sweep.toml"
+    sweep.write_text(
+        f'name = "many"\nbase = "{ROOT / "scenarios/paper/case1.toml"}"\nrepeats = 1500\n\n'
+        '[[axes]]\npath = "arms[0].tasks[0].t_f"\nvalues = [2.0]\n'
+    )
+    out = tmp_path / "py"
+    timer = threading.Timer(0.3, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt, match="resume=True runs the rest"):
+            kairos.sweep(sweep, out=out, threads=2)
+    finally:
+        timer.cancel()
+    table = kairos.sweep(sweep, out=out, threads=2, resume=True)
+    assert len(table) == 1500
+    cli("sweep", sweep, "--out", tmp_path / "cli", "--threads", "2")
+    assert (out / "results.csv").read_bytes() == (tmp_path / "cli" / "results.csv").read_bytes()
