@@ -5,20 +5,13 @@ use kairos::prelude::*;
 use kairos::sim::{Observer, trace::Sample};
 use std::time::Instant;
 
-/// Keeps every sample's values, as the Python module's trajectories do.
-struct Keep(Vec<f64>);
+/// Keeps every sample's values, as the Python module's trajectories do (the CSV row);
+/// the arms' joint counts.
+struct Keep(Vec<f64>, Vec<usize>);
 
 impl Observer for Keep {
-    fn observe(&mut self, _arm: usize, s: &Sample) {
-        self.0
-            .extend_from_slice(&[s.t, s.x.x, s.x.y, s.v.x, s.v.y, s.command.xi, s.command.s]);
-        self.0.extend(
-            s.state
-                .q
-                .iter()
-                .chain(s.state.qd.iter())
-                .chain(s.command.tau.iter()),
-        );
+    fn observe(&mut self, arm: usize, s: &Sample) {
+        self.0.extend(kairos::sim::csv::values(s, self.1[arm]));
     }
 }
 
@@ -34,7 +27,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for _ in 0..n {
         let resolved = kairos::sim::timing::resolve(&scenario)?;
         let spec = kairos::sim::RunSpec::new(&scenario, &resolved).retime(true);
-        let mut keep = Keep(Vec::new());
+        let mut keep = Keep(
+            Vec::new(),
+            scenario.arms.iter().map(|a| a.arm.dof()).collect(),
+        );
         let ended = spec.execute(kairos::sim::Parts {
             observer: Some(&mut keep),
             ..Default::default()

@@ -169,8 +169,7 @@ class Run:
         Keys: ``t``, ``x``, ``y``, ``vx``, ``vy``, ``xi``, ``s`` (1-D) and ``q``, ``qd``,
         ``tau`` (ticks × joints) [s, m, m/s, rad, rad/s, N m].
         """
-        columns, data = self._inner.trajectory_raw(arm)
-        table = np.frombuffer(data, dtype="<f8").reshape(-1, len(columns))
+        columns, table = self._table(arm)
         out: Dict[str, np.ndarray] = {}
         for name in ("t", "x", "y", "vx", "vy", "xi", "s"):
             out[name] = table[:, columns.index(name)].copy()
@@ -183,9 +182,13 @@ class Run:
         """One arm's trajectory as a pandas DataFrame, its columns named as the ``--csv``
         file's header (``t, x, y, vx, vy, q1…, qd1…, tau1…, xi, s``)."""
         pd = _pandas()
-        columns, data = self._inner.trajectory_raw(arm)
-        table = np.frombuffer(data, dtype="<f8").reshape(-1, len(columns))
+        columns, table = self._table(arm)
         return pd.DataFrame(table.copy(), columns=columns)
+
+    def _table(self, arm: str):
+        """The ``--csv`` header and the rows (a read-only view of the run's buffer)."""
+        columns, data = self._inner.trajectory_raw(arm)
+        return columns, np.frombuffer(data, dtype="<f8").reshape(-1, len(columns))
 
     def __repr__(self) -> str:
         return f"Run(arms={self.arms}, verdict={self.verdict!r})"

@@ -272,6 +272,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "HZ", num_args = 0..=1)]
     pub realtime: Option<Option<f64>>,
     /// Lock-step: an arm that does not answer one request within this many ms is hung.
+    // its default is kairos_runtime::LOCK_STEP_TIMEOUT_MS (src/cli/processes.rs tests it)
     #[arg(long, value_name = "MS", default_value_t = 1000)]
     pub timeout_ms: u64,
     /// Real time: an arm silent this many ms is hung.

@@ -117,7 +117,7 @@ mod built {
                 wait,
                 mode,
                 on_fault,
-                startup_timeout: Duration::from_secs(30),
+                startup_timeout: kairos_runtime::STARTUP_TIMEOUT,
                 dt: scenario.dt,
                 readmit: kairos_sim::timing::problem(scenario).is_some(),
             },
@@ -212,5 +212,23 @@ mod left_out {
         _: Option<&str>,
     ) -> Result<Arms, RunError> {
         match *opts {}
+    }
+}
+
+#[cfg(all(test, feature = "multi-process"))]
+mod tests {
+    use crate::cli::args::{Cli, Command};
+    use clap::Parser;
+
+    #[test]
+    fn the_command_line_defaults_are_the_runtimes() {
+        let Ok(Cli {
+            command: Command::Run(args),
+            ..
+        }) = Cli::try_parse_from(["kairos", "run"])
+        else {
+            panic!("`kairos run` parses");
+        };
+        assert_eq!(args.timeout_ms, kairos_runtime::LOCK_STEP_TIMEOUT_MS);
     }
 }

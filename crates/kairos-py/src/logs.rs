@@ -22,12 +22,8 @@ pub(crate) fn read_log(py: Python<'_>, path: PathBuf) -> PyResult<(Topics, Metad
         let log = LogFile::open(&path)?;
         let mut topics = Vec::new();
         for topic in log.topics() {
-            let times = log
-                .topic_messages(&topic)?
-                .iter()
-                .map(|m| m.log_time)
-                .collect();
-            let records = log.json_messages(&topic)?;
+            let (times, records): (Vec<u64>, Vec<serde_json::Value>) =
+                log.read_topic_timed(&topic)?.into_iter().unzip();
             let json = serde_json::Value::Array(records).to_string();
             topics.push((topic, times, json));
         }

@@ -38,14 +38,9 @@ struct Trajectories {
 
 impl Observer for Trajectories {
     fn observe(&mut self, arm: usize, s: &Sample) {
-        let (Some(&dof), Some(out)) = (self.dof.get(arm), self.rows.get_mut(arm)) else {
-            return;
-        };
-        out.extend_from_slice(&[s.t, s.x.x, s.x.y, s.v.x, s.v.y]);
-        for v in [&s.state.q, &s.state.qd, &s.command.tau] {
-            out.extend(v.iter().take(dof));
+        if let (Some(&dof), Some(out)) = (self.dof.get(arm), self.rows.get_mut(arm)) {
+            out.extend(kairos_sim::csv::values(s, dof));
         }
-        out.extend_from_slice(&[s.command.xi, s.command.s]);
     }
 }
 
@@ -108,12 +103,7 @@ impl Run {
                 self.names
             ))
         })?;
-        let dof = self.dof[i];
-        let mut columns: Vec<String> = ["t", "x", "y", "vx", "vy"].map(String::from).to_vec();
-        for prefix in ["q", "qd", "tau"] {
-            columns.extend((1..=dof).map(|j| format!("{prefix}{j}")));
-        }
-        columns.extend(["xi", "s"].map(String::from));
+        let columns = kairos_sim::csv::columns(self.dof[i]);
         let bytes: Vec<u8> = self.rows[i].iter().flat_map(|v| v.to_le_bytes()).collect();
         Ok((columns, PyBytes::new(py, &bytes)))
     }
@@ -201,10 +191,10 @@ fn processes(
         world: WorldOptions {
             wait: choice.strategy,
             mode: Mode::LockStep {
-                timeout: Duration::from_millis(1000),
+                timeout: Duration::from_millis(kairos_runtime::LOCK_STEP_TIMEOUT_MS),
             },
             on_fault: OnFault::Stop,
-            startup_timeout: Duration::from_secs(30),
+            startup_timeout: kairos_runtime::STARTUP_TIMEOUT,
             dt: cell.dt,
             readmit: kairos_sim::timing::problem(cell).is_some(),
         },

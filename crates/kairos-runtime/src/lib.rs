@@ -32,7 +32,9 @@ pub use arm::ServeError;
 pub use clock::{Clock, SystemClock};
 pub use error::{Iceoryx2Error, IpcError};
 pub use wait::{SPIN_BUDGET, WaitChoice, WaitStrategy, cores, default_wait};
-pub use world::{Mode, OnFault, Remote, SpawnError, WorldOptions};
+pub use world::{
+    LOCK_STEP_TIMEOUT_MS, Mode, OnFault, Remote, STARTUP_TIMEOUT, SpawnError, WorldOptions,
+};
 // The command-source contract the world keeps, defined below the runtime and the plants.
 pub use kairos_contract::{
     ArmHold, ArmStats, CommandSource, Fault, FaultKind, Latency, RuntimeStats, SourceError,

@@ -27,6 +27,27 @@ pub fn file_name(arm: &str) -> String {
     format!("{arm}.csv")
 }
 
+/// The columns of an arm's file with `dof` joints, in order: `t, x, y, vx, vy, q1…, qd1…,
+/// tau1…, xi, s` (the header).
+pub fn columns(dof: usize) -> Vec<String> {
+    let mut c: Vec<String> = ["t", "x", "y", "vx", "vy"].map(String::from).to_vec();
+    for prefix in ["q", "qd", "tau"] {
+        c.extend((1..=dof).map(|i| format!("{prefix}{i}")));
+    }
+    c.extend(["xi", "s"].map(String::from));
+    c
+}
+
+/// A sample's values in the order of [`columns`]: one row of the file.
+pub fn values(s: &Sample, dof: usize) -> impl Iterator<Item = f64> + '_ {
+    [s.t, s.x.x, s.x.y, s.v.x, s.v.y]
+        .into_iter()
+        .chain(s.state.q.iter().take(dof).copied())
+        .chain(s.state.qd.iter().take(dof).copied())
+        .chain(s.command.tau.iter().take(dof).copied())
+        .chain([s.command.xi, s.command.s])
+}
+
 /// A lower bound of the bytes a CSV row of an arm with `dof` joints takes (every field
 /// at least a digit and its comma): what the free space must at least hold.
 pub fn min_row_bytes(dof: usize) -> u64 {
@@ -44,13 +65,7 @@ impl CsvWriter {
         for (name, dof) in arms {
             let path = dir.join(file_name(name));
             let mut w = BufWriter::new(Partial::create(&path)?);
-            let mut header = String::from("t,x,y,vx,vy");
-            for prefix in ["q", "qd", "tau"] {
-                for i in 1..=*dof {
-                    header.push_str(&format!(",{prefix}{i}"));
-                }
-            }
-            header.push_str(",xi,s");
+            let header = columns(*dof).join(",");
             let error = writeln!(w, "{header}").err();
             files.push(ArmFile {
                 w,
@@ -84,13 +99,13 @@ impl CsvWriter {
 }
 
 fn row(w: &mut impl Write, s: &Sample, dof: usize) -> std::io::Result<()> {
-    write!(w, "{},{},{},{},{}", s.t, s.x.x, s.x.y, s.v.x, s.v.y)?;
-    for v in [&s.state.q, &s.state.qd, &s.command.tau] {
-        for x in v.iter().take(dof) {
-            write!(w, ",{x}")?;
+    for (i, v) in values(s, dof).enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
         }
+        write!(w, "{v}")?;
     }
-    writeln!(w, ",{},{}", s.command.xi, s.command.s)
+    writeln!(w)
 }
 
 impl Observer for CsvWriter {

@@ -77,6 +77,22 @@ impl LogFile {
     /// than json or kairos cdr; [`OpenError::Corrupt`] for a damaged chunk or CDR message;
     /// [`OpenError::Decode`] when a message is not a `T`.
     pub fn read_topic<T: DeserializeOwned>(&self, topic: &str) -> Result<Vec<T>, OpenError> {
+        Ok(self
+            .read_topic_timed(topic)?
+            .into_iter()
+            .map(|(_, v)| v)
+            .collect())
+    }
+
+    /// [`read_topic`](Self::read_topic), each message with its log time \[ns\].
+    ///
+    /// # Errors
+    ///
+    /// As [`read_topic`](Self::read_topic).
+    pub fn read_topic_timed<T: DeserializeOwned>(
+        &self,
+        topic: &str,
+    ) -> Result<Vec<(u64, T)>, OpenError> {
         let msgs = self.channel_messages(topic)?;
         let mut payloads = BTreeMap::new();
         for id in self.topic_channels(topic)? {
@@ -99,7 +115,11 @@ impl LogFile {
                     )
                 };
                 let value = match payloads.get(id).copied().unwrap_or(Payload::Json) {
-                    Payload::Json => return serde_json::from_slice(&m.data).map_err(decode_err),
+                    Payload::Json => {
+                        return serde_json::from_slice(&m.data)
+                            .map(|v| (m.log_time, v))
+                            .map_err(decode_err);
+                    }
                     Payload::ArmState => json_form(&ArmState::from_cdr(&m.data).map_err(cdr_err)?),
                     Payload::ArmCommand => {
                         json_form(&ArmCommand::from_cdr(&m.data).map_err(cdr_err)?)
@@ -107,7 +127,9 @@ impl LogFile {
                     Payload::TbgState => json_form(&TbgState::from_cdr(&m.data).map_err(cdr_err)?),
                 }
                 .map_err(decode_err)?;
-                T::deserialize(value).map_err(decode_err)
+                T::deserialize(value)
+                    .map(|v| (m.log_time, v))
+                    .map_err(decode_err)
             })
             .collect()
     }

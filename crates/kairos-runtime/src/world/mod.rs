@@ -51,7 +51,10 @@ mod stop;
 
 pub use fault::describe;
 pub use kairos_contract::{ArmStats, Fault, FaultKind, Latency, RuntimeStats};
-pub use options::{Mode, OnFault, REALTIME_PRIORITY, REALTIME_TIMER_SLACK_NS, WorldOptions};
+pub use options::{
+    LOCK_STEP_TIMEOUT_MS, Mode, OnFault, REALTIME_PRIORITY, REALTIME_TIMER_SLACK_NS,
+    STARTUP_TIMEOUT, WorldOptions,
+};
 pub use spawn::{ArmSpawn, SpawnError};
 
 use crate::clock::{Clock, SystemClock};

@@ -58,6 +58,13 @@ pub const REALTIME_PRIORITY: i32 = 10;
 /// which every sleep may end late).
 pub const REALTIME_TIMER_SLACK_NS: u64 = 1_000;
 
+/// Lock-step: how long an arm may take over one request before it is hung, by default
+/// \[ms\] (`kairos run --timeout-ms`, and the Python module's arm-process runs).
+pub const LOCK_STEP_TIMEOUT_MS: u64 = 1000;
+
+/// How long the arms get to start and connect, by default.
+pub const STARTUP_TIMEOUT: Duration = Duration::from_secs(30);
+
 /// The world's settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WorldOptions {

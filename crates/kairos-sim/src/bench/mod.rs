@@ -23,7 +23,6 @@ use kairos_scenario::{Scenario, ScenarioError};
 use serde::Serialize;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 /// Why a bench run failed.
 #[derive(Debug, thiserror::Error)]
@@ -140,7 +139,7 @@ fn run_logged(
             wait,
             mode,
             on_fault: OnFault::Stop,
-            startup_timeout: Duration::from_secs(30),
+            startup_timeout: kairos_runtime::STARTUP_TIMEOUT,
             dt: s.dt,
             readmit: crate::timing::problem(&s).is_some(),
         },
