@@ -8,7 +8,9 @@
 //! `kairos schedule --json`. The in-process run must reproduce the manifest exactly; the
 //! multi-process lock-step run must reproduce it too, except for the parts that are
 //! nondeterministic by design (the `runtime` object, the pids printed, `mode`/`wait`/
-//! `wait_reason`).
+//! `wait_reason`). The same holds over the network transport (`--transport zenoh`, lock-step
+//! on loopback, the world and its arm processes as separate zenoh peers): every cell and
+//! paper case through zenoh, bit for bit.
 //!
 //! `KAIROS_GOLDEN=record cargo test --test golden` rewrites the manifests: only ever on a
 //! commit whose behaviour is the reference.
@@ -188,13 +190,40 @@ fn log_digest(path: &Path) -> Value {
     json!({ "topics": topics, "attachments": attachments, "metadata": metadata })
 }
 
-/// Everything deterministic one run of `case` produced. `in_process` selects the mode.
-fn outputs(case: &Case, in_process: bool) -> Value {
-    let dir = scratch(&format!(
-        "{}-{}",
-        case.name,
-        if in_process { "ip" } else { "mp" }
-    ));
+/// Everything deterministic one run of `case` produced, run in `mode`.
+/// How a case is run: in-process (the reference), or arm processes over iceoryx2 or zenoh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    InProcess,
+    SharedMemory,
+    #[cfg(feature = "zenoh")]
+    Zenoh,
+}
+
+impl Mode {
+    fn name(self) -> &'static str {
+        match self {
+            Mode::InProcess => "in-process",
+            Mode::SharedMemory => "multi-process",
+            #[cfg(feature = "zenoh")]
+            Mode::Zenoh => "zenoh",
+        }
+    }
+
+    fn flags(self) -> &'static [&'static str] {
+        match self {
+            Mode::InProcess => &["--in-process"],
+            Mode::SharedMemory => &[],
+            // any free port: the world says which to its arms
+            #[cfg(feature = "zenoh")]
+            Mode::Zenoh => &["--transport", "zenoh", "--listen", "tcp/127.0.0.1:0"],
+        }
+    }
+}
+
+fn outputs(case: &Case, mode: Mode) -> Value {
+    let in_process = mode == Mode::InProcess;
+    let dir = scratch(&format!("{}-{}", case.name, mode.name()));
     let summary = dir.join("summary.json");
     let csv = dir.join("csv");
     let log = dir.join("run.mcap");
@@ -210,9 +239,7 @@ fn outputs(case: &Case, in_process: bool) -> Value {
         log.to_str().unwrap(),
     ];
     args.extend(&case.flags);
-    if in_process {
-        args.push("--in-process");
-    }
+    args.extend(mode.flags());
     let (code, stdout, stderr) = kairos(&args, &dir);
     let mut v = Map::new();
     v.insert("exit".into(), json!(code));
@@ -306,9 +333,10 @@ fn multi_process_view(manifest: &Value) -> Value {
     v
 }
 
-fn check(case: &Case, in_process: bool) -> Result<(), String> {
+fn check(case: &Case, mode: Mode) -> Result<(), String> {
+    let in_process = mode == Mode::InProcess;
     let file = golden_dir().join(format!("{}.json", case.name));
-    let now = outputs(case, in_process);
+    let now = outputs(case, mode);
     if recording() && in_process {
         let text = serde_json::to_string_pretty(&now).unwrap() + "\n";
         std::fs::write(&file, text).unwrap();
@@ -325,22 +353,14 @@ fn check(case: &Case, in_process: bool) -> Result<(), String> {
     };
     match first_difference("", &golden, &now) {
         None => Ok(()),
-        Some(d) => Err(format!(
-            "{} ({}): {d}",
-            case.name,
-            if in_process {
-                "in-process"
-            } else {
-                "multi-process"
-            }
-        )),
+        Some(d) => Err(format!("{} ({}): {d}", case.name, mode.name())),
     }
 }
 
-fn check_all(in_process: bool) {
+fn check_all(mode: Mode) {
     let failures: Vec<String> = cases()
         .iter()
-        .filter_map(|c| check(c, in_process).err())
+        .filter_map(|c| check(c, mode).err())
         .collect();
     assert!(
         failures.is_empty(),
@@ -352,7 +372,7 @@ fn check_all(in_process: bool) {
 
 #[test]
 fn in_process_runs_reproduce_the_golden_outputs() {
-    check_all(true);
+    check_all(Mode::InProcess);
 }
 
 #[test]
@@ -360,7 +380,16 @@ fn multi_process_runs_reproduce_the_golden_outputs() {
     if recording() {
         return;
     }
-    check_all(false);
+    check_all(Mode::SharedMemory);
+}
+
+#[cfg(feature = "zenoh")]
+#[test]
+fn lock_step_runs_over_zenoh_reproduce_the_golden_outputs() {
+    if recording() {
+        return;
+    }
+    check_all(Mode::Zenoh);
 }
 
 #[test]

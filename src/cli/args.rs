@@ -25,13 +25,22 @@ pub enum Command {
     /// per arm over iceoryx2 shared memory — and print a summary. Without a file, runs the
     /// built-in default cell (scenarios/cell/handover.toml).
     Run(RunArgs),
-    /// One arm's controller process (started by `kairos run`; reads its setup on stdin).
+    /// Serve arms of a run: started by `kairos run` (setup on stdin), or on another host
+    /// with --connect, joining a world started with `--transport zenoh` (setup over the
+    /// network; one thread per --arm).
     #[cfg(feature = "multi-process")]
-    #[command(hide = true)]
-    Arm {
-        /// The arm's name (for `ps`; the setup says which arm it is).
-        #[arg(long)]
-        name: Option<String>,
+    Arm(ArmArgs),
+    /// Make certificates for mutual TLS across hosts: a lab CA (DIR/ca.pem, its key
+    /// DIR/ca-key.pem) and, per --host, DIR/HOST/{ca,cert,key}.pem — what that host's
+    /// `--tls DIR/HOST` reads.
+    #[cfg(feature = "zenoh")]
+    Certs {
+        /// The directory to write (it must not hold a CA yet).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// A host to certify (repeat for each; the world's host too).
+        #[arg(long = "host", value_name = "NAME", required = true)]
+        hosts: Vec<String>,
     },
     /// Summarise a run log: channels, counts, rates, attachments, metadata, and the physics
     /// (per task arrival error, joint speed after arrival; clearances) recomputed from it.
@@ -311,6 +320,30 @@ pub struct RunArgs {
     /// all three).
     #[arg(long, value_enum, default_value_t = CompressionArg::Zstd)]
     pub log_compression: CompressionArg,
+    /// How the world reaches its arms: iceoryx2 shared memory (one machine), or zenoh (arms
+    /// on other hosts: --listen, --arm NAME=remote, --tls; docs/network.md).
+    #[arg(long, value_enum, default_value_t = TransportArg::Iceoryx2)]
+    pub transport: TransportArg,
+    /// zenoh: the endpoint the world listens on (tcp/ADDR:PORT, tls/ADDR:PORT; port 0: any).
+    #[arg(long, value_name = "ENDPOINT", default_value = "tcp/127.0.0.1:7447")]
+    pub listen: String,
+    /// zenoh: arm NAME is started on another host (NAME=remote) and joins with `kairos arm
+    /// --connect`; the others are started here (NAME=local, the default).
+    #[arg(long = "arm", value_name = "NAME=remote")]
+    pub arms: Vec<String>,
+    /// zenoh: mutual TLS with the certificates in DIR (ca.pem, cert.pem, key.pem; `kairos
+    /// certs` makes them).
+    #[arg(long, value_name = "DIR")]
+    pub tls: Option<PathBuf>,
+    /// zenoh: plain TCP off loopback (anyone who reaches the endpoint can join).
+    #[arg(long)]
+    pub insecure: bool,
+    /// zenoh: the liveliness lease [ms]; a host silent this long is a fault of its arms.
+    #[arg(long, value_name = "MS", default_value_t = 150)]
+    pub lease_ms: u64,
+    /// zenoh: how long the world waits for every arm to join [s].
+    #[arg(long, value_name = "S", default_value_t = 120.0)]
+    pub join_timeout_s: f64,
     /// Tests: make arm NAME stop answering at tick TICK (NAME@TICK).
     #[arg(long, hide = true, value_name = "NAME@TICK")]
     pub inject_hang: Vec<String>,
@@ -342,6 +375,13 @@ impl Default for RunArgs {
             retime: OnOff::On,
             inject_hang: Vec::new(),
             inject_stall: Vec::new(),
+            transport: TransportArg::Iceoryx2,
+            listen: "tcp/127.0.0.1:7447".into(),
+            arms: Vec::new(),
+            tls: None,
+            insecure: false,
+            lease_ms: 150,
+            join_timeout_s: 120.0,
             log: None,
             no_log: false,
             force: false,
@@ -351,6 +391,42 @@ impl Default for RunArgs {
             log_compression: CompressionArg::Zstd,
         }
     }
+}
+
+/// `kairos arm`'s arguments.
+#[derive(clap::Args, Debug, Default)]
+pub struct ArmArgs {
+    /// The arm's name (for `ps`; the setup on stdin says which arm it is).
+    #[arg(long)]
+    pub name: Option<String>,
+    /// Join the world listening at ENDPOINT over zenoh (tcp/HOST:PORT, tls/HOST:PORT).
+    #[arg(long, value_name = "ENDPOINT")]
+    pub connect: Option<String>,
+    /// With --connect: the arm to serve (repeat to serve several from this host).
+    #[arg(long = "arm", value_name = "NAME", requires = "connect")]
+    pub arms: Vec<String>,
+    /// With --connect: mutual TLS with the certificates in DIR (ca.pem, cert.pem, key.pem).
+    #[arg(long, value_name = "DIR", requires = "connect")]
+    pub tls: Option<PathBuf>,
+    /// With --connect: plain TCP off loopback.
+    #[arg(long, requires = "connect")]
+    pub insecure: bool,
+    /// With --connect: the liveliness lease this host announces [ms].
+    #[arg(long, value_name = "MS", default_value_t = 150)]
+    pub lease_ms: u64,
+    /// With --connect: how long to try to reach the world and be given the setup [s].
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub join_timeout_s: f64,
+}
+
+/// How the world reaches its arms (`--transport`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TransportArg {
+    /// iceoryx2 shared memory: every arm a child process on this machine.
+    #[value(alias = "shm")]
+    Iceoryx2,
+    /// zenoh: arms on this or other hosts, over TCP or TLS.
+    Zenoh,
 }
 
 /// A log's chunk compression.

@@ -54,7 +54,9 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Run(args) => run::run(&args),
         #[cfg(feature = "multi-process")]
-        Command::Arm { .. } => tools::arm(),
+        Command::Arm(args) => tools::arm(&args),
+        #[cfg(feature = "zenoh")]
+        Command::Certs { out, hosts } => tools::certs(&out, &hosts),
         #[cfg(feature = "multi-process")]
         Command::Clean { now } => tools::clean(now),
         #[cfg(feature = "multi-process")]

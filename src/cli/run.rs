@@ -190,6 +190,11 @@ pub fn run(args: &RunArgs) -> Result<(), Failure> {
         ticks,
     ) {
         // nothing ran: the outputs are dropped unfinished (no file under a final name)
+        #[cfg(feature = "zenoh")]
+        Err(RunError::Net(e)) => {
+            // the endpoint, its port, the certificates: the user's to fix
+            return Err(Failure::input(format!("{}: {e}", path.display())));
+        }
         Err(start) => return Err(run_failure(path, start)),
         Ok(Err(e)) => return Err(outputs.failed_run(args, run_failure(path, e))),
         Ok(Ok(e)) => e,

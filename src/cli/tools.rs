@@ -7,9 +7,10 @@ use std::path::Path;
 #[cfg(feature = "multi-process")]
 use std::{sync::Arc, sync::atomic::AtomicBool, time::Duration};
 
-/// `kairos arm`: serve one arm for the world that started this process.
+/// `kairos arm`: serve one arm for the world that started this process, or (`--connect`)
+/// the named arms of a world across the network.
 #[cfg(feature = "multi-process")]
-pub fn arm() -> Result<(), Failure> {
+pub fn arm(args: &super::args::ArmArgs) -> Result<(), Failure> {
     // Ctrl-C (and `timeout`, systemd, `kill -TERM -PGID`) reach the whole process group;
     // the world stops the arms itself, after its own clean stop. SIGKILL still kills.
     let ignored = Arc::new(AtomicBool::new(false));
@@ -17,8 +18,107 @@ pub fn arm() -> Result<(), Failure> {
         signal_hook::flag::register(sig, Arc::clone(&ignored))
             .map_err(|e| Failure::run(format!("arm: cannot install the signal handler: {e}")))?;
     }
+    if let Some(endpoint) = &args.connect {
+        return remote_arms(endpoint, args);
+    }
     kairos_sim::multi::serve_arm(std::io::stdin().lock())
         .map_err(|e| Failure::run(format!("arm: {e}")))
+}
+
+/// `kairos arm --connect`: every `--arm` served on a thread of its own; the first failure
+/// is the exit (a world that cannot be reached or refuses an arm: exit 2).
+#[cfg(feature = "multi-process")]
+fn remote_arms(endpoint: &str, args: &super::args::ArmArgs) -> Result<(), Failure> {
+    #[cfg(not(feature = "zenoh"))]
+    {
+        let _ = (endpoint, args);
+        Err(Failure::input(
+            "arm --connect: this build of kairos has no network transport (built without the cargo feature `zenoh`)",
+        ))
+    }
+    #[cfg(feature = "zenoh")]
+    {
+        use kairos_sim::multi::ArmError;
+        if args.arms.is_empty() {
+            return Err(Failure::input(
+                "arm --connect: name the arm(s) to serve with --arm NAME",
+            ));
+        }
+        if !(args.join_timeout_s > 0.0 && args.join_timeout_s <= 3600.0) {
+            return Err(Failure::input(format!(
+                "arm --join-timeout-s {}: must be positive and at most 3600",
+                args.join_timeout_s
+            )));
+        }
+        let options = kairos_net::NetOptions::new(
+            endpoint,
+            args.tls.as_deref(),
+            args.insecure,
+            args.lease_ms,
+        )
+        .map_err(|e| Failure::input(format!("arm --connect: {e}")))?;
+        let timeout = Duration::from_secs_f64(args.join_timeout_s);
+        let results: Vec<(String, Result<(), ArmError>)> = std::thread::scope(|scope| {
+            let handles: Vec<_> = args
+                .arms
+                .iter()
+                .map(|name| {
+                    let options = &options;
+                    (
+                        name.clone(),
+                        scope.spawn(move || {
+                            kairos_sim::net::serve_remote_arm(options, name, timeout)
+                        }),
+                    )
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|(name, h)| {
+                    let r = h.join().unwrap_or_else(|_| {
+                        Err(ArmError::Setup(format!("arm {name}: its thread panicked")))
+                    });
+                    (name, r)
+                })
+                .collect()
+        });
+        let mut failure = None;
+        for (name, r) in results {
+            match r {
+                Ok(()) => {}
+                Err(e) => {
+                    let input = matches!(e, ArmError::Net(_));
+                    errln!("kairos: arm {name}: {e}");
+                    if failure.is_none() {
+                        let message = format!("arm {name}: {e}");
+                        failure = Some(if input {
+                            Failure::input(message)
+                        } else {
+                            Failure::run(message)
+                        });
+                    }
+                }
+            }
+        }
+        failure.map_or(Ok(()), Err)
+    }
+}
+
+/// `kairos certs`: a lab CA and a certificate per host.
+#[cfg(feature = "zenoh")]
+pub fn certs(out: &Path, hosts: &[String]) -> Result<(), Failure> {
+    let files = kairos_net::certs::make(out, hosts).map_err(Failure::input)?;
+    for f in &files {
+        outln!("{}", f.display());
+    }
+    outln!(
+        "kairos: a CA and {} host certificate(s) in {}; copy {}/HOST to each host and give it --tls; keep {} off the hosts",
+        hosts.len(),
+        out.display(),
+        out.display(),
+        out.join(kairos_net::certs::CA_KEY_FILE).display()
+    );
+    Ok(())
 }
 
 pub fn recover(input: &Path, output: &Path, force: bool) -> Result<(), Failure> {

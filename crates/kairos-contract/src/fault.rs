@@ -16,6 +16,12 @@ pub enum FaultKind {
         /// How long it had been silent \[ms\].
         silent_ms: f64,
     },
+    /// Its link to the world went down (a network transport: its host's liveliness
+    /// lapsed — the host is gone or hung, or the link is down).
+    Lost {
+        /// What the transport saw, in words.
+        reason: String,
+    },
 }
 
 /// An arm that faulted.
@@ -48,6 +54,11 @@ impl std::fmt::Display for Fault {
                 f,
                 "arm {} hung at tick {} (t = {:.3} s): no answer for {silent_ms:.0} ms; killed",
                 self.arm, self.tick, self.t
+            ),
+            FaultKind::Lost { reason } => write!(
+                f,
+                "arm {} lost at tick {} (t = {:.3} s): {reason}; detected {:.1} ms after the request",
+                self.arm, self.tick, self.t, self.detected_after_ms
             ),
         }
     }

@@ -26,4 +26,4 @@ pub use coupling::{Coupling, CouplingError, PlantKind, PlantSpec};
 pub use fault::{Fault, FaultKind};
 pub use plant::{Held, Plant, PlantError, TorqueLaw};
 pub use source::{ArmHold, CommandSource, RunMode, SourceError, Transport};
-pub use stats::{ArmStats, Latency, RuntimeStats};
+pub use stats::{ArmStats, Latency, NetworkStats, Refusal, RemoteArm, RuntimeStats};

@@ -68,4 +68,51 @@ pub struct RuntimeStats {
     pub arms: Vec<ArmStats>,
     /// Faults, in order.
     pub faults: Vec<Fault>,
+    /// A network transport's figures (absent over shared memory).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub network: Option<NetworkStats>,
+}
+
+/// What a network transport adds to a run's figures: how it was carried and secured, where
+/// each arm ran, and the peers it turned away.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NetworkStats {
+    /// The transport (`zenoh`).
+    pub transport: String,
+    /// The endpoint the world listened on (`tcp/10.0.0.1:7447`, `tls/…`).
+    pub endpoint: String,
+    /// How the link was secured, in words (mutual TLS with its CA, or plain TCP and why).
+    pub security: String,
+    /// The liveliness lease \[ms\]: a host silent this long is gone.
+    pub lease_ms: f64,
+    /// Per arm, scenario order.
+    pub arms: Vec<RemoteArm>,
+    /// Peers refused, in order.
+    pub refused: Vec<Refusal>,
+}
+
+/// One arm across the link. Its round trip is its `latency` in [`ArmStats`] (state sent to
+/// command in, by the world's clock).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RemoteArm {
+    /// Arm name.
+    pub name: String,
+    /// The host it ran on, as it named itself, and the address it came from.
+    pub host: String,
+    /// Its clock's offset from the world's \[ms\] (its wall clock at its hello against the
+    /// world's at receipt less half the round trip), `None` before it said hello.
+    pub clock_offset_ms: Option<f64>,
+    /// That estimate's uncertainty, half the median round trip \[ms\].
+    pub clock_offset_uncertainty_ms: Option<f64>,
+}
+
+/// A peer the world turned away.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Refusal {
+    /// Wall time since the world started listening \[s\].
+    pub at_s: f64,
+    /// The peer as it presented itself (its arm name, host, address, as far as known).
+    pub peer: String,
+    /// Why, in words.
+    pub reason: String,
 }

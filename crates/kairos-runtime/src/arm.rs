@@ -1,54 +1,20 @@
-//! The arm side: one process per arm (`kairos arm`, spawned by the world). It knows its
-//! controller only; it answers every state it receives with the command for it, until the
-//! world says stop — or until the world is gone (its parent process changes when the world
-//! dies, even by SIGKILL). It learns that at once: the kernel sends it [`WORLD_DEATH_SIGNAL`]
-//! when the world exits (`PR_SET_PDEATHSIG`), which also ends a blocking wait; and it
-//! checks its parent every [`PARENT_CHECK`] in any case (the signal is tied to the thread
-//! that spawned the arm, and a kernel may refuse it).
+//! The arm side: one process per arm (`kairos arm`, spawned by the world, or joining it
+//! over a network). It knows its controller only; it answers every state it receives with
+//! the command for it, until the world says stop — or until the world is gone, as its
+//! transport tells: on one machine its parent process changes when the world dies, even by
+//! SIGKILL ([`crate::shm`]: the kernel sends [`WORLD_DEATH_SIGNAL`] when the world exits,
+//! `PR_SET_PDEATHSIG`, which also ends a blocking wait, and the parent is checked every
+//! [`PARENT_CHECK`] in any case); across hosts the world's liveliness lapses.
 
 use crate::error::IpcError;
-use crate::ipc::{self, ArmPorts, Ipc, RunId};
 use crate::msg::{CommandMsg, Header, Kind, StateMsg};
 use crate::os;
-use crate::wait::{Pacer, Step, WaitStrategy, block_on};
+pub use crate::shm::{PARENT_CHECK, WORLD_DEATH_SIGNAL};
+use crate::transport::{ArmTransport, LinkError};
+use crate::wait::{Pacer, Step, WaitStrategy};
 use kairos_control::ArmController;
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-
-/// How often a waiting arm checks that the world is still its parent.
-pub const PARENT_CHECK: Duration = Duration::from_millis(100);
-
-/// The signal the kernel sends an arm when the thread that spawned it exits: SIGUSR1
-/// (nothing else in kairos uses it; its handler only raises a flag).
-pub const WORLD_DEATH_SIGNAL: i32 = signal_hook::consts::SIGUSR1;
-
-/// Raised by [`WORLD_DEATH_SIGNAL`]: check the parent now.
-#[derive(Debug)]
-struct DeathWatch {
-    raised: Arc<AtomicBool>,
-}
-
-impl DeathWatch {
-    /// Installs the flag's handler, then asks for the signal. Best effort: without them
-    /// the periodic check remains.
-    fn install() -> Self {
-        let raised = Arc::new(AtomicBool::new(false));
-        if signal_hook::flag::register(WORLD_DEATH_SIGNAL, Arc::clone(&raised)).is_ok() {
-            let _ = os::parent_death_signal(WORLD_DEATH_SIGNAL);
-        }
-        Self { raised }
-    }
-
-    /// Whether the signal came since the last call.
-    fn take(&self) -> bool {
-        self.raised.swap(false, Ordering::Relaxed)
-    }
-}
-
-/// How long an arm retries opening the world's services.
-const OPEN_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// A fault an arm can be told to simulate (tests of the world's fault handling).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -69,13 +35,14 @@ pub enum Injected {
 /// An arm process's link to its run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunLink {
-    /// The run's token (and so its iceoryx2 prefix).
+    /// The run's token (and so its iceoryx2 prefix, or its network keys).
     pub token: u64,
     /// This arm's index in the scenario.
     pub arm: usize,
     /// How to wait for states.
     pub wait: WaitStrategy,
-    /// The world's process id: the arm exits when its parent is no longer the world.
+    /// The world's process id: the arm exits when its parent is no longer the world (on
+    /// one machine; 0 across hosts, where the world's liveliness says it).
     pub world_pid: u32,
     /// A simulated fault.
     pub inject: Option<Injected>,
@@ -95,9 +62,9 @@ pub enum Exit {
 /// Why an arm process stopped serving before the world said stop.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ServeError {
-    /// iceoryx2 refused an operation.
+    /// The transport refused an operation.
     #[error(transparent)]
-    Ipc(#[from] IpcError),
+    Link(#[from] LinkError),
     /// The world process went away.
     #[error("the world process is gone (parent process is {parent}, not the world {world})")]
     WorldGone {
@@ -106,72 +73,64 @@ pub enum ServeError {
         /// The world's process id.
         world: u32,
     },
+    /// The world's liveliness lapsed (a network transport: the world's host is gone or
+    /// hung, or the link is down).
+    #[error("the world is gone: {0}")]
+    WorldLost(String),
 }
 
-fn world_alive(link: &RunLink) -> Result<(), ServeError> {
-    let parent = std::os::unix::process::parent_id();
-    if parent == link.world_pid {
-        Ok(())
-    } else {
-        Err(ServeError::WorldGone {
-            parent,
-            world: link.world_pid,
-        })
+impl From<IpcError> for ServeError {
+    fn from(e: IpcError) -> Self {
+        Self::Link(LinkError::Ipc(e))
     }
 }
 
-/// Serves the world until it says stop. `ctrl` is this arm's controller, built from the
-/// same scenario and schedule as the world's, so its commands are the in-process ones.
+/// Serves the world over the run's shared memory until it says stop. `ctrl` is this arm's
+/// controller, built from the same scenario and schedule as the world's, so its commands
+/// are the in-process ones.
 ///
 /// # Errors
 /// [`ServeError::WorldGone`] when the world is no longer this process's parent (checked
-/// before and while serving); [`ServeError::Ipc`] when iceoryx2 refuses the arm's node,
+/// before and while serving); [`ServeError::Link`] when iceoryx2 refuses the arm's node,
 /// its ports, or a send, receive or wait on them.
 pub fn serve(link: &RunLink, ctrl: &mut ArmController) -> Result<Exit, ServeError> {
-    // Asked for before the first check: a world that died in between is seen by the check.
-    let death = DeathWatch::install();
-    world_alive(link)?;
+    let mut transport = crate::shm::ShmArm::open(link)?;
+    serve_on(&mut transport, link, ctrl)
+}
+
+/// Serves the world over `transport` until it says stop (the body of [`serve`], for any
+/// transport).
+///
+/// # Errors
+/// [`ServeError::WorldGone`] / [`ServeError::WorldLost`] when the transport says the world
+/// is gone; [`ServeError::Link`] when it refuses a send, receive or wait.
+pub fn serve_on(
+    transport: &mut dyn ArmTransport,
+    link: &RunLink,
+    ctrl: &mut ArmController,
+) -> Result<Exit, ServeError> {
     if let Some(p) = link.priority {
         // Best effort, as the world's: refused, the arm runs in the normal class.
         let _ = os::timer_slack(crate::world::REALTIME_TIMER_SLACK_NS);
         let _ = os::fifo(p);
     }
-    let cfg = RunId { token: link.token }.config()?;
-    let node = ipc::node(&cfg, &format!("kairos-arm-{}", link.arm))?;
-    let sname = ipc::state_service(link.arm);
-    let cname = ipc::command_service(link.arm);
-    // A world that died while this arm was starting: leave at once.
-    let ports = ArmPorts::open(&node, link.arm, OPEN_TIMEOUT, || world_alive(link))?;
-    let ArmPorts {
-        states: subscriber,
-        wake: listener,
-        commands: publisher,
-        notifier,
-        retime,
-    } = ports;
-    let rname = ipc::retime_service(link.arm);
     let mut applied = 0_u32;
     let arm = link.arm as u32;
-    let send = |m: CommandMsg| -> Result<(), IpcError> {
-        publisher
-            .send_copy(m)
-            .map_err(|e| IpcError::new(&cname, e))?;
-        if link.wait.notifies() {
-            let _ = notifier.notify();
-        }
-        Ok(())
-    };
-    send(CommandMsg::with_message(
-        Header::new(link.token, Kind::Hello, arm, 0, 0, 0.0),
-        "hello",
-    ))?;
+    let notify = link.wait.notifies();
+    transport.send_command(
+        &CommandMsg::with_message(
+            Header::new(link.token, Kind::Hello, arm, 0, 0, 0.0),
+            "hello",
+        ),
+        notify,
+    )?;
     let mut last_seq = 0;
     let mut stall = match link.inject {
         Some(Injected::StallAt { tick, ms }) => Some((tick, Duration::from_millis(ms))),
         _ => None,
     };
     loop {
-        let m = next_state(link, &death, &subscriber, &listener, &sname)?;
+        let m = next_state(link, transport)?;
         match m.header.check(link.token) {
             Some(Kind::Stop) => return Ok(Exit::Stopped),
             Some(Kind::Tick) if m.header.arm == arm && m.header.seq > last_seq => {}
@@ -184,7 +143,7 @@ pub fn serve(link: &RunLink, ctrl: &mut ArmController) -> Result<Exit, ServeErro
             // Hung: alive, silent. Still leave with the world, so nothing outlives a run.
             loop {
                 std::thread::sleep(PARENT_CHECK);
-                world_alive(link)?;
+                transport.world_alive()?;
             }
         }
         if let Some((tick, d)) = stall
@@ -193,15 +152,18 @@ pub fn serve(link: &RunLink, ctrl: &mut ArmController) -> Result<Exit, ServeErro
             // Stalled: this request and every one until the sleep ends go unanswered.
             stall = None;
             std::thread::sleep(d);
-            world_alive(link)?;
+            transport.world_alive()?;
             continue;
         }
         let h = m.header;
-        if let Err(why) = catch_up(link, &retime, &rname, ctrl, &mut applied, h.timing)? {
-            send(CommandMsg::with_message(
-                Header::new(link.token, Kind::Error, arm, h.tick, h.seq, h.t),
-                &why,
-            ))?;
+        if let Err(why) = catch_up(link, transport, ctrl, &mut applied, h.timing)? {
+            transport.send_command(
+                &CommandMsg::with_message(
+                    Header::new(link.token, Kind::Error, arm, h.tick, h.seq, h.t),
+                    &why,
+                ),
+                notify,
+            )?;
             continue;
         }
         let reply = match ctrl.command(h.t, &m.state()) {
@@ -214,7 +176,7 @@ pub fn serve(link: &RunLink, ctrl: &mut ArmController) -> Result<Exit, ServeErro
                 &e.to_string(),
             ),
         };
-        send(reply)?;
+        transport.send_command(&reply, notify)?;
     }
 }
 
@@ -227,8 +189,7 @@ const RETIME_PATIENCE: Duration = Duration::from_secs(1);
 /// message, or the controller refused it) — the arm answers with an error.
 fn catch_up(
     link: &RunLink,
-    sub: &iceoryx2::port::subscriber::Subscriber<Ipc, crate::msg::RetimeMsg, ()>,
-    what: &str,
+    transport: &mut dyn ArmTransport,
     ctrl: &mut ArmController,
     applied: &mut u32,
     wanted: u32,
@@ -240,7 +201,7 @@ fn catch_up(
     let mut changes = Vec::new();
     let mut version = *applied;
     while version < wanted {
-        let Some(sample) = sub.receive().map_err(|e| IpcError::new(what, e))? else {
+        let Some(m) = transport.receive_retime()? else {
             if Instant::now() >= deadline {
                 return Ok(Err(format!(
                     "re-timing message {} announced but not received",
@@ -250,7 +211,6 @@ fn catch_up(
             std::thread::yield_now();
             continue;
         };
-        let m = *sample;
         if m.header.check(link.token) != Some(Kind::Retime) || m.version <= version {
             continue;
         }
@@ -275,32 +235,24 @@ fn catch_up(
 }
 
 /// Waits for the next state sample, checking the world's liveness every [`PARENT_CHECK`]
-/// and at once when the death signal came.
-fn next_state(
-    link: &RunLink,
-    death: &DeathWatch,
-    subscriber: &iceoryx2::port::subscriber::Subscriber<Ipc, StateMsg, ()>,
-    listener: &iceoryx2::port::listener::Listener<Ipc>,
-    what: &str,
-) -> Result<StateMsg, ServeError> {
+/// and at once when the transport has news of it.
+fn next_state(link: &RunLink, transport: &mut dyn ArmTransport) -> Result<StateMsg, ServeError> {
     let pacer = Pacer::new(link.wait, PARENT_CHECK, Instant::now());
     let mut next_check = Instant::now() + PARENT_CHECK;
     loop {
-        if let Some(s) = subscriber.receive().map_err(|e| IpcError::new(what, e))? {
-            return Ok(*s);
+        if let Some(s) = transport.receive_state()? {
+            return Ok(s);
         }
         let now = Instant::now();
-        if death.take() || now >= next_check {
-            world_alive(link)?;
+        if transport.alarm() || now >= next_check {
+            transport.world_alive()?;
             next_check = now + PARENT_CHECK;
         }
         // No deadline of its own: blocks last one slice, then the world is checked.
         match pacer.step(now, now + PARENT_CHECK) {
             Step::Spin => {}
             Step::Sleep(d) => std::thread::sleep(d),
-            Step::Block(d) => {
-                block_on(listener, d, what)?;
-            }
+            Step::Block(d) => transport.block(d)?,
         }
     }
 }

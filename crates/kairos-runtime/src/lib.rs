@@ -2,6 +2,9 @@
 //! process per arm for its torque command every tick, over iceoryx2 shared memory.
 //!
 //! - [`msg`]: the payloads and their header (run token, tick, time, schema version).
+//! - [`transport`]: what the world and an arm need of the link between them, whatever
+//!   carries it; [`shm`]: that link over the run's iceoryx2 ports (a network transport
+//!   lives in a crate of its own, `kairos-net`).
 //! - [`ipc`]: the run's private iceoryx2 domain (prefix) and service names.
 //! - [`world`]: the world side, [`Remote`], a [`CommandSource`] that spawns, drives and
 //!   watches the arm processes (lock-step or real time, deadlines, faults, hold).
@@ -25,12 +28,15 @@ pub mod error;
 pub mod ipc;
 pub mod msg;
 mod os;
+pub mod shm;
+pub mod transport;
 mod wait;
 pub mod world;
 
 pub use arm::ServeError;
 pub use clock::{Clock, SystemClock};
 pub use error::{Iceoryx2Error, IpcError};
+pub use transport::{ArmTransport, LinkError, WorldTransport};
 pub use wait::{SPIN_BUDGET, WaitChoice, WaitStrategy, cores, default_wait};
 pub use world::{
     LOCK_STEP_TIMEOUT_MS, Mode, OnFault, Remote, STARTUP_TIMEOUT, SpawnError, WorldOptions,
@@ -44,5 +50,15 @@ pub use kairos_contract::{
 impl From<IpcError> for SourceError {
     fn from(e: IpcError) -> Self {
         SourceError::Runtime(Transport::new(e))
+    }
+}
+
+impl From<LinkError> for SourceError {
+    fn from(e: LinkError) -> Self {
+        match e {
+            // as before: the iceoryx2 error itself, for a caller that downcasts
+            LinkError::Ipc(e) => e.into(),
+            e => SourceError::Runtime(Transport::new(e)),
+        }
     }
 }

@@ -1,11 +1,23 @@
 //! The messages between the world and the arms: fixed-size `#[repr(C)]` payloads in shared
 //! memory, each with a [`Header`]. The type names carry the schema version, so a binary of
 //! another version cannot even open the services; the header repeats it, with the run token,
-//! so a stale or foreign sample is rejected, never applied.
+//! so a stale or foreign sample is rejected, never applied. Every payload is plain data
+//! without padding ([`bytemuck::Pod`]): a network transport sends its bytes as they are and
+//! reads them back only when the length matches ([`decode`]).
 
 use iceoryx2::prelude::ZeroCopySend;
 use kairos_control::{Command, Phase, Retime};
 use kairos_model::{JVec, JointState, MAX_JOINTS};
+
+/// A payload from its bytes (any alignment), `None` unless they are exactly one `T`.
+pub fn decode<T: bytemuck::Pod>(bytes: &[u8]) -> Option<T> {
+    (bytes.len() == std::mem::size_of::<T>()).then(|| bytemuck::pod_read_unaligned(bytes))
+}
+
+/// A payload's bytes, as a network transport sends them.
+pub fn encode<T: bytemuck::Pod>(m: &T) -> &[u8] {
+    bytemuck::bytes_of(m)
+}
 
 /// Version of every payload layout; bump it with any change to this file.
 /// 2: the header's `timing` (was padding) and the re-timing message.
@@ -42,7 +54,7 @@ impl Kind {
 
 /// Leads every sample.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("kairos::Header.v2")]
 pub struct Header {
     /// Random per run: a sample of another run (a stale process, a foreign prefix) differs.
@@ -90,7 +102,7 @@ impl Header {
 
 /// World → arm: the sampled joint state.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("kairos::ArmState.v1")]
 pub struct StateMsg {
     /// Header.
@@ -134,7 +146,7 @@ pub const MESSAGE_LEN: usize = 192;
 
 /// Arm → world: the command for one state, with the controller's internals.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("kairos::ArmCommand.v1")]
 pub struct CommandMsg {
     /// Header (the state's tick, seq and time).
@@ -234,7 +246,7 @@ pub const MAX_CHANGES: usize = 16;
 
 /// One timing change ([`Retime`]) as plain numbers, bit for bit.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("kairos::RetimeChange.v1")]
 pub struct ChangeMsg {
     /// 1 warp (`a` = t0, `b` = window, `c` = arrival), 2 restart (`a` = start, `b` = t_f),
@@ -333,7 +345,7 @@ impl ChangeMsg {
 /// arm's re-timing messages from 1; a state whose header's `timing` is `v` is answered only
 /// after messages 1 … `v` are applied.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend, bytemuck::Pod, bytemuck::Zeroable)]
 #[type_name("kairos::Retime.v1")]
 pub struct RetimeMsg {
     /// Header (kind [`Kind::Retime`]).

@@ -33,6 +33,8 @@ pub mod metrics;
 pub mod monitor;
 #[cfg(feature = "multi-process")]
 pub mod multi;
+#[cfg(feature = "zenoh")]
+pub mod net;
 pub mod observer;
 pub mod plant;
 pub mod report;

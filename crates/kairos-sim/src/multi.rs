@@ -41,6 +41,10 @@ pub enum ArmError {
     /// The runtime failed.
     #[error("{0}")]
     Runtime(#[from] kairos_runtime::ServeError),
+    /// The network transport could not join the world.
+    #[cfg(feature = "zenoh")]
+    #[error("{0}")]
+    Net(#[from] kairos_net::NetError),
 }
 
 /// The setup of arm `i` of a scenario run with `timing`.
@@ -66,7 +70,19 @@ pub fn setup(scenario: &Scenario, timing: &Timing, i: usize, link: RunLink) -> A
 pub fn serve_arm(input: impl std::io::Read) -> Result<(), ArmError> {
     let setup: ArmSetup =
         serde_json::from_reader(input).map_err(|e| ArmError::Setup(e.to_string()))?;
-    let scenario = Scenario::parse(Path::new(&setup.label), setup.text)
+    let mut ctrl = controller(&setup)?;
+    kairos_runtime::arm::serve(&setup.link, &mut ctrl)?;
+    Ok(())
+}
+
+/// The controller a setup describes: its scenario parsed, its arm's tasks at the setup's
+/// exact timing.
+///
+/// # Errors
+/// [`ArmError::Setup`] when the scenario does not parse, or the arm, its tasks or its
+/// controller do not fit it.
+pub fn controller(setup: &ArmSetup) -> Result<kairos_control::ArmController, ArmError> {
+    let scenario = Scenario::parse(Path::new(&setup.label), setup.text.clone())
         .map_err(|e| ArmError::Setup(e.to_string()))?;
     let i = setup.link.arm;
     let arm = scenario
@@ -91,11 +107,8 @@ pub fn serve_arm(input: impl std::io::Read) -> Result<(), ArmError> {
             t_f: f64::from_bits(*t_f),
         })
         .collect();
-    let mut ctrl = arm
-        .controller_for(&tasks)
-        .map_err(|e| ArmError::Setup(format!("arm {}: {e}", arm.name)))?;
-    kairos_runtime::arm::serve(&setup.link, &mut ctrl)?;
-    Ok(())
+    arm.controller_for(&tasks)
+        .map_err(|e| ArmError::Setup(format!("arm {}: {e}", arm.name)))
 }
 
 /// An arm's name and process id.
@@ -129,14 +142,14 @@ pub struct MultiOptions {
 #[derive(Debug)]
 pub struct ArmProcesses {
     // Fields drop in order: the processes are stopped and reaped before the run's files go.
-    remote: Remote,
-    files: RunFiles,
-    pids: Vec<ArmPid>,
+    pub(crate) remote: Remote,
+    pub(crate) files: RunFiles,
+    pub(crate) pids: Vec<ArmPid>,
 }
 
 /// Removes a run's iceoryx2 files when dropped.
 #[derive(Debug)]
-struct RunFiles(RunId);
+pub(crate) struct RunFiles(pub(crate) RunId);
 
 impl Drop for RunFiles {
     fn drop(&mut self) {
@@ -193,7 +206,7 @@ impl ArmProcesses {
                 Ok(ArmSpawn {
                     name: a.name.clone(),
                     model: a.arm.clone(),
-                    command,
+                    command: Some(command),
                     stdin,
                 })
             })
@@ -212,7 +225,8 @@ impl ArmProcesses {
         })
     }
 
-    /// The run's iceoryx2 prefix (every shared-memory object and file of the run).
+    /// The run's iceoryx2 prefix (every shared-memory object and file of the run; over a
+    /// network, the run's token in the same form).
     pub fn prefix(&self) -> String {
         self.files.0.prefix()
     }

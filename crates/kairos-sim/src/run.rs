@@ -81,6 +81,10 @@ pub enum RunError {
     #[error("runtime: {0}")]
     #[cfg(feature = "multi-process")]
     Spawn(#[source] kairos_runtime::SpawnError),
+    /// The network transport could not start (the endpoint, its port, the certificates).
+    #[error("network: {0}")]
+    #[cfg(feature = "zenoh")]
+    Net(#[source] kairos_net::NetError),
     /// An arm process's setup could not be encoded.
     #[error("runtime: arm {arm}: setup: {source}")]
     ArmSetup {

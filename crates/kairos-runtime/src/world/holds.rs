@@ -4,26 +4,35 @@
 
 use super::{Link, OnFault, describe};
 use crate::clock::Clock;
-use crate::error::IpcError;
 use crate::hold::hold_torque;
-use crate::ipc;
 use crate::msg::{Header, Kind};
 use crate::{ArmHold, Fault, FaultKind, SourceError};
 use kairos_control::Command;
 use kairos_model::JointState;
 
 impl<C: Clock> Link<C> {
-    /// The exit status of arm `i`'s process, if it has exited (then it is reaped).
-    pub(super) fn exited(&mut self, i: usize) -> Option<String> {
-        let child = self.arms[i].child.as_mut()?;
-        match child.try_wait() {
-            Ok(Some(status)) => {
-                self.arms[i].child = None;
-                Some(describe(status))
-            }
-            Ok(None) => None,
-            Err(e) => Some(format!("cannot be waited for: {e}")),
+    /// How arm `i` is gone, if it is: its process exited (then it is reaped), or its
+    /// transport lost its link.
+    pub(super) fn gone(&mut self, i: usize) -> Option<FaultKind> {
+        if let Some(child) = self.arms[i].child.as_mut() {
+            let status = match child.try_wait() {
+                Ok(Some(status)) => {
+                    self.arms[i].child = None;
+                    describe(status)
+                }
+                Ok(None) => {
+                    return self
+                        .transport
+                        .lost(i)
+                        .map(|reason| FaultKind::Lost { reason });
+                }
+                Err(e) => format!("cannot be waited for: {e}"),
+            };
+            return Some(FaultKind::Died { status });
         }
+        self.transport
+            .lost(i)
+            .map(|reason| FaultKind::Lost { reason })
     }
 
     /// Records a fault of arm `i`: kills a hung process, applies the policy.
@@ -39,7 +48,15 @@ impl<C: Clock> Link<C> {
         if let Some(mut c) = arm.child.take() {
             let _ = c.kill();
             let _ = c.wait();
+        } else if arm.pid == 0 {
+            // An arm across the network cannot be killed from here: told to stop, it exits
+            // if it ever reads again (a hung host that wakes); it is not readmitted.
+            let stop = Header::new(self.token, Kind::Stop, i as u32, tick, self.seq, t);
+            let m =
+                crate::msg::StateMsg::new(stop, &JointState::at_rest(kairos_model::JVec::zeros()));
+            let _ = self.transport.send_state(i, &m, true);
         }
+        let arm = &mut self.arms[i];
         arm.held = true;
         self.pending[i] = false;
         let fault = Fault {
@@ -50,9 +67,8 @@ impl<C: Clock> Link<C> {
             kind,
             detected_after_ms,
         };
-        // Its process is gone (reaped above): let iceoryx2 release its ports and memory
-        // (`Node::list` sees it dead now; the per-run prefix limits this to our run).
-        let _ = self.node.try_cleanup_dead_nodes();
+        // Its process is gone (reaped above): the transport frees what it kept for it.
+        self.transport.release(i);
         self.faults.push(fault.clone());
         match self.opts.on_fault {
             OnFault::Stop => Err(SourceError::Fault(fault)),
@@ -112,9 +128,7 @@ impl<C: Clock> Link<C> {
                     ),
                 }
             })?;
-            arm.retime_pub
-                .send_copy(msg)
-                .map_err(|e| IpcError::new(ipc::retime_service(i), e))?;
+            self.transport.send_retime(i, &msg)?;
             arm.timing += 1;
         }
         arm.deferred.clear();

@@ -4,10 +4,8 @@
 use super::Link;
 use super::deadline::RealTime;
 use crate::clock::Clock;
-use crate::error::IpcError;
-use crate::ipc::{self, COMMAND_EVENT};
-use crate::msg::{CommandMsg, Header, Kind, StateMsg};
-use crate::wait::{Pacer, Step, block_on};
+use crate::msg::{Header, Kind, StateMsg};
+use crate::wait::{Pacer, Step};
 use crate::{ArmHold, FaultKind, SourceError};
 use kairos_control::Command;
 use kairos_model::JointState;
@@ -31,14 +29,8 @@ impl<C: Clock> Link<C> {
         let arm = &mut self.arms[i];
         let mut h = Header::new(self.token, Kind::Tick, i as u32, tick, self.seq, t);
         h.timing = arm.timing;
-        // A dead subscriber only means zero receivers: the deadline catches that arm.
-        arm.state_pub
-            .send_copy(StateMsg::new(h, state))
-            .map_err(|e| IpcError::new(ipc::state_service(i), e))?;
-        if self.opts.wait.notifies() {
-            // A failed notify is a gone listener: again the deadline's business.
-            let _ = arm.notifier.notify();
-        }
+        self.transport
+            .send_state(i, &StateMsg::new(h, state), self.opts.wait.notifies())?;
         self.pending[i] = true;
         self.sent[i] = self.clock.now();
         Ok(())
@@ -53,16 +45,8 @@ impl<C: Clock> Link<C> {
     ) -> Result<Option<Command>, SourceError> {
         let seq = self.seq;
         let token = self.token;
-        let arm = &mut self.arms[i];
         let mut answer = None;
-        loop {
-            let sample = arm
-                .commands
-                .receive()
-                .map_err(|e| IpcError::new(ipc::command_service(i), e))?;
-            let Some(sample) = sample else { break };
-            let m: CommandMsg = *sample;
-            drop(sample);
+        while let Some(m) = self.transport.receive(i)? {
             let current = m.header.seq == seq && m.header.arm == i as u32;
             match m.header.check(token) {
                 Some(Kind::Tick) if current => {
@@ -83,7 +67,7 @@ impl<C: Clock> Link<C> {
                         message: m.text(),
                     });
                 }
-                _ => arm.stale += 1,
+                _ => self.arms[i].stale += 1,
             }
         }
         if let Some(c) = answer {
@@ -128,10 +112,10 @@ impl<C: Clock> Link<C> {
                 next_check = now + LIVENESS_SLICE;
                 for i in 0..self.arms.len() {
                     if self.pending[i]
-                        && let Some(status) = self.exited(i)
+                        && let Some(kind) = self.gone(i)
                     {
                         self.pending[i] = false;
-                        dead.push((i, FaultKind::Died { status }));
+                        dead.push((i, kind));
                     }
                 }
                 if !self.pending.iter().any(|&p| p) {
@@ -149,9 +133,7 @@ impl<C: Clock> Link<C> {
                     self.clock.sleep(d);
                     self.gap = self.gap.max(self.since(now).saturating_sub(d));
                 }
-                Step::Block(d) => {
-                    block_on(&self.listener, d, COMMAND_EVENT)?;
-                }
+                Step::Block(d) => self.transport.block(d)?,
             }
         }
     }

@@ -6,8 +6,10 @@
 //! every arm has answered request `k`, then steps. Nothing is dropped or reordered, so the
 //! run is bit-identical to the in-process run. An arm that does not answer within the
 //! timeout (`--timeout-ms`, default 1 s) is **hung**; an arm whose process exited is
-//! **dead** — seen within one 10 ms wait slice, since the world is the arms' parent and
+//! **dead** — seen within one 20 ms wait slice, since the world is the arms' parent and
 //! reaps them (`waitpid`), which is immediate, unlike iceoryx2's pull-based `Node::list`.
+//! An arm across a network is **lost** when its transport says its link is gone (its
+//! host's liveliness lapsed), seen within the same slice.
 //!
 //! # Real time (`--realtime [HZ]`)
 //! Tick `k` starts at `t0 + k/rate` by the wall clock; its deadline is the next tick's start.
@@ -36,8 +38,9 @@
 //! - `stop.rs`: the run's end: the arms stopped and reaped, the stats summed up;
 //! - `deadline.rs`: the real-time policy; `options.rs`: mode, on-fault; `fault.rs`: exit
 //!   statuses in words (the reported `Fault` is the contract's, `kairos-contract`);
-//!   `stats.rs`: the latency histograms; `spawn.rs`: processes and handshake. The ports are
-//!   created beside their service names in [`crate::ipc`].
+//!   `stats.rs`: the latency histograms; `spawn.rs`: processes and handshake. The messages
+//!   travel on a [`WorldTransport`]: the run's iceoryx2 ports ([`crate::shm`], created
+//!   beside their service names in [`crate::ipc`]) or a network's.
 
 mod deadline;
 mod fault;
@@ -58,12 +61,11 @@ pub use options::{
 pub use spawn::{ArmSpawn, SpawnError};
 
 use crate::clock::{Clock, SystemClock};
-use crate::ipc::{self, CommandSub, Ipc, RunId, StatePub, WorldPorts};
+use crate::ipc::RunId;
 use crate::os;
+use crate::shm::ShmWorld;
+use crate::transport::WorldTransport;
 use crate::{ArmHold, CommandSource, SourceError};
-use iceoryx2::port::listener::Listener;
-use iceoryx2::port::notifier::Notifier;
-use iceoryx2::prelude::*;
 use kairos_control::Command;
 use kairos_model::{Arm, JointState};
 use spawn::{handshake, kill_all};
@@ -75,10 +77,6 @@ use step::Stepping;
 struct RemoteArm {
     name: String,
     model: Arm,
-    state_pub: StatePub,
-    notifier: Notifier<Ipc>,
-    commands: CommandSub,
-    retime_pub: iceoryx2::port::publisher::Publisher<Ipc, crate::msg::RetimeMsg, ()>,
     /// Re-timing messages sent to this arm (its timing version).
     timing: u32,
     /// Re-timings that wait for this arm to come back from the hold law, merged (see
@@ -112,7 +110,8 @@ struct Link<C: Clock> {
     opts: WorldOptions,
     clock: C,
     arms: Vec<RemoteArm>,
-    listener: Listener<Ipc>,
+    /// The arms' links.
+    transport: Box<dyn WorldTransport>,
     seq: u64,
     faults: Vec<Fault>,
     pending_error: Option<SourceError>,
@@ -123,8 +122,6 @@ struct Link<C: Clock> {
     finished: Option<RuntimeStats>,
     /// The world thread's scheduling class, in words, and whether it was raised.
     scheduling: (String, bool),
-    /// The world's node (also keeps the ports alive).
-    node: Node<Ipc>,
     /// Per arm: missed the last tick's deadline.
     missed: Vec<bool>,
     /// Per arm: held by the hold law at the last tick, or just back from it.
@@ -181,18 +178,32 @@ impl<C: Clock> Remote<C> {
         opts: WorldOptions,
         clock: C,
     ) -> Result<Self, SpawnError> {
-        let cfg = run.config()?;
-        let node = ipc::node(&cfg, "kairos-world")?;
+        let transport = ShmWorld::create(run, spawns.len())?;
+        Self::start_on(run.token, Box::new(transport), spawns, opts, clock)
+    }
+
+    /// Starts the arms of run `token` on `transport` (every link it carries exists: the
+    /// processes started here can connect at once; arms without a command join on their
+    /// own) and waits until all said hello. On any failure every started process is killed
+    /// and reaped.
+    ///
+    /// # Errors
+    /// [`SpawnError::Start`], [`SpawnError::Setup`], [`SpawnError::Exited`] or
+    /// [`SpawnError::Timeout`] when an arm process cannot be started or an arm does not
+    /// connect; [`SpawnError::Link`] when the transport fails meanwhile.
+    pub fn start_on(
+        token: u64,
+        mut transport: Box<dyn WorldTransport>,
+        spawns: Vec<ArmSpawn>,
+        opts: WorldOptions,
+        clock: C,
+    ) -> Result<Self, SpawnError> {
         let n = spawns.len();
-        let listener = ipc::create_command_event(&node, n)?;
-        let ports = (0..n)
-            .map(|i| WorldPorts::create(&node, i))
-            .collect::<Result<Vec<_>, _>>()?;
         // Start the processes only now: every service they open exists.
         let mut children: Vec<Option<Child>> = Vec::with_capacity(n);
         for s in &spawns {
             match spawn::spawn(s) {
-                Ok(c) => children.push(Some(c)),
+                Ok(c) => children.push(c),
                 Err(e) => {
                     kill_all(&mut children);
                     return Err(e);
@@ -202,16 +213,11 @@ impl<C: Clock> Remote<C> {
         let now = clock.now();
         let mut arms: Vec<RemoteArm> = spawns
             .into_iter()
-            .zip(ports)
             .zip(children)
-            .map(|((s, p), child)| RemoteArm {
+            .map(|(s, child)| RemoteArm {
                 pid: child.as_ref().map_or(0, Child::id),
                 name: s.name,
                 model: s.model,
-                state_pub: p.state_pub,
-                notifier: p.notifier,
-                commands: p.commands,
-                retime_pub: p.retime_pub,
                 timing: 0,
                 deferred: Vec::new(),
                 child,
@@ -224,9 +230,9 @@ impl<C: Clock> Remote<C> {
             })
             .collect();
         if let Err(e) = handshake(
-            run.token,
+            token,
             &mut arms,
-            &listener,
+            transport.as_mut(),
             opts.startup_timeout,
             &clock,
         ) {
@@ -237,7 +243,7 @@ impl<C: Clock> Remote<C> {
         let stepping = Stepping::new(opts.mode, n, now);
         let scheduling = prioritise(&opts);
         let link = Link {
-            token: run.token,
+            token,
             opts,
             clock,
             pending: vec![false; arms.len()],
@@ -247,7 +253,7 @@ impl<C: Clock> Remote<C> {
             max_gap: Duration::ZERO,
             sent: vec![now; arms.len()],
             arms,
-            listener,
+            transport,
             seq: 0,
             faults: Vec::new(),
             pending_error: None,
@@ -256,7 +262,6 @@ impl<C: Clock> Remote<C> {
             lateness: Histogram::new(),
             finished: None,
             scheduling,
-            node,
         };
         Ok(Self { stepping, link })
     }

@@ -3,10 +3,8 @@
 use super::{RemoteArm, describe};
 use crate::clock::Clock;
 use crate::error::IpcError;
-use crate::ipc::{self, COMMAND_EVENT, Ipc};
 use crate::msg::Kind;
-use crate::wait::block_on;
-use iceoryx2::port::listener::Listener;
+use crate::transport::{LinkError, WorldTransport};
 use kairos_model::Arm;
 use std::io::Write;
 use std::process::{Child, Stdio};
@@ -19,9 +17,11 @@ pub struct ArmSpawn {
     pub name: String,
     /// Its model (for the hold law).
     pub model: Arm,
-    /// The process (`kairos arm …`); stdin, stdout are set by the world.
-    pub command: std::process::Command,
-    /// Written to the process's stdin, then closed: its setup.
+    /// The process (`kairos arm …`); stdin, stdout are set by the world. `None`: the arm
+    /// joins over the network, started on its own host.
+    pub command: Option<std::process::Command>,
+    /// Written to the process's stdin, then closed: its setup (empty where the setup
+    /// travels over the transport).
     pub stdin: Vec<u8>,
 }
 
@@ -31,6 +31,9 @@ pub enum SpawnError {
     /// iceoryx2 refused the run's services.
     #[error(transparent)]
     Ipc(#[from] IpcError),
+    /// A network transport failed.
+    #[error(transparent)]
+    Link(LinkError),
     /// The process could not be started.
     #[error("arm {arm}: cannot start {program:?}: {source}")]
     Start {
@@ -75,11 +78,23 @@ pub(super) fn kill_all(children: &mut [Option<Child>]) {
     }
 }
 
-/// Starts the process of `s` and writes its setup.
-pub(super) fn spawn(s: &ArmSpawn) -> Result<Child, SpawnError> {
-    let mut cmd = std::process::Command::new(s.command.get_program());
-    cmd.args(s.command.get_args());
-    for (k, v) in s.command.get_envs() {
+impl From<LinkError> for SpawnError {
+    fn from(e: LinkError) -> Self {
+        match e {
+            LinkError::Ipc(e) => Self::Ipc(e),
+            e => Self::Link(e),
+        }
+    }
+}
+
+/// Starts the process of `s` (if it has one) and writes its setup.
+pub(super) fn spawn(s: &ArmSpawn) -> Result<Option<Child>, SpawnError> {
+    let Some(command) = &s.command else {
+        return Ok(None);
+    };
+    let mut cmd = std::process::Command::new(command.get_program());
+    cmd.args(command.get_args());
+    for (k, v) in command.get_envs() {
         match v {
             Some(v) => cmd.env(k, v),
             None => cmd.env_remove(k),
@@ -88,7 +103,7 @@ pub(super) fn spawn(s: &ArmSpawn) -> Result<Child, SpawnError> {
     cmd.stdin(Stdio::piped()).stdout(Stdio::null());
     let mut child = cmd.spawn().map_err(|source| SpawnError::Start {
         arm: s.name.clone(),
-        program: s.command.get_program().to_owned(),
+        program: command.get_program().to_owned(),
         source,
     })?;
     let written = child
@@ -103,14 +118,14 @@ pub(super) fn spawn(s: &ArmSpawn) -> Result<Child, SpawnError> {
             source,
         });
     }
-    Ok(child)
+    Ok(Some(child))
 }
 
 /// Waits for every arm's hello, at most `timeout`.
 pub(super) fn handshake(
     token: u64,
     arms: &mut [RemoteArm],
-    listener: &Listener<Ipc>,
+    transport: &mut dyn WorldTransport,
     timeout: Duration,
     clock: &impl Clock,
 ) -> Result<(), SpawnError> {
@@ -118,11 +133,7 @@ pub(super) fn handshake(
     let mut connected = vec![false; arms.len()];
     while connected.iter().any(|c| !c) {
         for (i, arm) in arms.iter_mut().enumerate() {
-            while let Some(s) = arm
-                .commands
-                .receive()
-                .map_err(|e| IpcError::new(ipc::command_service(i), e))?
-            {
+            while let Some(s) = transport.receive(i)? {
                 if s.header.check(token) == Some(Kind::Hello) && s.header.arm == i as u32 {
                     connected[i] = true;
                 }
@@ -150,7 +161,7 @@ pub(super) fn handshake(
                 timeout,
             });
         }
-        block_on(listener, Duration::from_millis(5), COMMAND_EVENT)?;
+        transport.block(Duration::from_millis(5))?;
     }
     Ok(())
 }

@@ -164,9 +164,9 @@ impl<C: Clock> Link<C> {
                 continue;
             }
             if !self.arms[i].held
-                && let Some(status) = self.exited(i)
+                && let Some(kind) = self.gone(i)
             {
-                self.fault(i, tick, t, FaultKind::Died { status })?;
+                self.fault(i, tick, t, kind)?;
             }
             self.missed[i] = !self.arms[i].held;
             if !self.arms[i].held {

@@ -20,12 +20,11 @@ impl<C: Clock> Remote<C> {
         let link = &mut self.link;
         let wall = link.t0.map_or(Duration::ZERO, |t0| link.since(t0));
         let stop = Header::new(link.token, Kind::Stop, 0, link.ticks, link.seq, 0.0);
-        for a in &mut link.arms {
-            if a.child.is_some() {
-                let _ = a
-                    .state_pub
-                    .send_copy(StateMsg::new(stop, &JointState::at_rest(JVec::zeros())));
-                let _ = a.notifier.notify();
+        for (i, a) in link.arms.iter().enumerate() {
+            // Every arm still served (a child, or one across the network) is told.
+            if a.child.is_some() || (a.pid == 0 && !a.held) {
+                let m = StateMsg::new(stop, &JointState::at_rest(JVec::zeros()));
+                let _ = link.transport.send_state(i, &m, true);
             }
         }
         let deadline = link.clock.now() + EXIT_GRACE;
@@ -41,7 +40,22 @@ impl<C: Clock> Remote<C> {
                 let _ = c.wait();
             }
         }
-        let stats = self.stats(wall);
+        let mut network = self.link.transport.network();
+        let mut stats = self.stats(wall);
+        if let Some(net) = network.as_mut() {
+            // The transport knows each arm's clock against the world's at its hello; the
+            // message took about half a round trip to arrive, give or take as much.
+            for (a, s) in net.arms.iter_mut().zip(&stats.arms) {
+                if let Some(offset) = a.clock_offset_ms.as_mut()
+                    && s.latency.samples > 0
+                {
+                    let half = s.latency.p50_us / 2e3;
+                    *offset += half;
+                    a.clock_offset_uncertainty_ms = Some(half);
+                }
+            }
+        }
+        stats.network = network;
         if self.link.scheduling.1 {
             let _ = os::normal();
         }
@@ -90,6 +104,7 @@ impl<C: Clock> Remote<C> {
                 })
                 .collect(),
             faults: link.faults.clone(),
+            network: None,
         }
     }
 }

@@ -334,6 +334,7 @@ impl Retimer {
                     let why = match faults.iter().find(|f| f.index == arm).map(|f| &f.kind) {
                         Some(FaultKind::Hung { .. }) => "hung, held to the end",
                         Some(FaultKind::Died { .. }) => "died, held to the end",
+                        Some(FaultKind::Lost { .. }) => "lost, held to the end",
                         None => "deadline misses",
                     };
                     self.triggers.push(Trigger::Held {

@@ -1,0 +1,34 @@
+//! What an arm says when it asks for its setup, and the host names and clocks it reports.
+
+use serde::{Deserialize, Serialize};
+
+/// Arm → world, with its setup query: who it is and what it speaks.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct JoinRequest {
+    /// [`kairos_runtime::msg::SCHEMA_VERSION`] of the arm's build.
+    pub version: u32,
+    /// The arm's kairos version (said in a refusal).
+    pub kairos: String,
+    /// The arm it serves.
+    pub arm: String,
+    /// Its host's name.
+    pub host: String,
+    /// Its wall clock at the query, ns since the Unix epoch.
+    pub unix_ns: u64,
+}
+
+/// This host's name (`uname -n`), or `unknown`.
+pub fn host_name() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|s| s.trim().to_owned())
+        .ok()
+        .filter(|s| !s.is_empty())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The wall clock, ns since the Unix epoch (0 before it).
+pub fn unix_ns() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX))
+}
