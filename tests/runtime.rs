@@ -7,6 +7,8 @@
 
 mod common;
 
+use common::with_duration;
+
 use kairos_test_support::cli::texts;
 use kairos_test_support::scenario_path;
 use serde_json::Value;
@@ -15,28 +17,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
-
-/// A copy of a shipped scenario with `duration` set (a long run to interrupt).
-fn with_duration(dir: &Path, rel: &str, duration: f64) -> PathBuf {
-    let text = std::fs::read_to_string(scenario_path(rel)).unwrap();
-    let mut out = String::new();
-    let mut done = false;
-    for line in text.lines() {
-        if line.starts_with("duration") {
-            continue;
-        }
-        out.push_str(line);
-        out.push('\n');
-        if !done && line.starts_with("dt ") {
-            out.push_str(&format!("duration = {duration}\n"));
-            done = true;
-        }
-    }
-    assert!(done, "{rel} has no dt line");
-    let p = dir.join(Path::new(rel).file_name().unwrap());
-    std::fs::write(&p, out).unwrap();
-    p
-}
 
 fn json(path: &Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()

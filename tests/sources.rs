@@ -1,6 +1,6 @@
 //! One conformance suite for command sources: the same checks run against the in-process
 //! controllers (`kairos_sim::Local`) and the arm processes (`kairos_sim::multi::ArmProcesses`,
-//! lock-step over iceoryx2). A source is the run loop's only view of the controllers, so
+//! lock-step over iceoryx2, and over zenoh on loopback: `ArmProcesses::start_net`). A source is the run loop's only view of the controllers, so
 //! every one must answer exactly what the controllers compute, per tick and per integrator
 //! stage, report a failing controller as that arm's error at that tick, and run a cell to the
 //! same summary.
@@ -21,9 +21,14 @@ use std::time::Duration;
 enum Kind {
     InProcess,
     MultiProcess,
+    #[cfg(feature = "zenoh")]
+    Zenoh,
 }
 
+#[cfg(not(feature = "zenoh"))]
 const KINDS: [Kind; 2] = [Kind::InProcess, Kind::MultiProcess];
+#[cfg(feature = "zenoh")]
+const KINDS: [Kind; 3] = [Kind::InProcess, Kind::MultiProcess, Kind::Zenoh];
 
 fn options(s: &Scenario) -> MultiOptions {
     MultiOptions {
@@ -55,6 +60,18 @@ fn with_source<R>(
         Kind::InProcess => body(&mut Local::new(s, timing).expect("controllers")),
         Kind::MultiProcess => {
             let mut arms = ArmProcesses::start(s, timing, &options(s)).expect("arm processes");
+            body(arms.source())
+        }
+        #[cfg(feature = "zenoh")]
+        Kind::Zenoh => {
+            let net = kairos_sim::net::NetRun {
+                options: kairos_net::NetOptions::new("tcp/127.0.0.1:0", None, false, 150)
+                    .expect("loopback"),
+                tls: None,
+                remote: vec![false; s.arms.len()],
+            };
+            let mut arms = ArmProcesses::start_net(s, timing, &options(s), &net, |_| {})
+                .expect("arm processes over zenoh");
             body(arms.source())
         }
     }
@@ -223,9 +240,11 @@ fn a_cell_runs_to_the_same_summary_through_every_source() {
                 }
             }
         }
-        assert_eq!(
-            summaries[0], summaries[1],
-            "{coupling:?}: the sources differ"
-        );
+        for (kind, summary) in KINDS.iter().zip(&summaries).skip(1) {
+            assert_eq!(
+                &summaries[0], summary,
+                "{coupling:?}: {kind:?} differs from in-process"
+            );
+        }
     }
 }

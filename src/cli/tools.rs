@@ -88,8 +88,10 @@ fn remote_arms(endpoint: &str, args: &super::args::ArmArgs) -> Result<(), Failur
                 Ok(()) => {}
                 Err(e) => {
                     let input = matches!(e, ArmError::Net(_));
-                    errln!("kairos: arm {name}: {e}");
-                    if failure.is_none() {
+                    if failure.is_some() {
+                        // the first is the exit's message; the others are said here
+                        errln!("kairos: arm {name}: {e}");
+                    } else {
                         let message = format!("arm {name}: {e}");
                         failure = Some(if input {
                             Failure::input(message)

@@ -86,3 +86,25 @@ pub fn scratch(name: &str) -> PathBuf {
 pub fn parse(path: &Path, text: &str) -> Result<Scenario, kairos_scenario::ScenarioError> {
     Scenario::parse(path, text.to_owned())
 }
+
+/// A copy of a shipped scenario with `duration` set (a long run to interrupt).
+pub fn with_duration(dir: &Path, rel: &str, duration: f64) -> PathBuf {
+    let text = std::fs::read_to_string(kairos_test_support::scenario_path(rel)).unwrap();
+    let mut out = String::new();
+    let mut done = false;
+    for line in text.lines() {
+        if line.starts_with("duration") {
+            continue;
+        }
+        out.push_str(line);
+        out.push('\n');
+        if !done && line.starts_with("dt ") {
+            out.push_str(&format!("duration = {duration}\n"));
+            done = true;
+        }
+    }
+    assert!(done, "{rel} has no dt line");
+    let p = dir.join(Path::new(rel).file_name().unwrap());
+    std::fs::write(&p, out).unwrap();
+    p
+}

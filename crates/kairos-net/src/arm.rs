@@ -39,7 +39,11 @@ pub fn join(opts: &NetOptions, arm: &str, timeout: Duration) -> Result<Joined, N
     let session = zenoh::open(config).wait().map_err(|e| NetError::Open {
         role: "cannot connect to",
         endpoint: opts.endpoint.to_string(),
-        reason: format!("{e} (within {:.1} s)", timeout.as_secs_f64()),
+        reason: format!(
+            "{} (within {:.1} s)",
+            crate::error::words(e),
+            timeout.as_secs_f64()
+        ),
     })?;
     let request = JoinRequest {
         version: SCHEMA_VERSION,
@@ -210,11 +214,7 @@ impl NetArm {
 }
 
 fn net(what: &str, e: impl std::fmt::Display) -> LinkError {
-    NetError::Zenoh {
-        what: what.to_owned(),
-        reason: e.to_string(),
-    }
-    .into()
+    crate::error::zenoh(what, e).into()
 }
 
 impl ArmTransport for NetArm {

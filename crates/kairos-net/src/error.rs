@@ -92,6 +92,28 @@ impl From<NetError> for kairos_runtime::LinkError {
 pub(crate) fn zenoh(what: impl ToString, e: impl std::fmt::Display) -> NetError {
     NetError::Zenoh {
         what: what.to_string(),
-        reason: e.to_string(),
+        reason: words(e),
+    }
+}
+
+/// A zenoh error in words: without the source location zenoh appends (`… at
+/// /path/to/zenoh/src/x.rs:388.`), which says nothing to a user.
+pub(crate) fn words(e: impl std::fmt::Display) -> String {
+    let s = e.to_string();
+    match s.find(" at /") {
+        Some(i) if s[i..].contains(".rs:") => s[..i].trim_end_matches('.').to_owned(),
+        _ => s,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn zenoh_source_locations_are_cut() {
+        assert_eq!(
+            super::words("Unable to connect. Timeout! at /root/x/src/net/o.rs:388."),
+            "Unable to connect. Timeout!"
+        );
+        assert_eq!(super::words("Address in use"), "Address in use");
     }
 }

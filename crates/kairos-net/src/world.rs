@@ -206,7 +206,7 @@ pub struct NetWorld {
     _setups: zenoh::query::Queryable<()>,
     _alive: zenoh::pubsub::Subscriber<()>,
     _token: zenoh::liveliness::LivelinessToken,
-    session: zenoh::Session,
+    _session: zenoh::Session,
 }
 
 impl std::fmt::Debug for NetWorld {
@@ -238,7 +238,7 @@ impl NetWorld {
         let session = zenoh::open(config).wait().map_err(|e| NetError::Open {
             role: "cannot listen on",
             endpoint: opts.endpoint.to_string(),
-            reason: e.to_string(),
+            reason: crate::error::words(e),
         })?;
         let n = arms.len();
         let (names, setups): (Vec<_>, Vec<_>) = arms.into_iter().unzip();
@@ -330,7 +330,7 @@ impl NetWorld {
             _setups: setups,
             _alive: alive,
             _token: token_decl,
-            session,
+            _session: session,
         })
     }
 
@@ -391,11 +391,7 @@ fn listening(session: &zenoh::Session, opts: &NetOptions) -> String {
 }
 
 fn net(what: &str, e: impl std::fmt::Display) -> LinkError {
-    NetError::Zenoh {
-        what: what.to_owned(),
-        reason: e.to_string(),
-    }
-    .into()
+    crate::error::zenoh(what, e).into()
 }
 
 impl WorldTransport for NetWorld {
@@ -449,8 +445,6 @@ impl WorldTransport for NetWorld {
 
     fn network(&mut self) -> Option<NetworkStats> {
         let s = lock(&self.shared);
-        let zid = self.session.zid();
-        let _ = zid;
         Some(NetworkStats {
             transport: "zenoh".into(),
             endpoint: self.endpoint.clone(),

@@ -1,0 +1,409 @@
+//! Arms across hosts over zenoh, with real processes on this machine's loopback: remote arms
+//! joining with `kairos arm --connect` over mutual TLS, bit-identical to the in-process run;
+//! peers of another CA kept out; a killed or stopped remote arm a named fault, the run
+//! finishing its summary and log; bad endpoints refused with exit 2. (Network namespaces
+//! joined by a veth pair, and a delaying relay, are not used here: docs/network.md says why
+//! and what was measured instead.) No test asserts a duration beyond generous bounds.
+#![cfg(feature = "zenoh")]
+#![allow(clippy::expect_used, clippy::unwrap_used)]
+
+mod common;
+
+use common::with_duration;
+use kairos_test_support::cli::texts;
+use kairos_test_support::scenario_path;
+use serde_json::Value;
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+fn json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn physics(mut v: Value) -> Value {
+    v.as_object_mut().unwrap().remove("runtime");
+    v
+}
+
+/// A `kairos` process whose stderr is read line by line.
+struct Proc {
+    child: Child,
+    lines: mpsc::Receiver<String>,
+    seen: Vec<String>,
+}
+
+impl Proc {
+    fn start(args: &[&str]) -> Self {
+        let mut child = common::cli()
+            .command()
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let (tx, lines) = mpsc::channel();
+        let err = child.stderr.take().unwrap();
+        std::thread::spawn(move || {
+            for line in BufReader::new(err).lines().map_while(Result::ok) {
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        Self {
+            child,
+            lines,
+            seen: Vec::new(),
+        }
+    }
+
+    /// The first stderr line containing `what` (within two minutes).
+    fn line(&mut self, what: &str) -> String {
+        let end = Instant::now() + Duration::from_secs(120);
+        loop {
+            let left = end.saturating_duration_since(Instant::now());
+            let line = self.lines.recv_timeout(left).unwrap_or_else(|_| {
+                panic!("no line with {what:?}; stderr so far: {:#?}", self.seen)
+            });
+            self.seen.push(line.clone());
+            if line.contains(what) {
+                return line;
+            }
+        }
+    }
+
+    /// The endpoint a world said it listens on.
+    fn endpoint(&mut self) -> String {
+        let line = self.line("listening on ");
+        line.split("listening on ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .to_owned()
+    }
+
+    fn wait(mut self) -> (i32, String) {
+        let status = self.child.wait().unwrap();
+        self.seen.extend(self.lines.iter());
+        (status.code().unwrap_or(-1), self.seen.join("\n"))
+    }
+}
+
+fn kairos(args: &[&str]) -> (i32, String, String) {
+    texts(&common::cli().command().args(args).output().unwrap())
+}
+
+fn signal(sig: &str, pid: u32) {
+    assert!(
+        Command::new("kill")
+            .arg(sig)
+            .arg(pid.to_string())
+            .status()
+            .unwrap()
+            .success()
+    );
+}
+
+/// Waits, up to a minute, until `path` holds `bytes`.
+fn grows(path: &Path, bytes: u64) {
+    let end = Instant::now() + Duration::from_secs(60);
+    while std::fs::metadata(path).map_or(0, |m| m.len()) < bytes {
+        assert!(
+            Instant::now() < end,
+            "{} never grew to {bytes} bytes",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+#[test]
+fn remote_arms_over_mutual_tls_run_bit_identical_and_strangers_stay_out() {
+    let dir = common::scratch("net-tls");
+    let lab = dir.join("lab");
+    let other = dir.join("other");
+    let (c, out, e) = kairos(&[
+        "certs",
+        "--out",
+        lab.to_str().unwrap(),
+        "--host",
+        "world",
+        "--host",
+        "cell-b",
+    ]);
+    assert_eq!(c, 0, "{e}");
+    assert!(out.contains("cert.pem"), "{out}");
+    assert_eq!(
+        kairos(&["certs", "--out", other.to_str().unwrap(), "--host", "x"]).0,
+        0
+    );
+    // a lab's CA is never replaced
+    let (c, _, e) = kairos(&["certs", "--out", lab.to_str().unwrap(), "--host", "y"]);
+    assert_eq!(c, 2, "{e}");
+    let scenario = scenario_path("cell/handover.toml");
+    let (summary, csv, log) = (
+        dir.join("net.json"),
+        dir.join("net-csv"),
+        dir.join("net.mcap"),
+    );
+    let tls_world = lab.join("world");
+    let mut world = Proc::start(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--transport",
+        "zenoh",
+        "--listen",
+        "tls/127.0.0.1:0",
+        "--tls",
+        tls_world.to_str().unwrap(),
+        "--arm",
+        "right=remote",
+        "--summary",
+        summary.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    let endpoint = world.endpoint();
+    assert!(endpoint.starts_with("tls/127.0.0.1:"), "{endpoint}");
+    // a peer with a certificate of another CA: the TLS handshake refuses it
+    let t = Instant::now();
+    let stranger = other.join("x");
+    let (c, _, e) = kairos(&[
+        "arm",
+        "--connect",
+        &endpoint,
+        "--tls",
+        stranger.to_str().unwrap(),
+        "--arm",
+        "right",
+        "--join-timeout-s",
+        "2",
+    ]);
+    assert_eq!(c, 2, "{e}");
+    assert!(e.contains("cannot connect to tls/127.0.0.1"), "{e}");
+    assert!(t.elapsed() < Duration::from_secs(30), "{:?}", t.elapsed());
+    // a peer without any certificate, in plain TCP on the TLS port
+    let plain = endpoint.replacen("tls/", "tcp/", 1);
+    let (c, _, e) = kairos(&[
+        "arm",
+        "--connect",
+        &plain,
+        "--arm",
+        "right",
+        "--join-timeout-s",
+        "2",
+    ]);
+    assert_eq!(c, 2, "{e}");
+    // the lab's own arm host joins; the run goes on as if nothing happened
+    let cell_b = lab.join("cell-b");
+    let (c, _, e) = kairos(&[
+        "arm",
+        "--connect",
+        &endpoint,
+        "--tls",
+        cell_b.to_str().unwrap(),
+        "--arm",
+        "right",
+    ]);
+    assert_eq!(c, 0, "{e}");
+    let (code, err) = world.wait();
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("right remote"), "{err}");
+    let ip_summary = dir.join("ip.json");
+    let ip_csv = dir.join("ip-csv");
+    let (c, _, e) = kairos(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--in-process",
+        "--no-log",
+        "--summary",
+        ip_summary.to_str().unwrap(),
+        "--csv",
+        ip_csv.to_str().unwrap(),
+    ]);
+    assert_eq!(c, 0, "{e}");
+    let net = json(&summary);
+    assert_eq!(physics(net.clone()), physics(json(&ip_summary)));
+    for arm in ["left", "right"] {
+        let a = std::fs::read(csv.join(format!("{arm}.csv"))).unwrap();
+        let b = std::fs::read(ip_csv.join(format!("{arm}.csv"))).unwrap();
+        assert!(a == b, "{arm}.csv differs over zenoh");
+    }
+    let n = &net["runtime"]["network"];
+    assert_eq!(n["transport"], "zenoh");
+    assert!(
+        n["security"].as_str().unwrap().starts_with("mutual TLS"),
+        "{n}"
+    );
+    assert_eq!(n["refused"].as_array().unwrap().len(), 0, "{n}");
+    let right = &n["arms"][1];
+    assert_eq!(right["name"], "right");
+    // one machine, one clock: the estimate is within its own uncertainty of zero, give or
+    // take a scheduling delay of the busy test machine
+    let offset = right["clock_offset_ms"].as_f64().unwrap();
+    let within = right["clock_offset_uncertainty_ms"].as_f64().unwrap();
+    assert!(offset.abs() < within + 250.0, "{right}");
+    // and the log is complete, with the network in its results
+    let file = kairos_log::LogFile::open(&log).unwrap();
+    let results = file.metadata("results").unwrap();
+    assert_eq!(results["status"], "completed");
+    let logged: Value = serde_json::from_str(&results["summary"]).unwrap();
+    assert_eq!(logged["runtime"]["network"]["security"], n["security"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A world over zenoh on loopback with `right` remote, real time, and the remote arm
+/// process; returns both and the CSV directory.
+fn remote_handover(dir: &Path, extra: &[&str]) -> (Proc, Child, std::path::PathBuf) {
+    let long = with_duration(dir, "cell/handover.toml", 60.0);
+    let csv = dir.join("csv");
+    let summary = dir.join("summary.json");
+    let log = dir.join("run.mcap");
+    let mut args = vec![
+        "run",
+        long.to_str().unwrap(),
+        "--transport",
+        "zenoh",
+        "--listen",
+        "tcp/127.0.0.1:0",
+        "--arm",
+        "right=remote",
+        "--realtime",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--summary",
+        summary.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    let mut world = Proc::start(&args);
+    let endpoint = world.endpoint();
+    let arm = common::cli()
+        .command()
+        .args(["arm", "--connect", &endpoint, "--arm", "right"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    world.line("arm(s) joined");
+    (world, arm, csv)
+}
+
+#[test]
+fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
+    let dir = common::scratch("net-kill");
+    let (mut world, mut arm, csv) = remote_handover(&dir, &["--on-fault", "hold"]);
+    assert!(
+        world
+            .seen
+            .iter()
+            .any(|l| l.contains("250 Hz") || l.contains("listening"))
+    );
+    grows(&csv.join("right.csv.partial"), 16 * 1024);
+    signal("-9", arm.id());
+    let _ = arm.wait();
+    // held to the end: the run goes on (60 s of simulated time at 250 Hz is too long to
+    // wait for, so it is stopped cleanly a second after the kill, the fault long in)
+    std::thread::sleep(Duration::from_secs(1));
+    assert!(world.child.try_wait().unwrap().is_none(), "the run went on");
+    signal("-TERM", world.child.id());
+    let (code, err) = world.wait();
+    assert_ne!(code, 0, "{err}");
+    let s = json(&dir.join("summary.json"));
+    let f = &s["faults"][0];
+    assert_eq!(f["arm"], "right");
+    assert_eq!(f["kind"], "lost");
+    let after = f["detected_after_ms"].as_f64().unwrap();
+    eprintln!("kill -9 of the remote arm: detected {after:.1} ms after the request");
+    assert!(after < 2000.0, "{f}");
+    // the first fault is the killed arm's (on a machine this loaded by parallel tests, the
+    // local arm may miss deadlines of its own afterwards: zenoh's threads are not real
+    // time); the log is finished
+    let (c, _, e) = kairos(&["inspect", dir.join("run.mcap").to_str().unwrap()]);
+    assert_eq!(c, 0, "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_stopped_remote_host_is_a_named_fault_within_its_lease_and_the_run_ends_whole() {
+    let dir = common::scratch("net-stop");
+    let (world, mut arm, csv) = remote_handover(&dir, &["--hang-timeout-ms", "1000"]);
+    grows(&csv.join("right.csv.partial"), 16 * 1024);
+    // a hung host: alive, silent; its lease (150 ms) runs out before the hang timeout
+    signal("-STOP", arm.id());
+    let (code, err) = world.wait();
+    assert_eq!(code, 3, "{err}");
+    let s = json(&dir.join("summary.json"));
+    let f = &s["faults"][0];
+    assert_eq!(f["arm"], "right", "{err}");
+    assert_eq!(f["kind"], "lost", "{f}");
+    let after = f["detected_after_ms"].as_f64().unwrap();
+    eprintln!("SIGSTOP of the remote arm: detected {after:.1} ms after the request (lease 150 ms)");
+    assert!(after < 1000.0, "before the hang timeout: {f}");
+    let (c, _, e) = kairos(&["inspect", dir.join("run.mcap").to_str().unwrap()]);
+    assert_eq!(c, 0, "{e}");
+    // woken, the arm finds its world gone and exits on its own
+    signal("-CONT", arm.id());
+    let end = Instant::now() + Duration::from_secs(10);
+    while arm.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < end, "the woken arm did not exit");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_network_input_is_refused_with_exit_2_and_a_located_error() {
+    let cell = scenario_path("cell/handover.toml");
+    let cell = cell.to_str().unwrap();
+    let zen = ["run", cell, "--no-log", "--transport", "zenoh"];
+    let run = |extra: &[&str]| kairos(&[&zen[..], extra].concat());
+    for (extra, says) in [
+        (&["--listen", "tcp/127.0.0.1"][..], "no port"),
+        (&["--listen", "udp/127.0.0.1:7447"][..], "protocol `udp`"),
+        (&["--listen", "tcp/10.9.8.7:7447"][..], "--insecure"),
+        (&["--listen", "tls/127.0.0.1:0"][..], "--tls DIR"),
+        (&["--arm", "nobody=remote"][..], "no arm nobody"),
+        (&["--arm", "right=elsewhere"][..], "NAME=remote"),
+        (&["--lease-ms", "1"][..], "lease"),
+    ] {
+        let (c, _, e) = run(extra);
+        assert_eq!(c, 2, "{extra:?}: {e}");
+        assert!(e.contains(says), "{extra:?}: {e}");
+    }
+    let (c, _, e) = kairos(&["run", cell, "--no-log", "--arm", "right=remote"]);
+    assert_eq!(c, 2, "{e}");
+    // a port in use
+    let taken = std::net::TcpListener::bind("127.0.0.1:0").unwrap();
+    let port = taken.local_addr().unwrap().port();
+    let listen = format!("tcp/127.0.0.1:{port}");
+    let (c, _, e) = run(&["--listen", &listen]);
+    assert_eq!(c, 2, "{e}");
+    assert!(e.contains(&format!("cannot listen on {listen}")), "{e}");
+    // nothing listening: a located error within the join timeout
+    drop(taken);
+    let t = Instant::now();
+    let (c, _, e) = kairos(&[
+        "arm",
+        "--connect",
+        &listen,
+        "--arm",
+        "right",
+        "--join-timeout-s",
+        "1",
+    ]);
+    assert_eq!(c, 2, "{e}");
+    assert!(e.contains(&format!("cannot connect to {listen}")), "{e}");
+    assert!(!e.contains(".rs:"), "{e}");
+    assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
+    let (c, _, e) = kairos(&["arm", "--connect", "tcp/nowhere"]);
+    assert_eq!(c, 2, "{e}");
+}
