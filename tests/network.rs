@@ -14,7 +14,7 @@ use kairos_test_support::cli::texts;
 use kairos_test_support::scenario_path;
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
@@ -96,6 +96,23 @@ impl Proc {
 
 fn kairos(args: &[&str]) -> (i32, String, String) {
     texts(&common::cli().command().args(args).output().unwrap())
+}
+
+/// The reference: `scenario` in-process, its summary and CSV directory under `dir`.
+fn in_process(dir: &Path, scenario: &Path) -> (PathBuf, PathBuf) {
+    let (summary, csv) = (dir.join("ip.json"), dir.join("ip-csv"));
+    let (c, _, e) = kairos(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--in-process",
+        "--no-log",
+        "--summary",
+        summary.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(c, 0, "{e}");
+    (summary, csv)
 }
 
 fn signal(sig: &str, pid: u32) {
@@ -216,19 +233,7 @@ fn remote_arms_over_mutual_tls_run_bit_identical_and_strangers_stay_out() {
     let (code, err) = world.wait();
     assert_eq!(code, 0, "{err}");
     assert!(err.contains("right remote"), "{err}");
-    let ip_summary = dir.join("ip.json");
-    let ip_csv = dir.join("ip-csv");
-    let (c, _, e) = kairos(&[
-        "run",
-        scenario.to_str().unwrap(),
-        "--in-process",
-        "--no-log",
-        "--summary",
-        ip_summary.to_str().unwrap(),
-        "--csv",
-        ip_csv.to_str().unwrap(),
-    ]);
-    assert_eq!(c, 0, "{e}");
+    let (ip_summary, ip_csv) = in_process(&dir, &scenario);
     let net = json(&summary);
     assert_eq!(physics(net.clone()), physics(json(&ip_summary)));
     for arm in ["left", "right"] {
@@ -406,4 +411,195 @@ fn bad_network_input_is_refused_with_exit_2_and_a_located_error() {
     assert!(t.elapsed() < Duration::from_secs(20), "{:?}", t.elapsed());
     let (c, _, e) = kairos(&["arm", "--connect", "tcp/nowhere"]);
     assert_eq!(c, 2, "{e}");
+}
+
+/// Two network namespaces' worth of LAN on this machine: this (the world's) and a
+/// namespace of the test's own, joined by a veth pair with addresses of a private /24; all
+/// removed when dropped. `None` where it cannot be made (not root, no `ip`).
+struct Lan {
+    ns: String,
+    host_if: String,
+}
+
+impl Lan {
+    fn create() -> Option<Self> {
+        let id = std::process::id() % 100_000;
+        let lan = Self {
+            ns: format!("kairos-{id}"),
+            host_if: format!("kv{id}a"),
+        };
+        let peer = format!("kv{id}b");
+        let net = 16 + (id % 200);
+        let ok = |args: &[&str]| {
+            Command::new("ip")
+                .args(args)
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()
+                .is_ok_and(|s| s.success())
+        };
+        let world_addr = format!("10.{net}.0.1/24");
+        let arm_addr = format!("10.{net}.0.2/24");
+        let steps: [&[&str]; 8] = [
+            &["netns", "add", &lan.ns],
+            &[
+                "link",
+                "add",
+                &lan.host_if,
+                "type",
+                "veth",
+                "peer",
+                "name",
+                &peer,
+            ],
+            &["link", "set", &peer, "netns", &lan.ns],
+            &["addr", "add", &world_addr, "dev", &lan.host_if],
+            &["link", "set", &lan.host_if, "up"],
+            &[
+                "netns", "exec", &lan.ns, "ip", "addr", "add", &arm_addr, "dev", &peer,
+            ],
+            &["netns", "exec", &lan.ns, "ip", "link", "set", &peer, "up"],
+            &["netns", "exec", &lan.ns, "ip", "link", "set", "lo", "up"],
+        ];
+        for step in steps {
+            if !ok(step) {
+                return None; // dropped: whatever was made is removed
+            }
+        }
+        Some(lan)
+    }
+
+    /// The world's address on the LAN.
+    fn world(&self) -> String {
+        let id = std::process::id() % 100_000;
+        format!("10.{}.0.1", 16 + (id % 200))
+    }
+
+    /// `kairos ARGS` inside the arm's namespace.
+    fn kairos(&self, args: &[&str]) -> Command {
+        let mut c = Command::new("ip");
+        c.args(["netns", "exec", &self.ns, env!("CARGO_BIN_EXE_kairos")])
+            .args(args);
+        c
+    }
+
+    fn link(&self, up: bool) {
+        let state = if up { "up" } else { "down" };
+        assert!(
+            Command::new("ip")
+                .args(["link", "set", &self.host_if, state])
+                .status()
+                .unwrap()
+                .success()
+        );
+    }
+}
+
+impl Drop for Lan {
+    fn drop(&mut self) {
+        let _ = Command::new("ip")
+            .args(["link", "del", &self.host_if])
+            .status();
+        let _ = Command::new("ip").args(["netns", "del", &self.ns]).status();
+    }
+}
+
+#[test]
+fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_fault() {
+    let Some(lan) = Lan::create() else {
+        eprintln!(
+            "network namespaces cannot be made here (not root, or no `ip`): the remote-arm tests above ran over loopback only"
+        );
+        return;
+    };
+    let dir = common::scratch("net-lan");
+    let scenario = scenario_path("cell/handover.toml");
+    let listen = format!("tcp/{}:0", lan.world());
+    let summary = dir.join("lan.json");
+    let run = |scenario: &Path, extra: &[&str], summary: &Path| {
+        let mut args = vec![
+            "run",
+            scenario.to_str().unwrap(),
+            "--no-log",
+            "--transport",
+            "zenoh",
+            "--listen",
+            &listen,
+            "--insecure",
+            "--arm",
+            "right=remote",
+            "--summary",
+            summary.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let mut world = Proc::start(&args);
+        let endpoint = world.endpoint();
+        let arm = lan
+            .kairos(&[
+                "arm",
+                "--connect",
+                &endpoint,
+                "--insecure",
+                "--arm",
+                "right",
+            ])
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        world.line("arm(s) joined");
+        (world, arm)
+    };
+    // lock-step across the LAN: the in-process run, bit for bit
+    let (world, arm) = run(&scenario, &[], &summary);
+    let (code, err) = world.wait();
+    assert_eq!(code, 0, "{err}");
+    let out = arm.wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (ip, _) = in_process(&dir, &scenario);
+    let s = json(&summary);
+    assert_eq!(physics(s.clone()), physics(json(&ip)));
+    assert!(
+        s["runtime"]["network"]["security"]
+            .as_str()
+            .unwrap()
+            .contains("--insecure")
+    );
+    // the link taken down mid-run (real time): the remote arm is a named fault within its
+    // lease, and the arm, cut off from its world, stops on its own
+    let long = with_duration(&dir, "cell/handover.toml", 60.0);
+    let rt_summary = dir.join("down.json");
+    let (world, mut arm) = run(
+        &long,
+        &["--realtime", "--hang-timeout-ms", "2000"],
+        &rt_summary,
+    );
+    std::thread::sleep(Duration::from_millis(500));
+    lan.link(false);
+    let (code, err) = world.wait();
+    lan.link(true);
+    assert_eq!(code, 3, "{err}");
+    let s = json(&rt_summary);
+    let f = &s["faults"][0];
+    assert_eq!(f["arm"], "right", "{s}");
+    assert_eq!(f["kind"], "lost", "{f}");
+    // from the link going down to the fault: the ticks the arm missed meanwhile (one period
+    // each, 4 ms at the default 250 Hz) — about one lease
+    let missed = s["runtime"]["arms"][1]["misses"].as_u64().unwrap();
+    let period_ms = 1e3 / s["runtime"]["rate_hz"].as_f64().unwrap();
+    let silent_ms = missed as f64 * period_ms;
+    eprintln!(
+        "veth link down: the remote arm a named fault after {missed} missed ticks = {silent_ms:.0} ms (lease 150 ms, a tick {period_ms:.0} ms)"
+    );
+    assert!(silent_ms < 2000.0, "before the hang timeout: {f}");
+    let end = Instant::now() + Duration::from_secs(10);
+    while arm.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < end, "the cut-off arm did not stop");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

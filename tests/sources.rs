@@ -69,6 +69,7 @@ fn with_source<R>(
                     .expect("loopback"),
                 tls: None,
                 remote: vec![false; s.arms.len()],
+                relay: None,
             };
             let mut arms = ArmProcesses::start_net(s, timing, &options(s), &net, |_| {})
                 .expect("arm processes over zenoh");

@@ -234,6 +234,25 @@ pub struct IpcArgs {
     /// Wait strategies of the real-time runs (each for every real-time arm count).
     #[arg(long, value_delimiter = ',', default_value = "poll,yield,block,hybrid")]
     pub realtime_wait: Vec<WaitArg>,
+    /// Real-time rates [Hz], each for every real-time arm count and strategy.
+    #[arg(long, value_delimiter = ',', default_value = "1000")]
+    pub realtime_rates: Vec<f64>,
+    /// The transports to measure, one after the other in this run (iceoryx2, zenoh: every
+    /// arm a local process joining over zenoh on loopback).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "iceoryx2")]
+    pub transport: Vec<TransportArg>,
+    /// zenoh: also measure through a relay delaying each direction by MS (a LAN's link).
+    #[arg(long, value_name = "MS")]
+    pub delay_ms: Option<f64>,
+    /// zenoh relay: jitter, ± MS uniform.
+    #[arg(long, value_name = "MS", default_value_t = 0.1)]
+    pub jitter_ms: f64,
+    /// zenoh relay: a stall of --stall-ms every S seconds (a congested switch; 0: none).
+    #[arg(long, value_name = "S", default_value_t = 0.0)]
+    pub stall_every_s: f64,
+    /// zenoh relay: the stall's length.
+    #[arg(long, value_name = "MS", default_value_t = 20.0)]
+    pub stall_ms: f64,
     /// Write the figures as JSON.
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,

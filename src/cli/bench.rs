@@ -56,8 +56,20 @@ fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
         realtime_arms,
         realtime_secs,
         realtime_wait,
+        realtime_rates,
+        transport,
+        delay_ms,
+        jitter_ms,
+        stall_every_s,
+        stall_ms,
         json,
     } = args;
+    if realtime_rates.iter().any(|&r| !(r > 0.0 && r <= 100_000.0)) {
+        return Err(Failure::input(
+            "--realtime-rates: each rate positive, at most 100000 Hz",
+        ));
+    }
+    let links = links(&transport, delay_ms, jitter_ms, stall_every_s, stall_ms)?;
     let waits: Vec<WaitStrategy> = wait.into_iter().map(Into::into).collect();
     if arms.iter().chain(&realtime_arms).any(|&n| n == 0 || n > 16) {
         return Err(Failure::input("--arms, --realtime-arms: 1 to 16 arms"));
@@ -76,6 +88,8 @@ fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
         realtime_secs,
         realtime_waits: realtime_wait.into_iter().map(Into::into).collect(),
         exe,
+        links,
+        realtime_rates,
     };
     let result = ipc(&opts, &mut |line| outln!("{line}"))
         .map_err(|e| Failure::run(format!("bench ipc: {e}")))?;
@@ -86,4 +100,61 @@ fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
         write_file("bench", &p, &(text + "\n"))?;
     }
     Ok(())
+}
+
+/// The transports of `kairos bench ipc`, in order; a delayed zenoh link after zenoh's.
+fn links(
+    transports: &[super::args::TransportArg],
+    delay_ms: Option<f64>,
+    jitter_ms: f64,
+    stall_every_s: f64,
+    stall_ms: f64,
+) -> Result<Vec<kairos_sim::bench::Link>, Failure> {
+    use super::args::TransportArg;
+    use kairos_sim::bench::Link;
+    let mut links = Vec::new();
+    for t in transports {
+        match t {
+            TransportArg::Iceoryx2 => links.push(Link::SharedMemory),
+            #[cfg(feature = "zenoh")]
+            TransportArg::Zenoh => {
+                links.push(Link::zenoh(None));
+                if let Some(d) = delay_ms {
+                    let ok = |v: f64| v.is_finite() && (0.0..=1000.0).contains(&v);
+                    if !(ok(d) && ok(jitter_ms) && ok(stall_ms) && ok(stall_every_s))
+                        || jitter_ms > d
+                    {
+                        return Err(Failure::input(
+                            "--delay-ms, --jitter-ms, --stall-ms, --stall-every-s: 0 to 1000, the jitter at most the delay",
+                        ));
+                    }
+                    let ms = |v: f64| std::time::Duration::from_secs_f64(v * 1e-3);
+                    links.push(Link::zenoh(Some(kairos_net::relay::Delay {
+                        delay: ms(d),
+                        jitter: ms(jitter_ms),
+                        stall_every: std::time::Duration::from_secs_f64(stall_every_s),
+                        stall: if stall_every_s > 0.0 {
+                            ms(stall_ms)
+                        } else {
+                            ms(0.0)
+                        },
+                    })));
+                }
+            }
+            #[cfg(not(feature = "zenoh"))]
+            TransportArg::Zenoh => {
+                return Err(Failure::input(
+                    "--transport zenoh: this build of kairos has no network transport (built without the cargo feature `zenoh`)",
+                ));
+            }
+        }
+    }
+    if delay_ms.is_some() && !transports.contains(&TransportArg::Zenoh) {
+        return Err(Failure::input(
+            "--delay-ms relays zenoh: add --transport zenoh",
+        ));
+    }
+    #[cfg(not(feature = "zenoh"))]
+    let _ = (jitter_ms, stall_every_s, stall_ms);
+    Ok(links)
 }

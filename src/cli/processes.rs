@@ -108,6 +108,7 @@ mod built {
             options,
             tls: args.tls.clone(),
             remote,
+            relay: None,
         }))
     }
 

@@ -7,7 +7,7 @@
 //! messages byte for byte ([`kairos_runtime::msg`]), so a lock-step run is bit-identical
 //! over a network too.
 //!
-//! - **Setup** travels over the session: an arm [`join`]s by name, with its message version,
+//! - **Setup** travels over the session: an arm [`join()`]s by name, with its message version,
 //!   host and clock, and is served the setup its world's caller made; the run's token it
 //!   carries keys everything after ([`keys`]).
 //! - **Faults**: each end declares a liveliness token and announces a short lease
@@ -26,6 +26,7 @@ pub mod error;
 pub mod join;
 pub mod keys;
 pub mod options;
+pub mod relay;
 pub mod world;
 
 pub use arm::{Joined, NetArm, join};

@@ -145,6 +145,9 @@ pub struct ArmProcesses {
     pub(crate) remote: Remote,
     pub(crate) files: RunFiles,
     pub(crate) pids: Vec<ArmPid>,
+    /// A delaying relay between the world and its arms (measurements only), last to go.
+    #[cfg(feature = "zenoh")]
+    pub(crate) _relay: Option<kairos_net::relay::Relay>,
 }
 
 /// Removes a run's iceoryx2 files when dropped.
@@ -222,6 +225,8 @@ impl ArmProcesses {
             remote,
             files: RunFiles(run),
             pids,
+            #[cfg(feature = "zenoh")]
+            _relay: None,
         })
     }
 

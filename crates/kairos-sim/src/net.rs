@@ -29,6 +29,9 @@ pub struct NetRun {
     pub tls: Option<PathBuf>,
     /// Per arm, scenario order: started on another host (it joins on its own).
     pub remote: Vec<bool>,
+    /// Measurements only: the local arms reach the world through a relay of this machine
+    /// that delays the link as a LAN would ([`kairos_net::relay`]).
+    pub relay: Option<kairos_net::relay::Delay>,
 }
 
 impl ArmProcesses {
@@ -70,8 +73,22 @@ impl ArmProcesses {
             arms.push((a.name.clone(), bytes));
         }
         let world = NetWorld::listen(&net.options, run.token, arms).map_err(RunError::Net)?;
-        let endpoint = world.endpoint().to_owned();
+        let mut endpoint = world.endpoint().to_owned();
         listening(&endpoint);
+        let relay = match net.relay {
+            None => None,
+            Some(delay) => {
+                let relay = relayed(&endpoint, delay).map_err(|e| {
+                    RunError::Net(kairos_net::NetError::Open {
+                        role: "cannot relay to",
+                        endpoint: endpoint.clone(),
+                        reason: e.to_string(),
+                    })
+                })?;
+                endpoint = format!("tcp/{}", relay.addr());
+                Some(relay)
+            }
+        };
         let lease_ms = net.options.lease.as_millis().to_string();
         let spawns = scenario
             .arms
@@ -115,8 +132,21 @@ impl ArmProcesses {
             remote,
             files: RunFiles(run),
             pids,
+            _relay: relay,
         })
     }
+}
+
+/// A delaying relay to the world at `endpoint` (a `tcp/` endpoint of this machine).
+fn relayed(
+    endpoint: &str,
+    delay: kairos_net::relay::Delay,
+) -> std::io::Result<kairos_net::relay::Relay> {
+    let addr = endpoint
+        .strip_prefix("tcp/")
+        .and_then(|a| a.parse().ok())
+        .ok_or_else(|| std::io::Error::other("the relay needs a tcp/ADDRESS:PORT endpoint"))?;
+    kairos_net::relay::Relay::start(addr, delay)
 }
 
 /// Serves arm `name` of the world at `options`' endpoint (the body of `kairos arm

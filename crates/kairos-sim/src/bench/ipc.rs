@@ -1,7 +1,7 @@
 //! `kairos bench ipc`: the runtime's lock-step throughput and round trip per wait
 //! strategy, and its real-time misses and tick latency, as rows and markdown tables.
 
-use super::{BenchError, run_cell};
+use super::{BenchError, Link, run_cell};
 use kairos_runtime::{Mode, WaitStrategy};
 use serde::Serialize;
 use std::fmt::Write;
@@ -11,6 +11,8 @@ use std::time::Duration;
 /// One lock-step measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct LockStepRow {
+    /// The transport ([`Link::name`]).
+    pub transport: String,
     /// Arms (processes besides the world).
     pub arms: usize,
     /// Wait strategy.
@@ -28,6 +30,8 @@ pub struct LockStepRow {
 /// One real-time measurement.
 #[derive(Debug, Clone, Serialize)]
 pub struct RealTimeRow {
+    /// The transport ([`Link::name`]).
+    pub transport: String,
     /// Arms.
     pub arms: usize,
     /// Wait strategy.
@@ -85,13 +89,14 @@ impl IpcBench {
         if !self.lock_step.is_empty() {
             let _ = writeln!(
                 t,
-                "Lock-step, {} cores:\n\n| arms | wait | ticks/s | round trip p50 / p99 |\n| --- | --- | --- | --- |",
+                "Lock-step, {} cores:\n\n| transport | arms | wait | ticks/s | round trip p50 / p99 |\n| --- | --- | --- | --- | --- |",
                 self.cores
             );
             for r in &self.lock_step {
                 let _ = writeln!(
                     t,
-                    "| {} | `{}` | {} | {:.0} / {:.0} µs |",
+                    "| {} | {} | `{}` | {} | {:.0} / {:.0} µs |",
+                    r.transport,
                     r.arms,
                     r.wait,
                     rate(r.ticks_per_s),
@@ -107,13 +112,15 @@ impl IpcBench {
         let secs = self.realtime[0].ticks.saturating_sub(1) as f64 / self.realtime[0].rate_hz;
         let _ = writeln!(
             t,
-            "Real time, 1 kHz, {secs:.0} s per run, {} cores:\n\n| arms | wait | misses | in world stalls | outside stalls | tick latency p50 / p99 / max | world stalls, max lateness | wall | scheduling |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+            "Real time, {secs:.0} s per run, {} cores:\n\n| transport | rate | arms | wait | misses | in world stalls | outside stalls | tick latency p50 / p99 / max | world stalls, max lateness | wall | scheduling |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
             self.cores
         );
         for r in &self.realtime {
             let _ = writeln!(
                 t,
-                "| {} | `{}` | {} of {} | {} | {} | {:.0} / {:.0} / {:.0} µs | {}, {:.1} ms | {:.1} s | {} |",
+                "| {} | {} Hz | {} | `{}` | {} of {} | {} | {} | {:.0} / {:.0} / {:.0} µs | {}, {:.1} ms | {:.1} s | {} |",
+                r.transport,
+                r.rate_hz,
                 r.arms,
                 r.wait,
                 r.misses,
@@ -131,9 +138,15 @@ impl IpcBench {
         }
         t.push('\n');
         let mut arms: Vec<usize> = self.realtime.iter().map(|r| r.arms).collect();
+        arms.sort_unstable();
         arms.dedup();
+        // the strategies compared on the first transport at its first rate
+        let (first, rate) = (&self.realtime[0].transport, self.realtime[0].rate_hz);
         for n in arms {
-            let rows = self.realtime.iter().filter(|r| r.arms == n);
+            let rows = self
+                .realtime
+                .iter()
+                .filter(|r| r.arms == n && &r.transport == first && r.rate_hz == rate);
             // Fewest misses; among equals, fewest outside stalls, then the lower p99.
             let best = rows
                 .min_by(|a, b| {
@@ -172,6 +185,10 @@ pub struct IpcBenchOptions {
     pub realtime_waits: Vec<WaitStrategy>,
     /// The `kairos` executable.
     pub exe: PathBuf,
+    /// The transports, each measured in full (in this order, one run after the other).
+    pub links: Vec<Link>,
+    /// Real-time rates \[Hz\].
+    pub realtime_rates: Vec<f64>,
 }
 
 /// Runs the measurements; `progress` is told each finished row.
@@ -182,51 +199,70 @@ pub struct IpcBenchOptions {
 /// told to `progress`).
 pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<IpcBench, BenchError> {
     let mut lock_step = Vec::new();
-    for &n in &opts.arms {
-        for &wait in &opts.waits {
-            let ticks = if wait == WaitStrategy::Poll {
-                (opts.ticks / 20).max(1000)
-            } else {
-                opts.ticks
-            };
-            let mode = Mode::LockStep {
-                timeout: Duration::from_secs(10),
-            };
-            let rt = run_cell(n, ticks.max(1000) as f64 * 1e-3, wait, mode, &opts.exe)?;
-            let a0 = &rt.arms[0].latency;
-            let row = LockStepRow {
-                arms: n,
-                wait: wait.name().into(),
-                ticks: rt.ticks,
-                ticks_per_s: rt.ticks_per_s,
-                round_trip_p50_us: a0.p50_us,
-                round_trip_p99_us: a0.p99_us,
-            };
-            progress(&format!(
-                "lock-step {n} arm(s) {:<6} {:>9.0} ticks/s, round trip p50 {:.0} µs p99 {:.0} µs",
-                row.wait, row.ticks_per_s, row.round_trip_p50_us, row.round_trip_p99_us
-            ));
-            lock_step.push(row);
+    for link in &opts.links {
+        for &n in &opts.arms {
+            for &wait in &opts.waits {
+                let ticks = if wait == WaitStrategy::Poll {
+                    (opts.ticks / 20).max(1000)
+                } else {
+                    opts.ticks
+                };
+                let mode = Mode::LockStep {
+                    timeout: Duration::from_secs(10),
+                };
+                let rt = run_cell(
+                    n,
+                    ticks.max(1000) as f64 * 1e-3,
+                    wait,
+                    mode,
+                    &opts.exe,
+                    link,
+                )?;
+                let a0 = &rt.arms[0].latency;
+                let row = LockStepRow {
+                    transport: link.name(),
+                    arms: n,
+                    wait: wait.name().into(),
+                    ticks: rt.ticks,
+                    ticks_per_s: rt.ticks_per_s,
+                    round_trip_p50_us: a0.p50_us,
+                    round_trip_p99_us: a0.p99_us,
+                };
+                progress(&format!(
+                    "lock-step {} {n} arm(s) {:<6} {:>9.0} ticks/s, round trip p50 {:.0} µs p99 {:.0} µs",
+                    row.transport,
+                    row.wait,
+                    row.ticks_per_s,
+                    row.round_trip_p50_us,
+                    row.round_trip_p99_us
+                ));
+                lock_step.push(row);
+            }
         }
     }
     let mut realtime = Vec::new();
     if opts.realtime_secs > 0.0 {
-        for (n, wait) in opts
-            .realtime_arms
-            .iter()
-            .flat_map(|&n| opts.realtime_waits.iter().map(move |&w| (n, w)))
-        {
+        for (link, rate, n, wait) in opts.links.iter().flat_map(|l| {
+            opts.realtime_rates.iter().flat_map(move |&r| {
+                opts.realtime_arms
+                    .iter()
+                    .flat_map(move |&n| opts.realtime_waits.iter().map(move |&w| (l, r, n, w)))
+            })
+        }) {
             // Only a real hang ends a bench run: a loaded machine stalls arms for seconds.
             let mode = Mode::RealTime {
-                rate_hz: 1000.0,
+                rate_hz: rate,
                 hold_last: 3,
                 hang_timeout: Duration::from_secs(10),
             };
-            let rt = match run_cell(n, opts.realtime_secs, wait, mode, &opts.exe) {
+            // the cell's simulated time for `realtime_secs` of wall time at `rate`
+            let sim_secs = opts.realtime_secs * rate * 1e-3;
+            let rt = match run_cell(n, sim_secs.max(1.0), wait, mode, &opts.exe, link) {
                 Ok(rt) => rt,
                 Err(e) => {
                     progress(&format!(
-                        "realtime 1 kHz {n} arm(s) {}: failed: {e}",
+                        "realtime {} {rate} Hz {n} arm(s) {}: failed: {e}",
+                        link.name(),
                         wait.name()
                     ));
                     continue;
@@ -235,9 +271,10 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ipc
             let mut p50s: Vec<f64> = rt.arms.iter().map(|a| a.latency.p50_us).collect();
             p50s.sort_by(f64::total_cmp);
             let row = RealTimeRow {
+                transport: link.name(),
                 arms: n,
                 wait: wait.name().into(),
-                rate_hz: 1000.0,
+                rate_hz: rate,
                 seconds: rt.wall_s,
                 ticks: rt.ticks,
                 misses: rt.arms.iter().map(|a| a.misses).sum(),
@@ -250,7 +287,9 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ipc
                 scheduling: rt.scheduling.clone(),
             };
             progress(&format!(
-                "realtime 1 kHz {n} arm(s) {}: {} ticks in {:.1} s, {} misses ({} in world stalls), latency p50 {:.0} µs p99 {:.0} µs max {:.0} µs; world stalls {}, max lateness {:.0} µs",
+                "realtime {} {} Hz {n} arm(s) {}: {} ticks in {:.1} s, {} misses ({} in world stalls), latency p50 {:.0} µs p99 {:.0} µs max {:.0} µs; world stalls {}, max lateness {:.0} µs",
+                row.transport,
+                row.rate_hz,
                 row.wait,
                 row.ticks,
                 row.seconds,

@@ -88,6 +88,7 @@ pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Vec<Lo
             lock,
             exe,
             log.map(|c| (path.as_path(), c)),
+            &super::Link::SharedMemory,
         )
     };
     let mut best = 0.0_f64;
@@ -142,6 +143,7 @@ pub fn log(o: &LogBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Vec<Lo
                 rt_mode,
                 exe,
                 log.map(|c| (path.as_path(), c)),
+                &super::Link::SharedMemory,
             )
         };
         let misses = |r: &RuntimeStats| r.arms.iter().map(|a| a.misses).sum::<u64>();

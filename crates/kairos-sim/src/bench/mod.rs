@@ -90,6 +90,63 @@ t_f = {t_f}
     s
 }
 
+/// What carries a bench run: iceoryx2, or zenoh on loopback (through a delaying relay when
+/// its [`crate::net::NetRun::relay`] is set).
+#[derive(Debug, Clone)]
+pub enum Link {
+    /// iceoryx2 shared memory.
+    SharedMemory,
+    /// zenoh, every arm a local process joining over the network transport.
+    #[cfg(feature = "zenoh")]
+    Zenoh(Box<crate::net::NetRun>),
+}
+
+impl Link {
+    /// Its name in the tables.
+    pub fn name(&self) -> String {
+        match self {
+            Self::SharedMemory => "iceoryx2".into(),
+            #[cfg(feature = "zenoh")]
+            Self::Zenoh(n) => match n.relay {
+                None => "zenoh".into(),
+                Some(d) => format!(
+                    "zenoh, relay {:.2} ± {:.2} ms{}",
+                    d.delay.as_secs_f64() * 1e3,
+                    d.jitter.as_secs_f64() * 1e3,
+                    if d.stall.is_zero() {
+                        String::new()
+                    } else {
+                        format!(
+                            ", {:.0} ms stall every {:.0} s",
+                            d.stall.as_secs_f64() * 1e3,
+                            d.stall_every.as_secs_f64()
+                        )
+                    }
+                ),
+            },
+        }
+    }
+
+    /// zenoh on loopback, any free port, optionally through a delaying relay.
+    #[cfg(feature = "zenoh")]
+    pub fn zenoh(relay: Option<kairos_net::relay::Delay>) -> Self {
+        Self::Zenoh(Box::new(crate::net::NetRun {
+            options: kairos_net::NetOptions {
+                endpoint: kairos_net::Endpoint {
+                    proto: kairos_net::options::Proto::Tcp,
+                    host: "127.0.0.1".into(),
+                    port: 0,
+                },
+                security: kairos_net::Security::Plain { asked: false },
+                lease: std::time::Duration::from_millis(kairos_net::options::DEFAULT_LEASE_MS),
+            },
+            tls: None,
+            remote: Vec::new(),
+            relay,
+        }))
+    }
+}
+
 /// A bench-cell run: the runtime figures.
 fn run_cell(
     arms: usize,
@@ -97,8 +154,9 @@ fn run_cell(
     wait: WaitStrategy,
     mode: Mode,
     exe: &Path,
+    link: &Link,
 ) -> Result<RuntimeStats, BenchError> {
-    run_logged(arms, duration, wait, mode, exe, None).map(|(rt, _)| rt)
+    run_logged(arms, duration, wait, mode, exe, None, link).map(|(rt, _)| rt)
 }
 
 /// A bench-cell run, logged to the path given with that compression: the runtime figures
@@ -110,6 +168,7 @@ fn run_logged(
     mode: Mode,
     exe: &Path,
     log: Option<(&Path, LogCompression)>,
+    link: &Link,
 ) -> Result<(RuntimeStats, Option<LogFigures>), BenchError> {
     let label = PathBuf::from(format!("<bench cell, {arms} arms>"));
     let s = Scenario::parse(&label, cell(arms, duration))?;
@@ -147,7 +206,11 @@ fn run_logged(
         exe_args: Vec::new(),
         inject: Vec::new(),
     };
-    let mut processes = ArmProcesses::start(&s, spec.timing(), &opts)?;
+    let mut processes = match link {
+        Link::SharedMemory => ArmProcesses::start(&s, spec.timing(), &opts)?,
+        #[cfg(feature = "zenoh")]
+        Link::Zenoh(net) => ArmProcesses::start_net(&s, spec.timing(), &opts, net, |_| {})?,
+    };
     let ended = spec.execute(Parts {
         plant: Some(&mut *plant),
         source: Some(processes.source()),
