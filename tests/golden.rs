@@ -214,9 +214,17 @@ impl Mode {
         match self {
             Mode::InProcess => &["--in-process"],
             Mode::SharedMemory => &[],
-            // any free port: the world says which to its arms
+            // any free port: the world says which to its arms; a lease that a 2-core machine
+            // busy with the other tests keeps (150 ms is not, there: docs/network.md)
             #[cfg(feature = "zenoh")]
-            Mode::Zenoh => &["--transport", "zenoh", "--listen", "tcp/127.0.0.1:0"],
+            Mode::Zenoh => &[
+                "--transport",
+                "zenoh",
+                "--listen",
+                "tcp/127.0.0.1:0",
+                "--lease-ms",
+                "3000",
+            ],
         }
     }
 }

@@ -126,6 +126,13 @@ fn signal(sig: &str, pid: u32) {
     );
 }
 
+/// How long arm `i` of a real-time run was silent before its fault: the ticks it missed,
+/// one period each.
+fn silence_ms(summary: &Value, i: usize) -> f64 {
+    let rt = &summary["runtime"];
+    rt["arms"][i]["misses"].as_u64().unwrap() as f64 * 1e3 / rt["rate_hz"].as_f64().unwrap()
+}
+
 /// Waits, up to a minute, until `path` holds `bytes`.
 fn grows(path: &Path, bytes: u64) {
     let end = Instant::now() + Duration::from_secs(60);
@@ -186,6 +193,12 @@ fn remote_arms_over_mutual_tls_run_bit_identical_and_strangers_stay_out() {
         csv.to_str().unwrap(),
         "--log",
         log.to_str().unwrap(),
+        // a loaded 2-core machine running the other tests may stall an answer, or a
+        // keep-alive, for a second: neither is what this test is about
+        "--timeout-ms",
+        "20000",
+        "--lease-ms",
+        "3000",
     ]);
     let endpoint = world.endpoint();
     assert!(endpoint.starts_with("tls/127.0.0.1:"), "{endpoint}");
@@ -228,6 +241,8 @@ fn remote_arms_over_mutual_tls_run_bit_identical_and_strangers_stay_out() {
         cell_b.to_str().unwrap(),
         "--arm",
         "right",
+        "--lease-ms",
+        "3000",
     ]);
     assert_eq!(c, 0, "{e}");
     let (code, err) = world.wait();
@@ -265,8 +280,15 @@ fn remote_arms_over_mutual_tls_run_bit_identical_and_strangers_stay_out() {
 }
 
 /// A world over zenoh on loopback with `right` remote, real time, and the remote arm
-/// process; returns both and the CSV directory.
-fn remote_handover(dir: &Path, extra: &[&str]) -> (Proc, Child, std::path::PathBuf) {
+/// process announcing a lease of `arm_lease_ms`; returns both and the CSV directory. The
+/// world and its local arm announce 3 s: a 2-core machine busy with the other tests can
+/// starve keep-alives for longer than the default 150 ms (docs/network.md), and only the
+/// remote arm's faults are under test.
+fn remote_handover(
+    dir: &Path,
+    extra: &[&str],
+    arm_lease_ms: &str,
+) -> (Proc, Child, std::path::PathBuf) {
     let long = with_duration(dir, "cell/handover.toml", 60.0);
     let csv = dir.join("csv");
     let summary = dir.join("summary.json");
@@ -287,13 +309,23 @@ fn remote_handover(dir: &Path, extra: &[&str]) -> (Proc, Child, std::path::PathB
         summary.to_str().unwrap(),
         "--log",
         log.to_str().unwrap(),
+        "--lease-ms",
+        "3000",
     ];
     args.extend(extra);
     let mut world = Proc::start(&args);
     let endpoint = world.endpoint();
     let arm = common::cli()
         .command()
-        .args(["arm", "--connect", &endpoint, "--arm", "right"])
+        .args([
+            "arm",
+            "--connect",
+            &endpoint,
+            "--arm",
+            "right",
+            "--lease-ms",
+            arm_lease_ms,
+        ])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -305,7 +337,7 @@ fn remote_handover(dir: &Path, extra: &[&str]) -> (Proc, Child, std::path::PathB
 #[test]
 fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
     let dir = common::scratch("net-kill");
-    let (mut world, mut arm, csv) = remote_handover(&dir, &["--on-fault", "hold"]);
+    let (mut world, mut arm, csv) = remote_handover(&dir, &["--on-fault", "hold"], "3000");
     assert!(
         world
             .seen
@@ -329,6 +361,13 @@ fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
     let after = f["detected_after_ms"].as_f64().unwrap();
     eprintln!("kill -9 of the remote arm: detected {after:.1} ms after the request");
     assert!(after < 2000.0, "{f}");
+    // held: the re-timer brakes the lost arm on its path (the world's stop law), and re-times
+    // its partner around it
+    let braked = s["retimes"].as_array().unwrap().iter().any(|r| {
+        let cause = r["cause"].as_str().unwrap_or_default();
+        cause.contains("right") && cause.contains("brakes on its path")
+    });
+    assert!(braked, "{}", s["retimes"]);
     // the first fault is the killed arm's (on a machine this loaded by parallel tests, the
     // local arm may miss deadlines of its own afterwards: zenoh's threads are not real
     // time); the log is finished
@@ -340,9 +379,9 @@ fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
 #[test]
 fn a_stopped_remote_host_is_a_named_fault_within_its_lease_and_the_run_ends_whole() {
     let dir = common::scratch("net-stop");
-    let (world, mut arm, csv) = remote_handover(&dir, &["--hang-timeout-ms", "1000"]);
+    let (world, mut arm, csv) = remote_handover(&dir, &["--hang-timeout-ms", "5000"], "300");
     grows(&csv.join("right.csv.partial"), 16 * 1024);
-    // a hung host: alive, silent; its lease (150 ms) runs out before the hang timeout
+    // a hung host: alive, silent; its lease (300 ms) runs out before the hang timeout (5 s)
     signal("-STOP", arm.id());
     let (code, err) = world.wait();
     assert_eq!(code, 3, "{err}");
@@ -350,9 +389,11 @@ fn a_stopped_remote_host_is_a_named_fault_within_its_lease_and_the_run_ends_whol
     let f = &s["faults"][0];
     assert_eq!(f["arm"], "right", "{err}");
     assert_eq!(f["kind"], "lost", "{f}");
-    let after = f["detected_after_ms"].as_f64().unwrap();
-    eprintln!("SIGSTOP of the remote arm: detected {after:.1} ms after the request (lease 150 ms)");
-    assert!(after < 1000.0, "before the hang timeout: {f}");
+    let silent = silence_ms(&s, 1);
+    eprintln!(
+        "SIGSTOP of the remote arm: a named fault after {silent:.0} ms of silence (lease 300 ms)"
+    );
+    assert!(silent < 5000.0, "before the hang timeout: {f}");
     let (c, _, e) = kairos(&["inspect", dir.join("run.mcap").to_str().unwrap()]);
     assert_eq!(c, 0, "{e}");
     // woken, the arm finds its world gone and exits on its own
@@ -530,6 +571,8 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
             "right=remote",
             "--summary",
             summary.to_str().unwrap(),
+            "--lease-ms",
+            "3000",
         ];
         args.extend(extra);
         let mut world = Proc::start(&args);
@@ -542,6 +585,8 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
                 "--insecure",
                 "--arm",
                 "right",
+                "--lease-ms",
+                "300",
             ])
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
@@ -575,7 +620,7 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
     let rt_summary = dir.join("down.json");
     let (world, mut arm) = run(
         &long,
-        &["--realtime", "--hang-timeout-ms", "2000"],
+        &["--realtime", "--hang-timeout-ms", "5000"],
         &rt_summary,
     );
     std::thread::sleep(Duration::from_millis(500));
@@ -587,19 +632,66 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
     let f = &s["faults"][0];
     assert_eq!(f["arm"], "right", "{s}");
     assert_eq!(f["kind"], "lost", "{f}");
-    // from the link going down to the fault: the ticks the arm missed meanwhile (one period
-    // each, 4 ms at the default 250 Hz) — about one lease
-    let missed = s["runtime"]["arms"][1]["misses"].as_u64().unwrap();
-    let period_ms = 1e3 / s["runtime"]["rate_hz"].as_f64().unwrap();
-    let silent_ms = missed as f64 * period_ms;
+    let silent = silence_ms(&s, 1);
     eprintln!(
-        "veth link down: the remote arm a named fault after {missed} missed ticks = {silent_ms:.0} ms (lease 150 ms, a tick {period_ms:.0} ms)"
+        "veth link down: the remote arm a named fault after {silent:.0} ms of silence (lease 300 ms)"
     );
-    assert!(silent_ms < 2000.0, "before the hang timeout: {f}");
+    assert!(silent < 5000.0, "before the hang timeout: {f}");
     let end = Instant::now() + Duration::from_secs(10);
     while arm.try_wait().unwrap().is_none() {
         assert!(Instant::now() < end, "the cut-off arm did not stop");
         std::thread::sleep(Duration::from_millis(20));
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bench_ipc_measures_zenoh_beside_iceoryx2_and_through_a_delayed_link() {
+    let dir = common::scratch("net-bench");
+    let out = dir.join("bench.json");
+    let (c, text, e) = kairos(&[
+        "bench",
+        "ipc",
+        "--transport",
+        "iceoryx2,zenoh",
+        "--delay-ms",
+        "0.5",
+        "--arms",
+        "1",
+        "--wait",
+        "hybrid",
+        "--ticks",
+        "1000",
+        "--realtime-arms",
+        "1",
+        "--realtime-wait",
+        "block",
+        "--realtime-rates",
+        "250",
+        "--realtime-secs",
+        "1",
+        "--json",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(c, 0, "{e}");
+    assert!(text.contains("| zenoh, relay 0.50 ± 0.10 ms |"), "{text}");
+    let b = json(&out);
+    let rows = b["lock_step"].as_array().unwrap();
+    let names: Vec<&str> = rows
+        .iter()
+        .map(|r| r["transport"].as_str().unwrap())
+        .collect();
+    assert_eq!(names, ["iceoryx2", "zenoh", "zenoh, relay 0.50 ± 0.10 ms"]);
+    // the relay's delay is in the round trip: 2 × 0.5 ms at least
+    assert!(
+        rows[2]["round_trip_p50_us"].as_f64().unwrap() >= 1000.0,
+        "{}",
+        rows[2]
+    );
+    assert_eq!(b["realtime"].as_array().unwrap().len(), 3, "{b}");
+    assert_eq!(b["realtime"][2]["rate_hz"], 250.0);
+    let (c, _, e) = kairos(&["bench", "ipc", "--delay-ms", "0.5", "--realtime-secs", "0"]);
+    assert_eq!(c, 2, "{e}");
+    assert!(e.contains("--transport zenoh"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }

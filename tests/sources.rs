@@ -65,7 +65,7 @@ fn with_source<R>(
         #[cfg(feature = "zenoh")]
         Kind::Zenoh => {
             let net = kairos_sim::net::NetRun {
-                options: kairos_net::NetOptions::new("tcp/127.0.0.1:0", None, false, 150)
+                options: kairos_net::NetOptions::new("tcp/127.0.0.1:0", None, false, 3000)
                     .expect("loopback"),
                 tls: None,
                 remote: vec![false; s.arms.len()],

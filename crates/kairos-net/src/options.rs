@@ -241,7 +241,7 @@ impl NetOptions {
         }
     }
 
-    /// zenoh's configuration for this end: peer mode, no scouting, the low-latency
+    /// zenoh's configuration for this end: peer mode, no scouting, the default (queued)
     /// transport, the lease, the certificates; `listen` or connect to the endpoint.
     pub(crate) fn zenoh_config(
         &self,
@@ -260,8 +260,13 @@ impl NetOptions {
         set("mode", "\"peer\"".into())?;
         set("scouting/multicast/enabled", "false".into())?;
         set("scouting/gossip/enabled", "false".into())?;
-        set("transport/unicast/lowlatency", "true".into())?;
-        set("transport/unicast/qos/enabled", "false".into())?;
+        // Not the low-latency transport (42-55 µs round trips against 143-155 µs here): it
+        // writes to the socket on the caller's thread under the link's lock, so a world
+        // publishing to an arm whose link went down blocked in `put` for minutes, the
+        // lease unable to close the link (found by the veth test). The default transport
+        // queues (express: no batching delay) and its lease closes a dead link.
+        set("transport/unicast/lowlatency", "false".into())?;
+        set("transport/unicast/qos/enabled", "true".into())?;
         set("transport/link/tx/lease", lease_ms)?;
         set("transport/link/tx/keep_alive", "4".into())?;
         set("timestamping/enabled", "false".into())?;

@@ -255,10 +255,14 @@ impl NetWorld {
             refused: Vec::new(),
             seen: HashSet::new(),
         }));
+        // Drop, not Block: the world must never wait on one arm's link (a link that went
+        // down held a blocking `put` for the transport's 5 s close timeout). In lock-step at
+        // most a re-timing and a state per arm are in flight, within the queue's two batches,
+        // so nothing is dropped on a live link; on a dead one the lease names the arm.
         let publisher = |key: String| {
             session
                 .declare_publisher(key.clone())
-                .congestion_control(CongestionControl::Block)
+                .congestion_control(CongestionControl::Drop)
                 .priority(Priority::RealTime)
                 .express(true)
                 .wait()
