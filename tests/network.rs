@@ -502,6 +502,9 @@ impl Lan {
             &["netns", "exec", &lan.ns, "ip", "link", "set", &peer, "up"],
             &["netns", "exec", &lan.ns, "ip", "link", "set", "lo", "up"],
         ];
+        // a namespace of a killed earlier run under this pid's name: removed first
+        let _ = ok(&["link", "del", &lan.host_if]);
+        let _ = ok(&["netns", "del", &lan.ns]);
         for step in steps {
             if !ok(step) {
                 return None; // dropped: whatever was made is removed
