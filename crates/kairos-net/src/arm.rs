@@ -24,6 +24,8 @@ pub struct Joined {
     pub setup: Vec<u8>,
     session: zenoh::Session,
     lease: Duration,
+    /// The world's zenoh id (who answered the join).
+    world: Option<zenoh::session::ZenohId>,
 }
 
 /// Connects to `opts`' world and asks for arm `arm`'s setup, waiting at most `timeout` for
@@ -65,11 +67,13 @@ pub fn join(opts: &NetOptions, arm: &str, timeout: Duration) -> Result<Joined, N
             .wait()
             .map_err(|e| zenoh(&key, e))?;
         if let Ok(reply) = replies.recv() {
+            let world = reply.replier_id().map(|id| id.zid());
             return match reply.into_result() {
                 Ok(sample) => Ok(Joined {
                     setup: sample.payload().to_bytes().into_owned(),
                     session,
                     lease: opts.lease,
+                    world,
                 }),
                 Err(e) => Err(NetError::Join {
                     arm: arm.into(),
@@ -104,9 +108,11 @@ pub struct NetArm {
     commands: Publisher<'static>,
     world_gone: Arc<AtomicBool>,
     lease: Duration,
+    /// The world's zenoh id: a lapsed token counts only once its session is gone too.
+    world: Option<zenoh::session::ZenohId>,
     _subs: Vec<zenoh::pubsub::Subscriber<()>>,
     _token: zenoh::liveliness::LivelinessToken,
-    _session: zenoh::Session,
+    session: zenoh::Session,
 }
 
 impl std::fmt::Debug for NetArm {
@@ -126,6 +132,7 @@ impl NetArm {
     /// world's liveliness is already gone.
     pub fn bind(joined: Joined, token: u64, arm: usize) -> Result<Self, NetError> {
         let session = joined.session;
+        let world = joined.world;
         let (stx, states) = channel();
         let skey = keys::state(token, arm);
         let state_sub = session
@@ -206,9 +213,10 @@ impl NetArm {
             commands,
             world_gone,
             lease: joined.lease,
+            world,
             _subs: vec![state_sub, retime_sub, watch],
             _token: token_decl,
-            _session: session,
+            session,
         })
     }
 }
@@ -257,6 +265,15 @@ impl ArmTransport for NetArm {
     }
 
     fn world_alive(&mut self) -> Result<(), ServeError> {
+        // A token's deletion is a hint (zenoh may re-propagate a token when a peer joins);
+        // the world is gone when its session to this one is gone too.
+        if self.world_gone.load(Ordering::Relaxed)
+            && let Some(world) = self.world
+            && self.session.info().peers_zid().wait().any(|z| z == world)
+        {
+            self.world_gone.store(false, Ordering::Relaxed);
+            return Ok(());
+        }
         if self.world_gone.load(Ordering::Relaxed) {
             return Err(ServeError::WorldLost(format!(
                 "its liveliness token lapsed (its host is gone or hung, or the link is down; this arm's lease {} ms)",
