@@ -111,6 +111,33 @@ pub fn controller(setup: &ArmSetup) -> Result<kairos_control::ArmController, Arm
         .map_err(|e| ArmError::Setup(format!("arm {}: {e}", arm.name)))
 }
 
+/// The setup of arm `i` of run `token` as the bytes an arm process reads (on stdin, or
+/// over the network with `world_pid` 0): its link from the run's options.
+///
+/// # Errors
+/// [`RunError::ArmSetup`] when the setup does not encode.
+pub(crate) fn encoded_setup(
+    scenario: &Scenario,
+    timing: &Timing,
+    opts: &MultiOptions,
+    token: u64,
+    i: usize,
+    world_pid: u32,
+) -> Result<Vec<u8>, RunError> {
+    let link = RunLink {
+        token,
+        arm: i,
+        wait: opts.world.wait,
+        world_pid,
+        inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
+        priority: opts.world.priority(),
+    };
+    serde_json::to_vec(&setup(scenario, timing, i, link)).map_err(|source| RunError::ArmSetup {
+        arm: scenario.arms[i].name.clone(),
+        source,
+    })
+}
+
 /// An arm's name and process id.
 pub type ArmPid = (String, u32);
 
@@ -185,21 +212,7 @@ impl ArmProcesses {
             .iter()
             .enumerate()
             .map(|(i, a)| {
-                let link = RunLink {
-                    token: run.token,
-                    arm: i,
-                    wait: opts.world.wait,
-                    world_pid,
-                    inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
-                    priority: opts.world.priority(),
-                };
-                let stdin =
-                    serde_json::to_vec(&setup(scenario, timing, i, link)).map_err(|source| {
-                        RunError::ArmSetup {
-                            arm: a.name.clone(),
-                            source,
-                        }
-                    })?;
+                let stdin = encoded_setup(scenario, timing, opts, run.token, i, world_pid)?;
                 let mut command = std::process::Command::new(&opts.exe);
                 command
                     .args(&opts.exe_args)

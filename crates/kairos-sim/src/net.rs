@@ -8,11 +8,12 @@
 //! over the session when the arm asks for it by name; its link carries no world pid
 //! (`world_pid` 0): the arm watches the world's liveliness instead.
 
-use crate::multi::{ArmError, ArmPid, ArmProcesses, ArmSetup, MultiOptions, RunFiles, setup};
+use crate::multi::{
+    ArmError, ArmPid, ArmProcesses, ArmSetup, MultiOptions, RunFiles, encoded_setup,
+};
 use crate::run::RunError;
 use crate::timing::Timing;
 use kairos_net::{NetArm, NetOptions, NetWorld};
-use kairos_runtime::arm::RunLink;
 use kairos_runtime::ipc::RunId;
 use kairos_runtime::world::ArmSpawn;
 use kairos_runtime::{Remote, SystemClock};
@@ -53,25 +54,12 @@ impl ArmProcesses {
     ) -> Result<Self, RunError> {
         crate::local::controllers(scenario, timing)?;
         let run = RunId::fresh();
-        let mut arms = Vec::with_capacity(scenario.arms.len());
-        for (i, a) in scenario.arms.iter().enumerate() {
-            let link = RunLink {
-                token: run.token,
-                arm: i,
-                wait: opts.world.wait,
-                world_pid: 0,
-                inject: opts.inject.iter().find(|(k, _)| *k == i).map(|(_, f)| *f),
-                priority: opts.world.priority(),
-            };
-            let bytes =
-                serde_json::to_vec(&setup(scenario, timing, i, link)).map_err(|source| {
-                    RunError::ArmSetup {
-                        arm: a.name.clone(),
-                        source,
-                    }
-                })?;
-            arms.push((a.name.clone(), bytes));
-        }
+        let arms = (0..scenario.arms.len())
+            .map(|i| {
+                let bytes = encoded_setup(scenario, timing, opts, run.token, i, 0)?;
+                Ok((scenario.arms[i].name.clone(), bytes))
+            })
+            .collect::<Result<Vec<_>, RunError>>()?;
         let world = NetWorld::listen(&net.options, run.token, arms).map_err(RunError::Net)?;
         let mut endpoint = world.endpoint().to_owned();
         listening(&endpoint);
