@@ -162,11 +162,7 @@ impl NetArm {
             .liveliness()
             .declare_subscriber(wkey.clone())
             .history(true)
-            .callback(move |s| {
-                if s.kind() == SampleKind::Delete {
-                    gone.store(true, Ordering::Relaxed);
-                }
-            })
+            .callback(move |s| gone.store(s.kind() == SampleKind::Delete, Ordering::Relaxed))
             .wait()
             .map_err(|e| zenoh(&wkey, e))?;
         let alive = session
@@ -265,21 +261,22 @@ impl ArmTransport for NetArm {
     }
 
     fn world_alive(&mut self) -> Result<(), ServeError> {
-        // A token's deletion is a hint (zenoh may re-propagate a token when a peer joins);
-        // the world is gone when its session to this one is gone too.
-        if self.world_gone.load(Ordering::Relaxed)
-            && let Some(world) = self.world
-            && self.session.info().peers_zid().wait().any(|z| z == world)
-        {
-            self.world_gone.store(false, Ordering::Relaxed);
+        // A token's deletion is a hint (zenoh may re-propagate a token when a peer joins:
+        // a deletion, then the token again); the world is gone when its session to this one
+        // is gone too. The hint stays until the token comes back: a world that closes
+        // cleanly deletes its token before its session ends, and its session's end sends
+        // no second sample.
+        if !self.world_gone.load(Ordering::Relaxed) {
             return Ok(());
         }
-        if self.world_gone.load(Ordering::Relaxed) {
-            return Err(ServeError::WorldLost(format!(
-                "its liveliness token lapsed (its host is gone or hung, or the link is down; this arm's lease {} ms)",
-                self.lease.as_millis()
-            )));
+        if let Some(world) = self.world
+            && self.session.info().peers_zid().wait().any(|z| z == world)
+        {
+            return Ok(());
         }
-        Ok(())
+        Err(ServeError::WorldLost(format!(
+            "its liveliness token lapsed (its host is gone or hung, or the link is down; this arm's lease {} ms)",
+            self.lease.as_millis()
+        )))
     }
 }

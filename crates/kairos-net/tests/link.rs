@@ -158,25 +158,34 @@ fn messages_arrive_bit_for_bit_and_every_refused_peer_is_named() {
     bad.put(keys::command(TOKEN, 0), vec![0_u8; 17])
         .wait()
         .unwrap();
-    let refused = eventually(|| {
-        let r = world.refused();
-        (r.len() >= 5).then_some(r)
-    });
-    let text: Vec<String> = refused
-        .iter()
-        .map(|r| format!("{}: {}", r.peer, r.reason))
-        .collect();
-    for says in [
+    // six refusals, each named; the last three race the world's subscriber on a busy machine
+    let says = [
         "no arm zz",
         "message version",
         "already joined",
         "another run's setup",
         "a message of 17 bytes",
-    ] {
+    ];
+    let end = Instant::now() + Duration::from_secs(5);
+    loop {
+        let text: Vec<String> = world
+            .refused()
+            .iter()
+            .map(|r| format!("{}: {}", r.peer, r.reason))
+            .collect();
+        let missing: Vec<&str> = says
+            .iter()
+            .copied()
+            .filter(|says| !text.iter().any(|t| t.contains(says)))
+            .collect();
+        if missing.is_empty() {
+            break;
+        }
         assert!(
-            text.iter().any(|t| t.contains(says)),
-            "{says} not in {text:#?}"
+            Instant::now() < end,
+            "{missing:?} not within 5 s in {text:#?}"
         );
+        std::thread::sleep(Duration::from_millis(2));
     }
     // none of them reached the world's queue
     world.block(Duration::from_millis(50)).unwrap();
