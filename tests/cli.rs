@@ -339,7 +339,7 @@ fn bad_input_is_refused_with_file_line_column_field_and_reason() {
 #[test]
 fn unreadable_files_are_refused_with_exit_2() {
     let dir = scratch("unreadable");
-    for target in [dir.join("missing.toml"), dir.clone()] {
+    for target in [dir.join("missing.toml"), dir.to_path_buf()] {
         let out = kairos(&["run", &target.display().to_string()]);
         let stderr = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{stderr}");

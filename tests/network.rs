@@ -1,19 +1,23 @@
 //! Arms across hosts over zenoh, with real processes on this machine's loopback: remote arms
 //! joining with `kairos arm --connect` over mutual TLS, bit-identical to the in-process run;
 //! peers of another CA kept out; a killed or stopped remote arm a named fault, the run
-//! finishing its summary and log; bad endpoints refused with exit 2. (Network namespaces
-//! joined by a veth pair, and a delaying relay, are not used here: docs/network.md says why
-//! and what was measured instead.) No test asserts a duration beyond generous bounds.
+//! finishing its summary and log; bad endpoints refused with exit 2. Then as on a LAN, where
+//! root can make one: the arm in a network namespace of its own, joined to the world's by a
+//! veth pair, through a delaying relay on the link (this kernel has no `netem`); without
+//! root that test says so and the loopback ones stand. No test asserts a duration beyond
+//! generous bounds.
 #![cfg(feature = "zenoh")]
 #![allow(clippy::expect_used, clippy::unwrap_used)]
 
 mod common;
 
 use common::with_duration;
+use kairos_net::relay::{Delay, Relay};
 use kairos_test_support::cli::texts;
 use kairos_test_support::scenario_path;
 use serde_json::Value;
 use std::io::{BufRead, BufReader};
+use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::mpsc;
@@ -454,6 +458,14 @@ fn bad_network_input_is_refused_with_exit_2_and_a_located_error() {
     assert_eq!(c, 2, "{e}");
 }
 
+/// The relay on the LAN test's link: 0.5 ± 0.1 ms each way, 20 ms stalls every 2 s.
+const LAN_DELAY: Delay = Delay {
+    delay: Duration::from_micros(500),
+    jitter: Duration::from_micros(100),
+    stall_every: Duration::from_secs(2),
+    stall: Duration::from_millis(20),
+};
+
 /// Two network namespaces' worth of LAN on this machine: this (the world's) and a
 /// namespace of the test's own, joined by a veth pair with addresses of a private /24; all
 /// removed when dropped. `None` where it cannot be made (not root, no `ip`).
@@ -579,7 +591,11 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
         ];
         args.extend(extra);
         let mut world = Proc::start(&args);
-        let endpoint = world.endpoint();
+        // the link as a loaded LAN has it: the relay on the world's address delays each
+        // direction 0.5 ± 0.1 ms and stalls 20 ms every 2 s (a congested switch)
+        let upstream: SocketAddr = world.endpoint().trim_start_matches("tcp/").parse().unwrap();
+        let relay = Relay::bind(SocketAddr::new(upstream.ip(), 0), upstream, LAN_DELAY).unwrap();
+        let endpoint = format!("tcp/{}", relay.addr());
         let arm = lan
             .kairos(&[
                 "arm",
@@ -596,10 +612,10 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
             .spawn()
             .unwrap();
         world.line("arm(s) joined");
-        (world, arm)
+        (world, arm, relay)
     };
     // lock-step across the LAN: the in-process run, bit for bit
-    let (world, arm) = run(&scenario, &[], &summary);
+    let (world, arm, _relay) = run(&scenario, &[], &summary);
     let (code, err) = world.wait();
     assert_eq!(code, 0, "{err}");
     let out = arm.wait_with_output().unwrap();
@@ -621,12 +637,13 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
     // lease, and the arm, cut off from its world, stops on its own
     let long = with_duration(&dir, "cell/handover.toml", 60.0);
     let rt_summary = dir.join("down.json");
-    let (world, mut arm) = run(
+    let (world, mut arm, _relay) = run(
         &long,
         &["--realtime", "--hang-timeout-ms", "5000"],
         &rt_summary,
     );
-    std::thread::sleep(Duration::from_millis(500));
+    // 2.5 s at the default rate, a stall in it, before the link goes down
+    std::thread::sleep(Duration::from_millis(2500));
     lan.link(false);
     let (code, err) = world.wait();
     lan.link(true);
@@ -635,6 +652,21 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
     let f = &s["faults"][0];
     assert_eq!(f["arm"], "right", "{s}");
     assert_eq!(f["kind"], "lost", "{f}");
+    let rt = &s["runtime"];
+    let right = &rt["arms"][1];
+    eprintln!(
+        "real time over the veth LAN and the relay at {} Hz: {} answered, {} missed, latency p50 {:.0} µs, p99 {:.0} µs",
+        rt["rate_hz"],
+        right["answered"],
+        right["misses"],
+        right["latency"]["p50_us"],
+        right["latency"]["p99_us"]
+    );
+    // the relay's two delays are in every answer
+    assert!(
+        right["latency"]["p50_us"].as_f64().unwrap() >= 800.0,
+        "{right}"
+    );
     let silent = silence_ms(&s, 1);
     eprintln!(
         "veth link down: the remote arm a named fault after {silent:.0} ms of silence (lease 300 ms)"

@@ -51,8 +51,8 @@ fn files(dir: &Path) -> Vec<String> {
 /// dropped), or, where this process may not mount (or `KAIROS_TEST_NO_MOUNT` is set), a
 /// per-file size limit on the command.
 enum Disk {
-    Tmpfs(PathBuf),
-    Limit(PathBuf, u64),
+    Tmpfs(common::Scratch),
+    Limit(common::Scratch, u64),
 }
 
 impl Disk {
@@ -107,7 +107,7 @@ impl Disk {
             Self::Tmpfs(d) => {
                 let ok = Command::new("mount")
                     .args(["-o", "remount,size=64m"])
-                    .arg(&*d)
+                    .arg(&**d)
                     .status()
                     .is_ok_and(|st| st.success());
                 assert!(ok, "cannot remount {}", d.display());
@@ -120,7 +120,7 @@ impl Disk {
 impl Drop for Disk {
     fn drop(&mut self) {
         if let Self::Tmpfs(d) = self {
-            let _ = Command::new("umount").arg("-l").arg(&*d).status();
+            let _ = Command::new("umount").arg("-l").arg(&**d).status();
         }
     }
 }

@@ -4,16 +4,13 @@
 
 mod common;
 
-use common::{cli, kairos_texts, root};
+use common::{Scratch, cli, kairos_texts, root};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// A fresh scratch directory for one test.
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("kairos-sweep-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
+/// A fresh scratch directory for one test, removed when it passes.
+fn scratch(name: &str) -> Scratch {
+    Scratch::new(&format!("kairos-sweep-test-{}-{name}", std::process::id()))
 }
 
 /// A sweep file in `dir` over the paper case (its base by absolute path).

@@ -74,12 +74,55 @@ pub fn run_timed(s: &Scenario, timing: &Timing) -> (Summary, Trace) {
     kairos_sim::run_recorded(s, timing).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// A unique scratch directory for one test.
-pub fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("kairos-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
+/// A unique scratch directory for one test (`kairos-test-PID-NAME` under the system's
+/// temporary directory), removed when the test passes.
+pub fn scratch(name: &str) -> Scratch {
+    Scratch::new(&format!("kairos-test-{}-{name}", std::process::id()))
+}
+
+/// A test's scratch directory: removed when it is dropped, unless the test is failing —
+/// then kept, and named on stderr, for a look at what the run left.
+#[derive(Debug)]
+pub struct Scratch(PathBuf);
+
+impl Scratch {
+    /// A fresh, empty `name` under the system's temporary directory.
+    pub fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(name);
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).expect("scratch dir");
+        Self(dir)
+    }
+
+    /// The directory, kept after the test: for a fixture that outlives it (a log several
+    /// tests share).
+    pub fn keep(self) -> PathBuf {
+        let this = std::mem::ManuallyDrop::new(self);
+        this.0.clone()
+    }
+}
+
+impl std::ops::Deref for Scratch {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for Scratch {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            eprintln!("scratch directory kept: {}", self.0.display());
+        } else {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
 }
 
 /// Parses scenario text labelled `path`.

@@ -53,6 +53,7 @@ pub fn join(opts: &NetOptions, arm: &str, timeout: Duration) -> Result<Joined, N
         arm: arm.into(),
         host: host_name(),
         unix_ns: unix_ns(),
+        zid: Some(session.zid().to_string()),
     };
     let payload = serde_json::to_vec(&request).map_err(|e| zenoh("join request", e))?;
     let key = keys::setup(arm);

@@ -15,6 +15,10 @@ pub struct JoinRequest {
     pub host: String,
     /// Its wall clock at the query, ns since the Unix epoch.
     pub unix_ns: u64,
+    /// Its zenoh session's id: the world counts the arm gone when this session is gone
+    /// too, not on a liveliness deletion alone.
+    #[serde(default)]
+    pub zid: Option<String>,
 }
 
 /// This host's name (`uname -n`), or `unknown`.

@@ -23,7 +23,7 @@ pub struct Delay {
     pub stall: Duration,
 }
 
-/// A running relay from a port of its own on loopback to `upstream`; stops when dropped.
+/// A running relay from a port of its own to `upstream`; stops when dropped.
 #[derive(Debug)]
 pub struct Relay {
     addr: SocketAddr,
@@ -36,7 +36,16 @@ impl Relay {
     /// # Errors
     /// The OS's error when it cannot listen.
     pub fn start(upstream: SocketAddr, delay: Delay) -> std::io::Result<Self> {
-        let listener = TcpListener::bind("127.0.0.1:0")?;
+        Self::bind(SocketAddr::from(([127, 0, 0, 1], 0)), upstream, delay)
+    }
+
+    /// Listens on `listen` (port 0: one the OS chooses) and relays every connection to
+    /// `upstream` with `delay`: on a host's LAN address, the relay sits on the link.
+    ///
+    /// # Errors
+    /// The OS's error when it cannot listen there.
+    pub fn bind(listen: SocketAddr, upstream: SocketAddr, delay: Delay) -> std::io::Result<Self> {
+        let listener = TcpListener::bind(listen)?;
         let addr = listener.local_addr()?;
         listener.set_nonblocking(true)?;
         let stop = Arc::new(AtomicBool::new(false));

@@ -28,6 +28,8 @@ struct Joined {
     host: String,
     /// Its wall clock less the world's at receipt \[ns\].
     clock_ns: i128,
+    /// Its zenoh session's id, when it said.
+    zid: Option<String>,
 }
 
 /// What the zenoh callbacks and the world share.
@@ -40,6 +42,9 @@ struct Shared {
     setups: Vec<Vec<u8>>,
     joined: Vec<Option<Joined>>,
     hello: Vec<bool>,
+    /// Its liveliness token deleted since it said hello: a hint until its session is gone
+    /// too (zenoh may delete and re-declare a token as the mesh changes).
+    gone: Vec<bool>,
     lost: Vec<Option<String>>,
     /// Faulted: never admitted again.
     released: Vec<bool>,
@@ -105,6 +110,7 @@ impl Shared {
         self.joined[i] = Some(Joined {
             host: req.host,
             clock_ns: i128::from(req.unix_ns) - i128::from(unix_ns()),
+            zid: req.zid,
         });
         Ok(self.setups[i].clone())
     }
@@ -177,16 +183,14 @@ impl Shared {
         };
         match kind {
             SampleKind::Delete if self.hello[arm] && self.lost[arm].is_none() => {
-                self.lost[arm] = Some(format!(
-                    "its host's liveliness lapsed (lease {} ms): the process was killed, its host hung, or the link went down",
-                    self.lease.as_millis()
-                ));
+                self.gone[arm] = true;
             }
             SampleKind::Put if self.released[arm] || self.lost[arm].is_some() => self.refuse(
                 format!("arm {name}'s host"),
                 "came back after its arm faulted: not readmitted".into(),
             ),
-            _ => {}
+            SampleKind::Put => self.gone[arm] = false,
+            SampleKind::Delete => {}
         }
     }
 }
@@ -206,7 +210,7 @@ pub struct NetWorld {
     _setups: zenoh::query::Queryable<()>,
     _alive: zenoh::pubsub::Subscriber<()>,
     _token: zenoh::liveliness::LivelinessToken,
-    _session: zenoh::Session,
+    session: zenoh::Session,
 }
 
 impl std::fmt::Debug for NetWorld {
@@ -250,6 +254,7 @@ impl NetWorld {
             setups,
             joined: vec![None; n],
             hello: vec![false; n],
+            gone: vec![false; n],
             lost: vec![None; n],
             released: vec![false; n],
             refused: Vec::new(),
@@ -334,7 +339,7 @@ impl NetWorld {
             _setups: setups,
             _alive: alive,
             _token: token_decl,
-            _session: session,
+            session,
         })
     }
 
@@ -440,7 +445,33 @@ impl WorldTransport for NetWorld {
     }
 
     fn lost(&mut self, arm: usize) -> Option<String> {
-        lock(&self.shared).lost[arm].clone()
+        let zid = {
+            let s = lock(&self.shared);
+            if s.lost[arm].is_some() || !s.gone[arm] {
+                return s.lost[arm].clone();
+            }
+            s.joined[arm].as_ref().and_then(|j| j.zid.clone())
+        };
+        // Its token is deleted: gone once its session is gone too. (Asked without the lock:
+        // zenoh's callbacks take it.)
+        if let Some(zid) = zid
+            && self
+                .session
+                .info()
+                .peers_zid()
+                .wait()
+                .any(|z| z.to_string() == zid)
+        {
+            return None;
+        }
+        let mut s = lock(&self.shared);
+        if s.gone[arm] && s.lost[arm].is_none() {
+            s.lost[arm] = Some(format!(
+                "its host's liveliness lapsed (lease {} ms): the process was killed, its host hung, or the link went down",
+                s.lease.as_millis()
+            ));
+        }
+        s.lost[arm].clone()
     }
 
     fn release(&mut self, arm: usize) {
