@@ -502,3 +502,57 @@ impl WorldTransport for NetWorld {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Waits up to 5 s for `f`.
+    fn eventually(mut f: impl FnMut() -> bool) {
+        let end = Instant::now() + Duration::from_secs(5);
+        while !f() {
+            assert!(Instant::now() < end, "not within 5 s");
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    #[test]
+    fn an_arm_is_lost_when_its_token_and_its_session_are_gone_not_its_token_alone() {
+        let opts = NetOptions::new("tcp/127.0.0.1:0", None, false, 3000).unwrap();
+        let mut world = NetWorld::listen(&opts, 7, vec![("a".into(), Vec::new())]).unwrap();
+        let peer = NetOptions::new(world.endpoint(), None, false, 3000).unwrap();
+        let config = peer.zenoh_config(false, Duration::from_secs(5)).unwrap();
+        let arm = zenoh::open(config).wait().unwrap();
+        let zid = arm.zid();
+        // joined and said hello, as an arm does
+        {
+            let mut s = lock(&world.shared);
+            s.joined[0] = Some(Joined {
+                host: "here".into(),
+                clock_ns: 0,
+                zid: Some(zid.to_string()),
+            });
+            s.hello[0] = true;
+        }
+        eventually(|| world.session.info().peers_zid().wait().any(|z| z == zid));
+        // a deletion of its token while its session lives (zenoh may send one as its mesh
+        // changes): not lost; the token's return clears the hint
+        lock(&world.shared).liveliness(0, SampleKind::Delete);
+        assert_eq!(world.lost(0), None);
+        lock(&world.shared).liveliness(0, SampleKind::Put);
+        assert!(!lock(&world.shared).gone[0]);
+        // the deletion that comes with the end of its session: lost, and it stays lost
+        lock(&world.shared).liveliness(0, SampleKind::Delete);
+        arm.close().wait().unwrap();
+        eventually(|| world.lost(0).is_some());
+        assert!(world.lost(0).unwrap().contains("liveliness lapsed"));
+        lock(&world.shared).liveliness(0, SampleKind::Put);
+        assert!(world.lost(0).is_some());
+        assert!(
+            world
+                .refused()
+                .iter()
+                .any(|r| r.reason.contains("not readmitted"))
+        );
+    }
+}

@@ -193,6 +193,17 @@ fn messages_arrive_bit_for_bit_and_every_refused_peer_is_named() {
     let stats = world.network().unwrap();
     assert_eq!(stats.arms[0].host, kairos_net::join::host_name());
     assert!(stats.security.contains("loopback"));
+    // a peer declares arm a's token and withdraws it: the arm's own token and session live
+    // on, and the arm is not lost (a stranger cannot fault an arm so)
+    let forged = bad
+        .liveliness()
+        .declare_token(keys::arm_alive(TOKEN, 0))
+        .wait()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(2 * LEASE_MS));
+    forged.undeclare().wait().unwrap();
+    std::thread::sleep(Duration::from_millis(3 * LEASE_MS));
+    assert_eq!(world.lost(0), None, "a withdrawn token of a live arm");
     // the arm's process ends (its session closes): the world knows within a lease
     let t = Instant::now();
     drop(arm);
