@@ -689,6 +689,9 @@ fn bench_ipc_measures_zenoh_beside_iceoryx2_and_through_a_delayed_link() {
         "ipc",
         "--transport",
         "iceoryx2,zenoh",
+        // not the lease under test: 3 s, so a loaded machine's stall ends no run
+        "--lease-ms",
+        "3000",
         "--delay-ms",
         "0.5",
         "--arms",
@@ -728,5 +731,20 @@ fn bench_ipc_measures_zenoh_beside_iceoryx2_and_through_a_delayed_link() {
     let (c, _, e) = kairos(&["bench", "ipc", "--delay-ms", "0.5", "--realtime-secs", "0"]);
     assert_eq!(c, 2, "{e}");
     assert!(e.contains("--transport zenoh"), "{e}");
+    let (c, _, e) = kairos(&[
+        "bench",
+        "ipc",
+        "--transport",
+        "zenoh",
+        "--lease-ms",
+        "5",
+        "--realtime-secs",
+        "0",
+    ]);
+    assert_eq!(c, 2, "{e}");
+    assert!(
+        e.contains("--lease-ms 5") && e.contains("20 to 10000 ms"),
+        "{e}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -253,6 +253,10 @@ pub struct IpcArgs {
     /// zenoh relay: the stall's length.
     #[arg(long, value_name = "MS", default_value_t = 20.0)]
     pub stall_ms: f64,
+    /// zenoh: the liveliness lease every end announces [ms], as `kairos run --lease-ms`
+    /// (a host this much slower than its deadlines — a loaded VM — ends the run as lost).
+    #[arg(long, value_name = "MS", default_value_t = 150)]
+    pub lease_ms: u64,
     /// Write the figures as JSON.
     #[arg(long, value_name = "PATH")]
     pub json: Option<PathBuf>,

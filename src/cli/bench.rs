@@ -62,6 +62,7 @@ fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
         jitter_ms,
         stall_every_s,
         stall_ms,
+        lease_ms,
         json,
     } = args;
     if realtime_rates.iter().any(|&r| !(r > 0.0 && r <= 100_000.0)) {
@@ -69,7 +70,13 @@ fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
             "--realtime-rates: each rate positive, at most 100000 Hz",
         ));
     }
-    let links = links(&transport, delay_ms, jitter_ms, stall_every_s, stall_ms)?;
+    let relay = Relay {
+        delay_ms,
+        jitter_ms,
+        stall_every_s,
+        stall_ms,
+    };
+    let links = links(&transport, &relay, lease_ms)?;
     let waits: Vec<WaitStrategy> = wait.into_iter().map(Into::into).collect();
     if arms.iter().chain(&realtime_arms).any(|&n| n == 0 || n > 16) {
         return Err(Failure::input("--arms, --realtime-arms: 1 to 16 arms"));
@@ -102,23 +109,37 @@ fn bench_ipc(args: IpcArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// The transports of `kairos bench ipc`, in order; a delayed zenoh link after zenoh's.
-fn links(
-    transports: &[super::args::TransportArg],
+/// The delaying relay `kairos bench ipc` puts on a zenoh link, as asked.
+struct Relay {
     delay_ms: Option<f64>,
     jitter_ms: f64,
     stall_every_s: f64,
     stall_ms: f64,
+}
+
+/// The transports of `kairos bench ipc`, in order; a delayed zenoh link after zenoh's.
+fn links(
+    transports: &[super::args::TransportArg],
+    relay: &Relay,
+    lease_ms: u64,
 ) -> Result<Vec<kairos_sim::bench::Link>, Failure> {
     use super::args::TransportArg;
     use kairos_sim::bench::Link;
+    let &Relay {
+        delay_ms,
+        jitter_ms,
+        stall_every_s,
+        stall_ms,
+    } = relay;
     let mut links = Vec::new();
     for t in transports {
         match t {
             TransportArg::Iceoryx2 => links.push(Link::SharedMemory),
             #[cfg(feature = "zenoh")]
             TransportArg::Zenoh => {
-                links.push(Link::zenoh(None));
+                let zenoh =
+                    |relay| Link::zenoh(relay, lease_ms).map_err(|e| Failure::input(e.to_string()));
+                links.push(zenoh(None)?);
                 if let Some(d) = delay_ms {
                     let ok = |v: f64| v.is_finite() && (0.0..=1000.0).contains(&v);
                     if !(ok(d) && ok(jitter_ms) && ok(stall_ms) && ok(stall_every_s))
@@ -129,7 +150,7 @@ fn links(
                         ));
                     }
                     let ms = |v: f64| std::time::Duration::from_secs_f64(v * 1e-3);
-                    links.push(Link::zenoh(Some(kairos_net::relay::Delay {
+                    links.push(zenoh(Some(kairos_net::relay::Delay {
                         delay: ms(d),
                         jitter: ms(jitter_ms),
                         stall_every: std::time::Duration::from_secs_f64(stall_every_s),
@@ -138,7 +159,7 @@ fn links(
                         } else {
                             ms(0.0)
                         },
-                    })));
+                    }))?);
                 }
             }
             #[cfg(not(feature = "zenoh"))]
@@ -155,6 +176,6 @@ fn links(
         ));
     }
     #[cfg(not(feature = "zenoh"))]
-    let _ = (jitter_ms, stall_every_s, stall_ms);
+    let _ = (jitter_ms, stall_every_s, stall_ms, lease_ms);
     Ok(links)
 }

@@ -127,23 +127,23 @@ impl Link {
         }
     }
 
-    /// zenoh on loopback, any free port, optionally through a delaying relay.
+    /// zenoh on loopback, any free port, every end announcing a lease of `lease_ms`,
+    /// optionally through a delaying relay.
+    ///
+    /// # Errors
+    /// [`kairos_net::NetError::Lease`] for a lease out of
+    /// [`kairos_net::options::LEASE_RANGE_MS`].
     #[cfg(feature = "zenoh")]
-    pub fn zenoh(relay: Option<kairos_net::relay::Delay>) -> Self {
-        Self::Zenoh(Box::new(crate::net::NetRun {
-            options: kairos_net::NetOptions {
-                endpoint: kairos_net::Endpoint {
-                    proto: kairos_net::options::Proto::Tcp,
-                    host: "127.0.0.1".into(),
-                    port: 0,
-                },
-                security: kairos_net::Security::Plain { asked: false },
-                lease: std::time::Duration::from_millis(kairos_net::options::DEFAULT_LEASE_MS),
-            },
+    pub fn zenoh(
+        relay: Option<kairos_net::relay::Delay>,
+        lease_ms: u64,
+    ) -> Result<Self, kairos_net::NetError> {
+        Ok(Self::Zenoh(Box::new(crate::net::NetRun {
+            options: kairos_net::NetOptions::new("tcp/127.0.0.1:0", None, false, lease_ms)?,
             tls: None,
             remote: Vec::new(),
             relay,
-        }))
+        })))
     }
 }
 
