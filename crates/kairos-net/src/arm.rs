@@ -12,6 +12,11 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::time::{Duration, Instant};
+
+/// While the world's token is gone but its session is not (a clean close in progress, or
+/// zenoh re-declaring the token), how often the arm looks again at once rather than at its
+/// periodic check.
+const RECHECK: Duration = Duration::from_millis(5);
 use zenoh::Wait;
 use zenoh::pubsub::Publisher;
 use zenoh::qos::{CongestionControl, Priority};
@@ -108,6 +113,8 @@ pub struct NetArm {
     retimes: Receiver<RetimeMsg>,
     commands: Publisher<'static>,
     world_gone: Arc<AtomicBool>,
+    /// While the world's token is gone and its session is not, when to look again.
+    recheck: Instant,
     lease: Duration,
     /// The world's zenoh id: a lapsed token counts only once its session is gone too.
     world: Option<zenoh::session::ZenohId>,
@@ -209,6 +216,7 @@ impl NetArm {
             retimes,
             commands,
             world_gone,
+            recheck: Instant::now(),
             lease: joined.lease,
             world,
             _subs: vec![state_sub, retime_sub, watch],
@@ -258,7 +266,7 @@ impl ArmTransport for NetArm {
     }
 
     fn alarm(&mut self) -> bool {
-        self.world_gone.load(Ordering::Relaxed)
+        self.world_gone.load(Ordering::Relaxed) && Instant::now() >= self.recheck
     }
 
     fn world_alive(&mut self) -> Result<(), ServeError> {
@@ -273,6 +281,8 @@ impl ArmTransport for NetArm {
         if let Some(world) = self.world
             && self.session.info().peers_zid().wait().any(|z| z == world)
         {
+            // the session's end follows a clean close within milliseconds
+            self.recheck = Instant::now() + RECHECK;
             return Ok(());
         }
         Err(ServeError::WorldLost(format!(
