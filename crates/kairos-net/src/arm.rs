@@ -3,7 +3,7 @@
 //! its liveliness and watches the world's: when the world's token lapses it stops.
 
 use crate::error::{NetError, zenoh};
-use crate::join::{JoinRequest, host_name, unix_ns};
+use crate::join::{JoinRequest, RECHECK, connected, host_name, unix_ns};
 use crate::keys;
 use crate::options::NetOptions;
 use kairos_runtime::msg::{self, CommandMsg, RetimeMsg, SCHEMA_VERSION, StateMsg};
@@ -12,11 +12,6 @@ use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::time::{Duration, Instant};
-
-/// While the world's token is gone but its session is not (a clean close in progress, or
-/// zenoh re-declaring the token), how often the arm looks again at once rather than at its
-/// periodic check.
-const RECHECK: Duration = Duration::from_millis(5);
 use zenoh::Wait;
 use zenoh::pubsub::Publisher;
 use zenoh::qos::{CongestionControl, Priority};
@@ -278,8 +273,9 @@ impl ArmTransport for NetArm {
         if !self.world_gone.load(Ordering::Relaxed) {
             return Ok(());
         }
-        if let Some(world) = self.world
-            && self.session.info().peers_zid().wait().any(|z| z == world)
+        if self
+            .world
+            .is_some_and(|world| connected(&self.session, world))
         {
             // the session's end follows a clean close within milliseconds
             self.recheck = Instant::now() + RECHECK;

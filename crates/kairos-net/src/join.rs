@@ -1,6 +1,20 @@
-//! What an arm says when it asks for its setup, and the host names and clocks it reports.
+//! What an arm says when it asks for its setup, the host names and clocks it reports, and
+//! the rule by which each end counts the other gone.
 
 use serde::{Deserialize, Serialize};
+use std::time::Duration;
+use zenoh::Wait;
+use zenoh::session::ZenohId;
+
+/// While a peer's liveliness token is deleted but its session is not (a clean close in
+/// progress, or zenoh re-declaring the token as its mesh changes), how soon an end looks
+/// again: a token's deletion is a hint, the peer is gone when its session is gone too.
+pub(crate) const RECHECK: Duration = Duration::from_millis(5);
+
+/// Whether `session` still has a session with peer `peer`.
+pub(crate) fn connected(session: &zenoh::Session, peer: ZenohId) -> bool {
+    session.info().peers_zid().wait().any(|z| z == peer)
+}
 
 /// Arm → world, with its setup query: who it is and what it speaks.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

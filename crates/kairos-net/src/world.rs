@@ -3,7 +3,7 @@
 //! It admits only its own run's arms, once each, and names every peer it turns away.
 
 use crate::error::{NetError, zenoh};
-use crate::join::{JoinRequest, unix_ns};
+use crate::join::{JoinRequest, RECHECK, connected, unix_ns};
 use crate::keys;
 use crate::options::NetOptions;
 use kairos_contract::{NetworkStats, Refusal, RemoteArm};
@@ -29,7 +29,7 @@ struct Joined {
     /// Its wall clock less the world's at receipt \[ns\].
     clock_ns: i128,
     /// Its zenoh session's id, when it said.
-    zid: Option<String>,
+    zid: Option<zenoh::session::ZenohId>,
 }
 
 /// What the zenoh callbacks and the world share.
@@ -110,7 +110,7 @@ impl Shared {
         self.joined[i] = Some(Joined {
             host: req.host,
             clock_ns: i128::from(req.unix_ns) - i128::from(unix_ns()),
-            zid: req.zid,
+            zid: req.zid.and_then(|z| z.parse().ok()),
         });
         Ok(self.setups[i].clone())
     }
@@ -205,6 +205,8 @@ pub struct NetWorld {
     endpoint: String,
     security: String,
     lease: Duration,
+    /// Per arm: while its token is deleted but its session is not, when to look again.
+    recheck: Vec<Instant>,
     // Declarations live as long as the world; the session last.
     _commands: zenoh::pubsub::Subscriber<()>,
     _setups: zenoh::query::Queryable<()>,
@@ -335,6 +337,7 @@ impl NetWorld {
             endpoint,
             security: opts.describe(),
             lease: opts.lease,
+            recheck: vec![Instant::now(); n],
             _commands: commands,
             _setups: setups,
             _alive: alive,
@@ -450,18 +453,16 @@ impl WorldTransport for NetWorld {
             if s.lost[arm].is_some() || !s.gone[arm] {
                 return s.lost[arm].clone();
             }
-            s.joined[arm].as_ref().and_then(|j| j.zid.clone())
+            s.joined[arm].as_ref().and_then(|j| j.zid)
         };
-        // Its token is deleted: gone once its session is gone too. (Asked without the lock:
-        // zenoh's callbacks take it.)
-        if let Some(zid) = zid
-            && self
-                .session
-                .info()
-                .peers_zid()
-                .wait()
-                .any(|z| z.to_string() == zid)
-        {
+        // Its token is deleted: gone once its session is gone too, looked at every RECHECK
+        // (not every tick). Asked without the lock: zenoh's callbacks take it.
+        let now = Instant::now();
+        if now < self.recheck[arm] {
+            return None;
+        }
+        if zid.is_some_and(|zid| connected(&self.session, zid)) {
+            self.recheck[arm] = now + RECHECK;
             return None;
         }
         let mut s = lock(&self.shared);
@@ -530,11 +531,11 @@ mod tests {
             s.joined[0] = Some(Joined {
                 host: "here".into(),
                 clock_ns: 0,
-                zid: Some(zid.to_string()),
+                zid: Some(zid),
             });
             s.hello[0] = true;
         }
-        eventually(|| world.session.info().peers_zid().wait().any(|z| z == zid));
+        eventually(|| connected(&world.session, zid));
         // a deletion of its token while its session lives (zenoh may send one as its mesh
         // changes): not lost; the token's return clears the hint
         lock(&world.shared).liveliness(0, SampleKind::Delete);
