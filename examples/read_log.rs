@@ -2,17 +2,29 @@
 //! decoded, and the physics recomputed from the log alone — equal to the run's own summary.
 //!
 //! `cargo run --example read_log [LOG]` (default: runs the handover cell into a fresh log
-//! under the system's temporary directory; given a log, reads that one).
+//! under the system's temporary directory, removed once read; given a log, reads that one).
 
 use kairos::prelude::*;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let path = match std::env::args().nth(1) {
-        Some(log) => PathBuf::from(log),
-        None => record()?,
-    };
-    let log = LogFile::open(&path)?;
+    match std::env::args().nth(1) {
+        Some(log) => read(&PathBuf::from(log)),
+        None => {
+            // The demo's own log is removed once read, whatever the reading found.
+            let path = record()?;
+            let read = read(&path);
+            if let Some(dir) = path.parent() {
+                let _ = std::fs::remove_dir_all(dir);
+            }
+            read
+        }
+    }
+}
+
+/// Prints what the log at `path` holds and what it recomputes.
+fn read(path: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    let log = LogFile::open(path)?;
     let info = log.info();
     println!(
         "{}: {} bytes, {:.3} s of run, {} messages",
@@ -33,7 +45,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     // The figures recomputed from the log alone (what `kairos inspect` prints).
-    let inspection = inspect(&path)?;
+    let inspection = inspect(path)?;
     println!(
         "recomputed from the log: {} arm(s); equal to the run's own summary: {}",
         inspection.physics.arms.len(),

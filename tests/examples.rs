@@ -91,6 +91,14 @@ fn read_log_recomputes_the_runs_own_summary() {
         out.contains("equal to the run's own summary: true"),
         "{out}"
     );
+    // Its own demo log ("PATH: N bytes, …" first) is gone once read: no litter.
+    let log = out
+        .lines()
+        .next()
+        .and_then(|l| l.split(": ").next())
+        .unwrap();
+    assert!(log.ends_with("handover.mcap"), "{out}");
+    assert!(!std::path::Path::new(log).exists(), "{log} left behind");
 }
 
 #[test]

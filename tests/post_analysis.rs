@@ -31,7 +31,7 @@ fn log_of(rel: &'static str) -> &'static Path {
     if let Some((_, p)) = logs.iter().find(|(r, _)| *r == rel) {
         return p;
     }
-    let dir = common::scratch(&format!("post-{}", rel.replace('/', "-"))).keep();
+    let dir = common::fixture_dir(&format!("post-{}", rel.replace('/', "-")));
     let path: &'static Path = Box::leak(run_logged(&dir, &shipped(rel)).into_boxed_path());
     logs.push((rel, path));
     path

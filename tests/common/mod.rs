@@ -11,10 +11,25 @@ pub use kairos_test_support::root;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-/// The `kairos` executable under test; its run logs go to a scratch directory, not to the
-/// repository's `runs/`.
+/// The `kairos` executable under test; its run logs go under cargo's per-target temporary
+/// directory (`target/tmp/kairos-test-runs`), not to the repository's `runs/`.
 pub fn cli() -> Cli {
-    Cli::new(env!("CARGO_BIN_EXE_kairos")).runs_dir(std::env::temp_dir().join("kairos-test-runs"))
+    Cli::new(env!("CARGO_BIN_EXE_kairos")).runs_dir(fixtures().join("kairos-test-runs"))
+}
+
+/// Cargo's per-target temporary directory (`target/tmp`): for what outlives one test — a
+/// fixture several tests share, the runs' default logs — and goes with `target/`.
+pub fn fixtures() -> &'static Path {
+    Path::new(env!("CARGO_TARGET_TMPDIR"))
+}
+
+/// A fresh, empty `name` under [`fixtures`]: for a fixture several tests of one binary share
+/// (a test cannot know it is the last to read it, so it stays, under `target/`).
+pub fn fixture_dir(name: &str) -> PathBuf {
+    let dir = fixtures().join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("fixture dir");
+    dir
 }
 
 /// Runs `kairos ARGS` to the end; its output.
@@ -92,13 +107,6 @@ impl Scratch {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).expect("scratch dir");
         Self(dir)
-    }
-
-    /// The directory, kept after the test: for a fixture that outlives it (a log several
-    /// tests share).
-    pub fn keep(self) -> PathBuf {
-        let this = std::mem::ManuallyDrop::new(self);
-        this.0.clone()
     }
 }
 

@@ -58,12 +58,17 @@ fn cells_are_the_generators_from_the_sweep_seed() {
     assert!(sweep.text(&v).unwrap().contains("plant = \"rapier\""));
 }
 
+/// The error `Sweep::load` gives for `text` written to a file `name` (under cargo's
+/// per-target temporary directory, removed after).
 fn load(name: &str, text: &str) -> String {
-    let dir = std::env::temp_dir().join(format!("kairos-sweep-files-{}", std::process::id()));
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join(format!("kairos-sweep-files-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
     std::fs::write(&path, text).unwrap();
-    match Sweep::load(&path) {
+    let loaded = Sweep::load(&path);
+    let _ = std::fs::remove_dir_all(&dir);
+    match loaded {
         Ok(_) => panic!("{name}: loaded"),
         Err(e) => e.to_string(),
     }
