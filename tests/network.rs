@@ -137,17 +137,39 @@ fn silence_ms(summary: &Value, i: usize) -> f64 {
     rt["arms"][i]["misses"].as_u64().unwrap() as f64 * 1e3 / rt["rate_hz"].as_f64().unwrap()
 }
 
-/// Waits, up to a minute, until `path` holds `bytes`.
-fn grows(path: &Path, bytes: u64) {
-    let end = Instant::now() + Duration::from_secs(60);
-    while std::fs::metadata(path).map_or(0, |m| m.len()) < bytes {
+/// A real-time run started by `start` (its world, its remote arm, what else `start` gives),
+/// once `warm` says it is far enough in (asked every 10 ms, with the time it started; up to a
+/// minute). A host too busy for real time stops a run and says so (exit 1, "real time cannot
+/// keep up") — right of kairos, but then no fault can be injected: up to three attempts.
+fn keeping_up<T>(
+    mut start: impl FnMut() -> (Proc, Child, T),
+    warm: impl Fn(&T, Instant) -> bool,
+) -> (Proc, Child, T) {
+    for attempt in 1..=3 {
+        let (mut world, mut arm, t) = start();
+        let (t0, end) = (Instant::now(), Instant::now() + Duration::from_secs(60));
+        while world.child.try_wait().unwrap().is_none() {
+            if warm(&t, t0) {
+                return (world, arm, t);
+            }
+            assert!(Instant::now() < end, "the run never got far enough in");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let (code, err) = world.wait();
+        let _ = arm.kill();
+        let _ = arm.wait();
         assert!(
-            Instant::now() < end,
-            "{} never grew to {bytes} bytes",
-            path.display()
+            attempt < 3 && code == 1 && err.contains("real time cannot keep up"),
+            "the run ended before its fault (attempt {attempt}): {err}"
         );
-        std::thread::sleep(Duration::from_millis(10));
+        eprintln!("attempt {attempt}: this host could not keep real time: once more");
     }
+    unreachable!("the third attempt returns or fails")
+}
+
+/// Whether the CSV file `path` (being written) holds `bytes`.
+fn holds(path: &Path, bytes: u64) -> bool {
+    std::fs::metadata(path).is_ok_and(|m| m.len() >= bytes)
 }
 
 #[test]
@@ -341,14 +363,17 @@ fn remote_handover(
 #[test]
 fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
     let dir = common::scratch("net-kill");
-    let (mut world, mut arm, csv) = remote_handover(&dir, &["--on-fault", "hold"], "3000");
+    // early in the first motion (~0.05 s of its 1.07 s), so that braking on the path fits
+    let (mut world, mut arm, _) = keeping_up(
+        || remote_handover(&dir, &["--on-fault", "hold"], "3000"),
+        |csv, _| holds(&csv.join("right.csv.partial"), 16 * 1024),
+    );
     assert!(
         world
             .seen
             .iter()
             .any(|l| l.contains("250 Hz") || l.contains("listening"))
     );
-    grows(&csv.join("right.csv.partial"), 16 * 1024);
     signal("-9", arm.id());
     let _ = arm.wait();
     // held to the end: the run goes on (60 s of simulated time at 250 Hz is too long to
@@ -366,12 +391,16 @@ fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
     eprintln!("kill -9 of the remote arm: detected {after:.1} ms after the request");
     assert!(after < 2000.0, "{f}");
     // held: the re-timer brakes the lost arm on its path (the world's stop law), and re-times
-    // its partner around it
-    let braked = s["retimes"].as_array().unwrap().iter().any(|r| {
+    // its partner around it — unless the arm's last re-timing (after deadline misses of a
+    // loaded host) is still under way, when it takes the hold law and says so
+    let held = s["retimes"].as_array().unwrap().iter().any(|r| {
         let cause = r["cause"].as_str().unwrap_or_default();
-        cause.contains("right") && cause.contains("brakes on its path")
+        r["tick"].as_u64() >= f["tick"].as_u64()
+            && (cause.starts_with("held: right") && cause.contains("brakes on its path")
+                || cause.starts_with("held: right on the hold law (lost")
+                    && cause.contains("its last re-timing is still under way"))
     });
-    assert!(braked, "{}", s["retimes"]);
+    assert!(held, "{}", s["retimes"]);
     // the first fault is the killed arm's (on a machine this loaded by parallel tests, the
     // local arm may miss deadlines of its own afterwards: zenoh's threads are not real
     // time); the log is finished
@@ -383,8 +412,10 @@ fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
 #[test]
 fn a_stopped_remote_host_is_a_named_fault_within_its_lease_and_the_run_ends_whole() {
     let dir = common::scratch("net-stop");
-    let (world, mut arm, csv) = remote_handover(&dir, &["--hang-timeout-ms", "5000"], "300");
-    grows(&csv.join("right.csv.partial"), 16 * 1024);
+    let (world, mut arm, _) = keeping_up(
+        || remote_handover(&dir, &["--hang-timeout-ms", "5000"], "300"),
+        |csv, _| holds(&csv.join("right.csv.partial"), 16 * 1024),
+    );
     // a hung host: alive, silent; its lease (300 ms) runs out before the hang timeout (5 s)
     signal("-STOP", arm.id());
     let (code, err) = world.wait();
@@ -637,13 +668,17 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
     // lease, and the arm, cut off from its world, stops on its own
     let long = with_duration(&dir, "cell/handover.toml", 60.0);
     let rt_summary = dir.join("down.json");
-    let (world, mut arm, _relay) = run(
-        &long,
-        &["--realtime", "--hang-timeout-ms", "5000"],
-        &rt_summary,
-    );
     // 2.5 s at the default rate, a stall in it, before the link goes down
-    std::thread::sleep(Duration::from_millis(2500));
+    let (world, mut arm, _relay) = keeping_up(
+        || {
+            run(
+                &long,
+                &["--realtime", "--hang-timeout-ms", "5000"],
+                &rt_summary,
+            )
+        },
+        |_, t0| t0.elapsed() >= Duration::from_millis(2500),
+    );
     lan.link(false);
     let (code, err) = world.wait();
     lan.link(true);
@@ -726,8 +761,24 @@ fn bench_ipc_measures_zenoh_beside_iceoryx2_and_through_a_delayed_link() {
         "{}",
         rows[2]
     );
-    assert_eq!(b["realtime"].as_array().unwrap().len(), 3, "{b}");
-    assert_eq!(b["realtime"][2]["rate_hz"], 250.0);
+    // Each real-time measurement is a row or, where this host could not hold the rate (a
+    // busy machine), a failure that says so; the shared-memory one is always a row.
+    let (done, failed) = (
+        b["realtime"].as_array().unwrap(),
+        b["realtime_failed"].as_array().unwrap(),
+    );
+    assert_eq!(done.len() + failed.len(), 3, "{b}");
+    assert_eq!(done[0]["transport"], "iceoryx2", "{b}");
+    assert!(done.iter().all(|r| r["rate_hz"] == 250.0), "{b}");
+    for f in failed {
+        let reason = f["reason"].as_str().unwrap();
+        assert!(reason.contains("real time cannot keep up"), "{f}");
+        let row = format!(
+            "- not measured: {} at 250 Hz, 1 arm(s), `block`: ",
+            f["transport"].as_str().unwrap()
+        );
+        assert!(text.contains(&row), "{text}");
+    }
     let (c, _, e) = kairos(&["bench", "ipc", "--delay-ms", "0.5", "--realtime-secs", "0"]);
     assert_eq!(c, 2, "{e}");
     assert!(e.contains("--transport zenoh"), "{e}");

@@ -60,6 +60,22 @@ pub struct RealTimeRow {
     pub scheduling: String,
 }
 
+/// A real-time measurement that did not finish: a rate the machine or the link could not
+/// hold stops its run ("real time cannot keep up"), and that is a result too.
+#[derive(Debug, Clone, Serialize)]
+pub struct RealTimeFailure {
+    /// The transport ([`Link::name`]).
+    pub transport: String,
+    /// Arms.
+    pub arms: usize,
+    /// Wait strategy.
+    pub wait: String,
+    /// Rate \[Hz\].
+    pub rate_hz: f64,
+    /// Why the run ended, as the run said it.
+    pub reason: String,
+}
+
 /// Everything `kairos bench ipc` measured.
 #[derive(Debug, Clone, Serialize)]
 pub struct IpcBench {
@@ -69,6 +85,8 @@ pub struct IpcBench {
     pub lock_step: Vec<LockStepRow>,
     /// Real-time rows.
     pub realtime: Vec<RealTimeRow>,
+    /// Real-time measurements whose run stopped before its end, in the order asked.
+    pub realtime_failed: Vec<RealTimeFailure>,
 }
 
 /// Thousands as `k` for the tables.
@@ -104,6 +122,16 @@ impl IpcBench {
                     r.round_trip_p99_us
                 );
             }
+            t.push('\n');
+        }
+        for f in &self.realtime_failed {
+            let _ = writeln!(
+                t,
+                "- not measured: {} at {} Hz, {} arm(s), `{}`: {}",
+                f.transport, f.rate_hz, f.arms, f.wait, f.reason
+            );
+        }
+        if !self.realtime_failed.is_empty() {
             t.push('\n');
         }
         if self.realtime.is_empty() {
@@ -195,8 +223,8 @@ pub struct IpcBenchOptions {
 ///
 /// # Errors
 /// The first failed lock-step run: [`BenchError::Scenario`], [`BenchError::Run`],
-/// [`BenchError::Stopped`] or [`BenchError::NoRuntime`] (a failed real-time run is only
-/// told to `progress`).
+/// [`BenchError::Stopped`] or [`BenchError::NoRuntime`] (a failed real-time run is a
+/// [`RealTimeFailure`] of the result, and told to `progress`).
 pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<IpcBench, BenchError> {
     let mut lock_step = Vec::new();
     for link in &opts.links {
@@ -241,6 +269,7 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ipc
         }
     }
     let mut realtime = Vec::new();
+    let mut realtime_failed = Vec::new();
     if opts.realtime_secs > 0.0 {
         for (link, rate, n, wait) in opts.links.iter().flat_map(|l| {
             opts.realtime_rates.iter().flat_map(move |&r| {
@@ -265,6 +294,13 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ipc
                         link.name(),
                         wait.name()
                     ));
+                    realtime_failed.push(RealTimeFailure {
+                        transport: link.name(),
+                        arms: n,
+                        wait: wait.name().into(),
+                        rate_hz: rate,
+                        reason: e.to_string(),
+                    });
                     continue;
                 }
             };
@@ -308,5 +344,46 @@ pub fn ipc(opts: &IpcBenchOptions, progress: &mut dyn FnMut(&str)) -> Result<Ipc
         cores: kairos_runtime::cores(),
         lock_step,
         realtime,
+        realtime_failed,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::Stop;
+
+    #[test]
+    fn a_real_time_measurement_that_stopped_is_listed_with_its_reason() {
+        let bench = IpcBench {
+            cores: 2,
+            lock_step: Vec::new(),
+            realtime: Vec::new(),
+            realtime_failed: vec![RealTimeFailure {
+                transport: "zenoh".into(),
+                arms: 4,
+                wait: "block".into(),
+                rate_hz: 1000.0,
+                reason: "bench run stopped: real time cannot keep up: at tick 250".into(),
+            }],
+        };
+        let md = bench.markdown();
+        assert!(
+            md.contains(
+                "- not measured: zenoh at 1000 Hz, 4 arm(s), `block`: bench run stopped: real time cannot keep up: at tick 250"
+            ),
+            "{md}"
+        );
+        let json = serde_json::to_value(&bench).unwrap();
+        assert_eq!(json["realtime_failed"][0]["rate_hz"], 1000.0);
+    }
+
+    #[test]
+    fn a_stopped_bench_run_says_why_in_words() {
+        let e = BenchError::Stopped(Stop::Behind("at tick 9".into()));
+        assert_eq!(
+            e.to_string(),
+            "bench run stopped: real time cannot keep up: at tick 9"
+        );
+    }
 }

@@ -34,7 +34,7 @@ pub enum BenchError {
     #[error(transparent)]
     Run(#[from] RunError),
     /// A bench run stopped before its end (a fault, a signal, real time behind).
-    #[error("bench run stopped: {0:?}")]
+    #[error("bench run stopped: {}", stop_text(.0))]
     Stopped(Stop),
     /// The run had no runtime figures (it did not run multi-process).
     #[error("no runtime figures")]
@@ -54,6 +54,15 @@ pub enum BenchError {
     /// The temporary log could not be removed.
     #[error("removing the bench log: {0}")]
     Io(#[from] std::io::Error),
+}
+
+/// Why a bench run stopped, in words.
+fn stop_text(stop: &Stop) -> String {
+    match stop {
+        Stop::Fault(f) => f.to_string(),
+        Stop::Signal(n) => format!("signal {n}"),
+        Stop::Behind(m) => format!("real time cannot keep up: {m}"),
+    }
 }
 
 /// The bench cell's scenario text: `arms` paper arms, `duration` seconds (at least 1 s;
