@@ -668,20 +668,33 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
     // lease, and the arm, cut off from its world, stops on its own
     let long = with_duration(&dir, "cell/handover.toml", 60.0);
     let rt_summary = dir.join("down.json");
-    // 2.5 s at the default rate, a stall in it, before the link goes down
-    let (world, mut arm, _relay) = keeping_up(
-        || {
-            run(
-                &long,
-                &["--realtime", "--hang-timeout-ms", "5000"],
-                &rt_summary,
-            )
-        },
-        |_, t0| t0.elapsed() >= Duration::from_millis(2500),
-    );
-    lan.link(false);
-    let (code, err) = world.wait();
-    lan.link(true);
+    // 2.5 s at the default rate, a stall in it, before the link goes down. While the cut-off
+    // arm's lease runs out it misses every tick, so on a host too busy for real time any miss
+    // of the local arm counts towards "cannot keep up": that too is tried again (twice).
+    let mut attempt = 1;
+    let (code, err, mut arm) = loop {
+        let (world, mut arm, _relay) = keeping_up(
+            || {
+                run(
+                    &long,
+                    &["--realtime", "--hang-timeout-ms", "5000"],
+                    &rt_summary,
+                )
+            },
+            |_, t0| t0.elapsed() >= Duration::from_millis(2500),
+        );
+        lan.link(false);
+        let (code, err) = world.wait();
+        lan.link(true);
+        if attempt < 3 && code == 1 && err.contains("real time cannot keep up") {
+            eprintln!("attempt {attempt}: this host could not keep real time: once more");
+            attempt += 1;
+            let _ = arm.kill();
+            let _ = arm.wait();
+            continue;
+        }
+        break (code, err, arm);
+    };
     assert_eq!(code, 3, "{err}");
     let s = json(&rt_summary);
     let f = &s["faults"][0];
