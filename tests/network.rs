@@ -137,30 +137,66 @@ fn silence_ms(summary: &Value, i: usize) -> f64 {
     rt["arms"][i]["misses"].as_u64().unwrap() as f64 * 1e3 / rt["rate_hz"].as_f64().unwrap()
 }
 
+/// Whether a run ended because this host could not keep real time (exit 1, "real time
+/// cannot keep up").
+fn too_busy(code: i32, err: &str) -> bool {
+    code == 1 && err.contains("real time cannot keep up")
+}
+
+/// The run's end after a fault: its exit code and stderr, or `Err(stderr)` if it ended
+/// because this host could not keep real time.
+fn ended(world: Proc) -> Result<(i32, String), String> {
+    let (code, err) = world.wait();
+    if too_busy(code, &err) {
+        Err(err)
+    } else {
+        Ok((code, err))
+    }
+}
+
 /// A real-time run started by `start` (its world, its remote arm, what else `start` gives),
 /// once `warm` says it is far enough in (asked every 10 ms, with the time it started; up to a
-/// minute). A host too busy for real time stops a run and says so (exit 1, "real time cannot
-/// keep up") — right of kairos, but then no fault can be injected: up to three attempts.
-fn keeping_up<T>(
+/// minute), given to `fault`: it injects the fault and returns what the test goes on with,
+/// or `Err(stderr)` when the run then ended for want of real time. A host too busy for real
+/// time stops a run and says so — right of kairos, but no test of the fault — before the
+/// fault or while a cut-off arm's lease runs out (it misses every tick, so any miss of
+/// another arm counts): up to three attempts. Returns `fault`'s result, the arm and `start`'s
+/// rest.
+fn keeping_up<T, R>(
     mut start: impl FnMut() -> (Proc, Child, T),
     warm: impl Fn(&T, Instant) -> bool,
-) -> (Proc, Child, T) {
+    mut fault: impl FnMut(Proc, &mut Child) -> Result<R, String>,
+) -> (R, Child, T) {
     for attempt in 1..=3 {
         let (mut world, mut arm, t) = start();
         let (t0, end) = (Instant::now(), Instant::now() + Duration::from_secs(60));
+        let mut warmed = false;
         while world.child.try_wait().unwrap().is_none() {
-            if warm(&t, t0) {
-                return (world, arm, t);
+            warmed = warm(&t, t0);
+            if warmed {
+                break;
             }
             assert!(Instant::now() < end, "the run never got far enough in");
             std::thread::sleep(Duration::from_millis(10));
         }
-        let (code, err) = world.wait();
+        let err = if warmed {
+            match fault(world, &mut arm) {
+                Ok(r) => return (r, arm, t),
+                Err(err) => err,
+            }
+        } else {
+            let (code, err) = world.wait();
+            assert!(
+                too_busy(code, &err),
+                "the run ended before its fault: {err}"
+            );
+            err
+        };
         let _ = arm.kill();
         let _ = arm.wait();
         assert!(
-            attempt < 3 && code == 1 && err.contains("real time cannot keep up"),
-            "the run ended before its fault (attempt {attempt}): {err}"
+            attempt < 3,
+            "three attempts could not keep real time: {err}"
         );
         eprintln!("attempt {attempt}: this host could not keep real time: once more");
     }
@@ -364,9 +400,14 @@ fn remote_handover(
 fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
     let dir = common::scratch("net-kill");
     // early in the first motion (~0.05 s of its 1.07 s), so that braking on the path fits
-    let (mut world, mut arm, _) = keeping_up(
+    let (mut world, _, _) = keeping_up(
         || remote_handover(&dir, &["--on-fault", "hold"], "3000"),
         |csv, _| holds(&csv.join("right.csv.partial"), 16 * 1024),
+        |world, arm| {
+            signal("-9", arm.id());
+            let _ = arm.wait();
+            Ok(world)
+        },
     );
     assert!(
         world
@@ -374,8 +415,6 @@ fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
             .iter()
             .any(|l| l.contains("250 Hz") || l.contains("listening"))
     );
-    signal("-9", arm.id());
-    let _ = arm.wait();
     // held to the end: the run goes on (60 s of simulated time at 250 Hz is too long to
     // wait for, so it is stopped cleanly a second after the kill, the fault long in)
     std::thread::sleep(Duration::from_secs(1));
@@ -412,13 +451,15 @@ fn a_killed_remote_arm_is_a_named_fault_and_hold_goes_on_to_the_end() {
 #[test]
 fn a_stopped_remote_host_is_a_named_fault_within_its_lease_and_the_run_ends_whole() {
     let dir = common::scratch("net-stop");
-    let (world, mut arm, _) = keeping_up(
+    // a hung host: alive, silent; its lease (300 ms) runs out before the hang timeout (5 s)
+    let ((code, err), mut arm, _) = keeping_up(
         || remote_handover(&dir, &["--hang-timeout-ms", "5000"], "300"),
         |csv, _| holds(&csv.join("right.csv.partial"), 16 * 1024),
+        |world, arm| {
+            signal("-STOP", arm.id());
+            ended(world)
+        },
     );
-    // a hung host: alive, silent; its lease (300 ms) runs out before the hang timeout (5 s)
-    signal("-STOP", arm.id());
-    let (code, err) = world.wait();
     assert_eq!(code, 3, "{err}");
     let s = json(&dir.join("summary.json"));
     let f = &s["faults"][0];
@@ -668,33 +709,23 @@ fn across_a_veth_lan_an_arm_runs_bit_identical_and_a_downed_link_is_a_named_faul
     // lease, and the arm, cut off from its world, stops on its own
     let long = with_duration(&dir, "cell/handover.toml", 60.0);
     let rt_summary = dir.join("down.json");
-    // 2.5 s at the default rate, a stall in it, before the link goes down. While the cut-off
-    // arm's lease runs out it misses every tick, so on a host too busy for real time any miss
-    // of the local arm counts towards "cannot keep up": that too is tried again (twice).
-    let mut attempt = 1;
-    let (code, err, mut arm) = loop {
-        let (world, mut arm, _relay) = keeping_up(
-            || {
-                run(
-                    &long,
-                    &["--realtime", "--hang-timeout-ms", "5000"],
-                    &rt_summary,
-                )
-            },
-            |_, t0| t0.elapsed() >= Duration::from_millis(2500),
-        );
-        lan.link(false);
-        let (code, err) = world.wait();
-        lan.link(true);
-        if attempt < 3 && code == 1 && err.contains("real time cannot keep up") {
-            eprintln!("attempt {attempt}: this host could not keep real time: once more");
-            attempt += 1;
-            let _ = arm.kill();
-            let _ = arm.wait();
-            continue;
-        }
-        break (code, err, arm);
-    };
+    // 2.5 s at the default rate, a stall in it, before the link goes down
+    let ((code, err), mut arm, _relay) = keeping_up(
+        || {
+            run(
+                &long,
+                &["--realtime", "--hang-timeout-ms", "5000"],
+                &rt_summary,
+            )
+        },
+        |_, t0| t0.elapsed() >= Duration::from_millis(2500),
+        |world, _| {
+            lan.link(false);
+            let end = ended(world);
+            lan.link(true);
+            end
+        },
+    );
     assert_eq!(code, 3, "{err}");
     let s = json(&rt_summary);
     let f = &s["faults"][0];

@@ -26,9 +26,13 @@ pub fn fixtures() -> &'static Path {
 /// A fresh, empty `name` under [`fixtures`]: for a fixture several tests of one binary share
 /// (a test cannot know it is the last to read it, so it stays, under `target/`).
 pub fn fixture_dir(name: &str) -> PathBuf {
-    let dir = fixtures().join(name);
+    fresh(fixtures().join(name))
+}
+
+/// `dir`, emptied: what an earlier run left there removed.
+fn fresh(dir: PathBuf) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("fixture dir");
+    std::fs::create_dir_all(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
     dir
 }
 
@@ -103,10 +107,7 @@ pub struct Scratch(PathBuf);
 impl Scratch {
     /// A fresh, empty `name` under the system's temporary directory.
     pub fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(name);
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).expect("scratch dir");
-        Self(dir)
+        Self(fresh(std::env::temp_dir().join(name)))
     }
 }
 
